@@ -1,0 +1,533 @@
+//! Composition: instantiating certified templates and applying the operators (sequence,
+//! try-catch-do, parallel-or, parallel-and, if-then-else, while-do) in one append-only net.
+//!
+//! Every operator's glue is written once here and is the same code that
+//! [`crate::operators`] verifies exhaustively over abstract child blocks, so what is proved is
+//! what missions are built from. Building is linear in the size of the result.
+
+use std::borrow::Cow;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use serde::Serialize;
+
+use crate::net::{
+    Action, Arg, Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Span, Task,
+    TaskId, Trigger,
+};
+use crate::template::{CertifiedTemplate, Facts, interface_places};
+
+static NEXT_BUILDER: AtomicU64 = AtomicU64::new(1);
+
+/// How the caller names a task or structure: a label and an optional source span.
+#[derive(Clone, Debug)]
+pub struct Source {
+    /// Label shown in traces and pictures.
+    pub label: Cow<'static, str>,
+    /// Where in the source.
+    pub span: Option<Span>,
+}
+
+impl Source {
+    /// A label without a span.
+    pub fn label(label: impl Into<Cow<'static, str>>) -> Self {
+        Self { label: label.into(), span: None }
+    }
+    /// A label with a span.
+    pub fn at(label: impl Into<Cow<'static, str>>, span: Span) -> Self {
+        Self { label: label.into(), span: Some(span) }
+    }
+}
+
+/// A task or structure built in a [`NetBuilder`]: its interface and what is known of it.
+/// Not `Clone`: each block is used by exactly one parent.
+#[derive(Debug)]
+pub struct TaskNet {
+    iface: Interface,
+    origin: OriginId,
+    builder: u64,
+    facts: Facts,
+}
+
+impl TaskNet {
+    /// Its interface places.
+    pub fn interface(&self) -> Interface {
+        self.iface
+    }
+    /// Its provenance node.
+    pub fn origin(&self) -> OriginId {
+        self.origin
+    }
+    /// What is known of its behaviour.
+    pub fn facts(&self) -> Facts {
+        self.facts
+    }
+}
+
+/// A defect found while certifying a composition.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Finding {
+    /// A loop whose condition and body may both end ok without waiting for any event: the
+    /// player would fire transitions forever without sleeping (a livelock).
+    EventlessLoop {
+        /// The `while` structure.
+        origin: OriginId,
+    },
+}
+
+/// Why an operator could not be applied.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BuildError {
+    /// A block from another builder was passed in.
+    #[error("a task net from another builder was used")]
+    ForeignTaskNet,
+}
+
+/// The certificate of a composition: how it was built and what that proves.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Certificate {
+    /// Number of task instances.
+    pub tasks: u32,
+    /// Number of operator applications.
+    pub structures: u32,
+    /// Names of the certified templates used.
+    pub templates: Vec<String>,
+    /// Defects found while composing (empty means proved).
+    pub findings: Vec<Finding>,
+}
+
+impl Certificate {
+    /// Whether the composition is proved deadlock-free, properly terminating, 1-safe and
+    /// livelock-free by construction.
+    pub fn is_proved(&self) -> bool {
+        self.findings.is_empty()
+    }
+}
+
+/// A composed net with its root interface and certificate.
+#[derive(Clone, Debug)]
+pub struct CertifiedNet {
+    /// The net.
+    pub net: Net,
+    /// The root block's interface.
+    pub interface: Interface,
+    /// How it was built and what that proves.
+    pub certificate: Certificate,
+    /// What is known of the root block.
+    pub facts: Facts,
+}
+
+/// Append-only builder of one composed net.
+pub struct NetBuilder {
+    net: Net,
+    id: u64,
+    cert: Certificate,
+}
+
+impl Default for NetBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl NetBuilder {
+    /// An empty builder.
+    pub fn new() -> Self {
+        Self { net: Net::new(), id: NEXT_BUILDER.fetch_add(1, Ordering::Relaxed), cert: Certificate::default() }
+    }
+
+    /// Pre-allocates for about `tasks` primitive tasks.
+    pub fn with_capacity(tasks: usize) -> Self {
+        let mut b = Self::new();
+        b.net.places.reserve(tasks * 9);
+        b.net.transitions.reserve(tasks * 8);
+        b.net.pre_arcs.reserve(tasks * 14);
+        b.net.post_arcs.reserve(tasks * 14);
+        b.net.origins.reserve(tasks * 2);
+        b.net.tasks.reserve(tasks);
+        b.net.interfaces.reserve(tasks * 2);
+        b
+    }
+
+    /// The net built so far.
+    pub fn net(&self) -> &Net {
+        &self.net
+    }
+
+    /// Instantiates a certified template as a task of `primitive` with `args`.
+    pub fn task(&mut self, template: &CertifiedTemplate, primitive: &str, args: Vec<Arg>, src: Source) -> TaskNet {
+        let t = template.template();
+        let origin = self.net.add_origin(Origin { label: src.label, kind: OriginKind::Task, span: src.span, parent: None });
+        let task_id = if t.net.tasks.is_empty() {
+            None
+        } else {
+            Some(self.net.add_task(Task {
+                primitive: primitive.to_string(),
+                template: t.name.clone(),
+                args,
+                origin,
+            }))
+        };
+        let base = self.net.places.len() as u32;
+        for p in &t.net.places {
+            self.net.add_place(origin, p.name.clone());
+        }
+        let map = |p: PlaceId| PlaceId(p.0 + base);
+        let map_task = |_: TaskId| task_id.unwrap_or(TaskId(0));
+        let mut pre = Vec::with_capacity(4);
+        let mut post = Vec::with_capacity(4);
+        for (tid, tr) in t.net.transitions() {
+            pre.clear();
+            post.clear();
+            pre.extend(t.net.pre(tid).iter().map(|&p| map(p)));
+            post.extend(t.net.post(tid).iter().map(|&p| map(p)));
+            let trigger = match &tr.trigger {
+                Trigger::Internal => Trigger::Internal,
+                Trigger::Event { task, event } => Trigger::Event { task: map_task(*task), event: event.clone() },
+            };
+            let action = tr.action.map(|a| Action { task: map_task(a.task), verb: a.verb });
+            self.net.add_transition(origin, tr.name.clone(), trigger, action, &pre, &post);
+        }
+        for &p in &t.net.rest {
+            self.net.add_rest_token(map(p));
+        }
+        let i = t.interface;
+        let iface = Interface {
+            begin: map(i.begin),
+            abort: map(i.abort),
+            ok: map(i.ok),
+            fail: map(i.fail),
+            aborted: map(i.aborted),
+        };
+        self.net.record_interface(origin, iface);
+        self.cert.tasks += 1;
+        if !self.cert.templates.iter().any(|n| *n == t.name) {
+            self.cert.templates.push(t.name.clone());
+        }
+        TaskNet { iface, origin, builder: self.id, facts: template.facts() }
+    }
+
+    /// Finishes the net with `root` as its top block.
+    pub fn finish(self, root: TaskNet) -> Result<CertifiedNet, BuildError> {
+        if root.builder != self.id {
+            return Err(BuildError::ForeignTaskNet);
+        }
+        Ok(CertifiedNet { net: self.net, interface: root.iface, certificate: self.cert, facts: root.facts })
+    }
+
+    fn check(&self, children: &[&TaskNet]) -> Result<(), BuildError> {
+        if children.iter().any(|c| c.builder != self.id) {
+            return Err(BuildError::ForeignTaskNet);
+        }
+        Ok(())
+    }
+
+    fn structure(&mut self, src: Source, children: &[&TaskNet]) -> Glue<'_> {
+        let o = self.net.add_origin(Origin { label: src.label, kind: OriginKind::Structure, span: src.span, parent: None });
+        for c in children {
+            self.net.set_parent(c.origin, o);
+        }
+        let iface = interface_places(&mut self.net, o);
+        self.net.record_interface(o, iface);
+        self.cert.structures += 1;
+        Glue { net: &mut self.net, o, i: iface }
+    }
+
+    fn done(&self, g_o: OriginId, iface: Interface, facts: Facts) -> TaskNet {
+        TaskNet { iface, origin: g_o, builder: self.id, facts }
+    }
+
+    /// `A; B; ...`: runs the blocks in order; the first failure ends the sequence with a
+    /// failure (later blocks do not run); ok when the last one ends ok. An empty sequence
+    /// ends ok at once; a sequence of one block is that block.
+    pub fn sequence(&mut self, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+        let refs: Vec<&TaskNet> = children.iter().collect();
+        self.check(&refs)?;
+        if children.len() == 1 {
+            return Ok(children.into_iter().next().ok_or(BuildError::ForeignTaskNet)?);
+        }
+        let mut g = self.structure(src, &refs);
+        let i = g.i;
+        if children.is_empty() {
+            g.t("empty", &[i.begin], &[i.ok]);
+            let (o, iface) = (g.o, g.i);
+            return Ok(self.done(o, iface, Facts { instant_ok: true, instant_fail: false }));
+        }
+        let n = children.len();
+        let r: Vec<PlaceId> = (0..n).map(|k| g.place_i("r", k + 1)).collect();
+        g.t("start", &[i.begin], &[children[0].iface.begin, r[0]]);
+        for (k, c) in children.iter().enumerate() {
+            let ci = c.iface;
+            if k + 1 < n {
+                g.t_i("next", k + 1, &[ci.ok, r[k]], &[children[k + 1].iface.begin, r[k + 1]]);
+            } else {
+                g.t("done", &[ci.ok, r[k]], &[i.ok]);
+            }
+            g.t_i("fail", k + 1, &[ci.fail, r[k]], &[i.fail]);
+            let w = g.settle(&ci, "w", Some(k + 1), &[i.aborted]);
+            g.t_i("abort", k + 1, &[i.abort, r[k]], &[ci.abort, w]);
+        }
+        let mut facts = Facts { instant_ok: true, instant_fail: false };
+        for c in &children {
+            facts.instant_fail |= facts.instant_ok && c.facts.instant_fail;
+            facts.instant_ok &= c.facts.instant_ok;
+        }
+        let (o, iface) = (g.o, g.i);
+        Ok(self.done(o, iface, facts))
+    }
+
+    /// `try {T} catch {C} do {D}`: T and C start together. T ends first → C is cancelled and
+    /// the structure ends with T's outcome. C ends first (ok or fail) → T is aborted and D
+    /// runs; the structure ends with D's outcome.
+    pub fn try_catch_do(&mut self, src: Source, t: TaskNet, c: TaskNet, d: TaskNet) -> Result<TaskNet, BuildError> {
+        self.check(&[&t, &c, &d])?;
+        let mut g = self.structure(src, &[&t, &c, &d]);
+        let (i, ti, ci, di) = (g.i, t.iface, c.iface, d.iface);
+        let run = g.place("run");
+        let drun = g.place("do_run");
+        g.t("start", &[i.begin], &[ti.begin, ci.begin, run]);
+        let w_ok = g.settle(&ci, "cancel_catch_ok", None, &[i.ok]);
+        let w_fail = g.settle(&ci, "cancel_catch_fail", None, &[i.fail]);
+        g.t("try_ok", &[ti.ok, run], &[ci.abort, w_ok]);
+        g.t("try_fail", &[ti.fail, run], &[ci.abort, w_fail]);
+        let w_do = g.settle(&ti, "abort_try", None, &[di.begin, drun]);
+        g.t("catch_ok", &[ci.ok, run], &[ti.abort, w_do]);
+        g.t("catch_fail", &[ci.fail, run], &[ti.abort, w_do]);
+        g.t("do_ok", &[di.ok, drun], &[i.ok]);
+        g.t("do_fail", &[di.fail, drun], &[i.fail]);
+        let s_t = g.place("settled_try");
+        let s_c = g.place("settled_catch");
+        let wa_t = g.settle(&ti, "abort_w_try", None, &[s_t]);
+        let wa_c = g.settle(&ci, "abort_w_catch", None, &[s_c]);
+        g.t("abort", &[i.abort, run], &[ti.abort, ci.abort, wa_t, wa_c]);
+        g.t("aborted", &[s_t, s_c], &[i.aborted]);
+        let wa_d = g.settle(&di, "abort_w_do", None, &[i.aborted]);
+        g.t("abort_do", &[i.abort, drun], &[di.abort, wa_d]);
+        let c_ends = c.facts.instant_ok || c.facts.instant_fail;
+        let facts = Facts {
+            instant_ok: t.facts.instant_ok || (c_ends && d.facts.instant_ok),
+            instant_fail: t.facts.instant_fail || (c_ends && d.facts.instant_fail),
+        };
+        let (o, iface) = (g.o, g.i);
+        Ok(self.done(o, iface, facts))
+    }
+
+    /// `parallel {A} or {B} ...`: all branches start; the first to end aborts the others and
+    /// the structure ends with that branch's outcome once all have stopped.
+    pub fn parallel_or(&mut self, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+        let refs: Vec<&TaskNet> = children.iter().collect();
+        self.check(&refs)?;
+        let mut g = self.structure(src, &refs);
+        let i = g.i;
+        if children.is_empty() {
+            g.t("empty", &[i.begin], &[i.ok]);
+            let (o, iface) = (g.o, g.i);
+            return Ok(self.done(o, iface, Facts { instant_ok: true, instant_fail: false }));
+        }
+        let n = children.len();
+        let run = g.place("run");
+        let res_ok = g.place("res_ok");
+        let res_fail = g.place("res_fail");
+        let res_ab = g.place("res_aborted");
+        let s: Vec<PlaceId> = (0..n).map(|k| g.place_i("settled", k + 1)).collect();
+        let w: Vec<PlaceId> = children.iter().enumerate().map(|(k, c)| g.settle(&c.iface, "w", Some(k + 1), &[s[k]])).collect();
+        let mut post: Vec<PlaceId> = children.iter().map(|c| c.iface.begin).collect();
+        post.push(run);
+        g.t("start", &[i.begin], &post);
+        for (k, c) in children.iter().enumerate() {
+            for (role, out, res) in [("first_ok", c.iface.ok, res_ok), ("first_fail", c.iface.fail, res_fail)] {
+                let mut post = Vec::with_capacity(2 * n);
+                for (j, cj) in children.iter().enumerate() {
+                    if j != k {
+                        post.push(cj.iface.abort);
+                        post.push(w[j]);
+                    }
+                }
+                post.push(s[k]);
+                post.push(res);
+                g.t_i(role, k + 1, &[out, run], &post);
+            }
+        }
+        let mut post = Vec::with_capacity(2 * n + 1);
+        for (j, cj) in children.iter().enumerate() {
+            post.push(cj.iface.abort);
+            post.push(w[j]);
+        }
+        post.push(res_ab);
+        g.t("abort", &[i.abort, run], &post);
+        for (role, res, out) in [("end_ok", res_ok, i.ok), ("end_fail", res_fail, i.fail), ("end_aborted", res_ab, i.aborted)] {
+            let mut pre = s.clone();
+            pre.push(res);
+            g.t(role, &pre, &[out]);
+        }
+        let facts = Facts {
+            instant_ok: children.iter().any(|c| c.facts.instant_ok),
+            instant_fail: children.iter().any(|c| c.facts.instant_fail),
+        };
+        let (o, iface) = (g.o, g.i);
+        Ok(self.done(o, iface, facts))
+    }
+
+    /// `parallel {A} and {B} ...`: all branches start; ok when all end ok. The first failure
+    /// aborts the branches still running and the structure ends with a failure.
+    pub fn parallel_and(&mut self, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+        let refs: Vec<&TaskNet> = children.iter().collect();
+        self.check(&refs)?;
+        let mut g = self.structure(src, &refs);
+        let i = g.i;
+        if children.is_empty() {
+            g.t("empty", &[i.begin], &[i.ok]);
+            let (o, iface) = (g.o, g.i);
+            return Ok(self.done(o, iface, Facts { instant_ok: true, instant_fail: false }));
+        }
+        let n = children.len();
+        let run = g.place("run");
+        let ph = g.place("stopping");
+        let v_fail = g.place("verdict_fail");
+        let v_ab = g.place("verdict_aborted");
+        let act: Vec<PlaceId> = (0..n).map(|k| g.place_i("active", k + 1)).collect();
+        let done: Vec<PlaceId> = (0..n).map(|k| g.place_i("done", k + 1)).collect();
+        let s: Vec<PlaceId> = (0..n).map(|k| g.place_i("settled", k + 1)).collect();
+        let mut post: Vec<PlaceId> = children.iter().map(|c| c.iface.begin).collect();
+        post.extend_from_slice(&act);
+        post.push(run);
+        g.t("start", &[i.begin], &post);
+        let mut pre = done.clone();
+        pre.push(run);
+        g.t("all_ok", &pre, &[i.ok]);
+        g.t("abort", &[i.abort, run], &[ph, v_ab]);
+        for (k, c) in children.iter().enumerate() {
+            let ci = c.iface;
+            g.t_i("branch_ok", k + 1, &[ci.ok, act[k]], &[done[k]]);
+            g.t_i("branch_fail", k + 1, &[ci.fail, act[k], run], &[s[k], ph, v_fail]);
+            g.t_i("late_fail", k + 1, &[ci.fail, act[k], ph], &[s[k], ph]);
+            g.t_i("collect", k + 1, &[done[k], ph], &[s[k], ph]);
+            let w = g.settle(&ci, "w", Some(k + 1), &[s[k]]);
+            g.t_i("cancel", k + 1, &[act[k], ph], &[ci.abort, w, ph]);
+        }
+        for (role, v, out) in [("end_fail", v_fail, i.fail), ("end_aborted", v_ab, i.aborted)] {
+            let mut pre = s.clone();
+            pre.push(ph);
+            pre.push(v);
+            g.t(role, &pre, &[out]);
+        }
+        let facts = Facts {
+            instant_ok: children.iter().all(|c| c.facts.instant_ok),
+            instant_fail: children.iter().any(|c| c.facts.instant_fail),
+        };
+        let (o, iface) = (g.o, g.i);
+        Ok(self.done(o, iface, facts))
+    }
+
+    /// `if (C) {T} else {E}`: runs C; ok → T, fail → E; ends with the outcome of the branch
+    /// taken. Without `else`, a failed condition ends the structure ok.
+    pub fn if_then_else(&mut self, src: Source, cond: TaskNet, then: TaskNet, els: Option<TaskNet>) -> Result<TaskNet, BuildError> {
+        let mut refs = vec![&cond, &then];
+        if let Some(e) = &els {
+            refs.push(e);
+        }
+        self.check(&refs)?;
+        let mut g = self.structure(src, &refs);
+        let (i, ci, ti) = (g.i, cond.iface, then.iface);
+        let cr = g.place("cond");
+        let tr = g.place("then");
+        g.t("start", &[i.begin], &[ci.begin, cr]);
+        g.t("then", &[ci.ok, cr], &[ti.begin, tr]);
+        g.t("then_ok", &[ti.ok, tr], &[i.ok]);
+        g.t("then_fail", &[ti.fail, tr], &[i.fail]);
+        let w = g.settle(&ci, "w_cond", None, &[i.aborted]);
+        g.t("abort_cond", &[i.abort, cr], &[ci.abort, w]);
+        let w = g.settle(&ti, "w_then", None, &[i.aborted]);
+        g.t("abort_then", &[i.abort, tr], &[ti.abort, w]);
+        let c = cond.facts;
+        let t = then.facts;
+        let facts = if let Some(e) = &els {
+            let ei = e.iface;
+            let er = g.place("else");
+            g.t("else", &[ci.fail, cr], &[ei.begin, er]);
+            g.t("else_ok", &[ei.ok, er], &[i.ok]);
+            g.t("else_fail", &[ei.fail, er], &[i.fail]);
+            let w = g.settle(&ei, "w_else", None, &[i.aborted]);
+            g.t("abort_else", &[i.abort, er], &[ei.abort, w]);
+            let e = e.facts;
+            Facts {
+                instant_ok: (c.instant_ok && t.instant_ok) || (c.instant_fail && e.instant_ok),
+                instant_fail: (c.instant_ok && t.instant_fail) || (c.instant_fail && e.instant_fail),
+            }
+        } else {
+            g.t("skip", &[ci.fail, cr], &[i.ok]);
+            Facts {
+                instant_ok: (c.instant_ok && t.instant_ok) || c.instant_fail,
+                instant_fail: c.instant_ok && t.instant_fail,
+            }
+        };
+        let (o, iface) = (g.o, g.i);
+        Ok(self.done(o, iface, facts))
+    }
+
+    /// `while (C) {B}`: runs C; ok → runs B, fail → the structure ends ok. B ok → C again;
+    /// B fail → the structure ends with a failure.
+    pub fn while_do(&mut self, src: Source, cond: TaskNet, body: TaskNet) -> Result<TaskNet, BuildError> {
+        self.check(&[&cond, &body])?;
+        let mut g = self.structure(src, &[&cond, &body]);
+        let (i, ci, bi) = (g.i, cond.iface, body.iface);
+        let cr = g.place("cond");
+        let br = g.place("body");
+        g.t("start", &[i.begin], &[ci.begin, cr]);
+        g.t("enter", &[ci.ok, cr], &[bi.begin, br]);
+        g.t("exit", &[ci.fail, cr], &[i.ok]);
+        g.t("again", &[bi.ok, br], &[ci.begin, cr]);
+        g.t("body_fail", &[bi.fail, br], &[i.fail]);
+        let w = g.settle(&ci, "w_cond", None, &[i.aborted]);
+        g.t("abort_cond", &[i.abort, cr], &[ci.abort, w]);
+        let w = g.settle(&bi, "w_body", None, &[i.aborted]);
+        g.t("abort_body", &[i.abort, br], &[bi.abort, w]);
+        let (c, b) = (cond.facts, body.facts);
+        let o = g.o;
+        let iface = g.i;
+        if c.instant_ok && b.instant_ok {
+            self.cert.findings.push(Finding::EventlessLoop { origin: o });
+        }
+        let facts = Facts { instant_ok: c.instant_fail, instant_fail: c.instant_ok && b.instant_fail };
+        Ok(self.done(o, iface, facts))
+    }
+}
+
+/// Writes one operator's glue into the net.
+struct Glue<'n> {
+    net: &'n mut Net,
+    o: OriginId,
+    i: Interface,
+}
+
+impl Glue<'_> {
+    fn place(&mut self, role: &'static str) -> PlaceId {
+        self.net.add_place(self.o, LocalName::new(role))
+    }
+    fn place_i(&mut self, role: &'static str, k: usize) -> PlaceId {
+        self.net.add_place(self.o, LocalName::indexed(role, k))
+    }
+    fn t(&mut self, role: &'static str, pre: &[PlaceId], post: &[PlaceId]) {
+        self.net.add_transition(self.o, LocalName::new(role), Trigger::Internal, None, pre, post);
+    }
+    fn t_i(&mut self, role: &'static str, k: usize, pre: &[PlaceId], post: &[PlaceId]) {
+        self.net.add_transition(self.o, LocalName::indexed(role, k), Trigger::Internal, None, pre, post);
+    }
+    /// The abort handshake for one child: a waiting place `w` (marked together with the
+    /// child's Abort) and three transitions that consume exactly what the child left — its
+    /// `aborted` acknowledgement, or its ok/fail together with the Abort it never took —
+    /// and mark `after`. Returns `w`.
+    fn settle(&mut self, c: &Interface, role: &'static str, k: Option<usize>, after: &[PlaceId]) -> PlaceId {
+        let w_name = LocalName { role: Cow::Borrowed(role), branch: k.map(|k| k as u32), part: None };
+        let w = self.net.add_place(self.o, w_name.clone());
+        for (part, pre) in [
+            ("acked", [c.aborted, w].as_slice()),
+            ("late_ok", [c.ok, c.abort, w].as_slice()),
+            ("late_fail", [c.fail, c.abort, w].as_slice()),
+        ] {
+            let name = LocalName { part: Some(Cow::Borrowed(part)), ..w_name.clone() };
+            self.net.add_transition(self.o, name, Trigger::Internal, None, pre, after);
+        }
+        w
+    }
+}

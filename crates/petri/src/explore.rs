@@ -1,0 +1,351 @@
+//! Exhaustive breadth-first exploration of the reachability graph of a 1-safe net.
+//!
+//! Markings are fixed-width bitsets (`[u64; W]`, `W` chosen from the place count) stored in
+//! one flat arena and deduplicated in a `hashbrown` table of indices. Only transitions whose
+//! lowest-numbered input place is marked are examined for each state, so the cost per state
+//! follows the number of tokens, not the size of the net. Breadth-first order gives shortest
+//! counterexamples through parent pointers.
+
+use std::time::{Duration, Instant};
+
+use hashbrown::HashTable;
+
+use crate::marking::Marking;
+use crate::net::{Net, PlaceId, TransitionId};
+
+/// Options of one exploration.
+#[derive(Clone, Debug)]
+pub struct ExploreOptions {
+    /// Stop (inconclusive) after this many distinct markings.
+    pub max_states: usize,
+    /// Keep the edges fired by internal transitions (needed for liveness and livelock checks).
+    pub record_internal_edges: bool,
+    /// Fire only internal transitions (what the player does without any event).
+    pub internal_only: bool,
+}
+
+impl Default for ExploreOptions {
+    fn default() -> Self {
+        Self { max_states: 5_000_000, record_internal_edges: true, internal_only: false }
+    }
+}
+
+/// Why an exploration could not run.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ExploreError {
+    /// The net is too large for the bitset widths compiled in.
+    #[error("the net has {0} places; exhaustive exploration supports at most {MAX_PLACES}")]
+    TooManyPlaces(usize),
+}
+
+/// Largest net (in places) the explorer handles.
+pub const MAX_PLACES: usize = 64 * 64;
+
+/// A 1-safety violation seen while exploring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnsafeFiring {
+    /// The state in which the transition was enabled.
+    pub state: u32,
+    /// The transition.
+    pub transition: TransitionId,
+    /// The place that would hold two tokens.
+    pub place: PlaceId,
+}
+
+/// The explored reachability graph.
+#[derive(Debug, Clone)]
+pub struct StateSpace {
+    words: usize,
+    states: Vec<u64>,
+    parent: Vec<(u32, u32)>,
+    edge_off: Vec<u32>,
+    edge_dst: Vec<u32>,
+    edge_tr: Vec<u32>,
+    /// States with no enabled transition (under the exploration's firing rule).
+    pub dead: Vec<u32>,
+    /// The first 1-safety violation, if any (the offending firing is not explored further).
+    pub unsafe_firing: Option<UnsafeFiring>,
+    /// Number of edges (all transitions fired, including to known states).
+    pub edge_count: u64,
+    /// Whether the state bound was reached.
+    pub truncated: bool,
+    /// Wall time of the exploration.
+    pub elapsed: Duration,
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+impl StateSpace {
+    /// Number of distinct markings found.
+    pub fn len(&self) -> usize {
+        self.parent.len()
+    }
+    /// Whether nothing was explored.
+    pub fn is_empty(&self) -> bool {
+        self.parent.is_empty()
+    }
+    /// Words per marking.
+    pub fn words(&self) -> usize {
+        self.words
+    }
+    /// The raw words of state `s`.
+    pub fn state_words(&self, s: u32) -> &[u64] {
+        let i = s as usize * self.words;
+        &self.states[i..i + self.words]
+    }
+    /// State `s` as a marking.
+    pub fn marking(&self, s: u32) -> Marking {
+        Marking::from_words(self.state_words(s))
+    }
+    /// Whether place `p` is marked in state `s`.
+    #[inline]
+    pub fn has(&self, s: u32, p: PlaceId) -> bool {
+        let i = p.index();
+        self.states[s as usize * self.words + i / 64] >> (i % 64) & 1 == 1
+    }
+    /// The shortest firing sequence from the initial marking to state `s`.
+    pub fn trace_to(&self, s: u32) -> Vec<TransitionId> {
+        let mut out = Vec::new();
+        let mut cur = s;
+        while self.parent[cur as usize].0 != NO_PARENT {
+            let (p, t) = self.parent[cur as usize];
+            out.push(TransitionId(t));
+            cur = p;
+        }
+        out.reverse();
+        out
+    }
+    /// Recorded internal edges out of state `s` as (target, transition).
+    pub fn internal_edges(&self, s: u32) -> impl Iterator<Item = (u32, TransitionId)> + '_ {
+        let (a, b) = if self.edge_off.is_empty() {
+            (0, 0)
+        } else {
+            (self.edge_off[s as usize] as usize, self.edge_off[s as usize + 1] as usize)
+        };
+        (a..b).map(move |i| (self.edge_dst[i], TransitionId(self.edge_tr[i])))
+    }
+    /// Whether internal edges were recorded.
+    pub fn has_edges(&self) -> bool {
+        !self.edge_off.is_empty()
+    }
+    /// Bytes used by the state store, parents and edges (not counting the hash table).
+    pub fn memory_bytes(&self) -> usize {
+        self.states.capacity() * 8
+            + self.parent.capacity() * 8
+            + (self.edge_off.capacity() + self.edge_dst.capacity() + self.edge_tr.capacity()) * 4
+    }
+}
+
+/// The net compiled for exploration: per-place candidate lists and per-transition word masks.
+struct Compiled {
+    first_off: Vec<u32>,
+    first_tr: Vec<u32>,
+    pre_off: Vec<u32>,
+    pre: Vec<(u32, u64)>,
+    post_off: Vec<u32>,
+    post: Vec<(u32, u64)>,
+    is_event: Vec<bool>,
+}
+
+fn masks(places: &[PlaceId]) -> Vec<(u32, u64)> {
+    let mut out: Vec<(u32, u64)> = Vec::with_capacity(places.len());
+    for p in places {
+        let w = (p.index() / 64) as u32;
+        let bit = 1u64 << (p.index() % 64);
+        match out.iter_mut().find(|(ww, _)| *ww == w) {
+            Some((_, m)) => *m |= bit,
+            None => out.push((w, bit)),
+        }
+    }
+    out
+}
+
+impl Compiled {
+    fn new(net: &Net, internal_only: bool) -> Self {
+        let np = net.place_count();
+        let mut by_first: Vec<Vec<u32>> = vec![Vec::new(); np];
+        let mut c = Compiled {
+            first_off: Vec::with_capacity(np + 1),
+            first_tr: Vec::new(),
+            pre_off: vec![0],
+            pre: Vec::new(),
+            post_off: vec![0],
+            post: Vec::new(),
+            is_event: Vec::with_capacity(net.transition_count()),
+        };
+        for (t, tr) in net.transitions() {
+            c.pre.extend(masks(net.pre(t)));
+            c.pre_off.push(c.pre.len() as u32);
+            c.post.extend(masks(net.post(t)));
+            c.post_off.push(c.post.len() as u32);
+            c.is_event.push(tr.trigger.is_event());
+            if internal_only && tr.trigger.is_event() {
+                continue;
+            }
+            if let Some(first) = net.pre(t).iter().min() {
+                by_first[first.index()].push(t.0);
+            }
+        }
+        c.first_off.push(0);
+        for list in by_first {
+            c.first_tr.extend(list);
+            c.first_off.push(c.first_tr.len() as u32);
+        }
+        c
+    }
+}
+
+#[inline]
+fn mix(words: &[u64]) -> u64 {
+    let mut h: u64 = 0x243f_6a88_85a3_08d3;
+    for &w in words {
+        h = (h ^ w).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        h ^= h >> 32;
+    }
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+    h ^ (h >> 33)
+}
+
+#[inline]
+fn expand(h32: u32) -> u64 {
+    (h32 as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ h32 as u64
+}
+
+/// Explores the reachability graph of `net` from `initial`.
+pub fn explore(net: &Net, initial: &Marking, opts: &ExploreOptions) -> Result<StateSpace, ExploreError> {
+    let np = net.place_count().max(1);
+    let need = np.div_ceil(64);
+    let c = Compiled::new(net, opts.internal_only);
+    macro_rules! dispatch {
+        ($($w:literal),*) => {
+            $(if need <= $w { return Ok(run::<$w>(&c, initial, opts)); })*
+        };
+    }
+    dispatch!(1, 2, 4, 8, 16, 32, 64);
+    Err(ExploreError::TooManyPlaces(net.place_count()))
+}
+
+fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -> StateSpace {
+    let start = Instant::now();
+    let mut init = [0u64; W];
+    for (i, w) in initial.words().iter().enumerate().take(W) {
+        init[i] = *w;
+    }
+    let mut states: Vec<u64> = Vec::with_capacity(1024 * W);
+    let mut n_states = 0usize;
+    let mut parent: Vec<(u32, u32)> = Vec::with_capacity(1024);
+    let mut table: HashTable<u64> = HashTable::with_capacity(1024);
+    let mut edge_off: Vec<u32> = Vec::new();
+    let mut edge_dst: Vec<u32> = Vec::new();
+    let mut edge_tr: Vec<u32> = Vec::new();
+    let record = opts.record_internal_edges;
+    if record {
+        edge_off.push(0);
+    }
+    let mut dead = Vec::new();
+    let mut unsafe_firing = None;
+    let mut edge_count = 0u64;
+    let mut truncated = false;
+
+    let h = mix(&init);
+    let h32 = (h >> 32) as u32;
+    states.extend_from_slice(&init);
+    n_states += 1;
+    parent.push((NO_PARENT, NO_PARENT));
+    table.insert_unique(expand(h32), (h32 as u64) << 32, |&e| expand((e >> 32) as u32));
+
+    let mut cur = 0usize;
+    while cur < n_states {
+        let mut m = [0u64; W];
+        m.copy_from_slice(&states[cur * W..cur * W + W]);
+        let mut enabled_any = false;
+        for (w, &word) in m.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let p = w * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let (a, b) = (c.first_off[p] as usize, c.first_off[p + 1] as usize);
+                for &t in &c.first_tr[a..b] {
+                    let t = t as usize;
+                    let pre = &c.pre[c.pre_off[t] as usize..c.pre_off[t + 1] as usize];
+                    if !pre.iter().all(|&(pw, pm)| m[pw as usize] & pm == pm) {
+                        continue;
+                    }
+                    enabled_any = true;
+                    edge_count += 1;
+                    let mut next = m;
+                    for &(pw, pm) in pre {
+                        next[pw as usize] &= !pm;
+                    }
+                    let post = &c.post[c.post_off[t] as usize..c.post_off[t + 1] as usize];
+                    let mut clash = None;
+                    for &(pw, pm) in post {
+                        let both = next[pw as usize] & pm;
+                        if both != 0 && clash.is_none() {
+                            clash = Some(pw as usize * 64 + both.trailing_zeros() as usize);
+                        }
+                        next[pw as usize] |= pm;
+                    }
+                    if let Some(place) = clash {
+                        if unsafe_firing.is_none() {
+                            unsafe_firing = Some(UnsafeFiring {
+                                state: cur as u32,
+                                transition: TransitionId(t as u32),
+                                place: PlaceId(place as u32),
+                            });
+                        }
+                        continue;
+                    }
+                    let h = mix(&next);
+                    let h32 = (h >> 32) as u32;
+                    let found = table.find(expand(h32), |&e| (e >> 32) as u32 == h32 && {
+                        let i = (e & 0xffff_ffff) as usize * W;
+                        states[i..i + W] == next
+                    });
+                    let dst = match found {
+                        Some(&e) => (e & 0xffff_ffff) as u32,
+                        None => {
+                            if n_states >= opts.max_states {
+                                truncated = true;
+                                continue;
+                            }
+                            let idx = n_states as u32;
+                            states.extend_from_slice(&next);
+                            n_states += 1;
+                            parent.push((cur as u32, t as u32));
+                            table.insert_unique(expand(h32), ((h32 as u64) << 32) | idx as u64, |&e| expand((e >> 32) as u32));
+                            idx
+                        }
+                    };
+                    if record && !c.is_event[t] {
+                        edge_dst.push(dst);
+                        edge_tr.push(t as u32);
+                    }
+                }
+            }
+        }
+        if !enabled_any {
+            dead.push(cur as u32);
+        }
+        if record {
+            edge_off.push(edge_dst.len() as u32);
+        }
+        cur += 1;
+    }
+    StateSpace {
+        words: W,
+        states,
+        parent,
+        edge_off,
+        edge_dst,
+        edge_tr,
+        dead,
+        unsafe_firing,
+        edge_count,
+        truncated,
+        elapsed: start.elapsed(),
+    }
+}

@@ -1,0 +1,1 @@
+//! Exports of nets for other tools: versioned JSON, PNML, Graphviz DOT, Promela for spin.

@@ -1,0 +1,20 @@
+//! Petri-net core of rauvi: the IR that missions compile into, certified task-net templates,
+//! the compounding operators that keep missions correct by construction, the exhaustive
+//! verifier that proves templates and operators, and exports (JSON, PNML, DOT, Promela).
+//!
+//! Architecture invariant: this crate knows nothing about MCL, vehicles or transports.
+
+pub mod builder;
+pub mod explore;
+pub mod export;
+pub mod marking;
+pub mod net;
+pub mod operators;
+pub mod template;
+pub mod verify;
+
+pub use builder::{BuildError, Certificate, CertifiedNet, Finding, NetBuilder, Source, TaskNet};
+pub use marking::Marking;
+pub use net::{Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TransitionId, Trigger, Verb};
+pub use template::{CertifiedTemplate, Facts, PrimitiveKind, Template, TemplateBuilder};
+pub use verify::{Property, Report, VerifyOptions, verify};

@@ -1,0 +1,118 @@
+//! The operators as objects of proof: each operator's glue (the code in
+//! [`crate::builder`]) composed with abstract child blocks and verified exhaustively,
+//! aborts racing completions included.
+
+use serde::Serialize;
+
+use crate::builder::{BuildError, CertifiedNet, NetBuilder, Source, TaskNet};
+use crate::template::{CertifiedTemplate, abstract_child};
+use crate::verify::{Report, VerifyOptions, verify};
+
+/// The compounding operators.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Operator {
+    /// `A; B; ...`
+    Sequence,
+    /// `try {T} catch {C} do {D}`
+    TryCatchDo,
+    /// `parallel {A} or {B} ...`
+    ParallelOr,
+    /// `parallel {A} and {B} ...`
+    ParallelAnd,
+    /// `if (C) {T} else {E}`
+    IfThenElse,
+    /// `if (C) {T}`
+    IfThen,
+    /// `while (C) {B}`
+    WhileDo,
+}
+
+impl Operator {
+    /// All operators.
+    pub const ALL: [Operator; 7] = [
+        Operator::Sequence,
+        Operator::TryCatchDo,
+        Operator::ParallelOr,
+        Operator::ParallelAnd,
+        Operator::IfThenElse,
+        Operator::IfThen,
+        Operator::WhileDo,
+    ];
+
+    /// The operator's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Operator::Sequence => "sequence",
+            Operator::TryCatchDo => "try-catch-do",
+            Operator::ParallelOr => "parallel-or",
+            Operator::ParallelAnd => "parallel-and",
+            Operator::IfThenElse => "if-then-else",
+            Operator::IfThen => "if-then",
+            Operator::WhileDo => "while-do",
+        }
+    }
+
+    /// The arities that are verified exhaustively (`None`: fixed arity).
+    pub fn verified_arities(self) -> Vec<usize> {
+        match self {
+            Operator::Sequence => vec![0, 2, 3, 4],
+            Operator::ParallelOr | Operator::ParallelAnd => vec![0, 1, 2, 3, 4],
+            Operator::TryCatchDo | Operator::IfThenElse => vec![3],
+            Operator::IfThen | Operator::WhileDo => vec![2],
+        }
+    }
+
+    /// Applies the operator to `children` in `b`.
+    pub fn apply(self, b: &mut NetBuilder, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+        let mut it = children.into_iter();
+        let mut next = || it.next().ok_or(BuildError::ForeignTaskNet);
+        match self {
+            Operator::Sequence => b.sequence(src, it_collect(next)),
+            Operator::ParallelOr => b.parallel_or(src, it_collect(next)),
+            Operator::ParallelAnd => b.parallel_and(src, it_collect(next)),
+            Operator::TryCatchDo => {
+                let (t, c, d) = (next()?, next()?, next()?);
+                b.try_catch_do(src, t, c, d)
+            }
+            Operator::IfThenElse => {
+                let (c, t, e) = (next()?, next()?, next()?);
+                b.if_then_else(src, c, t, Some(e))
+            }
+            Operator::IfThen => {
+                let (c, t) = (next()?, next()?);
+                b.if_then_else(src, c, t, None)
+            }
+            Operator::WhileDo => {
+                let (c, body) = (next()?, next()?);
+                b.while_do(src, c, body)
+            }
+        }
+    }
+}
+
+fn it_collect(mut next: impl FnMut() -> Result<TaskNet, BuildError>) -> Vec<TaskNet> {
+    std::iter::from_fn(|| next().ok()).collect()
+}
+
+/// The operator applied to `n` abstract children (fixed-arity operators ignore `n`).
+pub fn with_abstract_children(op: Operator, n: usize, child: &CertifiedTemplate) -> Result<CertifiedNet, BuildError> {
+    let n = match op {
+        Operator::TryCatchDo | Operator::IfThenElse => 3,
+        Operator::IfThen | Operator::WhileDo => 2,
+        _ => n,
+    };
+    let mut b = NetBuilder::new();
+    let children: Vec<TaskNet> = (1..=n)
+        .map(|k| b.task(child, "Child", vec![], Source::label(format!("child{k}"))))
+        .collect();
+    let root = op.apply(&mut b, Source::label(op.name()), children)?;
+    b.finish(root)
+}
+
+/// Verifies one operator at one arity over abstract children.
+pub fn verify_operator(op: Operator, n: usize) -> Result<Report, String> {
+    let child = abstract_child().certify().map_err(|e| e.to_string())?;
+    let net = with_abstract_children(op, n, &child).map_err(|e| e.to_string())?;
+    Ok(verify(&net.net, &net.interface, &VerifyOptions::default()))
+}
