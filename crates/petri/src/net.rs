@@ -361,6 +361,17 @@ impl Net {
         });
         TransitionId((self.transitions.len() - 1) as u32)
     }
+    /// Replaces the input and output places of a transition (the old arcs are left unused).
+    pub fn replace_arcs(&mut self, t: TransitionId, pre: &[PlaceId], post: &[PlaceId]) {
+        let a = self.pre_arcs.len() as u32;
+        self.pre_arcs.extend_from_slice(pre);
+        let b = self.post_arcs.len() as u32;
+        self.post_arcs.extend_from_slice(post);
+        let tr = &mut self.transitions[t.index()];
+        tr.pre = (a, a + pre.len() as u32);
+        tr.post = (b, b + post.len() as u32);
+    }
+
     /// Marks a place in the rest marking.
     pub fn add_rest_token(&mut self, p: PlaceId) {
         self.rest.push(p);

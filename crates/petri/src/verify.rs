@@ -470,7 +470,10 @@ impl<'a> Checker<'a> {
                 }
             }
         }
-        if let Some(bad) = (0..n as u32).find(|&s| !good[s as usize]) {
+        // Show where the net waits: a bad marking with no internal move left (it can only
+        // wait for an event), the nearest one; else the nearest bad marking.
+        let stuck = (0..n as u32).find(|&s| !good[s as usize] && ss.internal_edges(s).next().is_none());
+        if let Some(bad) = stuck.or_else(|| (0..n as u32).find(|&s| !good[s as usize])) {
             self.violation(
                 Property::TerminatesAfterAbort,
                 input,
