@@ -164,7 +164,7 @@ pub struct Action {
 }
 
 /// A transition.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Transition {
     /// The task or structure this transition belongs to.
     pub origin: OriginId,
@@ -238,7 +238,7 @@ impl Interface {
 }
 
 /// A 1-safe place/transition net with provenance, tasks and an initial (rest) marking.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Net {
     pub(crate) places: Vec<Place>,
     pub(crate) transitions: Vec<Transition>,

@@ -117,7 +117,7 @@ pub fn abstract_child() -> Template {
 /// A task net that can be instantiated for each task of a mission: a net with one origin,
 /// the five interface places, its rest marking, and at most one task slot (`TaskId(0)`)
 /// that actions and events refer to.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Template {
     /// The template's name (e.g. `action`, or a user's own kind).
     pub name: String,

@@ -1,1 +1,11 @@
 //! Exports of nets for other tools: versioned JSON, PNML, Graphviz DOT, Promela for spin.
+
+pub mod dot;
+pub mod json;
+pub mod pnml;
+pub mod promela;
+
+pub use dot::to_dot;
+pub use json::{from_json, to_json};
+pub use pnml::{from_pnml, to_pnml};
+pub use promela::to_promela;
