@@ -122,6 +122,9 @@ pub struct NetBuilder {
     net: Net,
     id: u64,
     cert: Certificate,
+    /// Union-find over places: fused places (sequence, if, while) share one representative,
+    /// resolved once in [`NetBuilder::finish`].
+    alias: Vec<u32>,
 }
 
 impl Default for NetBuilder {
@@ -133,7 +136,7 @@ impl Default for NetBuilder {
 impl NetBuilder {
     /// An empty builder.
     pub fn new() -> Self {
-        Self { net: Net::new(), id: NEXT_BUILDER.fetch_add(1, Ordering::Relaxed), cert: Certificate::default() }
+        Self { net: Net::new(), id: NEXT_BUILDER.fetch_add(1, Ordering::Relaxed), cert: Certificate::default(), alias: Vec::new() }
     }
 
     /// Pre-allocates for about `tasks` primitive tasks.
@@ -146,8 +149,73 @@ impl NetBuilder {
         b.net.origins.reserve(tasks * 2);
         b.net.tasks.reserve(tasks);
         b.net.interfaces.reserve(tasks * 2);
+        b.alias.reserve(tasks * 9);
         b
     }
+
+    fn find(&mut self, p: PlaceId) -> PlaceId {
+        let mut r = p.0;
+        while (r as usize) < self.alias.len() && self.alias[r as usize] != r {
+            r = self.alias[r as usize];
+        }
+        // Path compression.
+        let mut c = p.0;
+        while (c as usize) < self.alias.len() && self.alias[c as usize] != r {
+            let next = self.alias[c as usize];
+            self.alias[c as usize] = r;
+            c = next;
+        }
+        PlaceId(r)
+    }
+
+    /// Fuses two places into one (the one created first stays the representative).
+    fn fuse(&mut self, a: PlaceId, b: PlaceId) {
+        while self.alias.len() < self.net.places.len() {
+            let n = self.alias.len() as u32;
+            self.alias.push(n);
+        }
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            let (lo, hi) = if ra.0 < rb.0 { (ra, rb) } else { (rb, ra) };
+            self.alias[hi.index()] = lo.0;
+        }
+    }
+
+    /// Resolves fused places: renumbers representatives densely and rewrites every arc,
+    /// the rest marking and the recorded interfaces. Linear in the size of the net.
+    fn resolve_fusion(&mut self) {
+        if self.alias.is_empty() {
+            return;
+        }
+        let np = self.net.places.len();
+        while self.alias.len() < np {
+            let n = self.alias.len() as u32;
+            self.alias.push(n);
+        }
+        let mut new_id = vec![u32::MAX; np];
+        let mut places = Vec::with_capacity(np);
+        for p in 0..np {
+            let r = self.find(PlaceId(p as u32)).index();
+            if r == p {
+                new_id[p] = places.len() as u32;
+                places.push(self.net.places[p].clone());
+            }
+        }
+        let map: Vec<u32> = (0..np).map(|p| new_id[self.alias[p] as usize]).collect();
+        let m = |p: &mut PlaceId| p.0 = map[p.index()];
+        self.net.pre_arcs.iter_mut().for_each(m);
+        self.net.post_arcs.iter_mut().for_each(m);
+        self.net.rest.iter_mut().for_each(m);
+        for (_, i) in self.net.interfaces.iter_mut() {
+            for p in [&mut i.begin, &mut i.abort, &mut i.ok, &mut i.fail, &mut i.aborted] {
+                m(p);
+            }
+        }
+        self.net.places = places;
+        self.alias.clear();
+    }
+
+
 
     /// The net built so far.
     pub fn net(&self) -> &Net {
@@ -208,11 +276,21 @@ impl NetBuilder {
     }
 
     /// Finishes the net with `root` as its top block.
-    pub fn finish(self, root: TaskNet) -> Result<CertifiedNet, BuildError> {
+    pub fn finish(mut self, root: TaskNet) -> Result<CertifiedNet, BuildError> {
         if root.builder != self.id {
             return Err(BuildError::ForeignTaskNet);
         }
-        Ok(CertifiedNet { net: self.net, interface: root.iface, certificate: self.cert, facts: root.facts })
+        let root_origin = root.origin;
+        self.resolve_fusion();
+        let interface = self
+            .net
+            .interfaces
+            .iter()
+            .rev()
+            .find(|(o, _)| *o == root_origin)
+            .map(|(_, i)| *i)
+            .unwrap_or(root.iface);
+        Ok(CertifiedNet { net: self.net, interface, certificate: self.cert, facts: root.facts })
     }
 
     fn check(&self, children: &[&TaskNet]) -> Result<(), BuildError> {
@@ -253,26 +331,28 @@ impl NetBuilder {
             let (o, iface) = (g.o, g.i);
             return Ok(self.done(o, iface, Facts { instant_ok: true, instant_fail: false }));
         }
+        // Fusion, no glue: seq.begin = c1.begin, c(k).ok = c(k+1).begin, c(n).ok = seq.ok;
+        // Fail, Abort and Aborted are shared by all children (only one runs at a time, and
+        // only a running child can take the Abort).
+        let (o, iface) = (g.o, g.i);
         let n = children.len();
-        let r: Vec<PlaceId> = (0..n).map(|k| g.place_i("r", k + 1)).collect();
-        g.t("start", &[i.begin], &[children[0].iface.begin, r[0]]);
-        for (k, c) in children.iter().enumerate() {
-            let ci = c.iface;
+        self.fuse(children[0].iface.begin, iface.begin);
+        for k in 0..n {
+            let ci = children[k].iface;
             if k + 1 < n {
-                g.t_i("next", k + 1, &[ci.ok, r[k]], &[children[k + 1].iface.begin, r[k + 1]]);
+                self.fuse(ci.ok, children[k + 1].iface.begin);
             } else {
-                g.t("done", &[ci.ok, r[k]], &[i.ok]);
+                self.fuse(ci.ok, iface.ok);
             }
-            g.t_i("fail", k + 1, &[ci.fail, r[k]], &[i.fail]);
-            let w = g.settle(&ci, "w", Some(k + 1), &[i.aborted]);
-            g.t_i("abort", k + 1, &[i.abort, r[k]], &[ci.abort, w]);
+            self.fuse(ci.fail, iface.fail);
+            self.fuse(ci.abort, iface.abort);
+            self.fuse(ci.aborted, iface.aborted);
         }
         let mut facts = Facts { instant_ok: true, instant_fail: false };
         for c in &children {
             facts.instant_fail |= facts.instant_ok && c.facts.instant_fail;
             facts.instant_ok &= c.facts.instant_ok;
         }
-        let (o, iface) = (g.o, g.i);
         Ok(self.done(o, iface, facts))
     }
 
@@ -427,42 +507,40 @@ impl NetBuilder {
             refs.push(e);
         }
         self.check(&refs)?;
-        let mut g = self.structure(src, &refs);
-        let (i, ci, ti) = (g.i, cond.iface, then.iface);
-        let cr = g.place("cond");
-        let tr = g.place("then");
-        g.t("start", &[i.begin], &[ci.begin, cr]);
-        g.t("then", &[ci.ok, cr], &[ti.begin, tr]);
-        g.t("then_ok", &[ti.ok, tr], &[i.ok]);
-        g.t("then_fail", &[ti.fail, tr], &[i.fail]);
-        let w = g.settle(&ci, "w_cond", None, &[i.aborted]);
-        g.t("abort_cond", &[i.abort, cr], &[ci.abort, w]);
-        let w = g.settle(&ti, "w_then", None, &[i.aborted]);
-        g.t("abort_then", &[i.abort, tr], &[ti.abort, w]);
+        let g = self.structure(src, &refs);
+        let (o, i, ci, ti) = (g.o, g.i, cond.iface, then.iface);
+        // Fusion, no glue: cond.ok = then.begin, cond.fail = else.begin (or the if's ok);
+        // the branches share the if's ok and fail; all share Abort and Aborted.
+        self.fuse(i.begin, ci.begin);
+        self.fuse(ci.ok, ti.begin);
+        self.fuse(ti.ok, i.ok);
+        self.fuse(ti.fail, i.fail);
+        for c in [ci, ti] {
+            self.fuse(c.abort, i.abort);
+            self.fuse(c.aborted, i.aborted);
+        }
         let c = cond.facts;
         let t = then.facts;
         let facts = if let Some(e) = &els {
             let ei = e.iface;
-            let er = g.place("else");
-            g.t("else", &[ci.fail, cr], &[ei.begin, er]);
-            g.t("else_ok", &[ei.ok, er], &[i.ok]);
-            g.t("else_fail", &[ei.fail, er], &[i.fail]);
-            let w = g.settle(&ei, "w_else", None, &[i.aborted]);
-            g.t("abort_else", &[i.abort, er], &[ei.abort, w]);
+            self.fuse(ci.fail, ei.begin);
+            self.fuse(ei.ok, i.ok);
+            self.fuse(ei.fail, i.fail);
+            self.fuse(ei.abort, i.abort);
+            self.fuse(ei.aborted, i.aborted);
             let e = e.facts;
             Facts {
                 instant_ok: (c.instant_ok && t.instant_ok) || (c.instant_fail && e.instant_ok),
                 instant_fail: (c.instant_ok && t.instant_fail) || (c.instant_fail && e.instant_fail),
             }
         } else {
-            g.t("skip", &[ci.fail, cr], &[i.ok]);
+            self.fuse(ci.fail, i.ok);
             Facts {
                 instant_ok: (c.instant_ok && t.instant_ok) || c.instant_fail,
                 instant_fail: c.instant_ok && t.instant_fail,
             }
         };
-        let (o, iface) = (g.o, g.i);
-        Ok(self.done(o, iface, facts))
+        Ok(self.done(o, i, facts))
     }
 
     /// `while (C) {B}`: runs C; ok → runs B, fail → the structure ends ok. B ok → C again;
@@ -471,20 +549,20 @@ impl NetBuilder {
         self.check(&[&cond, &body])?;
         let mut g = self.structure(src, &[&cond, &body]);
         let (i, ci, bi) = (g.i, cond.iface, body.iface);
-        let cr = g.place("cond");
-        let br = g.place("body");
-        g.t("start", &[i.begin], &[ci.begin, cr]);
-        g.t("enter", &[ci.ok, cr], &[bi.begin, br]);
-        g.t("exit", &[ci.fail, cr], &[i.ok]);
-        g.t("again", &[bi.ok, br], &[ci.begin, cr]);
-        g.t("body_fail", &[bi.fail, br], &[i.fail]);
-        let w = g.settle(&ci, "w_cond", None, &[i.aborted]);
-        g.t("abort_cond", &[i.abort, cr], &[ci.abort, w]);
-        let w = g.settle(&bi, "w_body", None, &[i.aborted]);
-        g.t("abort_body", &[i.abort, br], &[bi.abort, w]);
+        // One glue transition keeps the while's Begin an input only; the loop itself is
+        // fusion: cond.ok = body.begin, body.ok = cond.begin, cond.fail = the while's ok,
+        // body.fail = its fail; all share Abort and Aborted.
+        g.t("start", &[i.begin], &[ci.begin]);
+        let (o, iface) = (g.o, g.i);
+        self.fuse(ci.ok, bi.begin);
+        self.fuse(bi.ok, ci.begin);
+        self.fuse(ci.fail, iface.ok);
+        self.fuse(bi.fail, iface.fail);
+        for c in [ci, bi] {
+            self.fuse(c.abort, iface.abort);
+            self.fuse(c.aborted, iface.aborted);
+        }
         let (c, b) = (cond.facts, body.facts);
-        let o = g.o;
-        let iface = g.i;
         if c.instant_ok && b.instant_ok {
             self.cert.findings.push(Finding::EventlessLoop { origin: o });
         }

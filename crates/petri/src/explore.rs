@@ -1,14 +1,15 @@
 //! Exhaustive breadth-first exploration of the reachability graph of a 1-safe net.
 //!
 //! Markings are fixed-width bitsets (`[u64; W]`, `W` chosen from the place count) stored in
-//! one flat arena and deduplicated in a `hashbrown` table of indices. Only transitions whose
+//! one flat arena (the breadth-first queue) and deduplicated in an open-addressing table that
+//! keeps each marking inline with its index. Exploration is memory-bound, so the successors
+//! of a state are computed first and their table slots touched together: the cache misses
+//! overlap instead of queueing one after another. Only transitions whose
 //! lowest-numbered input place is marked are examined for each state, so the cost per state
 //! follows the number of tokens, not the size of the net. Breadth-first order gives shortest
 //! counterexamples through parent pointers.
 
 use std::time::{Duration, Instant};
-
-use hashbrown::HashTable;
 
 use crate::marking::Marking;
 use crate::net::{Net, PlaceId, TransitionId};
@@ -71,6 +72,7 @@ pub struct StateSpace {
     pub truncated: bool,
     /// Wall time of the exploration.
     pub elapsed: Duration,
+    table_bytes: usize,
 }
 
 const NO_PARENT: u32 = u32::MAX;
@@ -128,10 +130,11 @@ impl StateSpace {
     pub fn has_edges(&self) -> bool {
         !self.edge_off.is_empty()
     }
-    /// Bytes used by the state store, parents and edges (not counting the hash table).
+    /// Bytes used by the state store, parents, edges and the (freed) hash table at its peak.
     pub fn memory_bytes(&self) -> usize {
         self.states.capacity() * 8
             + self.parent.capacity() * 8
+            + self.table_bytes
             + (self.edge_off.capacity() + self.edge_dst.capacity() + self.edge_tr.capacity()) * 4
     }
 }
@@ -195,23 +198,87 @@ impl Compiled {
     }
 }
 
+/// Open-addressing (linear probing) set of markings, each stored inline with its index.
+struct Table<const W: usize> {
+    slots: Vec<([u64; W], u32)>,
+    mask: usize,
+    len: usize,
+}
+
+const EMPTY: u32 = u32::MAX;
+
+impl<const W: usize> Table<W> {
+    fn new() -> Self {
+        Self { slots: vec![([0; W], EMPTY); 1 << 12], mask: (1 << 12) - 1, len: 0 }
+    }
+    /// Reads the home slot of `h`, so that a later probe finds it in cache.
+    #[inline]
+    fn touch(&self, h: u64) -> u32 {
+        self.slots[h as usize & self.mask].1
+    }
+    /// The index stored for `m`, or `new_idx` after inserting it (then `true`).
+    #[inline]
+    fn find_or_insert(&mut self, m: &[u64; W], h: u64, new_idx: u32) -> (u32, bool) {
+        let mut i = h as usize & self.mask;
+        loop {
+            let slot = &mut self.slots[i];
+            if slot.1 == EMPTY {
+                *slot = (*m, new_idx);
+                self.len += 1;
+                if self.len * 10 > self.slots.len() * 7 {
+                    self.grow();
+                }
+                return (new_idx, true);
+            }
+            if slot.0 == *m {
+                return (slot.1, false);
+            }
+            i = (i + 1) & self.mask;
+        }
+    }
+    fn find(&self, m: &[u64; W], h: u64) -> Option<u32> {
+        let mut i = h as usize & self.mask;
+        loop {
+            let slot = &self.slots[i];
+            if slot.1 == EMPTY {
+                return None;
+            }
+            if slot.0 == *m {
+                return Some(slot.1);
+            }
+            i = (i + 1) & self.mask;
+        }
+    }
+    fn grow(&mut self) {
+        let cap = self.slots.len() * 2;
+        let old = std::mem::replace(&mut self.slots, vec![([0; W], EMPTY); cap]);
+        self.mask = cap - 1;
+        for (m, idx) in old {
+            if idx != EMPTY {
+                let mut i = mix(&m) as usize & self.mask;
+                while self.slots[i].1 != EMPTY {
+                    i = (i + 1) & self.mask;
+                }
+                self.slots[i] = (m, idx);
+            }
+        }
+    }
+    fn bytes(&self) -> usize {
+        self.slots.capacity() * std::mem::size_of::<([u64; W], u32)>()
+    }
+}
+
+/// Hash of a marking: one multiply-fold per word, then a 128-bit multiply finaliser so that
+/// both the low bits (bucket) and the top bits (hashbrown's tag) depend on every place.
 #[inline]
 fn mix(words: &[u64]) -> u64 {
     let mut h: u64 = 0x243f_6a88_85a3_08d3;
     for &w in words {
-        h = (h ^ w).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        h ^= h >> 32;
+        let x = (h ^ w) as u128 * 0x9e37_79b9_7f4a_7c15u128;
+        h = (x as u64) ^ ((x >> 64) as u64);
     }
-    h ^= h >> 33;
-    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
-    h ^= h >> 33;
-    h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
-    h ^ (h >> 33)
-}
-
-#[inline]
-fn expand(h32: u32) -> u64 {
-    (h32 as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ h32 as u64
+    let x = h as u128 * 0xff51_afd7_ed55_8ccdu128;
+    (x as u64) ^ ((x >> 64) as u64)
 }
 
 /// Explores the reachability graph of `net` from `initial`.
@@ -237,7 +304,8 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
     let mut states: Vec<u64> = Vec::with_capacity(1024 * W);
     let mut n_states = 0usize;
     let mut parent: Vec<(u32, u32)> = Vec::with_capacity(1024);
-    let mut table: HashTable<u64> = HashTable::with_capacity(1024);
+    let mut table: Table<W> = Table::new();
+    let mut succ: Vec<([u64; W], u32, u64)> = Vec::with_capacity(64);
     let mut edge_off: Vec<u32> = Vec::new();
     let mut edge_dst: Vec<u32> = Vec::new();
     let mut edge_tr: Vec<u32> = Vec::new();
@@ -250,12 +318,10 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
     let mut edge_count = 0u64;
     let mut truncated = false;
 
-    let h = mix(&init);
-    let h32 = (h >> 32) as u32;
     states.extend_from_slice(&init);
     n_states += 1;
     parent.push((NO_PARENT, NO_PARENT));
-    table.insert_unique(expand(h32), (h32 as u64) << 32, |&e| expand((e >> 32) as u32));
+    table.find_or_insert(&init, mix(&init), 0);
 
     let mut cur = 0usize;
     while cur < n_states {
@@ -299,34 +365,43 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
                         }
                         continue;
                     }
-                    let h = mix(&next);
-                    let h32 = (h >> 32) as u32;
-                    let found = table.find(expand(h32), |&e| (e >> 32) as u32 == h32 && {
-                        let i = (e & 0xffff_ffff) as usize * W;
-                        states[i..i + W] == next
-                    });
-                    let dst = match found {
-                        Some(&e) => (e & 0xffff_ffff) as u32,
-                        None => {
-                            if n_states >= opts.max_states {
-                                truncated = true;
-                                continue;
-                            }
-                            let idx = n_states as u32;
-                            states.extend_from_slice(&next);
-                            n_states += 1;
-                            parent.push((cur as u32, t as u32));
-                            table.insert_unique(expand(h32), ((h32 as u64) << 32) | idx as u64, |&e| expand((e >> 32) as u32));
-                            idx
-                        }
-                    };
-                    if record && !c.is_event[t] {
-                        edge_dst.push(dst);
-                        edge_tr.push(t as u32);
-                    }
+                    succ.push((next, t as u32, mix(&next)));
                 }
             }
         }
+        // Touch every successor's slot first: the loads are independent, so their cache
+        // misses overlap; the probes below then mostly hit.
+        let mut acc = 0u32;
+        for &(_, _, h) in &succ {
+            acc ^= table.touch(h);
+        }
+        std::hint::black_box(acc);
+        for &(next, t, h) in &succ {
+            if n_states >= opts.max_states {
+                // Only look up: a new marking is not stored any more.
+                match table.find(&next, h) {
+                    Some(dst) => {
+                        if record && !c.is_event[t as usize] {
+                            edge_dst.push(dst);
+                            edge_tr.push(t);
+                        }
+                    }
+                    None => truncated = true,
+                }
+                continue;
+            }
+            let (dst, fresh) = table.find_or_insert(&next, h, n_states as u32);
+            if fresh {
+                states.extend_from_slice(&next);
+                n_states += 1;
+                parent.push((cur as u32, t));
+            }
+            if record && !c.is_event[t as usize] {
+                edge_dst.push(dst);
+                edge_tr.push(t);
+            }
+        }
+        succ.clear();
         if !enabled_any {
             dead.push(cur as u32);
         }
@@ -335,7 +410,10 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
         }
         cur += 1;
     }
+    let table_bytes = table.bytes();
+    drop(table);
     StateSpace {
+        table_bytes,
         words: W,
         states,
         parent,

@@ -551,9 +551,20 @@ pub fn verify(net: &Net, iface: &Interface, opts: &VerifyOptions) -> Report {
         }
         return report;
     }
+    // Blocks whose Abort place is shared with their parent's (fused sequence, if, while)
+    // hold the parent's own Abort: it is checked where the parent is begun. The others get
+    // their Abort from their parent's glue, and must never be begun with one pending.
+    let mut iface_of: std::collections::HashMap<crate::net::OriginId, Interface> = std::collections::HashMap::new();
+    for (o, sub) in net.interfaces() {
+        iface_of.insert(*o, *sub);
+    }
     let mut abort_of_begin = vec![None; net.place_count()];
-    for (_, sub) in net.interfaces() {
-        if sub != iface {
+    for (o, sub) in net.interfaces() {
+        if sub == iface {
+            continue;
+        }
+        let parent_abort = net.origin(*o).parent.and_then(|p| iface_of.get(&p)).map(|pi| pi.abort);
+        if parent_abort != Some(sub.abort) {
             abort_of_begin[sub.begin.index()] = Some(sub.abort);
         }
     }

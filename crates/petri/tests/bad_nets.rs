@@ -164,7 +164,8 @@ fn eventless_loop_is_a_livelock_for_both_checks() {
     check_replays(&net.net, &net.interface, &r);
     assert!(r.fails(Property::LivelockFree), "{}", r.render_violations());
     let v = r.violations.iter().find(|v| v.property == Property::LivelockFree).expect("livelock");
-    assert!(v.cycle_names.iter().any(|n| n.contains("again")), "{v}");
+    assert!(v.cycle_names.iter().any(|n| n.contains("True().ok")), "{v}");
+    assert!(v.cycle_names.iter().any(|n| n.contains("Lights(ON).execute")), "{v}");
 }
 
 #[test]

@@ -80,12 +80,22 @@ proptest! {
         prop_assume!(r.inconclusive.is_none());
         if std::env::var("PROP_STATS").is_ok() { eprintln!("states {} places {} proved {}", r.states(), net.net.place_count(), net.certificate.is_proved()); }
         common::check_replays(&net.net, &net.interface, &r);
-        // Every property except livelock-freedom holds by construction, always.
+        // Every property holds by construction, except where an eventless loop was composed:
+        // then the player may spin, and (when no block inside the loop can take an Abort)
+        // the Abort cannot be obeyed either.
+        let livelock = r.fails(Property::LivelockFree);
         for v in &r.violations {
-            prop_assert_eq!(v.property, Property::LivelockFree, "{}", v);
+            let allowed = livelock && matches!(v.property, Property::LivelockFree | Property::TerminatesAfterAbort);
+            prop_assert!(allowed, "{}", v);
         }
-        // The certificate flags an eventless loop exactly when the exploration finds one.
-        prop_assert_eq!(net.certificate.is_proved(), !r.fails(Property::LivelockFree), "{}", r.render_violations());
+        // The certificate is sound: when it says proved, there is no livelock. (It may also
+        // refuse an eventless loop that can never be reached.)
+        if net.certificate.is_proved() {
+            prop_assert!(!livelock, "{}", r.render_violations());
+        }
+        if livelock {
+            prop_assert!(!net.certificate.is_proved());
+        }
         // The certificate's facts agree with the exploration's.
         let facts = petri::verify::instant_facts(&net.net, &net.interface);
         if net.certificate.is_proved() {
