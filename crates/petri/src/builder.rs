@@ -30,11 +30,17 @@ pub struct Source {
 impl Source {
     /// A label without a span.
     pub fn label(label: impl Into<Cow<'static, str>>) -> Self {
-        Self { label: label.into(), span: None }
+        Self {
+            label: label.into(),
+            span: None,
+        }
     }
     /// A label with a span.
     pub fn at(label: impl Into<Cow<'static, str>>, span: Span) -> Self {
-        Self { label: label.into(), span: Some(span) }
+        Self {
+            label: label.into(),
+            span: Some(span),
+        }
     }
 }
 
@@ -136,7 +142,12 @@ impl Default for NetBuilder {
 impl NetBuilder {
     /// An empty builder.
     pub fn new() -> Self {
-        Self { net: Net::new(), id: NEXT_BUILDER.fetch_add(1, Ordering::Relaxed), cert: Certificate::default(), alias: Vec::new() }
+        Self {
+            net: Net::new(),
+            id: NEXT_BUILDER.fetch_add(1, Ordering::Relaxed),
+            cert: Certificate::default(),
+            alias: Vec::new(),
+        }
     }
 
     /// Pre-allocates for about `tasks` primitive tasks.
@@ -207,7 +218,13 @@ impl NetBuilder {
         self.net.post_arcs.iter_mut().for_each(m);
         self.net.rest.iter_mut().for_each(m);
         for (_, i) in self.net.interfaces.iter_mut() {
-            for p in [&mut i.begin, &mut i.abort, &mut i.ok, &mut i.fail, &mut i.aborted] {
+            for p in [
+                &mut i.begin,
+                &mut i.abort,
+                &mut i.ok,
+                &mut i.fail,
+                &mut i.aborted,
+            ] {
                 m(p);
             }
         }
@@ -215,17 +232,26 @@ impl NetBuilder {
         self.alias.clear();
     }
 
-
-
     /// The net built so far.
     pub fn net(&self) -> &Net {
         &self.net
     }
 
     /// Instantiates a certified template as a task of `primitive` with `args`.
-    pub fn task(&mut self, template: &CertifiedTemplate, primitive: &str, args: Vec<Arg>, src: Source) -> TaskNet {
+    pub fn task(
+        &mut self,
+        template: &CertifiedTemplate,
+        primitive: &str,
+        args: Vec<Arg>,
+        src: Source,
+    ) -> TaskNet {
         let t = template.template();
-        let origin = self.net.add_origin(Origin { label: src.label, kind: OriginKind::Task, span: src.span, parent: None });
+        let origin = self.net.add_origin(Origin {
+            label: src.label,
+            kind: OriginKind::Task,
+            span: src.span,
+            parent: None,
+        });
         let task_id = if t.net.tasks.is_empty() {
             None
         } else {
@@ -251,10 +277,17 @@ impl NetBuilder {
             post.extend(t.net.post(tid).iter().map(|&p| map(p)));
             let trigger = match &tr.trigger {
                 Trigger::Internal => Trigger::Internal,
-                Trigger::Event { task, event } => Trigger::Event { task: map_task(*task), event: event.clone() },
+                Trigger::Event { task, event } => Trigger::Event {
+                    task: map_task(*task),
+                    event: event.clone(),
+                },
             };
-            let action = tr.action.map(|a| Action { task: map_task(a.task), verb: a.verb });
-            self.net.add_transition(origin, tr.name.clone(), trigger, action, &pre, &post);
+            let action = tr.action.map(|a| Action {
+                task: map_task(a.task),
+                verb: a.verb,
+            });
+            self.net
+                .add_transition(origin, tr.name.clone(), trigger, action, &pre, &post);
         }
         for &p in &t.net.rest {
             self.net.add_rest_token(map(p));
@@ -272,7 +305,12 @@ impl NetBuilder {
         if !self.cert.templates.iter().any(|n| *n == t.name) {
             self.cert.templates.push(t.name.clone());
         }
-        TaskNet { iface, origin, builder: self.id, facts: template.facts() }
+        TaskNet {
+            iface,
+            origin,
+            builder: self.id,
+            facts: template.facts(),
+        }
     }
 
     /// Finishes the net with `root` as its top block.
@@ -290,7 +328,12 @@ impl NetBuilder {
             .find(|(o, _)| *o == root_origin)
             .map(|(_, i)| *i)
             .unwrap_or(root.iface);
-        Ok(CertifiedNet { net: self.net, interface, certificate: self.cert, facts: root.facts })
+        Ok(CertifiedNet {
+            net: self.net,
+            interface,
+            certificate: self.cert,
+            facts: root.facts,
+        })
     }
 
     fn check(&self, children: &[&TaskNet]) -> Result<(), BuildError> {
@@ -301,18 +344,32 @@ impl NetBuilder {
     }
 
     fn structure(&mut self, src: Source, children: &[&TaskNet]) -> Glue<'_> {
-        let o = self.net.add_origin(Origin { label: src.label, kind: OriginKind::Structure, span: src.span, parent: None });
+        let o = self.net.add_origin(Origin {
+            label: src.label,
+            kind: OriginKind::Structure,
+            span: src.span,
+            parent: None,
+        });
         for c in children {
             self.net.set_parent(c.origin, o);
         }
         let iface = interface_places(&mut self.net, o);
         self.net.record_interface(o, iface);
         self.cert.structures += 1;
-        Glue { net: &mut self.net, o, i: iface }
+        Glue {
+            net: &mut self.net,
+            o,
+            i: iface,
+        }
     }
 
     fn done(&self, g_o: OriginId, iface: Interface, facts: Facts) -> TaskNet {
-        TaskNet { iface, origin: g_o, builder: self.id, facts }
+        TaskNet {
+            iface,
+            origin: g_o,
+            builder: self.id,
+            facts,
+        }
     }
 
     /// `A; B; ...`: runs the blocks in order; the first failure ends the sequence with a
@@ -322,14 +379,24 @@ impl NetBuilder {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
         if children.len() == 1 {
-            return Ok(children.into_iter().next().ok_or(BuildError::ForeignTaskNet)?);
+            return Ok(children
+                .into_iter()
+                .next()
+                .ok_or(BuildError::ForeignTaskNet)?);
         }
         let mut g = self.structure(src, &refs);
         let i = g.i;
         if children.is_empty() {
             g.t("empty", &[i.begin], &[i.ok]);
             let (o, iface) = (g.o, g.i);
-            return Ok(self.done(o, iface, Facts { instant_ok: true, instant_fail: false }));
+            return Ok(self.done(
+                o,
+                iface,
+                Facts {
+                    instant_ok: true,
+                    instant_fail: false,
+                },
+            ));
         }
         // Fusion, no glue: seq.begin = c1.begin, c(k).ok = c(k+1).begin, c(n).ok = seq.ok;
         // Fail, Abort and Aborted are shared by all children (only one runs at a time, and
@@ -348,7 +415,10 @@ impl NetBuilder {
             self.fuse(ci.abort, iface.abort);
             self.fuse(ci.aborted, iface.aborted);
         }
-        let mut facts = Facts { instant_ok: true, instant_fail: false };
+        let mut facts = Facts {
+            instant_ok: true,
+            instant_fail: false,
+        };
         for c in &children {
             facts.instant_fail |= facts.instant_ok && c.facts.instant_fail;
             facts.instant_ok &= c.facts.instant_ok;
@@ -359,7 +429,13 @@ impl NetBuilder {
     /// `try {T} catch {C} do {D}`: T and C start together. T ends first → C is cancelled and
     /// the structure ends with T's outcome. C ends first (ok or fail) → T is aborted and D
     /// runs; the structure ends with D's outcome.
-    pub fn try_catch_do(&mut self, src: Source, t: TaskNet, c: TaskNet, d: TaskNet) -> Result<TaskNet, BuildError> {
+    pub fn try_catch_do(
+        &mut self,
+        src: Source,
+        t: TaskNet,
+        c: TaskNet,
+        d: TaskNet,
+    ) -> Result<TaskNet, BuildError> {
         self.check(&[&t, &c, &d])?;
         let mut g = self.structure(src, &[&t, &c, &d]);
         let (i, ti, ci, di) = (g.i, t.iface, c.iface, d.iface);
@@ -394,7 +470,11 @@ impl NetBuilder {
 
     /// `parallel {A} or {B} ...`: all branches start; the first to end aborts the others and
     /// the structure ends with that branch's outcome once all have stopped.
-    pub fn parallel_or(&mut self, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+    pub fn parallel_or(
+        &mut self,
+        src: Source,
+        children: Vec<TaskNet>,
+    ) -> Result<TaskNet, BuildError> {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
         let mut g = self.structure(src, &refs);
@@ -402,7 +482,14 @@ impl NetBuilder {
         if children.is_empty() {
             g.t("empty", &[i.begin], &[i.ok]);
             let (o, iface) = (g.o, g.i);
-            return Ok(self.done(o, iface, Facts { instant_ok: true, instant_fail: false }));
+            return Ok(self.done(
+                o,
+                iface,
+                Facts {
+                    instant_ok: true,
+                    instant_fail: false,
+                },
+            ));
         }
         let n = children.len();
         let run = g.place("run");
@@ -410,12 +497,19 @@ impl NetBuilder {
         let res_fail = g.place("res_fail");
         let res_ab = g.place("res_aborted");
         let s: Vec<PlaceId> = (0..n).map(|k| g.place_i("settled", k + 1)).collect();
-        let w: Vec<PlaceId> = children.iter().enumerate().map(|(k, c)| g.settle(&c.iface, "w", Some(k + 1), &[s[k]])).collect();
+        let w: Vec<PlaceId> = children
+            .iter()
+            .enumerate()
+            .map(|(k, c)| g.settle(&c.iface, "w", Some(k + 1), &[s[k]]))
+            .collect();
         let mut post: Vec<PlaceId> = children.iter().map(|c| c.iface.begin).collect();
         post.push(run);
         g.t("start", &[i.begin], &post);
         for (k, c) in children.iter().enumerate() {
-            for (role, out, res) in [("first_ok", c.iface.ok, res_ok), ("first_fail", c.iface.fail, res_fail)] {
+            for (role, out, res) in [
+                ("first_ok", c.iface.ok, res_ok),
+                ("first_fail", c.iface.fail, res_fail),
+            ] {
                 let mut post = Vec::with_capacity(2 * n);
                 for (j, cj) in children.iter().enumerate() {
                     if j != k {
@@ -435,7 +529,11 @@ impl NetBuilder {
         }
         post.push(res_ab);
         g.t("abort", &[i.abort, run], &post);
-        for (role, res, out) in [("end_ok", res_ok, i.ok), ("end_fail", res_fail, i.fail), ("end_aborted", res_ab, i.aborted)] {
+        for (role, res, out) in [
+            ("end_ok", res_ok, i.ok),
+            ("end_fail", res_fail, i.fail),
+            ("end_aborted", res_ab, i.aborted),
+        ] {
             let mut pre = s.clone();
             pre.push(res);
             g.t(role, &pre, &[out]);
@@ -450,7 +548,11 @@ impl NetBuilder {
 
     /// `parallel {A} and {B} ...`: all branches start; ok when all end ok. The first failure
     /// aborts the branches still running and the structure ends with a failure.
-    pub fn parallel_and(&mut self, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+    pub fn parallel_and(
+        &mut self,
+        src: Source,
+        children: Vec<TaskNet>,
+    ) -> Result<TaskNet, BuildError> {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
         let mut g = self.structure(src, &refs);
@@ -458,7 +560,14 @@ impl NetBuilder {
         if children.is_empty() {
             g.t("empty", &[i.begin], &[i.ok]);
             let (o, iface) = (g.o, g.i);
-            return Ok(self.done(o, iface, Facts { instant_ok: true, instant_fail: false }));
+            return Ok(self.done(
+                o,
+                iface,
+                Facts {
+                    instant_ok: true,
+                    instant_fail: false,
+                },
+            ));
         }
         let n = children.len();
         let run = g.place("run");
@@ -479,13 +588,21 @@ impl NetBuilder {
         for (k, c) in children.iter().enumerate() {
             let ci = c.iface;
             g.t_i("branch_ok", k + 1, &[ci.ok, act[k]], &[done[k]]);
-            g.t_i("branch_fail", k + 1, &[ci.fail, act[k], run], &[s[k], ph, v_fail]);
+            g.t_i(
+                "branch_fail",
+                k + 1,
+                &[ci.fail, act[k], run],
+                &[s[k], ph, v_fail],
+            );
             g.t_i("late_fail", k + 1, &[ci.fail, act[k], ph], &[s[k], ph]);
             g.t_i("collect", k + 1, &[done[k], ph], &[s[k], ph]);
             let w = g.settle(&ci, "w", Some(k + 1), &[s[k]]);
             g.t_i("cancel", k + 1, &[act[k], ph], &[ci.abort, w, ph]);
         }
-        for (role, v, out) in [("end_fail", v_fail, i.fail), ("end_aborted", v_ab, i.aborted)] {
+        for (role, v, out) in [
+            ("end_fail", v_fail, i.fail),
+            ("end_aborted", v_ab, i.aborted),
+        ] {
             let mut pre = s.clone();
             pre.push(ph);
             pre.push(v);
@@ -501,7 +618,13 @@ impl NetBuilder {
 
     /// `if (C) {T} else {E}`: runs C; ok → T, fail → E; ends with the outcome of the branch
     /// taken. Without `else`, a failed condition ends the structure ok.
-    pub fn if_then_else(&mut self, src: Source, cond: TaskNet, then: TaskNet, els: Option<TaskNet>) -> Result<TaskNet, BuildError> {
+    pub fn if_then_else(
+        &mut self,
+        src: Source,
+        cond: TaskNet,
+        then: TaskNet,
+        els: Option<TaskNet>,
+    ) -> Result<TaskNet, BuildError> {
         let mut refs = vec![&cond, &then];
         if let Some(e) = &els {
             refs.push(e);
@@ -531,7 +654,8 @@ impl NetBuilder {
             let e = e.facts;
             Facts {
                 instant_ok: (c.instant_ok && t.instant_ok) || (c.instant_fail && e.instant_ok),
-                instant_fail: (c.instant_ok && t.instant_fail) || (c.instant_fail && e.instant_fail),
+                instant_fail: (c.instant_ok && t.instant_fail)
+                    || (c.instant_fail && e.instant_fail),
             }
         } else {
             self.fuse(ci.fail, i.ok);
@@ -545,7 +669,12 @@ impl NetBuilder {
 
     /// `while (C) {B}`: runs C; ok → runs B, fail → the structure ends ok. B ok → C again;
     /// B fail → the structure ends with a failure.
-    pub fn while_do(&mut self, src: Source, cond: TaskNet, body: TaskNet) -> Result<TaskNet, BuildError> {
+    pub fn while_do(
+        &mut self,
+        src: Source,
+        cond: TaskNet,
+        body: TaskNet,
+    ) -> Result<TaskNet, BuildError> {
         self.check(&[&cond, &body])?;
         let mut g = self.structure(src, &[&cond, &body]);
         let (i, ci, bi) = (g.i, cond.iface, body.iface);
@@ -564,9 +693,14 @@ impl NetBuilder {
         }
         let (c, b) = (cond.facts, body.facts);
         if c.instant_ok && b.instant_ok {
-            self.cert.findings.push(Finding::EventlessLoop { origin: o });
+            self.cert
+                .findings
+                .push(Finding::EventlessLoop { origin: o });
         }
-        let facts = Facts { instant_ok: c.instant_fail, instant_fail: c.instant_ok && b.instant_fail };
+        let facts = Facts {
+            instant_ok: c.instant_fail,
+            instant_fail: c.instant_ok && b.instant_fail,
+        };
         Ok(self.done(o, iface, facts))
     }
 }
@@ -586,25 +720,53 @@ impl Glue<'_> {
         self.net.add_place(self.o, LocalName::indexed(role, k))
     }
     fn t(&mut self, role: &'static str, pre: &[PlaceId], post: &[PlaceId]) {
-        self.net.add_transition(self.o, LocalName::new(role), Trigger::Internal, None, pre, post);
+        self.net.add_transition(
+            self.o,
+            LocalName::new(role),
+            Trigger::Internal,
+            None,
+            pre,
+            post,
+        );
     }
     fn t_i(&mut self, role: &'static str, k: usize, pre: &[PlaceId], post: &[PlaceId]) {
-        self.net.add_transition(self.o, LocalName::indexed(role, k), Trigger::Internal, None, pre, post);
+        self.net.add_transition(
+            self.o,
+            LocalName::indexed(role, k),
+            Trigger::Internal,
+            None,
+            pre,
+            post,
+        );
     }
     /// The abort handshake for one child: a waiting place `w` (marked together with the
     /// child's Abort) and three transitions that consume exactly what the child left — its
     /// `aborted` acknowledgement, or its ok/fail together with the Abort it never took —
     /// and mark `after`. Returns `w`.
-    fn settle(&mut self, c: &Interface, role: &'static str, k: Option<usize>, after: &[PlaceId]) -> PlaceId {
-        let w_name = LocalName { role: Cow::Borrowed(role), branch: k.map(|k| k as u32), part: None };
+    fn settle(
+        &mut self,
+        c: &Interface,
+        role: &'static str,
+        k: Option<usize>,
+        after: &[PlaceId],
+    ) -> PlaceId {
+        let w_name = LocalName {
+            role: Cow::Borrowed(role),
+            branch: k.map(|k| k as u32),
+            part: None,
+        };
         let w = self.net.add_place(self.o, w_name.clone());
         for (part, pre) in [
             ("acked", [c.aborted, w].as_slice()),
             ("late_ok", [c.ok, c.abort, w].as_slice()),
             ("late_fail", [c.fail, c.abort, w].as_slice()),
         ] {
-            let name = LocalName { part: Some(Cow::Borrowed(part)), ..w_name.clone() };
-            self.net.add_transition(self.o, name, Trigger::Internal, None, pre, after);
+            let name = LocalName {
+                part: Some(Cow::Borrowed(part)),
+                ..w_name.clone()
+            };
+            self.net
+                .add_transition(self.o, name, Trigger::Internal, None, pre, after);
         }
         w
     }

@@ -27,7 +27,11 @@ pub struct ExploreOptions {
 
 impl Default for ExploreOptions {
     fn default() -> Self {
-        Self { max_states: 5_000_000, record_internal_edges: true, internal_only: false }
+        Self {
+            max_states: 5_000_000,
+            record_internal_edges: true,
+            internal_only: false,
+        }
     }
 }
 
@@ -122,7 +126,10 @@ impl StateSpace {
         let (a, b) = if self.edge_off.is_empty() {
             (0, 0)
         } else {
-            (self.edge_off[s as usize] as usize, self.edge_off[s as usize + 1] as usize)
+            (
+                self.edge_off[s as usize] as usize,
+                self.edge_off[s as usize + 1] as usize,
+            )
         };
         (a..b).map(move |i| (self.edge_dst[i], TransitionId(self.edge_tr[i])))
     }
@@ -209,7 +216,11 @@ const EMPTY: u32 = u32::MAX;
 
 impl<const W: usize> Table<W> {
     fn new() -> Self {
-        Self { slots: vec![([0; W], EMPTY); 1 << 12], mask: (1 << 12) - 1, len: 0 }
+        Self {
+            slots: vec![([0; W], EMPTY); 1 << 12],
+            mask: (1 << 12) - 1,
+            len: 0,
+        }
     }
     /// Reads the home slot of `h`, so that a later probe finds it in cache.
     #[inline]
@@ -282,7 +293,11 @@ fn mix(words: &[u64]) -> u64 {
 }
 
 /// Explores the reachability graph of `net` from `initial`.
-pub fn explore(net: &Net, initial: &Marking, opts: &ExploreOptions) -> Result<StateSpace, ExploreError> {
+pub fn explore(
+    net: &Net,
+    initial: &Marking,
+    opts: &ExploreOptions,
+) -> Result<StateSpace, ExploreError> {
     let np = net.place_count().max(1);
     let need = np.div_ceil(64);
     let c = Compiled::new(net, opts.internal_only);
@@ -305,7 +320,7 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
     let mut n_states = 0usize;
     let mut parent: Vec<(u32, u32)> = Vec::with_capacity(1024);
     let mut table: Table<W> = Table::new();
-    let mut succ: Vec<([u64; W], u32, u64)> = Vec::with_capacity(64);
+    let mut succ: Vec<([u64; W], u32, u64, u32)> = Vec::with_capacity(256);
     let mut edge_off: Vec<u32> = Vec::new();
     let mut edge_dst: Vec<u32> = Vec::new();
     let mut edge_tr: Vec<u32> = Vec::new();
@@ -323,67 +338,81 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
     parent.push((NO_PARENT, NO_PARENT));
     table.find_or_insert(&init, mix(&init), 0);
 
+    // States are expanded in batches so that the table probes of many successors overlap.
+    const BATCH: usize = 8;
     let mut cur = 0usize;
     while cur < n_states {
-        let mut m = [0u64; W];
-        m.copy_from_slice(&states[cur * W..cur * W + W]);
-        let mut enabled_any = false;
-        for (w, &word) in m.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                let p = w * 64 + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let (a, b) = (c.first_off[p] as usize, c.first_off[p + 1] as usize);
-                for &t in &c.first_tr[a..b] {
-                    let t = t as usize;
-                    let pre = &c.pre[c.pre_off[t] as usize..c.pre_off[t + 1] as usize];
-                    if !pre.iter().all(|&(pw, pm)| m[pw as usize] & pm == pm) {
-                        continue;
-                    }
-                    enabled_any = true;
-                    edge_count += 1;
-                    let mut next = m;
-                    for &(pw, pm) in pre {
-                        next[pw as usize] &= !pm;
-                    }
-                    let post = &c.post[c.post_off[t] as usize..c.post_off[t + 1] as usize];
-                    let mut clash = None;
-                    for &(pw, pm) in post {
-                        let both = next[pw as usize] & pm;
-                        if both != 0 && clash.is_none() {
-                            clash = Some(pw as usize * 64 + both.trailing_zeros() as usize);
+        let batch_end = (cur + BATCH).min(n_states);
+        while cur < batch_end {
+            let mut m = [0u64; W];
+            m.copy_from_slice(&states[cur * W..cur * W + W]);
+            let mut enabled_any = false;
+            for (w, &word) in m.iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    let p = w * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let (a, b) = (c.first_off[p] as usize, c.first_off[p + 1] as usize);
+                    for &t in &c.first_tr[a..b] {
+                        let t = t as usize;
+                        let pre = &c.pre[c.pre_off[t] as usize..c.pre_off[t + 1] as usize];
+                        if !pre.iter().all(|&(pw, pm)| m[pw as usize] & pm == pm) {
+                            continue;
                         }
-                        next[pw as usize] |= pm;
-                    }
-                    if let Some(place) = clash {
-                        if unsafe_firing.is_none() {
-                            unsafe_firing = Some(UnsafeFiring {
-                                state: cur as u32,
-                                transition: TransitionId(t as u32),
-                                place: PlaceId(place as u32),
-                            });
+                        enabled_any = true;
+                        edge_count += 1;
+                        let mut next = m;
+                        for &(pw, pm) in pre {
+                            next[pw as usize] &= !pm;
                         }
-                        continue;
+                        let post = &c.post[c.post_off[t] as usize..c.post_off[t + 1] as usize];
+                        let mut clash = None;
+                        for &(pw, pm) in post {
+                            let both = next[pw as usize] & pm;
+                            if both != 0 && clash.is_none() {
+                                clash = Some(pw as usize * 64 + both.trailing_zeros() as usize);
+                            }
+                            next[pw as usize] |= pm;
+                        }
+                        if let Some(place) = clash {
+                            if unsafe_firing.is_none() {
+                                unsafe_firing = Some(UnsafeFiring {
+                                    state: cur as u32,
+                                    transition: TransitionId(t as u32),
+                                    place: PlaceId(place as u32),
+                                });
+                            }
+                            continue;
+                        }
+                        succ.push((next, t as u32, mix(&next), cur as u32));
                     }
-                    succ.push((next, t as u32, mix(&next)));
                 }
             }
+            if !enabled_any {
+                dead.push(cur as u32);
+            }
+            cur += 1;
         }
         // Touch every successor's slot first: the loads are independent, so their cache
         // misses overlap; the probes below then mostly hit.
         let mut acc = 0u32;
-        for &(_, _, h) in &succ {
+        for &(_, _, h, _) in &succ {
             acc ^= table.touch(h);
         }
         std::hint::black_box(acc);
-        for &(next, t, h) in &succ {
+        for &(next, t, h, src) in &succ {
             if n_states >= opts.max_states {
                 // Only look up: a new marking is not stored any more.
                 match table.find(&next, h) {
                     Some(dst) => {
-                        if record && !c.is_event[t as usize] {
-                            edge_dst.push(dst);
-                            edge_tr.push(t);
+                        if record {
+                            while edge_off.len() <= src as usize {
+                                edge_off.push(edge_dst.len() as u32);
+                            }
+                            if !c.is_event[t as usize] {
+                                edge_dst.push(dst);
+                                edge_tr.push(t);
+                            }
                         }
                     }
                     None => truncated = true,
@@ -394,21 +423,25 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
             if fresh {
                 states.extend_from_slice(&next);
                 n_states += 1;
-                parent.push((cur as u32, t));
+                parent.push((src, t));
             }
-            if record && !c.is_event[t as usize] {
-                edge_dst.push(dst);
-                edge_tr.push(t);
+            if record {
+                // Close the edge lists of the sources before `src` (they come in order).
+                while edge_off.len() <= src as usize {
+                    edge_off.push(edge_dst.len() as u32);
+                }
+                if !c.is_event[t as usize] {
+                    edge_dst.push(dst);
+                    edge_tr.push(t);
+                }
             }
         }
         succ.clear();
-        if !enabled_any {
-            dead.push(cur as u32);
-        }
         if record {
-            edge_off.push(edge_dst.len() as u32);
+            while edge_off.len() <= cur {
+                edge_off.push(edge_dst.len() as u32);
+            }
         }
-        cur += 1;
     }
     let table_bytes = table.bytes();
     drop(table);

@@ -15,6 +15,8 @@ pub mod verify;
 
 pub use builder::{BuildError, Certificate, CertifiedNet, Finding, NetBuilder, Source, TaskNet};
 pub use marking::Marking;
-pub use net::{Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TransitionId, Trigger, Verb};
+pub use net::{
+    Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TransitionId, Trigger, Verb,
+};
 pub use template::{CertifiedTemplate, Facts, PrimitiveKind, Template, TemplateBuilder};
 pub use verify::{Property, Report, VerifyOptions, verify};

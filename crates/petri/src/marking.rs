@@ -24,12 +24,16 @@ pub enum FireError {
 impl Marking {
     /// The empty marking of a net with `places` places.
     pub fn empty(places: usize) -> Self {
-        Self { words: vec![0; places.div_ceil(64).max(1)] }
+        Self {
+            words: vec![0; places.div_ceil(64).max(1)],
+        }
     }
 
     /// A marking from raw words (bit `p % 64` of word `p / 64` is place `p`).
     pub fn from_words(words: &[u64]) -> Self {
-        Self { words: words.to_vec() }
+        Self {
+            words: words.to_vec(),
+        }
     }
 
     /// The raw words.
@@ -50,7 +54,9 @@ impl Marking {
     #[inline]
     pub fn contains(&self, p: PlaceId) -> bool {
         let i = p.index();
-        self.words.get(i / 64).is_some_and(|w| w >> (i % 64) & 1 == 1)
+        self.words
+            .get(i / 64)
+            .is_some_and(|w| w >> (i % 64) & 1 == 1)
     }
 
     /// Marks `p`; returns whether it was empty before.

@@ -89,11 +89,19 @@ pub struct LocalName {
 impl LocalName {
     /// A name without a branch index.
     pub fn new(role: impl Into<Cow<'static, str>>) -> Self {
-        Self { role: role.into(), branch: None, part: None }
+        Self {
+            role: role.into(),
+            branch: None,
+            part: None,
+        }
     }
     /// A name with a branch index.
     pub fn indexed(role: impl Into<Cow<'static, str>>, branch: usize) -> Self {
-        Self { role: role.into(), branch: Some(branch as u32), part: None }
+        Self {
+            role: role.into(),
+            branch: Some(branch as u32),
+            part: None,
+        }
     }
 }
 
@@ -273,11 +281,17 @@ impl Net {
 
     /// All places with their ids.
     pub fn places(&self) -> impl ExactSizeIterator<Item = (PlaceId, &Place)> {
-        self.places.iter().enumerate().map(|(i, p)| (PlaceId(i as u32), p))
+        self.places
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (PlaceId(i as u32), p))
     }
     /// All transitions with their ids.
     pub fn transitions(&self) -> impl ExactSizeIterator<Item = (TransitionId, &Transition)> {
-        self.transitions.iter().enumerate().map(|(i, t)| (TransitionId(i as u32), t))
+        self.transitions
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (TransitionId(i as u32), t))
     }
     /// A place.
     pub fn place(&self, p: PlaceId) -> &Place {
@@ -398,7 +412,11 @@ impl Net {
         let mut s = format!("{}.{}", self.origins[tr.origin.index()].label, tr.name);
         let mut extra = Vec::new();
         if let Trigger::Event { task, event } = &tr.trigger {
-            extra.push(format!("on {} {}", self.tasks[task.index()].primitive, event));
+            extra.push(format!(
+                "on {} {}",
+                self.tasks[task.index()].primitive,
+                event
+            ));
         }
         if let Some(a) = tr.action {
             let verb = match a.verb {
@@ -427,19 +445,28 @@ impl Net {
         }
         for (i, p) in self.places.iter().enumerate() {
             if p.origin.index() >= self.origins.len() {
-                return Err(NetError::BadId(format!("place {i} has origin {}", p.origin.0)));
+                return Err(NetError::BadId(format!(
+                    "place {i} has origin {}",
+                    p.origin.0
+                )));
             }
         }
         for (t, tr) in self.transitions() {
             if tr.origin.index() >= self.origins.len() {
-                return Err(NetError::BadId(format!("transition {} has origin {}", t.0, tr.origin.0)));
+                return Err(NetError::BadId(format!(
+                    "transition {} has origin {}",
+                    t.0, tr.origin.0
+                )));
             }
             if tr.pre.0 > tr.pre.1
                 || tr.pre.1 as usize > self.pre_arcs.len()
                 || tr.post.0 > tr.post.1
                 || tr.post.1 as usize > self.post_arcs.len()
             {
-                return Err(NetError::BadId(format!("transition {} has arcs out of range", t.0)));
+                return Err(NetError::BadId(format!(
+                    "transition {} has arcs out of range",
+                    t.0
+                )));
             }
             let pre = self.pre(t);
             let post = self.post(t);
@@ -449,16 +476,25 @@ impl Net {
             for set in [pre, post] {
                 for (k, p) in set.iter().enumerate() {
                     if p.0 >= np {
-                        return Err(NetError::BadId(format!("transition {} has arc to place {}", t.0, p.0)));
+                        return Err(NetError::BadId(format!(
+                            "transition {} has arc to place {}",
+                            t.0, p.0
+                        )));
                     }
                     if set[..k].contains(p) {
                         return Err(NetError::DuplicateArc(t, *p));
                     }
                 }
             }
-            for a in [tr.trigger_task(), tr.action.map(|a| a.task)].into_iter().flatten() {
+            for a in [tr.trigger_task(), tr.action.map(|a| a.task)]
+                .into_iter()
+                .flatten()
+            {
                 if a.index() >= self.tasks.len() {
-                    return Err(NetError::BadId(format!("transition {} refers to task {}", t.0, a.0)));
+                    return Err(NetError::BadId(format!(
+                        "transition {} refers to task {}",
+                        t.0, a.0
+                    )));
                 }
             }
         }

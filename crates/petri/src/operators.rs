@@ -64,7 +64,12 @@ impl Operator {
     }
 
     /// Applies the operator to `children` in `b`.
-    pub fn apply(self, b: &mut NetBuilder, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+    pub fn apply(
+        self,
+        b: &mut NetBuilder,
+        src: Source,
+        children: Vec<TaskNet>,
+    ) -> Result<TaskNet, BuildError> {
         let mut it = children.into_iter();
         let mut next = || it.next().ok_or(BuildError::ForeignTaskNet);
         match self {
@@ -96,7 +101,11 @@ fn it_collect(mut next: impl FnMut() -> Result<TaskNet, BuildError>) -> Vec<Task
 }
 
 /// The operator applied to `n` abstract children (fixed-arity operators ignore `n`).
-pub fn with_abstract_children(op: Operator, n: usize, child: &CertifiedTemplate) -> Result<CertifiedNet, BuildError> {
+pub fn with_abstract_children(
+    op: Operator,
+    n: usize,
+    child: &CertifiedTemplate,
+) -> Result<CertifiedNet, BuildError> {
     let n = match op {
         Operator::TryCatchDo | Operator::IfThenElse => 3,
         Operator::IfThen | Operator::WhileDo => 2,

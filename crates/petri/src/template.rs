@@ -7,8 +7,8 @@ use std::sync::OnceLock;
 use serde::{Deserialize, Serialize};
 
 use crate::net::{
-    Action, Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Task, TaskId, Trigger,
-    Verb,
+    Action, Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Task, TaskId,
+    Trigger, Verb,
 };
 use crate::verify::{self, Report, VerifyOptions};
 
@@ -61,30 +61,87 @@ impl PrimitiveKind {
 
     /// The uncertified template of this kind.
     pub fn template(self) -> Template {
-        let mut b = TemplateBuilder::new(self.name(), self != PrimitiveKind::ConstantOk && self != PrimitiveKind::ConstantFail);
+        let mut b = TemplateBuilder::new(
+            self.name(),
+            self != PrimitiveKind::ConstantOk && self != PrimitiveKind::ConstantFail,
+        );
         let i = b.interface();
         match self {
             PrimitiveKind::Action | PrimitiveKind::Condition => {
                 let run = b.place("run");
-                b.transition("begin", Trigger::Internal, Some(Verb::Enable), &[i.begin], &[run]);
+                b.transition(
+                    "begin",
+                    Trigger::Internal,
+                    Some(Verb::Enable),
+                    &[i.begin],
+                    &[run],
+                );
                 b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
-                b.transition("fail", b.event("fail"), Some(Verb::Disable), &[run], &[i.fail]);
-                b.transition("abort", Trigger::Internal, Some(Verb::Disable), &[run, i.abort], &[i.aborted]);
+                b.transition(
+                    "fail",
+                    b.event("fail"),
+                    Some(Verb::Disable),
+                    &[run],
+                    &[i.fail],
+                );
+                b.transition(
+                    "abort",
+                    Trigger::Internal,
+                    Some(Verb::Disable),
+                    &[run, i.abort],
+                    &[i.aborted],
+                );
             }
             PrimitiveKind::Behaviour => {
                 let run = b.place("run");
-                b.transition("begin", Trigger::Internal, Some(Verb::Enable), &[i.begin], &[run]);
-                b.transition("fail", b.event("fail"), Some(Verb::Disable), &[run], &[i.fail]);
-                b.transition("abort", Trigger::Internal, Some(Verb::Disable), &[run, i.abort], &[i.aborted]);
+                b.transition(
+                    "begin",
+                    Trigger::Internal,
+                    Some(Verb::Enable),
+                    &[i.begin],
+                    &[run],
+                );
+                b.transition(
+                    "fail",
+                    b.event("fail"),
+                    Some(Verb::Disable),
+                    &[run],
+                    &[i.fail],
+                );
+                b.transition(
+                    "abort",
+                    Trigger::Internal,
+                    Some(Verb::Disable),
+                    &[run, i.abort],
+                    &[i.aborted],
+                );
             }
             PrimitiveKind::Timer => {
                 let run = b.place("run");
-                b.transition("begin", Trigger::Internal, Some(Verb::Enable), &[i.begin], &[run]);
+                b.transition(
+                    "begin",
+                    Trigger::Internal,
+                    Some(Verb::Enable),
+                    &[i.begin],
+                    &[run],
+                );
                 b.transition("expired", b.event("expired"), None, &[run], &[i.ok]);
-                b.transition("abort", Trigger::Internal, Some(Verb::Disable), &[run, i.abort], &[i.aborted]);
+                b.transition(
+                    "abort",
+                    Trigger::Internal,
+                    Some(Verb::Disable),
+                    &[run, i.abort],
+                    &[i.aborted],
+                );
             }
             PrimitiveKind::Command => {
-                b.transition("execute", Trigger::Internal, Some(Verb::Execute), &[i.begin], &[i.ok]);
+                b.transition(
+                    "execute",
+                    Trigger::Internal,
+                    Some(Verb::Execute),
+                    &[i.begin],
+                    &[i.ok],
+                );
             }
             PrimitiveKind::ConstantOk => {
                 b.transition("ok", Trigger::Internal, None, &[i.begin], &[i.ok]);
@@ -99,8 +156,16 @@ impl PrimitiveKind {
     /// The certified template of this kind (certified once per process).
     pub fn certified(self) -> Result<&'static CertifiedTemplate, &'static CertifyError> {
         static CACHE: OnceLock<Vec<Result<CertifiedTemplate, CertifyError>>> = OnceLock::new();
-        let all = CACHE.get_or_init(|| PrimitiveKind::ALL.iter().map(|k| k.template().certify()).collect());
-        let idx = PrimitiveKind::ALL.iter().position(|k| *k == self).unwrap_or(0);
+        let all = CACHE.get_or_init(|| {
+            PrimitiveKind::ALL
+                .iter()
+                .map(|k| k.template().certify())
+                .collect()
+        });
+        let idx = PrimitiveKind::ALL
+            .iter()
+            .position(|k| *k == self)
+            .unwrap_or(0);
         all[idx].as_ref()
     }
 }
@@ -184,7 +249,10 @@ pub enum CertifyError {
 impl Template {
     /// Verifies the template exhaustively; returns a certified template or the reason why not.
     pub fn certify(self) -> Result<CertifiedTemplate, CertifyError> {
-        let malformed = |reason: String| CertifyError::Malformed { name: self.name.clone(), reason };
+        let malformed = |reason: String| CertifyError::Malformed {
+            name: self.name.clone(),
+            reason,
+        };
         self.net.validate().map_err(|e| malformed(e.to_string()))?;
         if self.net.tasks.len() > 1 {
             return Err(malformed("a template has at most one task slot".into()));
@@ -194,10 +262,17 @@ impl Template {
         }
         let report = verify::verify(&self.net, &self.interface, &VerifyOptions::default());
         if !report.is_proved() {
-            return Err(CertifyError::Failed { name: self.name.clone(), report: Box::new(report) });
+            return Err(CertifyError::Failed {
+                name: self.name.clone(),
+                report: Box::new(report),
+            });
         }
         let facts = verify::instant_facts(&self.net, &self.interface);
-        Ok(CertifiedTemplate { template: self, facts, report })
+        Ok(CertifiedTemplate {
+            template: self,
+            facts,
+            report,
+        })
     }
 }
 
@@ -222,9 +297,18 @@ impl TemplateBuilder {
         let iface = interface_places(&mut net, o);
         net.record_interface(o, iface);
         if with_task {
-            net.add_task(Task { primitive: name.to_string(), template: name.to_string(), args: vec![], origin: o });
+            net.add_task(Task {
+                primitive: name.to_string(),
+                template: name.to_string(),
+                args: vec![],
+                origin: o,
+            });
         }
-        Self { net, iface, has_task: with_task }
+        Self {
+            net,
+            iface,
+            has_task: with_task,
+        }
     }
     /// The interface places.
     pub fn interface(&self) -> Interface {
@@ -240,11 +324,17 @@ impl TemplateBuilder {
     }
     /// A trigger on an event of the task slot.
     pub fn event(&self, name: &'static str) -> Trigger {
-        Trigger::Event { task: TaskId(0), event: Cow::Borrowed(name) }
+        Trigger::Event {
+            task: TaskId(0),
+            event: Cow::Borrowed(name),
+        }
     }
     /// A trigger on an event with an owned name.
     pub fn event_named(&self, name: String) -> Trigger {
-        Trigger::Event { task: TaskId(0), event: Cow::Owned(name) }
+        Trigger::Event {
+            task: TaskId(0),
+            event: Cow::Owned(name),
+        }
     }
     /// Adds a transition; `verb` dispatches an action on the task slot.
     pub fn transition(
@@ -255,13 +345,27 @@ impl TemplateBuilder {
         pre: &[PlaceId],
         post: &[PlaceId],
     ) {
-        let action = verb.filter(|_| self.has_task).map(|verb| Action { task: TaskId(0), verb });
-        self.net.add_transition(OriginId(0), LocalName::new(role), trigger, action, pre, post);
+        let action = verb.filter(|_| self.has_task).map(|verb| Action {
+            task: TaskId(0),
+            verb,
+        });
+        self.net.add_transition(
+            OriginId(0),
+            LocalName::new(role),
+            trigger,
+            action,
+            pre,
+            post,
+        );
     }
     /// The template (not yet certified).
     pub fn finish(self) -> Template {
         let name = self.net.origins[0].label.to_string();
-        Template { name, net: self.net, interface: self.iface }
+        Template {
+            name,
+            net: self.net,
+            interface: self.iface,
+        }
     }
 }
 

@@ -220,7 +220,9 @@ pub struct VerifyOptions {
 
 impl Default for VerifyOptions {
     fn default() -> Self {
-        Self { max_states: 5_000_000 }
+        Self {
+            max_states: 5_000_000,
+        }
     }
 }
 
@@ -241,24 +243,38 @@ fn structural(net: &Net, iface: &Interface) -> Vec<String> {
     }
     for (k, p) in places.iter().enumerate() {
         if places[..k].contains(p) {
-            errs.push(format!("interface place {} is used twice", net.place_name(*p)));
+            errs.push(format!(
+                "interface place {} is used twice",
+                net.place_name(*p)
+            ));
         }
     }
     for (t, _) in net.transitions() {
         for &p in net.post(t) {
             if p == iface.begin || p == iface.abort {
-                errs.push(format!("transition {} puts a token on the input place {}", net.transition_name(t), net.place_name(p)));
+                errs.push(format!(
+                    "transition {} puts a token on the input place {}",
+                    net.transition_name(t),
+                    net.place_name(p)
+                ));
             }
         }
         for &p in net.pre(t) {
             if p == iface.ok || p == iface.fail || p == iface.aborted {
-                errs.push(format!("transition {} takes a token from the output place {}", net.transition_name(t), net.place_name(p)));
+                errs.push(format!(
+                    "transition {} takes a token from the output place {}",
+                    net.transition_name(t),
+                    net.place_name(p)
+                ));
             }
         }
     }
     for &p in net.rest_places() {
         if places.contains(&p) {
-            errs.push(format!("interface place {} is marked at rest", net.place_name(p)));
+            errs.push(format!(
+                "interface place {} is marked at rest",
+                net.place_name(p)
+            ));
         }
     }
     errs
@@ -274,7 +290,15 @@ struct Checker<'a> {
 }
 
 impl<'a> Checker<'a> {
-    fn violation(&mut self, property: Property, input: InputMarking, ss: &StateSpace, s: u32, detail: String, cycle: Vec<TransitionId>) {
+    fn violation(
+        &mut self,
+        property: Property,
+        input: InputMarking,
+        ss: &StateSpace,
+        s: u32,
+        detail: String,
+        cycle: Vec<TransitionId>,
+    ) {
         self.violation_with_step(property, input, ss, s, None, detail, cycle);
     }
 
@@ -289,7 +313,12 @@ impl<'a> Checker<'a> {
         detail: String,
         cycle: Vec<TransitionId>,
     ) {
-        if self.report.violations.iter().any(|v| v.property == property && v.input == Some(input)) {
+        if self
+            .report
+            .violations
+            .iter()
+            .any(|v| v.property == property && v.input == Some(input))
+        {
             return;
         }
         let mut trace = ss.trace_to(s);
@@ -329,7 +358,11 @@ impl<'a> Checker<'a> {
 
     fn run(&mut self, input: InputMarking, opts: &VerifyOptions) {
         let init = input.marking(self.net, &self.iface);
-        let eo = ExploreOptions { max_states: opts.max_states, record_internal_edges: true, internal_only: false };
+        let eo = ExploreOptions {
+            max_states: opts.max_states,
+            record_internal_edges: true,
+            internal_only: false,
+        };
         let ss = match explore(self.net, &init, &eo) {
             Ok(ss) => ss,
             Err(e) => {
@@ -359,7 +392,15 @@ impl<'a> Checker<'a> {
                 self.net.place_name(u.place)
             );
             // The trace ends with the unsafe firing; the marking shown is the one before it.
-            self.violation_with_step(Property::OneSafe, input, &ss, u.state, Some(u.transition), detail, Vec::new());
+            self.violation_with_step(
+                Property::OneSafe,
+                input,
+                &ss,
+                u.state,
+                Some(u.transition),
+                detail,
+                Vec::new(),
+            );
         }
         let abort_allowed = input == InputMarking::BeginAbort;
         for s in 0..ss.len() as u32 {
@@ -368,11 +409,21 @@ impl<'a> Checker<'a> {
             let ab = ss.has(s, i.aborted);
             let outs = ok as u8 + fail as u8 + ab as u8;
             if ab && !abort_allowed {
-                self.violation(Property::ProperTermination, input, &ss, s, "Aborted is marked although no Abort was given".into(), Vec::new());
+                self.violation(
+                    Property::ProperTermination,
+                    input,
+                    &ss,
+                    s,
+                    "Aborted is marked although no Abort was given".into(),
+                    Vec::new(),
+                );
             }
             if outs > 0 {
                 let abort_left = ss.has(s, i.abort);
-                let clean = outs == 1 && self.inner_is_rest(&ss, s) && !ss.has(s, i.begin) && !(ab && abort_left);
+                let clean = outs == 1
+                    && self.inner_is_rest(&ss, s)
+                    && !ss.has(s, i.begin)
+                    && !(ab && abort_left);
                 if !clean {
                     let detail = if outs > 1 {
                         "two outputs are marked at once".to_string()
@@ -396,7 +447,15 @@ impl<'a> Checker<'a> {
                             self.net.place_name(begin),
                             self.net.place_name(abort)
                         );
-                        self.violation_with_step(Property::NoStaleAbort, input, &ss, s, Some(t), detail, Vec::new());
+                        self.violation_with_step(
+                            Property::NoStaleAbort,
+                            input,
+                            &ss,
+                            s,
+                            Some(t),
+                            detail,
+                            Vec::new(),
+                        );
                     }
                 }
             }
@@ -418,7 +477,15 @@ impl<'a> Checker<'a> {
             if proper {
                 finals[s as usize] = true;
             } else if outs == 0 {
-                self.violation(Property::DeadlockFree, input, &ss, s, "a dead marking with no output: nothing can fire and the block never ends".into(), Vec::new());
+                self.violation(
+                    Property::DeadlockFree,
+                    input,
+                    &ss,
+                    s,
+                    "a dead marking with no output: nothing can fire and the block never ends"
+                        .into(),
+                    Vec::new(),
+                );
             } else {
                 let detail = if abort_allowed && !ab && !abort_left {
                     "the block ended with Ok or Fail but consumed the Abort without acknowledging it".to_string()
@@ -427,7 +494,14 @@ impl<'a> Checker<'a> {
                 } else {
                     "the block ended but the final marking is not the rest marking plus exactly one output".to_string()
                 };
-                self.violation(Property::ProperTermination, input, &ss, s, detail, Vec::new());
+                self.violation(
+                    Property::ProperTermination,
+                    input,
+                    &ss,
+                    s,
+                    detail,
+                    Vec::new(),
+                );
             }
         }
         match input {
@@ -472,7 +546,8 @@ impl<'a> Checker<'a> {
         }
         // Show where the net waits: a bad marking with no internal move left (it can only
         // wait for an event), the nearest one; else the nearest bad marking.
-        let stuck = (0..n as u32).find(|&s| !good[s as usize] && ss.internal_edges(s).next().is_none());
+        let stuck =
+            (0..n as u32).find(|&s| !good[s as usize] && ss.internal_edges(s).next().is_none());
         if let Some(bad) = stuck.or_else(|| (0..n as u32).find(|&s| !good[s as usize])) {
             self.violation(
                 Property::TerminatesAfterAbort,
@@ -507,13 +582,17 @@ impl<'a> Checker<'a> {
         }
         // Every remaining state lies on or leads into a cycle; walk from the one nearest to
         // the initial marking until a state repeats.
-        let Some(start) = (0..n as u32).find(|&s| !removed[s as usize]) else { return };
+        let Some(start) = (0..n as u32).find(|&s| !removed[s as usize]) else {
+            return;
+        };
         let mut seen = vec![u32::MAX; n];
         let mut path: Vec<(u32, TransitionId)> = Vec::new();
         let mut cur = start;
         while seen[cur as usize] == u32::MAX {
             seen[cur as usize] = path.len() as u32;
-            let Some((d, t)) = ss.internal_edges(cur).find(|(d, _)| !removed[*d as usize]) else { return };
+            let Some((d, t)) = ss.internal_edges(cur).find(|(d, _)| !removed[*d as usize]) else {
+                return;
+            };
             path.push((cur, t));
             cur = d;
         }
@@ -554,7 +633,8 @@ pub fn verify(net: &Net, iface: &Interface, opts: &VerifyOptions) -> Report {
     // Blocks whose Abort place is shared with their parent's (fused sequence, if, while)
     // hold the parent's own Abort: it is checked where the parent is begun. The others get
     // their Abort from their parent's glue, and must never be begun with one pending.
-    let mut iface_of: std::collections::HashMap<crate::net::OriginId, Interface> = std::collections::HashMap::new();
+    let mut iface_of: std::collections::HashMap<crate::net::OriginId, Interface> =
+        std::collections::HashMap::new();
     for (o, sub) in net.interfaces() {
         iface_of.insert(*o, *sub);
     }
@@ -563,16 +643,31 @@ pub fn verify(net: &Net, iface: &Interface, opts: &VerifyOptions) -> Report {
         if sub == iface {
             continue;
         }
-        let parent_abort = net.origin(*o).parent.and_then(|p| iface_of.get(&p)).map(|pi| pi.abort);
+        let parent_abort = net
+            .origin(*o)
+            .parent
+            .and_then(|p| iface_of.get(&p))
+            .map(|pi| pi.abort);
         if parent_abort != Some(sub.abort) {
             abort_of_begin[sub.begin.index()] = Some(sub.abort);
         }
     }
     let begins_posted = net
         .transitions()
-        .map(|(t, _)| net.post(t).iter().filter_map(|&p| abort_of_begin[p.index()].map(|a| (p, a))).collect())
+        .map(|(t, _)| {
+            net.post(t)
+                .iter()
+                .filter_map(|&p| abort_of_begin[p.index()].map(|a| (p, a)))
+                .collect()
+        })
         .collect();
-    let mut c = Checker { net, iface: *iface, rest: Marking::rest(net), begins_posted, report: Report::default() };
+    let mut c = Checker {
+        net,
+        iface: *iface,
+        rest: Marking::rest(net),
+        begins_posted,
+        report: Report::default(),
+    };
     c.run(InputMarking::Begin, opts);
     c.run(InputMarking::BeginAbort, opts);
     c.report
@@ -581,19 +676,30 @@ pub fn verify(net: &Net, iface: &Interface, opts: &VerifyOptions) -> Report {
 /// Whether Ok and Fail can be reached from `rest + Begin` without any event.
 pub fn instant_facts(net: &Net, iface: &Interface) -> crate::template::Facts {
     let init = InputMarking::Begin.marking(net, iface);
-    let eo = ExploreOptions { max_states: 1_000_000, record_internal_edges: false, internal_only: true };
+    let eo = ExploreOptions {
+        max_states: 1_000_000,
+        record_internal_edges: false,
+        internal_only: true,
+    };
     match explore(net, &init, &eo) {
         Ok(ss) => crate::template::Facts {
             instant_ok: (0..ss.len() as u32).any(|s| ss.has(s, iface.ok)),
             instant_fail: (0..ss.len() as u32).any(|s| ss.has(s, iface.fail)),
         },
-        Err(_) => crate::template::Facts { instant_ok: true, instant_fail: true },
+        Err(_) => crate::template::Facts {
+            instant_ok: true,
+            instant_fail: true,
+        },
     }
 }
 
 /// Replays a firing sequence from an initial marking with the player's semantics; returns
 /// the marking reached or the step that could not fire.
-pub fn replay(net: &Net, initial: &Marking, trace: &[TransitionId]) -> Result<Marking, (usize, crate::marking::FireError)> {
+pub fn replay(
+    net: &Net,
+    initial: &Marking,
+    trace: &[TransitionId],
+) -> Result<Marking, (usize, crate::marking::FireError)> {
     let mut m = initial.clone();
     for (k, &t) in trace.iter().enumerate() {
         m.fire(net, t).map_err(|e| (k, e))?;

@@ -36,8 +36,15 @@ fn second_token_breaks_one_safety() {
     b.transition("end", Trigger::Internal, None, &[y], &[i.ok]);
     let (_, _, r) = verify_template(b);
     assert!(r.fails(Property::OneSafe), "{}", r.render_violations());
-    let v = r.violations.iter().find(|v| v.property == Property::OneSafe).expect("one-safe violation");
-    assert!(v.trace_names.last().expect("non-empty").contains("dup"), "{v}");
+    let v = r
+        .violations
+        .iter()
+        .find(|v| v.property == Property::OneSafe)
+        .expect("one-safe violation");
+    assert!(
+        v.trace_names.last().expect("non-empty").contains("dup"),
+        "{v}"
+    );
 }
 
 #[test]
@@ -45,12 +52,28 @@ fn missing_transition_deadlocks() {
     let mut b = TemplateBuilder::new("bad_deadlock", true);
     let i = b.interface();
     let (run, never) = (b.place("run"), b.place("never"));
-    b.transition("begin", Trigger::Internal, Some(Verb::Enable), &[i.begin], &[run]);
+    b.transition(
+        "begin",
+        Trigger::Internal,
+        Some(Verb::Enable),
+        &[i.begin],
+        &[run],
+    );
     b.transition("ok", b.event("ok"), None, &[run, never], &[i.ok]);
-    b.transition("abort", Trigger::Internal, None, &[run, i.abort], &[i.aborted]);
+    b.transition(
+        "abort",
+        Trigger::Internal,
+        None,
+        &[run, i.abort],
+        &[i.aborted],
+    );
     let (_, _, r) = verify_template(b);
     assert!(r.fails(Property::DeadlockFree), "{}", r.render_violations());
-    let v = r.violations.iter().find(|v| v.property == Property::DeadlockFree).expect("deadlock");
+    let v = r
+        .violations
+        .iter()
+        .find(|v| v.property == Property::DeadlockFree)
+        .expect("deadlock");
     assert_eq!(v.input, Some(InputMarking::Begin));
     assert_eq!(v.trace.len(), 1, "shortest counterexample: just the begin");
 }
@@ -62,11 +85,27 @@ fn abort_reported_as_fail_is_improper_termination() {
     let mut b = TemplateBuilder::new("abort_as_fail", true);
     let i = b.interface();
     let run = b.place("run");
-    b.transition("begin", Trigger::Internal, Some(Verb::Enable), &[i.begin], &[run]);
+    b.transition(
+        "begin",
+        Trigger::Internal,
+        Some(Verb::Enable),
+        &[i.begin],
+        &[run],
+    );
     b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
-    b.transition("abort", Trigger::Internal, Some(Verb::Disable), &[run, i.abort], &[i.fail]);
+    b.transition(
+        "abort",
+        Trigger::Internal,
+        Some(Verb::Disable),
+        &[run, i.abort],
+        &[i.fail],
+    );
     let (_, _, r) = verify_template(b);
-    assert!(r.fails(Property::ProperTermination), "{}", r.render_violations());
+    assert!(
+        r.fails(Property::ProperTermination),
+        "{}",
+        r.render_violations()
+    );
     assert!(!r.fails(Property::DeadlockFree));
 }
 
@@ -75,12 +114,26 @@ fn ignoring_abort_does_not_terminate_after_abort() {
     let mut b = TemplateBuilder::new("deaf", true);
     let i = b.interface();
     let run = b.place("run");
-    b.transition("begin", Trigger::Internal, Some(Verb::Enable), &[i.begin], &[run]);
+    b.transition(
+        "begin",
+        Trigger::Internal,
+        Some(Verb::Enable),
+        &[i.begin],
+        &[run],
+    );
     b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
     let (_, _, r) = verify_template(b);
-    assert!(r.fails(Property::TerminatesAfterAbort), "{}", r.render_violations());
+    assert!(
+        r.fails(Property::TerminatesAfterAbort),
+        "{}",
+        r.render_violations()
+    );
     // Under Begin alone the net is fine: the check needs the Abort to find it.
-    assert!(r.violations.iter().all(|v| v.input != Some(InputMarking::Begin)));
+    assert!(
+        r.violations
+            .iter()
+            .all(|v| v.input != Some(InputMarking::Begin))
+    );
 }
 
 #[test]
@@ -101,7 +154,11 @@ fn leftover_token_is_improper_termination() {
     let junk = b.place("junk");
     b.transition("begin", Trigger::Internal, None, &[i.begin], &[i.ok, junk]);
     let (_, _, r) = verify_template(b);
-    assert!(r.fails(Property::ProperTermination), "{}", r.render_violations());
+    assert!(
+        r.fails(Property::ProperTermination),
+        "{}",
+        r.render_violations()
+    );
 }
 
 /// A parent that aborts its child and, when the child had already ended ok, begins it again
@@ -109,14 +166,28 @@ fn leftover_token_is_improper_termination() {
 #[test]
 fn restart_with_pending_abort_is_a_stale_abort() {
     let mut net = Net::new();
-    let root = net.add_origin(Origin { label: "parent".into(), kind: OriginKind::Structure, span: None, parent: None });
-    let child = net.add_origin(Origin { label: "child".into(), kind: OriginKind::Task, span: None, parent: Some(root) });
+    let root = net.add_origin(Origin {
+        label: "parent".into(),
+        kind: OriginKind::Structure,
+        span: None,
+        parent: None,
+    });
+    let child = net.add_origin(Origin {
+        label: "child".into(),
+        kind: OriginKind::Task,
+        span: None,
+        parent: Some(root),
+    });
     let iface = five(&mut net, root);
     let c = five(&mut net, child);
     net.record_interface(root, iface);
     net.record_interface(child, c);
     let run = net.add_place(child, LocalName::new("run"));
-    let t = |net: &mut Net, o: OriginId, n: &'static str, pre: &[petri::PlaceId], post: &[petri::PlaceId]| {
+    let t = |net: &mut Net,
+             o: OriginId,
+             n: &'static str,
+             pre: &[petri::PlaceId],
+             post: &[petri::PlaceId]| {
         net.add_transition(o, LocalName::new(n), Trigger::Internal, None, pre, post);
     };
     t(&mut net, child, "begin", &[c.begin], &[run]);
@@ -132,12 +203,25 @@ fn restart_with_pending_abort_is_a_stale_abort() {
     t(&mut net, root, "acked", &[c.aborted, s2], &[iface.ok]);
     t(&mut net, root, "restart", &[c.ok, s2], &[c.begin, s3]);
     t(&mut net, root, "again_acked", &[c.aborted, s3], &[iface.ok]);
-    t(&mut net, root, "again_ok", &[c.ok, s3, c.abort], &[iface.ok]);
+    t(
+        &mut net,
+        root,
+        "again_ok",
+        &[c.ok, s3, c.abort],
+        &[iface.ok],
+    );
     let r = verify(&net, &iface, &VerifyOptions::default());
     check_replays(&net, &iface, &r);
     assert!(r.fails(Property::NoStaleAbort), "{}", r.render_violations());
-    let v = r.violations.iter().find(|v| v.property == Property::NoStaleAbort).expect("stale abort");
-    assert!(v.trace_names.last().expect("non-empty").contains("restart"), "{v}");
+    let v = r
+        .violations
+        .iter()
+        .find(|v| v.property == Property::NoStaleAbort)
+        .expect("stale abort");
+    assert!(
+        v.trace_names.last().expect("non-empty").contains("restart"),
+        "{v}"
+    );
 }
 
 fn five(net: &mut Net, o: OriginId) -> Interface {
@@ -157,15 +241,29 @@ fn eventless_loop_is_a_livelock_for_both_checks() {
     let mut b = NetBuilder::new();
     let c = b.task(tru, "True", vec![], Source::label("True()"));
     let body = b.task(cmd, "Lights", vec![], Source::label("Lights(ON)"));
-    let w = b.while_do(Source::label("while"), c, body).expect("same builder");
+    let w = b
+        .while_do(Source::label("while"), c, body)
+        .expect("same builder");
     let net = b.finish(w).expect("same builder");
-    assert!(!net.certificate.is_proved(), "the certificate sees the eventless loop");
+    assert!(
+        !net.certificate.is_proved(),
+        "the certificate sees the eventless loop"
+    );
     let r = verify(&net.net, &net.interface, &VerifyOptions::default());
     check_replays(&net.net, &net.interface, &r);
     assert!(r.fails(Property::LivelockFree), "{}", r.render_violations());
-    let v = r.violations.iter().find(|v| v.property == Property::LivelockFree).expect("livelock");
+    let v = r
+        .violations
+        .iter()
+        .find(|v| v.property == Property::LivelockFree)
+        .expect("livelock");
     assert!(v.cycle_names.iter().any(|n| n.contains("True().ok")), "{v}");
-    assert!(v.cycle_names.iter().any(|n| n.contains("Lights(ON).execute")), "{v}");
+    assert!(
+        v.cycle_names
+            .iter()
+            .any(|n| n.contains("Lights(ON).execute")),
+        "{v}"
+    );
 }
 
 #[test]
@@ -175,7 +273,9 @@ fn a_loop_that_waits_for_an_event_is_not_a_livelock() {
     let mut b = NetBuilder::new();
     let c = b.task(cond, "HeartBeat", vec![], Source::label("HeartBeat(T)"));
     let body = b.task(cmd, "Mode", vec![], Source::label("Mode(USBL)"));
-    let w = b.while_do(Source::label("while"), c, body).expect("same builder");
+    let w = b
+        .while_do(Source::label("while"), c, body)
+        .expect("same builder");
     let net = b.finish(w).expect("same builder");
     assert!(net.certificate.is_proved());
     let r = verify(&net.net, &net.interface, &VerifyOptions::default());
@@ -187,7 +287,13 @@ fn a_user_template_that_fails_cannot_be_certified() {
     let mut b = TemplateBuilder::new("deaf", true);
     let i = b.interface();
     let run = b.place("run");
-    b.transition("begin", Trigger::Internal, Some(Verb::Enable), &[i.begin], &[run]);
+    b.transition(
+        "begin",
+        Trigger::Internal,
+        Some(Verb::Enable),
+        &[i.begin],
+        &[run],
+    );
     b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
     let err = b.finish().certify().expect_err("must be refused");
     let msg = err.to_string();
@@ -199,8 +305,12 @@ fn a_user_template_that_fails_cannot_be_certified() {
 fn state_bound_is_reported_as_inconclusive() {
     let act = PrimitiveKind::Action.certified().expect("certified");
     let mut b = NetBuilder::new();
-    let kids = (0..4).map(|k| b.task(act, "Goto", vec![], Source::label(format!("Goto{k}")))).collect();
-    let p = b.parallel_and(Source::label("and"), kids).expect("same builder");
+    let kids = (0..4)
+        .map(|k| b.task(act, "Goto", vec![], Source::label(format!("Goto{k}"))))
+        .collect();
+    let p = b
+        .parallel_and(Source::label("and"), kids)
+        .expect("same builder");
     let net = b.finish(p).expect("same builder");
     let r = verify(&net.net, &net.interface, &VerifyOptions { max_states: 100 });
     assert!(!r.is_proved());

@@ -16,16 +16,54 @@ use petri::{Marking, NetBuilder, PrimitiveKind, Property, Source, Trigger, Verif
 fn mission_like() -> petri::CertifiedNet {
     let k = |k: PrimitiveKind| k.certified().expect("builtin");
     let mut b = NetBuilder::new();
-    let on = b.task(k(PrimitiveKind::Command), "Vehicle", vec![petri::Arg::Symbol("ON".into())], Source::label("Vehicle(ON)"));
-    let alt = b.task(k(PrimitiveKind::Behaviour), "KeepAltitude", vec![], Source::label("KeepAltitude(2)"));
-    let go = b.task(k(PrimitiveKind::Action), "Goto", vec![], Source::label("Goto(X, Y)"));
-    let por = b.parallel_or(Source::label("parallel-or"), vec![alt, go]).expect("builds");
-    let body = b.sequence(Source::label("seq"), vec![on, por]).expect("builds");
-    let t = b.task(k(PrimitiveKind::Timer), "Timeout", vec![], Source::label("Timeout(600)"));
-    let leak = b.task(k(PrimitiveKind::Condition), "WaterLeakage", vec![], Source::label("WaterLeakage()"));
-    let catch = b.parallel_or(Source::label("alarms"), vec![t, leak]).expect("builds");
-    let abort = b.task(k(PrimitiveKind::Action), "AbortMission", vec![], Source::label("AbortMission()"));
-    let root = b.try_catch_do(Source::label("try"), body, catch, abort).expect("builds");
+    let on = b.task(
+        k(PrimitiveKind::Command),
+        "Vehicle",
+        vec![petri::Arg::Symbol("ON".into())],
+        Source::label("Vehicle(ON)"),
+    );
+    let alt = b.task(
+        k(PrimitiveKind::Behaviour),
+        "KeepAltitude",
+        vec![],
+        Source::label("KeepAltitude(2)"),
+    );
+    let go = b.task(
+        k(PrimitiveKind::Action),
+        "Goto",
+        vec![],
+        Source::label("Goto(X, Y)"),
+    );
+    let por = b
+        .parallel_or(Source::label("parallel-or"), vec![alt, go])
+        .expect("builds");
+    let body = b
+        .sequence(Source::label("seq"), vec![on, por])
+        .expect("builds");
+    let t = b.task(
+        k(PrimitiveKind::Timer),
+        "Timeout",
+        vec![],
+        Source::label("Timeout(600)"),
+    );
+    let leak = b.task(
+        k(PrimitiveKind::Condition),
+        "WaterLeakage",
+        vec![],
+        Source::label("WaterLeakage()"),
+    );
+    let catch = b
+        .parallel_or(Source::label("alarms"), vec![t, leak])
+        .expect("builds");
+    let abort = b.task(
+        k(PrimitiveKind::Action),
+        "AbortMission",
+        vec![],
+        Source::label("AbortMission()"),
+    );
+    let root = b
+        .try_catch_do(Source::label("try"), body, catch, abort)
+        .expect("builds");
     b.finish(root).expect("builds")
 }
 
@@ -39,10 +77,24 @@ fn json_round_trips_and_rejects_bad_input() {
     assert!(verify(&net, &root, &VerifyOptions::default()).is_proved());
     // A wrong version and a dangling arc are refused with a reason.
     let bad_version = text.replacen("\"version\": 1", "\"version\": 7", 1);
-    assert!(from_json(&bad_version).expect_err("version").to_string().contains("version 7"));
-    let dangling = text.replacen("\"inputs\": [\n        0\n      ]", "\"inputs\": [\n        99999\n      ]", 1);
+    assert!(
+        from_json(&bad_version)
+            .expect_err("version")
+            .to_string()
+            .contains("version 7")
+    );
+    let dangling = text.replacen(
+        "\"inputs\": [\n        0\n      ]",
+        "\"inputs\": [\n        99999\n      ]",
+        1,
+    );
     assert_ne!(dangling, text, "the test edits an arc");
-    assert!(from_json(&dangling).expect_err("dangling").to_string().contains("99999"));
+    assert!(
+        from_json(&dangling)
+            .expect_err("dangling")
+            .to_string()
+            .contains("99999")
+    );
     assert!(from_json("{").is_err());
 }
 
@@ -51,7 +103,10 @@ fn pnml_round_trips_structure_and_marking() {
     let m = mission_like();
     let init = InputMarking::Begin.marking(&m.net, &m.interface);
     let doc = to_pnml(&m.net, "mission", &init);
-    assert!(doc.contains("<page id=\"page\">"), "page is mandatory in the 2009 grammar");
+    assert!(
+        doc.contains("<page id=\"page\">"),
+        "page is mandatory in the 2009 grammar"
+    );
     assert!(doc.contains(petri::export::pnml::PTNET));
     let back = from_pnml(&doc).expect("reads back");
     assert_eq!(back.net.place_count(), m.net.place_count());
@@ -61,7 +116,10 @@ fn pnml_round_trips_structure_and_marking() {
         assert_eq!(back.net.pre(t), m.net.pre(t));
         assert_eq!(back.net.post(t), m.net.post(t));
     }
-    assert_eq!(back.net.place(petri::PlaceId(0)).name.role, m.net.place_name(petri::PlaceId(0)));
+    assert_eq!(
+        back.net.place(petri::PlaceId(0)).name.role,
+        m.net.place_name(petri::PlaceId(0))
+    );
 }
 
 #[test]
@@ -81,11 +139,27 @@ fn pnml_accepts_the_jarp_dialect_and_refuses_weights() {
     assert_eq!(n.net.place(petri::PlaceId(0)).name.role, "start & go");
     assert!(n.initial.contains(petri::PlaceId(0)));
     assert_eq!(n.net.pre(petri::TransitionId(0)), &[petri::PlaceId(0)]);
-    let weighted = jarp.replace("<inscription><value>1</value>", "<inscription><value>3</value>");
-    assert!(from_pnml(&weighted).expect_err("weight").to_string().contains("weight 3"));
+    let weighted = jarp.replace(
+        "<inscription><value>1</value>",
+        "<inscription><value>3</value>",
+    );
+    assert!(
+        from_pnml(&weighted)
+            .expect_err("weight")
+            .to_string()
+            .contains("weight 3")
+    );
     let dangling = jarp.replace("target=\"p2\"", "target=\"p9\"");
-    assert!(from_pnml(&dangling).expect_err("dangling").to_string().contains("p9"));
-    assert!(from_pnml("<pnml><net><place id='x'></net></pnml>").is_err(), "malformed XML is an error");
+    assert!(
+        from_pnml(&dangling)
+            .expect_err("dangling")
+            .to_string()
+            .contains("p9")
+    );
+    assert!(
+        from_pnml("<pnml><net><place id='x'></net></pnml>").is_err(),
+        "malformed XML is an error"
+    );
 }
 
 #[test]
@@ -93,14 +167,30 @@ fn dot_has_a_cluster_per_task_and_structure() {
     let m = mission_like();
     let dot = to_dot(&m.net);
     assert!(dot.starts_with("digraph net {"));
-    assert_eq!(dot.matches("subgraph cluster_").count(), m.net.origins().len());
+    assert_eq!(
+        dot.matches("subgraph cluster_").count(),
+        m.net.origins().len()
+    );
     assert!(dot.contains("label=\"Goto(X, Y)\""));
     assert_eq!(dot.matches('{').count(), dot.matches('}').count());
-    if let Ok(out) = Command::new("dot").arg("-Tsvg").stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::null()).spawn() {
+    if let Ok(out) = Command::new("dot")
+        .arg("-Tsvg")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+    {
         use std::io::Write;
         let mut child = out;
-        child.stdin.take().expect("stdin").write_all(dot.as_bytes()).expect("write");
-        assert!(child.wait().expect("dot runs").success(), "graphviz accepts the DOT");
+        child
+            .stdin
+            .take()
+            .expect("stdin")
+            .write_all(dot.as_bytes())
+            .expect("write");
+        assert!(
+            child.wait().expect("dot runs").success(),
+            "graphviz accepts the DOT"
+        );
     }
 }
 
@@ -114,7 +204,11 @@ struct Spin {
 }
 
 fn spin_available() -> bool {
-    Command::new("spin").arg("-V").output().map(|o| o.status.success()).unwrap_or(false)
+    Command::new("spin")
+        .arg("-V")
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false)
 }
 
 fn run_spin(dir: &Path, name: &str, model: &str) -> Spin {
@@ -122,21 +216,44 @@ fn run_spin(dir: &Path, name: &str, model: &str) -> Spin {
     std::fs::create_dir_all(&d).expect("dir");
     std::fs::write(d.join("model.pml"), model).expect("write model");
     let ok = |c: &mut Command, what: &str| {
-        let o = c.current_dir(&d).output().unwrap_or_else(|e| panic!("{what}: {e}"));
-        assert!(o.status.success(), "{what} failed: {}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+        let o = c
+            .current_dir(&d)
+            .output()
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert!(
+            o.status.success(),
+            "{what} failed: {}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     ok(Command::new("spin").args(["-a", "model.pml"]), "spin -a");
-    ok(Command::new("gcc").args(["-O0", "-DSAFETY", "-DVECTORSZ=4096", "-o", "pan", "pan.c"]), "gcc pan.c");
-    let out = Command::new("./pan").args(["-m1000000"]).current_dir(&d).output().expect("pan runs");
+    ok(
+        Command::new("gcc").args(["-O0", "-DSAFETY", "-DVECTORSZ=4096", "-o", "pan", "pan.c"]),
+        "gcc pan.c",
+    );
+    let out = Command::new("./pan")
+        .args(["-m1000000"])
+        .current_dir(&d)
+        .output()
+        .expect("pan runs");
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     let num = |key: &str| -> u64 {
         text.lines()
             .find_map(|l| {
                 let at = l.find(key)?;
                 // `errors: N` has the number after the key, `N states, stored` before it.
-                let after = l[at + key.len()..].split_whitespace().next().and_then(|w| w.parse().ok());
-                after.or_else(|| l[..at].split_whitespace().last().and_then(|w| w.parse().ok()))
+                let after = l[at + key.len()..]
+                    .split_whitespace()
+                    .next()
+                    .and_then(|w| w.parse().ok());
+                after.or_else(|| {
+                    l[..at]
+                        .split_whitespace()
+                        .last()
+                        .and_then(|w| w.parse().ok())
+                })
             })
             .unwrap_or_else(|| panic!("no `{key}` in pan output:\n{text}"))
     };
@@ -153,25 +270,57 @@ fn compare(dir: &Path, name: &str, net: &Net, iface: &Interface) -> (usize, usiz
     let r = verify(net, iface, &VerifyOptions::default());
     let mut compared = (0, 0);
     for input in [InputMarking::Begin, InputMarking::BeginAbort] {
-        let s = run_spin(dir, &format!("{name}_{input:?}"), &to_promela(net, iface, input));
-        let ours_unsafe = r.violations.iter().any(|v| v.property == Property::OneSafe && v.input == Some(input));
+        let s = run_spin(
+            dir,
+            &format!("{name}_{input:?}"),
+            &to_promela(net, iface, input),
+        );
+        let ours_unsafe = r
+            .violations
+            .iter()
+            .any(|v| v.property == Property::OneSafe && v.input == Some(input));
         let ours_dead = r.violations.iter().any(|v| {
-            v.input == Some(input) && matches!(v.property, Property::DeadlockFree | Property::ProperTermination)
+            v.input == Some(input)
+                && matches!(
+                    v.property,
+                    Property::DeadlockFree | Property::ProperTermination
+                )
                 && !v.detail.contains("no Abort was given")
         });
         if ours_unsafe {
-            assert!(s.assertion, "{name} from {input}: we say unsafe, spin finds no assertion violation");
+            assert!(
+                s.assertion,
+                "{name} from {input}: we say unsafe, spin finds no assertion violation"
+            );
             continue;
         }
-        assert!(!s.assertion, "{name} from {input}: spin finds a 1-safety violation we did not");
+        assert!(
+            !s.assertion,
+            "{name} from {input}: spin finds a 1-safety violation we did not"
+        );
         // Dead markings that are not proper finals are spin's invalid end states.
-        let bad_dead = ours_dead || r.violations.iter().any(|v| v.input == Some(input) && v.property == Property::CleanOutput && is_dead_unclean(net, v));
-        assert_eq!(s.invalid_end, bad_dead, "{name} from {input}: spin invalid end state = {}, ours = {bad_dead}\n{}", s.invalid_end, r.render_violations());
+        let bad_dead = ours_dead
+            || r.violations.iter().any(|v| {
+                v.input == Some(input)
+                    && v.property == Property::CleanOutput
+                    && is_dead_unclean(net, v)
+            });
+        assert_eq!(
+            s.invalid_end,
+            bad_dead,
+            "{name} from {input}: spin invalid end state = {}, ours = {bad_dead}\n{}",
+            s.invalid_end,
+            r.render_violations()
+        );
         if s.errors == 0 {
             // One spin state per marking, plus the state before the initial d_step, and two
             // per final marking (after `break`, and the terminated process).
             let run = r.runs.iter().find(|x| x.input == input).expect("run");
-            assert_eq!(s.states as usize, run.states + 1 + 2 * run.dead, "{name} from {input}: state counts");
+            assert_eq!(
+                s.states as usize,
+                run.states + 1 + 2 * run.dead,
+                "{name} from {input}: state counts"
+            );
             compared.0 += 1;
         }
         compared.1 += 1;
@@ -189,14 +338,20 @@ fn spin_agrees_with_the_verifier() {
         if std::env::var_os("CI").is_some() {
             panic!("spin is not installed: .ci/run must `apt-get install -y spin`");
         }
-        eprintln!("SKIPPED: spin is not installed (apt-get install -y spin); the agreement test did not run");
+        eprintln!(
+            "SKIPPED: spin is not installed (apt-get install -y spin); the agreement test did not run"
+        );
         return;
     }
     let dir = std::env::temp_dir().join(format!("rauvi-spin-{}", std::process::id()));
     let child = abstract_child().certify().expect("certified");
     let mut cases: Vec<(String, Net, Interface)> = Vec::new();
     for op in Operator::ALL {
-        let n = if matches!(op, Operator::ParallelOr | Operator::ParallelAnd) { 3 } else { 3 };
+        let n = if matches!(op, Operator::ParallelOr | Operator::ParallelAnd) {
+            3
+        } else {
+            3
+        };
         let net = with_abstract_children(op, n, &child).expect("builds");
         cases.push((op.name().to_string(), net.net, net.interface));
     }
@@ -226,7 +381,12 @@ fn spin_agrees_with_the_verifier() {
     cases.push(("leftover".into(), t.net, t.interface));
     // Mutants of a correct operator net, deterministic sample.
     let base = with_abstract_children(Operator::WhileDo, 2, &child).expect("builds");
-    for (k, (tid, _)) in base.net.transitions().enumerate().filter(|(k, _)| k % 3 == 0) {
+    for (k, (tid, _)) in base
+        .net
+        .transitions()
+        .enumerate()
+        .filter(|(k, _)| k % 3 == 0)
+    {
         let mut m = base.net.clone();
         let mut post = m.post(tid).to_vec();
         post.pop();
@@ -240,7 +400,10 @@ fn spin_agrees_with_the_verifier() {
         total.0 += a;
         total.1 += b;
     }
-    eprintln!("spin agreed on {} runs; state counts compared on {}", total.1, total.0);
+    eprintln!(
+        "spin agreed on {} runs; state counts compared on {}",
+        total.1, total.0
+    );
     let _ = std::fs::remove_dir_all(&dir);
     let _ = Marking::default();
 }

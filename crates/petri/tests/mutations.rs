@@ -23,7 +23,10 @@ fn mutants(net: &Net) -> Vec<(String, Net)> {
                 let mut removed = arcs.clone();
                 removed.remove(k);
                 if !(side == 0 && removed.is_empty()) {
-                    out.push((format!("t{} drop {} arc {k}", t.0, ["in", "out"][side]), with(net, t, side, &removed, &pre, &post)));
+                    out.push((
+                        format!("t{} drop {} arc {k}", t.0, ["in", "out"][side]),
+                        with(net, t, side, &removed, &pre, &post),
+                    ));
                 }
                 // Redirect to a few other places chosen by a fixed stride.
                 let stride = (np / 7).max(1);
@@ -32,7 +35,10 @@ fn mutants(net: &Net) -> Vec<(String, Net)> {
                     if !arcs.contains(&PlaceId(q)) {
                         let mut red = arcs.clone();
                         red[k] = PlaceId(q);
-                        out.push((format!("t{} redirect {} arc {k} to p{q}", t.0, ["in", "out"][side]), with(net, t, side, &red, &pre, &post)));
+                        out.push((
+                            format!("t{} redirect {} arc {k} to p{q}", t.0, ["in", "out"][side]),
+                            with(net, t, side, &red, &pre, &post),
+                        ));
                     }
                     q = (q + stride) % np;
                 }
@@ -42,7 +48,14 @@ fn mutants(net: &Net) -> Vec<(String, Net)> {
     out
 }
 
-fn with(net: &Net, t: TransitionId, side: usize, arcs: &[PlaceId], pre: &[PlaceId], post: &[PlaceId]) -> Net {
+fn with(
+    net: &Net,
+    t: TransitionId,
+    side: usize,
+    arcs: &[PlaceId],
+    pre: &[PlaceId],
+    post: &[PlaceId],
+) -> Net {
     let mut m = net.clone();
     if side == 0 {
         m.replace_arcs(t, arcs, post);
@@ -53,7 +66,10 @@ fn with(net: &Net, t: TransitionId, side: usize, arcs: &[PlaceId], pre: &[PlaceI
 }
 
 fn run(name: &str, net: &Net, iface: &Interface) -> (usize, usize) {
-    assert!(verify(net, iface, &VerifyOptions::default()).is_proved(), "{name} is correct to begin with");
+    assert!(
+        verify(net, iface, &VerifyOptions::default()).is_proved(),
+        "{name} is correct to begin with"
+    );
     let ms = mutants(net);
     let mut caught = 0;
     for (what, m) in &ms {
@@ -65,7 +81,12 @@ fn run(name: &str, net: &Net, iface: &Interface) -> (usize, usize) {
             let _ = what;
         }
     }
-    eprintln!("{name:<28} mutants {:>5}  caught {:>5}  ({:.1} %)", ms.len(), caught, 100.0 * caught as f64 / ms.len() as f64);
+    eprintln!(
+        "{name:<28} mutants {:>5}  caught {:>5}  ({:.1} %)",
+        ms.len(),
+        caught,
+        100.0 * caught as f64 / ms.len() as f64
+    );
     (ms.len(), caught)
 }
 
@@ -82,11 +103,27 @@ fn most_mutants_are_caught_with_valid_counterexamples() {
     }
     let child = abstract_child().certify().expect("certified");
     for op in Operator::ALL {
-        let n = if matches!(op, Operator::ParallelOr | Operator::ParallelAnd | Operator::Sequence) { 2 } else { 3 };
+        let n = if matches!(
+            op,
+            Operator::ParallelOr | Operator::ParallelAnd | Operator::Sequence
+        ) {
+            2
+        } else {
+            3
+        };
         let net = with_abstract_children(op, n, &child).expect("builds");
         add(run(op.name(), &net.net, &net.interface));
     }
     let frac = total.1 as f64 / total.0 as f64;
-    eprintln!("all                          mutants {:>5}  caught {:>5}  ({:.1} %)", total.0, total.1, 100.0 * frac);
-    assert!(frac > 0.8, "the verifier caught only {:.1} % of the mutants", 100.0 * frac);
+    eprintln!(
+        "all                          mutants {:>5}  caught {:>5}  ({:.1} %)",
+        total.0,
+        total.1,
+        100.0 * frac
+    );
+    assert!(
+        frac > 0.8,
+        "the verifier caught only {:.1} % of the mutants",
+        100.0 * frac
+    );
 }

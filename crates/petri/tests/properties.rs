@@ -25,10 +25,18 @@ fn tree() -> impl Strategy<Value = Tree> {
     leaf().prop_recursive(6, 24, 3, |inner| {
         prop_oneof![
             prop::collection::vec(inner.clone(), 0..4).prop_map(Tree::Seq),
-            (inner.clone(), inner.clone(), inner.clone()).prop_map(|(a, b, c)| Tree::Try(a.into(), b.into(), c.into())),
+            (inner.clone(), inner.clone(), inner.clone()).prop_map(|(a, b, c)| Tree::Try(
+                a.into(),
+                b.into(),
+                c.into()
+            )),
             prop::collection::vec(inner.clone(), 1..4).prop_map(Tree::Or),
             prop::collection::vec(inner.clone(), 1..3).prop_map(Tree::And),
-            (inner.clone(), inner.clone(), prop::option::of(inner.clone()))
+            (
+                inner.clone(),
+                inner.clone(),
+                prop::option::of(inner.clone())
+            )
                 .prop_map(|(a, b, c)| Tree::If(a.into(), b.into(), c.map(Box::new))),
             (inner.clone(), inner).prop_map(|(a, b)| Tree::While(a.into(), b.into())),
         ]
@@ -38,7 +46,14 @@ fn tree() -> impl Strategy<Value = Tree> {
 fn build(b: &mut NetBuilder, t: &Tree) -> TaskNet {
     let src = |s: &'static str| Source::label(s);
     let r = match t {
-        Tree::Leaf(k) => return b.task(k.certified().expect("builtin"), k.name(), vec![], src(k.name())),
+        Tree::Leaf(k) => {
+            return b.task(
+                k.certified().expect("builtin"),
+                k.name(),
+                vec![],
+                src(k.name()),
+            );
+        }
         Tree::Seq(v) => {
             let kids = v.iter().map(|c| build(b, c)).collect();
             b.sequence(src("seq"), kids)

@@ -30,7 +30,9 @@ pub fn to_dot(net: &Net) -> String {
         trans_of[tr.origin.index()].push(t.index());
     }
     let rest = crate::marking::Marking::rest(net);
-    let mut out = String::from("digraph net {\n  rankdir=TB;\n  node [fontname=\"Helvetica\", fontsize=10];\n");
+    let mut out = String::from(
+        "digraph net {\n  rankdir=TB;\n  node [fontname=\"Helvetica\", fontsize=10];\n",
+    );
     // Iterative depth-first walk so that deep missions do not overflow the stack.
     enum Step {
         Open(usize, usize),
@@ -49,11 +51,23 @@ pub fn to_dot(net: &Net) -> String {
                     OriginKind::Task => "rounded,filled\"; fillcolor=\"#eef5ff",
                     OriginKind::Structure => "dashed",
                 };
-                let _ = writeln!(out, "{ind}subgraph cluster_{o} {{\n{ind}  label=\"{}\"; style=\"{style}\";", esc(&origin.label));
+                let _ = writeln!(
+                    out,
+                    "{ind}subgraph cluster_{o} {{\n{ind}  label=\"{}\"; style=\"{style}\";",
+                    esc(&origin.label)
+                );
                 for &p in &places_of[o] {
                     let pl = &net.places[p];
-                    let fill = if rest.contains(crate::net::PlaceId(p as u32)) { ", style=filled, fillcolor=black, fontcolor=white" } else { "" };
-                    let _ = writeln!(out, "{ind}  p{p} [shape=circle, label=\"{}\"{fill}];", esc(&pl.name.to_string()));
+                    let fill = if rest.contains(crate::net::PlaceId(p as u32)) {
+                        ", style=filled, fillcolor=black, fontcolor=white"
+                    } else {
+                        ""
+                    };
+                    let _ = writeln!(
+                        out,
+                        "{ind}  p{p} [shape=circle, label=\"{}\"{fill}];",
+                        esc(&pl.name.to_string())
+                    );
                 }
                 for &t in &trans_of[o] {
                     let tr = &net.transitions[t];
@@ -69,7 +83,11 @@ pub fn to_dot(net: &Net) -> String {
                         };
                         let _ = write!(label, "\\n! {verb}");
                     }
-                    let _ = writeln!(out, "{ind}  t{t} [shape=box, height=0.2, label=\"{}\"];", esc(&label).replace("\\\\n", "\\n"));
+                    let _ = writeln!(
+                        out,
+                        "{ind}  t{t} [shape=box, height=0.2, label=\"{}\"];",
+                        esc(&label).replace("\\\\n", "\\n")
+                    );
                 }
                 stack.push(Step::Close(depth));
                 for &c in children[o].iter().rev() {

@@ -69,7 +69,14 @@ pub fn to_json(net: &Net, root: &Interface) -> String {
         root: *root,
         origins: Cow::Borrowed(&net.origins),
         tasks: Cow::Borrowed(&net.tasks),
-        places: net.places.iter().map(|p| JsonPlace { origin: p.origin, name: p.name.clone() }).collect(),
+        places: net
+            .places
+            .iter()
+            .map(|p| JsonPlace {
+                origin: p.origin,
+                name: p.name.clone(),
+            })
+            .collect(),
         transitions: net
             .transitions()
             .map(|(t, tr)| JsonTransition {
@@ -82,7 +89,11 @@ pub fn to_json(net: &Net, root: &Interface) -> String {
             })
             .collect(),
         rest: Cow::Borrowed(&net.rest),
-        interfaces: net.interfaces.iter().map(|&(origin, interface)| JsonInterface { origin, interface }).collect(),
+        interfaces: net
+            .interfaces
+            .iter()
+            .map(|&(origin, interface)| JsonInterface { origin, interface })
+            .collect(),
     };
     serde_json::to_string_pretty(&j).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
 }
@@ -113,12 +124,22 @@ pub fn from_json(text: &str) -> Result<(Net, Interface), JsonError> {
         net.record_interface(i.origin, i.interface);
     }
     if !net.interfaces.iter().any(|(_, i)| *i == j.root) {
-        let o = net.origins.iter().position(|o| o.parent.is_none()).unwrap_or(0);
+        let o = net
+            .origins
+            .iter()
+            .position(|o| o.parent.is_none())
+            .unwrap_or(0);
         net.record_interface(OriginId(o as u32), j.root);
     }
     net.validate()?;
-    if j.root.places().iter().any(|p| p.index() >= net.place_count()) {
-        return Err(JsonError::Malformed(crate::net::NetError::BadId("root interface".into())));
+    if j.root
+        .places()
+        .iter()
+        .any(|p| p.index() >= net.place_count())
+    {
+        return Err(JsonError::Malformed(crate::net::NetError::BadId(
+            "root interface".into(),
+        )));
     }
     Ok((net, j.root))
 }

@@ -14,7 +14,12 @@ pub fn to_promela(net: &Net, iface: &Interface, input: InputMarking) -> String {
     let init = input.marking(net, iface);
     let rest = crate::marking::Marking::rest(net);
     let mut s = String::new();
-    let _ = writeln!(s, "/* rauvi Petri net: {} places, {} transitions; start: {input} */", net.place_count(), net.transition_count());
+    let _ = writeln!(
+        s,
+        "/* rauvi Petri net: {} places, {} transitions; start: {input} */",
+        net.place_count(),
+        net.transition_count()
+    );
     let _ = writeln!(s, "bit m[{n}];");
     // Inner places at rest: rest tokens present, everything else (but the interface) empty.
     let iface_places = iface.places();
@@ -25,20 +30,59 @@ pub fn to_promela(net: &Net, iface: &Interface, input: InputMarking) -> String {
         }
         inner.push(format!("m[{}] == {}", p.0, rest.contains(p) as u8));
     }
-    let inner = if inner.is_empty() { "true".to_string() } else { inner.join(" && ") };
+    let inner = if inner.is_empty() {
+        "true".to_string()
+    } else {
+        inner.join(" && ")
+    };
     let _ = writeln!(s, "#define AT_REST ({inner})");
     let b = |p: PlaceId| format!("m[{}]", p.0);
     let nb = |p: PlaceId| format!("!m[{}]", p.0);
     let i = iface;
     let finals = match input {
         InputMarking::Begin => vec![
-            format!("({} && {} && {} && {} && {})", b(i.ok), nb(i.fail), nb(i.aborted), nb(i.abort), nb(i.begin)),
-            format!("({} && {} && {} && {} && {})", b(i.fail), nb(i.ok), nb(i.aborted), nb(i.abort), nb(i.begin)),
+            format!(
+                "({} && {} && {} && {} && {})",
+                b(i.ok),
+                nb(i.fail),
+                nb(i.aborted),
+                nb(i.abort),
+                nb(i.begin)
+            ),
+            format!(
+                "({} && {} && {} && {} && {})",
+                b(i.fail),
+                nb(i.ok),
+                nb(i.aborted),
+                nb(i.abort),
+                nb(i.begin)
+            ),
         ],
         InputMarking::BeginAbort => vec![
-            format!("({} && {} && {} && {} && {})", b(i.aborted), nb(i.ok), nb(i.fail), nb(i.abort), nb(i.begin)),
-            format!("({} && {} && {} && {} && {})", b(i.ok), b(i.abort), nb(i.fail), nb(i.aborted), nb(i.begin)),
-            format!("({} && {} && {} && {} && {})", b(i.fail), b(i.abort), nb(i.ok), nb(i.aborted), nb(i.begin)),
+            format!(
+                "({} && {} && {} && {} && {})",
+                b(i.aborted),
+                nb(i.ok),
+                nb(i.fail),
+                nb(i.abort),
+                nb(i.begin)
+            ),
+            format!(
+                "({} && {} && {} && {} && {})",
+                b(i.ok),
+                b(i.abort),
+                nb(i.fail),
+                nb(i.aborted),
+                nb(i.begin)
+            ),
+            format!(
+                "({} && {} && {} && {} && {})",
+                b(i.fail),
+                b(i.abort),
+                nb(i.ok),
+                nb(i.aborted),
+                nb(i.begin)
+            ),
         ],
     };
     let _ = writeln!(s, "#define FINAL (AT_REST && ({}))", finals.join(" || "));
