@@ -319,6 +319,21 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
     let mut states: Vec<u64> = Vec::with_capacity(1024 * W);
     let mut n_states = 0usize;
     let mut parent: Vec<(u32, u32)> = Vec::with_capacity(1024);
+    // Dense per-transition masks: with W known at compile time, enabling and firing are a
+    // few word operations.
+    let dense = |off: &[u32], arcs: &[(u32, u64)]| -> Vec<[u64; W]> {
+        (0..off.len() - 1)
+            .map(|t| {
+                let mut d = [0u64; W];
+                for &(w, m) in &arcs[off[t] as usize..off[t + 1] as usize] {
+                    d[w as usize] |= m;
+                }
+                d
+            })
+            .collect()
+    };
+    let pre_dense = dense(&c.pre_off, &c.pre);
+    let post_dense = dense(&c.post_off, &c.post);
     let mut table: Table<W> = Table::new();
     let mut succ: Vec<([u64; W], u32, u64, u32)> = Vec::with_capacity(256);
     let mut edge_off: Vec<u32> = Vec::new();
@@ -339,7 +354,7 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
     table.find_or_insert(&init, mix(&init), 0);
 
     // States are expanded in batches so that the table probes of many successors overlap.
-    const BATCH: usize = 8;
+    const BATCH: usize = 16;
     let mut cur = 0usize;
     while cur < n_states {
         let batch_end = (cur + BATCH).min(n_states);
@@ -355,27 +370,31 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
                     let (a, b) = (c.first_off[p] as usize, c.first_off[p + 1] as usize);
                     for &t in &c.first_tr[a..b] {
                         let t = t as usize;
-                        let pre = &c.pre[c.pre_off[t] as usize..c.pre_off[t + 1] as usize];
-                        if !pre.iter().all(|&(pw, pm)| m[pw as usize] & pm == pm) {
+                        let (pre, post) = (&pre_dense[t], &post_dense[t]);
+                        let mut enabled = true;
+                        for k in 0..W {
+                            enabled &= m[k] & pre[k] == pre[k];
+                        }
+                        if !enabled {
                             continue;
                         }
                         enabled_any = true;
                         edge_count += 1;
-                        let mut next = m;
-                        for &(pw, pm) in pre {
-                            next[pw as usize] &= !pm;
-                        }
-                        let post = &c.post[c.post_off[t] as usize..c.post_off[t + 1] as usize];
-                        let mut clash = None;
-                        for &(pw, pm) in post {
-                            let both = next[pw as usize] & pm;
-                            if both != 0 && clash.is_none() {
-                                clash = Some(pw as usize * 64 + both.trailing_zeros() as usize);
+                        let mut next = [0u64; W];
+                        let mut clash = 0u64;
+                        let mut clash_word = 0usize;
+                        for k in 0..W {
+                            let kept = m[k] & !pre[k];
+                            let both = kept & post[k];
+                            if both != 0 && clash == 0 {
+                                clash = both;
+                                clash_word = k;
                             }
-                            next[pw as usize] |= pm;
+                            next[k] = kept | post[k];
                         }
-                        if let Some(place) = clash {
+                        if clash != 0 {
                             if unsafe_firing.is_none() {
+                                let place = clash_word * 64 + clash.trailing_zeros() as usize;
                                 unsafe_firing = Some(UnsafeFiring {
                                     state: cur as u32,
                                     transition: TransitionId(t as u32),
@@ -459,4 +478,54 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
         truncated,
         elapsed: start.elapsed(),
     }
+}
+
+/// Counts of a reachability graph: states, edges, dead states.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct GraphCounts {
+    /// Distinct markings.
+    pub states: usize,
+    /// Edges (firings).
+    pub edges: u64,
+    /// Markings with nothing enabled.
+    pub dead: usize,
+}
+
+/// The obviously-correct reference search: breadth-first over [`Marking::fire`] with a std
+/// `HashSet`, trying every transition in every state. Tests check the fast explorer against
+/// it; benchmarks use it as the baseline. `None` if a firing is unsafe or the bound is hit.
+pub fn reference_counts(net: &Net, initial: &Marking, max_states: usize) -> Option<GraphCounts> {
+    use std::collections::{HashSet, VecDeque};
+    let mut seen: HashSet<Marking> = HashSet::new();
+    let mut queue = VecDeque::new();
+    seen.insert(initial.clone());
+    queue.push_back(initial.clone());
+    let mut counts = GraphCounts {
+        states: 1,
+        edges: 0,
+        dead: 0,
+    };
+    while let Some(m) = queue.pop_front() {
+        let mut any = false;
+        for (t, _) in net.transitions() {
+            if !m.enables(net, t) {
+                continue;
+            }
+            any = true;
+            counts.edges += 1;
+            let mut next = m.clone();
+            next.fire(net, t).ok()?;
+            if seen.insert(next.clone()) {
+                counts.states += 1;
+                if counts.states > max_states {
+                    return None;
+                }
+                queue.push_back(next);
+            }
+        }
+        if !any {
+            counts.dead += 1;
+        }
+    }
+    Some(counts)
 }

@@ -111,6 +111,15 @@ proptest! {
         if livelock {
             prop_assert!(!net.certificate.is_proved());
         }
+        // The fast explorer agrees with the reference search on both input markings.
+        for input in [petri::verify::InputMarking::Begin, petri::verify::InputMarking::BeginAbort] {
+            let init = input.marking(&net.net, &net.interface);
+            if let Some(want) = petri::explore::reference_counts(&net.net, &init, 50_000) {
+                let ss = petri::explore::explore(&net.net, &init, &petri::explore::ExploreOptions::default()).expect("explores");
+                let got = petri::explore::GraphCounts { states: ss.len(), edges: ss.edge_count, dead: ss.dead.len() };
+                prop_assert_eq!(got, want);
+            }
+        }
         // The certificate's facts agree with the exploration's.
         let facts = petri::verify::instant_facts(&net.net, &net.interface);
         if net.certificate.is_proved() {
