@@ -1,33 +1,20 @@
 //! Prints state counts, time and memory of the benchmark shape: N parallel-and branches of
-//! sequences of 3 action tasks. `cargo run --release -p rauvi-petri --example state_counts`
+//! sequences of 3 action tasks.
+//! `cargo run --release -p rauvi-petri --example state_counts -- 5`
 
 use petri::explore::{ExploreOptions, explore};
+use petri::shapes::parallel_and_of_sequences;
 use petri::verify::InputMarking;
-use petri::{NetBuilder, PrimitiveKind, Source};
 
 fn main() {
-    let act = PrimitiveKind::Action.certified().expect("builtin");
     let max_n: usize = std::env::args()
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(5);
     for n in 1..=max_n {
-        let mut b = NetBuilder::new();
-        let branches = (0..n)
-            .map(|k| {
-                let tasks = (0..3)
-                    .map(|j| b.task(act, "Goto", vec![], Source::label(format!("Goto{k}_{j}"))))
-                    .collect();
-                b.sequence(Source::label("seq"), tasks)
-                    .expect("same builder")
-            })
-            .collect();
-        let root = b
-            .parallel_and(Source::label("and"), branches)
-            .expect("same builder");
-        let net = b.finish(root).expect("same builder");
+        let net = parallel_and_of_sequences(n, 3).expect("builds");
         for input in [InputMarking::Begin, InputMarking::BeginAbort] {
-            if n == 6 && input == InputMarking::BeginAbort {
+            if n >= 6 && input == InputMarking::BeginAbort {
                 continue;
             }
             let init = input.marking(&net.net, &net.interface);
@@ -38,7 +25,8 @@ fn main() {
             };
             let ss = explore(&net.net, &init, &opts).expect("explores");
             println!(
-                "N={n} {input:<20} places {:>4} states {:>10} edges {:>11} time {:>8.3} s  {:>6.2} M states/s  {:>5.1} B/state (store, parents, table)",
+                "N={n} {:<22} places {:>4} states {:>10} edges {:>11} time {:>8.3} s  {:>6.2} M states/s  {:>5.1} B/state",
+                input.to_string(),
                 net.net.place_count(),
                 ss.len(),
                 ss.edge_count,

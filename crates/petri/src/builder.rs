@@ -6,6 +6,7 @@
 //! what missions are built from. Building is linear in the size of the result.
 
 use std::borrow::Cow;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Serialize;
@@ -17,6 +18,9 @@ use crate::net::{
 use crate::template::{CertifiedTemplate, Facts, interface_places};
 
 static NEXT_BUILDER: AtomicU64 = AtomicU64::new(1);
+
+/// Marks a resolved entry of the alias table during compaction.
+const REP: u32 = 1 << 31;
 
 /// How the caller names a task or structure: a label and an optional source span.
 #[derive(Clone, Debug)]
@@ -203,17 +207,29 @@ impl NetBuilder {
             let n = self.alias.len() as u32;
             self.alias.push(n);
         }
-        let mut new_id = vec![u32::MAX; np];
-        let mut places = Vec::with_capacity(np);
+        // Representatives are the smallest index of their class, so compacting in place
+        // never overwrites a place that is still to be read.
         for p in 0..np {
-            let r = self.find(PlaceId(p as u32)).index();
-            if r == p {
-                new_id[p] = places.len() as u32;
-                places.push(self.net.places[p].clone());
+            let r = self.find(PlaceId(p as u32));
+            self.alias[p] = r.0;
+        }
+        let mut kept = 0u32;
+        for p in 0..np {
+            if self.alias[p] as usize == p {
+                self.net.places.swap(kept as usize, p);
+                self.alias[p] = kept | REP;
+                kept += 1;
             }
         }
-        let map: Vec<u32> = (0..np).map(|p| new_id[self.alias[p] as usize]).collect();
-        let m = |p: &mut PlaceId| p.0 = map[p.index()];
+        self.net.places.truncate(kept as usize);
+        for p in 0..np {
+            if self.alias[p] & REP == 0 {
+                let r = self.alias[p] as usize;
+                self.alias[p] = self.alias[r];
+            }
+        }
+        let alias = &self.alias;
+        let m = |p: &mut PlaceId| p.0 = alias[p.index()] & !REP;
         self.net.pre_arcs.iter_mut().for_each(m);
         self.net.post_arcs.iter_mut().for_each(m);
         self.net.rest.iter_mut().for_each(m);
@@ -228,7 +244,6 @@ impl NetBuilder {
                 m(p);
             }
         }
-        self.net.places = places;
         self.alias.clear();
     }
 
@@ -241,7 +256,7 @@ impl NetBuilder {
     pub fn task(
         &mut self,
         template: &CertifiedTemplate,
-        primitive: &str,
+        primitive: impl Into<Arc<str>>,
         args: Vec<Arg>,
         src: Source,
     ) -> TaskNet {
@@ -256,8 +271,8 @@ impl NetBuilder {
             None
         } else {
             Some(self.net.add_task(Task {
-                primitive: primitive.to_string(),
-                template: t.name.clone(),
+                primitive: primitive.into(),
+                template: template.name_arc(),
                 args,
                 origin,
             }))
@@ -302,7 +317,7 @@ impl NetBuilder {
         };
         self.net.record_interface(origin, iface);
         self.cert.tasks += 1;
-        if !self.cert.templates.iter().any(|n| *n == t.name) {
+        if !self.cert.templates.contains(&t.name) {
             self.cert.templates.push(t.name.clone());
         }
         TaskNet {
@@ -379,10 +394,10 @@ impl NetBuilder {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
         if children.len() == 1 {
-            return Ok(children
+            return children
                 .into_iter()
                 .next()
-                .ok_or(BuildError::ForeignTaskNet)?);
+                .ok_or(BuildError::ForeignTaskNet);
         }
         let mut g = self.structure(src, &refs);
         let i = g.i;
@@ -750,24 +765,62 @@ impl Glue<'_> {
         k: Option<usize>,
         after: &[PlaceId],
     ) -> PlaceId {
-        let w_name = LocalName {
-            role: Cow::Borrowed(role),
-            branch: k.map(|k| k as u32),
-            part: None,
+        let w = match k {
+            Some(k) => self.net.add_place(self.o, LocalName::indexed(role, k)),
+            None => self.net.add_place(self.o, LocalName::new(role)),
         };
-        let w = self.net.add_place(self.o, w_name.clone());
+        let parts = settle_roles(role);
         for (part, pre) in [
-            ("acked", [c.aborted, w].as_slice()),
-            ("late_ok", [c.ok, c.abort, w].as_slice()),
-            ("late_fail", [c.fail, c.abort, w].as_slice()),
+            (parts[0], [c.aborted, w].as_slice()),
+            (parts[1], [c.ok, c.abort, w].as_slice()),
+            (parts[2], [c.fail, c.abort, w].as_slice()),
         ] {
-            let name = LocalName {
-                part: Some(Cow::Borrowed(part)),
-                ..w_name.clone()
+            let name = match k {
+                Some(k) => LocalName::indexed(part, k),
+                None => LocalName::new(part),
             };
             self.net
                 .add_transition(self.o, name, Trigger::Internal, None, pre, after);
         }
         w
+    }
+}
+
+/// The three transition names of each abort handshake, as static strings (no allocation per
+/// node in large missions).
+fn settle_roles(role: &'static str) -> [&'static str; 3] {
+    match role {
+        "w" => ["w_acked", "w_late_ok", "w_late_fail"],
+        "cancel_catch_ok" => [
+            "cancel_catch_ok_acked",
+            "cancel_catch_ok_late_ok",
+            "cancel_catch_ok_late_fail",
+        ],
+        "cancel_catch_fail" => [
+            "cancel_catch_fail_acked",
+            "cancel_catch_fail_late_ok",
+            "cancel_catch_fail_late_fail",
+        ],
+        "abort_try" => [
+            "abort_try_acked",
+            "abort_try_late_ok",
+            "abort_try_late_fail",
+        ],
+        "abort_w_try" => [
+            "abort_w_try_acked",
+            "abort_w_try_late_ok",
+            "abort_w_try_late_fail",
+        ],
+        "abort_w_catch" => [
+            "abort_w_catch_acked",
+            "abort_w_catch_late_ok",
+            "abort_w_catch_late_fail",
+        ],
+        "abort_w_do" => [
+            "abort_w_do_acked",
+            "abort_w_do_late_ok",
+            "abort_w_do_late_fail",
+        ],
+        _ => ["acked", "late_ok", "late_fail"],
     }
 }

@@ -5,6 +5,7 @@
 
 use std::borrow::Cow;
 use std::fmt;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -76,45 +77,48 @@ pub struct Origin {
 /// A name local to an origin: a role plus an optional branch index (`w` + 2 → `w2`).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LocalName {
-    /// Role of the node in its template or operator, e.g. `begin`, `run`, `next`.
+    /// Role of the node in its template or operator, e.g. `begin`, `run`, `w_acked`.
     pub role: Cow<'static, str>,
-    /// Branch index for n-ary operators.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub branch: Option<u32>,
-    /// A sub-part, e.g. the `acked` transition of an abort handshake `w2`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub part: Option<Cow<'static, str>>,
+    /// Branch index for n-ary operators ([`LocalName::NO_BRANCH`] for none).
+    #[serde(default = "no_branch", skip_serializing_if = "is_no_branch")]
+    pub branch: u32,
+}
+
+fn no_branch() -> u32 {
+    LocalName::NO_BRANCH
+}
+fn is_no_branch(b: &u32) -> bool {
+    *b == LocalName::NO_BRANCH
 }
 
 impl LocalName {
+    /// The `branch` of a name without a branch index.
+    pub const NO_BRANCH: u32 = u32::MAX;
+
     /// A name without a branch index.
     pub fn new(role: impl Into<Cow<'static, str>>) -> Self {
         Self {
             role: role.into(),
-            branch: None,
-            part: None,
+            branch: Self::NO_BRANCH,
         }
     }
     /// A name with a branch index.
     pub fn indexed(role: impl Into<Cow<'static, str>>, branch: usize) -> Self {
         Self {
             role: role.into(),
-            branch: Some(branch as u32),
-            part: None,
+            branch: branch as u32,
         }
     }
 }
 
 impl fmt::Display for LocalName {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.role)?;
-        if let Some(b) = self.branch {
-            write!(f, "{b}")?;
+        match (self.branch, self.role.split_once('_')) {
+            (Self::NO_BRANCH, _) => f.write_str(&self.role),
+            // A handshake transition `w_acked` of branch 2 reads `w2_acked`.
+            (b, Some((head, tail))) if head == "w" => write!(f, "{head}{b}_{tail}"),
+            (b, _) => write!(f, "{}{b}", self.role),
         }
-        if let Some(p) = &self.part {
-            write!(f, "_{p}")?;
-        }
-        Ok(())
     }
 }
 
@@ -214,9 +218,9 @@ impl fmt::Display for Arg {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Task {
     /// The primitive's name, e.g. `Goto`.
-    pub primitive: String,
+    pub primitive: Arc<str>,
     /// The template (primitive kind) the instance was built from, e.g. `action`.
-    pub template: String,
+    pub template: Arc<str>,
     /// Resolved arguments.
     pub args: Vec<Arg>,
     /// Where it comes from.

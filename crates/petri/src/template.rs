@@ -2,7 +2,7 @@
 //! certification (exhaustive verification before they may be compounded).
 
 use std::borrow::Cow;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use serde::{Deserialize, Serialize};
 
@@ -206,6 +206,7 @@ pub struct Facts {
 #[derive(Clone, Debug)]
 pub struct CertifiedTemplate {
     template: Template,
+    name: Arc<str>,
     facts: Facts,
     report: Report,
 }
@@ -214,6 +215,10 @@ impl CertifiedTemplate {
     /// The template.
     pub fn template(&self) -> &Template {
         &self.template
+    }
+    /// Its name, shared by every task built from it.
+    pub fn name_arc(&self) -> Arc<str> {
+        self.name.clone()
     }
     /// What it is known to do.
     pub fn facts(&self) -> Facts {
@@ -269,6 +274,7 @@ impl Template {
         }
         let facts = verify::instant_facts(&self.net, &self.interface);
         Ok(CertifiedTemplate {
+            name: self.name.as_str().into(),
             template: self,
             facts,
             report,
@@ -298,8 +304,8 @@ impl TemplateBuilder {
         net.record_interface(o, iface);
         if with_task {
             net.add_task(Task {
-                primitive: name.to_string(),
-                template: name.to_string(),
+                primitive: name.into(),
+                template: name.into(),
                 args: vec![],
                 origin: o,
             });

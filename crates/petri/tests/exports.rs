@@ -347,16 +347,33 @@ fn spin_agrees_with_the_verifier() {
     let child = abstract_child().certify().expect("certified");
     let mut cases: Vec<(String, Net, Interface)> = Vec::new();
     for op in Operator::ALL {
-        let n = if matches!(op, Operator::ParallelOr | Operator::ParallelAnd) {
-            3
-        } else {
-            3
-        };
+        let n = 3;
         let net = with_abstract_children(op, n, &child).expect("builds");
         cases.push((op.name().to_string(), net.net, net.interface));
     }
     let m = mission_like();
     cases.push(("mission_like".into(), m.net, m.interface));
+    // Random block-structured compositions (deterministic seed), small enough for spin.
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut taken = 0;
+    while taken < 12 {
+        let t = proptest::strategy::ValueTree::current(
+            &proptest::strategy::Strategy::new_tree(&common::tree(), &mut runner).expect("tree"),
+        );
+        let mut b = NetBuilder::new();
+        let root = common::build(&mut b, &t);
+        let net = b.finish(root).expect("builds");
+        let r = verify(
+            &net.net,
+            &net.interface,
+            &VerifyOptions { max_states: 20_000 },
+        );
+        if r.inconclusive.is_some() || r.states() < 20 {
+            continue;
+        }
+        taken += 1;
+        cases.push((format!("random{taken}"), net.net, net.interface));
+    }
     // Hand-broken nets: a deadlock, an unsafe one, and an improper ending.
     let mut b = TemplateBuilder::new("deadlock", true);
     let i = b.interface();

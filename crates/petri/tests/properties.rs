@@ -3,85 +3,9 @@
 
 mod common;
 
-use petri::{NetBuilder, PrimitiveKind, Property, Source, TaskNet, VerifyOptions, verify};
+use common::{build, tree};
+use petri::{NetBuilder, Property, VerifyOptions, verify};
 use proptest::prelude::*;
-
-#[derive(Clone, Debug)]
-enum Tree {
-    Leaf(PrimitiveKind),
-    Seq(Vec<Tree>),
-    Try(Box<Tree>, Box<Tree>, Box<Tree>),
-    Or(Vec<Tree>),
-    And(Vec<Tree>),
-    If(Box<Tree>, Box<Tree>, Option<Box<Tree>>),
-    While(Box<Tree>, Box<Tree>),
-}
-
-fn leaf() -> impl Strategy<Value = Tree> {
-    prop::sample::select(PrimitiveKind::ALL.to_vec()).prop_map(Tree::Leaf)
-}
-
-fn tree() -> impl Strategy<Value = Tree> {
-    leaf().prop_recursive(6, 24, 3, |inner| {
-        prop_oneof![
-            prop::collection::vec(inner.clone(), 0..4).prop_map(Tree::Seq),
-            (inner.clone(), inner.clone(), inner.clone()).prop_map(|(a, b, c)| Tree::Try(
-                a.into(),
-                b.into(),
-                c.into()
-            )),
-            prop::collection::vec(inner.clone(), 1..4).prop_map(Tree::Or),
-            prop::collection::vec(inner.clone(), 1..3).prop_map(Tree::And),
-            (
-                inner.clone(),
-                inner.clone(),
-                prop::option::of(inner.clone())
-            )
-                .prop_map(|(a, b, c)| Tree::If(a.into(), b.into(), c.map(Box::new))),
-            (inner.clone(), inner).prop_map(|(a, b)| Tree::While(a.into(), b.into())),
-        ]
-    })
-}
-
-fn build(b: &mut NetBuilder, t: &Tree) -> TaskNet {
-    let src = |s: &'static str| Source::label(s);
-    let r = match t {
-        Tree::Leaf(k) => {
-            return b.task(
-                k.certified().expect("builtin"),
-                k.name(),
-                vec![],
-                src(k.name()),
-            );
-        }
-        Tree::Seq(v) => {
-            let kids = v.iter().map(|c| build(b, c)).collect();
-            b.sequence(src("seq"), kids)
-        }
-        Tree::Try(x, y, z) => {
-            let (x, y, z) = (build(b, x), build(b, y), build(b, z));
-            b.try_catch_do(src("try"), x, y, z)
-        }
-        Tree::Or(v) => {
-            let kids = v.iter().map(|c| build(b, c)).collect();
-            b.parallel_or(src("or"), kids)
-        }
-        Tree::And(v) => {
-            let kids = v.iter().map(|c| build(b, c)).collect();
-            b.parallel_and(src("and"), kids)
-        }
-        Tree::If(c, t, e) => {
-            let (c, t) = (build(b, c), build(b, t));
-            let e = e.as_ref().map(|e| build(b, e));
-            b.if_then_else(src("if"), c, t, e)
-        }
-        Tree::While(c, body) => {
-            let (c, body) = (build(b, c), build(b, body));
-            b.while_do(src("while"), c, body)
-        }
-    };
-    r.expect("same builder")
-}
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]

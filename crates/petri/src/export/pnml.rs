@@ -89,8 +89,7 @@ pub fn to_pnml(net: &Net, name: &str, initial: &Marking) -> String {
                                                                 Verb::Execute => "execute",
                                                             };
                                                             let task = a.task.0.to_string();
-                                                            let prim =
-                                                                net.task(a.task).primitive.as_str();
+                                                            let prim = &*net.task(a.task).primitive;
                                                             w.create_element("action")
                                                                 .with_attributes([
                                                                     ("task", task.as_str()),
