@@ -1,0 +1,406 @@
+//! `rauvi-cli`: compile, verify (and later run) MCL missions. Thin glue over the library
+//! crates; turns their typed errors into messages and exit codes (0 ok / proved, 1 a property
+//! fails, 2 bad input or usage).
+
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use mcl::{Catalog, Compiled, Diagnostic};
+use petri::verify::{InputMarking, VerifyOptions};
+use serde_json::json;
+
+#[derive(Parser)]
+#[command(name = "rauvi-cli", version, about = "Mission executive for intervention AUVs: compile, verify and run MCL missions", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct MissionArgs {
+    /// The MCL mission file.
+    mission: PathBuf,
+    /// Binds a template parameter: NAME=VALUE (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+    /// A TOML file of parameters (NAME = value); --param wins over it.
+    #[arg(long = "params", value_name = "FILE")]
+    params_file: Option<PathBuf>,
+    /// An extra primitive catalog (TOML) merged over the built-in one (repeatable).
+    #[arg(long = "catalog", value_name = "FILE")]
+    catalogs: Vec<PathBuf>,
+}
+
+#[derive(Copy, Clone, ValueEnum)]
+enum Format {
+    /// Versioned JSON (docs/net-json.md).
+    Json,
+    /// PNML, ISO/IEC 15909-2 P/T net.
+    Pnml,
+    /// Graphviz DOT, one cluster per task and structure.
+    Dot,
+    /// Promela for spin (from rest + Begin).
+    Promela,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compile a mission into its Petri net.
+    #[command(
+        after_help = "Example:\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot"
+    )]
+    Compile {
+        #[command(flatten)]
+        m: MissionArgs,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "json")]
+        format: Format,
+        /// Output file (standard output if absent).
+        #[arg(short = 'o', long = "output", value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
+    /// Prove a mission deadlock-free and properly terminating (by construction), and report
+    /// what leaves each loop; --exhaustive also explores the whole state space.
+    #[command(
+        after_help = "Examples:\n  rauvi-cli verify missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --exhaustive --max-states 2000000\n\nExit codes: 0 proved, 1 a property fails, 2 bad input or usage."
+    )]
+    Verify {
+        #[command(flatten)]
+        m: MissionArgs,
+        /// Explore the whole state space as a second opinion.
+        #[arg(long)]
+        exhaustive: bool,
+        /// State bound of the exhaustive exploration (per input marking).
+        #[arg(long, default_value_t = 5_000_000, requires = "exhaustive")]
+        max_states: usize,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the primitives of the catalog with their parameters, kinds and subsystems.
+    #[command(after_help = "Example:\n  rauvi-cli catalog --catalog my_primitives.toml")]
+    Catalog {
+        /// An extra catalog (TOML) merged over the built-in one (repeatable).
+        #[arg(long = "catalog", value_name = "FILE")]
+        catalogs: Vec<PathBuf>,
+        /// Print as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A failure that ends the command with an exit code, its message already printed or given.
+struct Fail(u8, String);
+
+impl<E: std::fmt::Display> From<E> for Fail {
+    fn from(e: E) -> Self {
+        Fail(2, e.to_string())
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(Fail(code, msg)) => {
+            if !msg.is_empty() {
+                eprintln!("error: {msg}");
+            }
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn load_catalog(extra: &[PathBuf]) -> Result<Catalog, Fail> {
+    let mut c = Catalog::builtin()?;
+    for path in extra {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Fail(2, format!("cannot read catalog {}: {e}", path.display())))?;
+        c.merge_toml(&text, &path.display().to_string(), path.parent())?;
+    }
+    Ok(c)
+}
+
+fn bindings(m: &MissionArgs) -> Result<BTreeMap<String, String>, Fail> {
+    let mut out = BTreeMap::new();
+    if let Some(path) = &m.params_file {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Fail(2, format!("cannot read parameters {}: {e}", path.display())))?;
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e| Fail(2, format!("parameters {}: {e}", path.display())))?;
+        for (k, v) in table {
+            let s = match v {
+                toml::Value::String(s) => s,
+                toml::Value::Integer(i) => i.to_string(),
+                toml::Value::Float(f) => f.to_string(),
+                toml::Value::Boolean(b) => b.to_string(),
+                other => {
+                    return Err(Fail(
+                        2,
+                        format!(
+                            "parameters {}: `{k}` = {other} is not a number, string or symbol",
+                            path.display()
+                        ),
+                    ));
+                }
+            };
+            out.insert(k, s);
+        }
+    }
+    for p in &m.params {
+        let Some((k, v)) = p.split_once('=') else {
+            return Err(Fail(2, format!("--param `{p}`: expected NAME=VALUE")));
+        };
+        let k = k.trim();
+        if !mcl::compile::is_param_name(k) {
+            return Err(Fail(
+                2,
+                format!(
+                    "--param `{p}`: `{k}` is not a parameter name (upper case, digits and `_`)"
+                ),
+            ));
+        }
+        out.insert(k.to_string(), v.to_string());
+    }
+    Ok(out)
+}
+
+/// Reads and compiles a mission; prints diagnostics (warnings too) to standard error.
+fn compile(m: &MissionArgs) -> Result<(String, Compiled), Fail> {
+    let catalog = load_catalog(&m.catalogs)?;
+    let binds = bindings(m)?;
+    let src = std::fs::read_to_string(&m.mission)
+        .map_err(|e| Fail(2, format!("cannot read {}: {e}", m.mission.display())))?;
+    let file = m.mission.display().to_string();
+    let color = std::io::stderr().is_terminal();
+    match mcl::compile_source(&src, &catalog, &binds) {
+        Ok(c) => {
+            if !c.warnings.is_empty() {
+                eprint!("{}", mcl::render(&c.warnings, &file, &src, color));
+            }
+            Ok((src, c))
+        }
+        Err(diags) => {
+            eprint!("{}", mcl::render(&diags, &file, &src, color));
+            let n = diags.iter().filter(|d| d.is_error()).count();
+            Err(Fail(
+                2,
+                format!(
+                    "could not compile {file}: {n} error{}",
+                    if n == 1 { "" } else { "s" }
+                ),
+            ))
+        }
+    }
+}
+
+fn write_out(path: Option<&Path>, text: &str) -> Result<(), Fail> {
+    match path {
+        Some(p) => std::fs::write(p, text)
+            .map_err(|e| Fail(2, format!("cannot write {}: {e}", p.display()))),
+        None => {
+            print!("{text}");
+            Ok(())
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<u8, Fail> {
+    match cli.command {
+        Command::Compile { m, format, output } => {
+            let (_, c) = compile(&m)?;
+            let net = &c.net;
+            let text = match format {
+                Format::Json => petri::export::to_json(&net.net, &net.interface),
+                Format::Pnml => {
+                    let init = InputMarking::Begin.marking(&net.net, &net.interface);
+                    petri::export::to_pnml(&net.net, &m.mission.display().to_string(), &init)
+                }
+                Format::Dot => petri::export::to_dot(&net.net),
+                Format::Promela => {
+                    petri::export::to_promela(&net.net, &net.interface, InputMarking::Begin)
+                }
+            };
+            write_out(output.as_deref(), &text)?;
+            eprintln!(
+                "compiled {}: {} places, {} transitions, {} tasks, {} structures{}",
+                m.mission.display(),
+                net.net.place_count(),
+                net.net.transition_count(),
+                net.certificate.tasks,
+                net.certificate.structures,
+                unbound_note(&c)
+            );
+            Ok(0)
+        }
+        Command::Verify {
+            m,
+            exhaustive,
+            max_states,
+            json,
+        } => verify(&m, exhaustive, max_states, json),
+        Command::Catalog { catalogs, json } => {
+            let c = load_catalog(&catalogs)?;
+            if json {
+                let v: Vec<_> = c
+                    .primitives()
+                    .iter()
+                    .map(|p| json!({"name": &*p.name, "kind": p.kind.name(), "subsystem": p.subsystem, "doc": p.doc, "params": p.params}))
+                    .collect();
+                println!("{}", serde_json::to_string_pretty(&v)?);
+            } else {
+                for p in c.primitives() {
+                    println!(
+                        "{:<48} {:<10} {:<9} {}",
+                        p.signature(),
+                        p.kind.name(),
+                        format!("{:?}", p.subsystem).to_lowercase(),
+                        p.doc
+                    );
+                }
+            }
+            Ok(0)
+        }
+    }
+}
+
+fn unbound_note(c: &Compiled) -> String {
+    let u = c.unbound();
+    if u.is_empty() {
+        String::new()
+    } else {
+        format!("; unbound parameters (cannot run yet): {}", u.join(", "))
+    }
+}
+
+fn verify(
+    m: &MissionArgs,
+    exhaustive: bool,
+    max_states: usize,
+    json_out: bool,
+) -> Result<u8, Fail> {
+    let (_, c) = compile(m)?;
+    let net = &c.net;
+    let report =
+        exhaustive.then(|| petri::verify(&net.net, &net.interface, &VerifyOptions { max_states }));
+    let proved = net.certificate.is_proved() && report.as_ref().is_none_or(|r| r.is_proved());
+    let failed = report.as_ref().is_some_and(|r| !r.violations.is_empty());
+    if json_out {
+        let v = json!({
+            "mission": m.mission.display().to_string(),
+            "places": net.net.place_count(),
+            "transitions": net.net.transition_count(),
+            "arcs": net.net.arc_count(),
+            "primitives": c.primitives,
+            "parameters": c.params,
+            "certificate": net.certificate,
+            "proved_by_construction": net.certificate.is_proved(),
+            "loops": c.loops,
+            "warnings": c.warnings.iter().filter(|d| !d.is_error()).collect::<Vec<&Diagnostic>>(),
+            "exhaustive": report,
+            "proved": proved,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("mission {}", m.mission.display());
+        println!(
+            "  net: {} places, {} transitions, {} arcs",
+            net.net.place_count(),
+            net.net.transition_count(),
+            net.net.arc_count()
+        );
+        let prims: Vec<String> = c
+            .primitives
+            .iter()
+            .map(|(n, k)| {
+                if *k > 1 {
+                    format!("{n} ×{k}")
+                } else {
+                    n.clone()
+                }
+            })
+            .collect();
+        println!(
+            "  primitives ({}): {}",
+            c.primitives.len(),
+            prims.join(", ")
+        );
+        let (bound, unbound): (Vec<_>, Vec<_>) =
+            c.params.iter().partition(|(_, u)| u.bound.is_some());
+        if !bound.is_empty() {
+            let b: Vec<String> = bound
+                .iter()
+                .map(|(n, u)| format!("{n}={}", u.bound.as_deref().unwrap_or("")))
+                .collect();
+            println!("  parameters bound: {}", b.join(", "));
+        }
+        if !unbound.is_empty() {
+            let u: Vec<String> = unbound
+                .iter()
+                .map(|(n, u)| format!("{n} ({})", u.expected))
+                .collect();
+            println!(
+                "  parameters unbound (verifies, cannot run): {}",
+                u.join(", ")
+            );
+        }
+        let cert = &net.certificate;
+        println!(
+            "  certificate: {} tasks from certified templates ({}), {} structures from verified operators",
+            cert.tasks,
+            cert.templates.join(", "),
+            cert.structures
+        );
+        if cert.is_proved() {
+            println!(
+                "  proved by construction: 1-safe, deadlock-free, properly terminating (rest + exactly one of Ok/Fail), terminates after abort, no stale abort, livelock-free"
+            );
+        }
+        for l in &c.loops {
+            print!("  {}", l.to_string().replace("\n  ", "\n    "));
+        }
+        if let Some(r) = &report {
+            for run in &r.runs {
+                println!(
+                    "  exhaustive from {}: {} states, {} edges, {} final, {:.3} s{}",
+                    run.input,
+                    run.states,
+                    run.edges,
+                    run.dead,
+                    run.elapsed.as_secs_f64(),
+                    if run.truncated {
+                        " (state bound reached)"
+                    } else {
+                        ""
+                    }
+                );
+            }
+            if r.is_proved() {
+                println!("  exhaustive verdict: every property holds");
+            } else {
+                print!("{}", r.render_violations());
+            }
+        }
+        println!(
+            "{}",
+            if proved {
+                "PROVED"
+            } else if failed {
+                "FAILED"
+            } else {
+                "NOT PROVED (inconclusive)"
+            }
+        );
+    }
+    Ok(if failed {
+        1
+    } else if proved {
+        0
+    } else {
+        1
+    })
+}

@@ -1,0 +1,147 @@
+//! Diagnostics: errors and warnings with source spans, labels and hints, rendered like rustc
+//! (via ariadne) for humans and as JSON for tools.
+
+use std::fmt::Write as _;
+
+use ariadne::{CharSet, Config, IndexType, Label, Report, ReportKind, Source};
+use petri::Span;
+use serde::Serialize;
+
+/// How bad a diagnostic is.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Severity {
+    /// The mission cannot be compiled.
+    Error,
+    /// The mission compiles but probably does not do what was meant.
+    Warning,
+}
+
+/// A message about a place in the source.
+#[derive(Clone, Debug, Serialize)]
+pub struct Diagnostic {
+    /// Error or warning.
+    pub severity: Severity,
+    /// Stable short code, e.g. `E0101`.
+    pub code: &'static str,
+    /// One-line message.
+    pub message: String,
+    /// The primary location and what to say there.
+    pub primary: (Span, String),
+    /// Further locations.
+    pub secondary: Vec<(Span, String)>,
+    /// What to do about it.
+    pub help: Option<String>,
+    /// Extra facts.
+    pub notes: Vec<String>,
+}
+
+impl Diagnostic {
+    /// An error at `span`.
+    pub fn error(
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Self {
+            severity: Severity::Error,
+            code,
+            message: message.into(),
+            primary: (span, label.into()),
+            secondary: Vec::new(),
+            help: None,
+            notes: Vec::new(),
+        }
+    }
+    /// A warning at `span`.
+    pub fn warning(
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Self {
+            severity: Severity::Warning,
+            ..Self::error(code, message, span, label)
+        }
+    }
+    /// Adds a secondary label.
+    pub fn with_label(mut self, span: Span, label: impl Into<String>) -> Self {
+        self.secondary.push((span, label.into()));
+        self
+    }
+    /// Sets the help text.
+    pub fn with_help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+    /// Adds a note.
+    pub fn with_note(mut self, note: impl Into<String>) -> Self {
+        self.notes.push(note.into());
+        self
+    }
+    /// Whether it is an error.
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+}
+
+/// 1-based line and column of a byte offset.
+pub fn line_col(src: &str, offset: u32) -> (usize, usize) {
+    let off = (offset as usize).min(src.len());
+    let before = &src[..off];
+    let line = before.matches('\n').count() + 1;
+    let col = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
+    (line, col)
+}
+
+/// Renders diagnostics for a terminal (`color`) or for files and snapshots (plain).
+pub fn render(diags: &[Diagnostic], file: &str, src: &str, color: bool) -> String {
+    let mut out = Vec::new();
+    let config = Config::default()
+        .with_color(color)
+        .with_index_type(IndexType::Byte)
+        .with_char_set(if color {
+            CharSet::Unicode
+        } else {
+            CharSet::Ascii
+        });
+    let range = |s: Span| {
+        let a = (s.start as usize).min(src.len());
+        let b = (s.end as usize).clamp(a, src.len());
+        (file, a..b)
+    };
+    for d in diags {
+        let kind = match d.severity {
+            Severity::Error => ReportKind::Error,
+            Severity::Warning => ReportKind::Warning,
+        };
+        let mut r = Report::build(kind, range(d.primary.0))
+            .with_config(config)
+            .with_code(d.code)
+            .with_message(&d.message)
+            .with_label(Label::new(range(d.primary.0)).with_message(&d.primary.1));
+        for (s, l) in &d.secondary {
+            r = r.with_label(Label::new(range(*s)).with_message(l));
+        }
+        if let Some(h) = &d.help {
+            r = r.with_help(h);
+        }
+        for n in &d.notes {
+            r = r.with_note(n);
+        }
+        if r.finish()
+            .write((file, Source::from(src)), &mut out)
+            .is_err()
+        {
+            let _ = writeln!(String::new(), "could not render");
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}

@@ -1,0 +1,55 @@
+//! MCL, the Mission Control Language: parser with rustc-style diagnostics, primitive catalog,
+//! and the compiler that builds one certified Petri net through `petri`'s verified operators.
+//!
+//! Architecture invariant: this crate knows nothing about vehicles, transports or the
+//! simulator; the catalog is data.
+
+pub mod analysis;
+pub mod ast;
+pub mod catalog;
+pub mod compile;
+pub mod diag;
+pub mod lexer;
+pub mod parser;
+
+use std::collections::BTreeMap;
+
+pub use catalog::Catalog;
+pub use compile::{Compiled, compile_mission};
+pub use diag::{Diagnostic, Severity, render};
+pub use parser::{Parsed, parse};
+
+/// Parses and compiles MCL source. On failure, every diagnostic found (errors and warnings).
+pub fn compile_source(
+    src: &str,
+    catalog: &Catalog,
+    bindings: &BTreeMap<String, String>,
+) -> Result<Compiled, Vec<Diagnostic>> {
+    let parsed = parse(src);
+    let has_errors = parsed.diagnostics.iter().any(Diagnostic::is_error);
+    let mut diags = parsed.diagnostics;
+    match (parsed.mission, has_errors) {
+        (Some(m), false) => match compile_mission(src, &m, catalog, bindings) {
+            Ok(mut c) => {
+                diags.append(&mut c.warnings);
+                c.warnings = diags;
+                Ok(c)
+            }
+            Err(mut e) => {
+                diags.append(&mut e);
+                diags.sort_by_key(|d| d.primary.0.start);
+                Err(diags)
+            }
+        },
+        (Some(m), true) => {
+            // Report semantic errors of the parts that parsed too: they are independent.
+            if let Err(mut e) = compile_mission(src, &m, catalog, bindings) {
+                e.retain(|d| d.code == "E0202" || d.code == "E0203" || d.code == "E0204");
+                diags.append(&mut e);
+            }
+            diags.sort_by_key(|d| d.primary.0.start);
+            Err(diags)
+        }
+        (None, _) => Err(diags),
+    }
+}
