@@ -287,8 +287,12 @@ fn verify(
     let net = &c.net;
     let report =
         exhaustive.then(|| petri::verify(&net.net, &net.interface, &VerifyOptions { max_states }));
-    let proved = net.certificate.is_proved() && report.as_ref().is_none_or(|r| r.is_proved());
-    let failed = report.as_ref().is_some_and(|r| !r.violations.is_empty());
+    // The certificate is the proof; the exhaustive run is a second opinion that can only
+    // refute it (a violation) or be inconclusive (state bound).
+    let failed =
+        !net.certificate.is_proved() || report.as_ref().is_some_and(|r| !r.violations.is_empty());
+    let proved = !failed;
+    let inconclusive = report.as_ref().and_then(|r| r.inconclusive.clone());
     if json_out {
         let v = json!({
             "mission": m.mission.display().to_string(),
@@ -302,6 +306,7 @@ fn verify(
             "loops": c.loops,
             "warnings": c.warnings.iter().filter(|d| !d.is_error()).collect::<Vec<&Diagnostic>>(),
             "exhaustive": report,
+            "exhaustive_inconclusive": inconclusive,
             "proved": proved,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);

@@ -328,6 +328,17 @@ impl Compiler<'_> {
                 ))
             }
             (ArgExpr::Ident(name, s), _) if is_param_name(name) => self.param(name, *s, p, prim),
+            (ArgExpr::Ident(name, _), ParamType::Enum { values, .. })
+                if values.contains(&name.to_uppercase()) =>
+            {
+                bad(
+                    self,
+                    format!(
+                        "`{name}` (did you mean `{}`? symbols are upper case)",
+                        name.to_uppercase()
+                    ),
+                )
+            }
             (ArgExpr::Ident(name, _), _) => bad(
                 self,
                 format!("`{name}` (template parameters are written in upper case)"),

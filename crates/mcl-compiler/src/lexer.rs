@@ -182,12 +182,13 @@ pub fn lex(src: &str, diags: &mut Vec<Diagnostic>) -> Vec<Token> {
                             break;
                         }
                         b'\\' if i + 1 < b.len() => {
-                            s.push(match b[i + 1] {
-                                b'n' => '\n',
-                                b't' => '\t',
-                                other => other as char,
+                            let next = src[i + 1..].chars().next().unwrap_or('\\');
+                            s.push(match next {
+                                'n' => '\n',
+                                't' => '\t',
+                                other => other,
                             });
-                            i += 2;
+                            i += 1 + next.len_utf8();
                         }
                         b'\n' => break,
                         _ => {

@@ -1,0 +1,207 @@
+//! The CLI end to end: exit codes (0 proved, 1 a property fails, 2 bad input or usage),
+//! outputs of every format, diagnostics on standard error.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn cli(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rauvi-cli"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn verify_the_corrected_mission_proves_it() {
+    let o = cli(&[
+        "verify",
+        "missions/object_recovery.mcl",
+        "--params",
+        "missions/object_recovery.params.toml",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(out.contains("PROVED"));
+    assert!(
+        out.contains("ends ok when: LostTargetContact() fails; TakeObject() ends ok"),
+        "{out}"
+    );
+    assert!(!out.contains("unbound"), "all parameters bound: {out}");
+}
+
+#[test]
+fn unbound_parameters_verify_and_are_listed() {
+    let o = cli(&["verify", "missions/object_recovery.mcl"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        text(&o.stdout).contains("parameters unbound (verifies, cannot run): HAND_CHARACTERISTICS")
+    );
+}
+
+#[test]
+fn the_figure_as_printed_is_bad_input_with_the_brace_hint() {
+    let o = cli(&["verify", "missions/paper/fig5_as_printed.mcl"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("E0107") && err.contains("move the `}` from line 15"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_paper_loop_is_shown_by_verify() {
+    let o = cli(&["verify", "missions/paper/fig5_brace_fixed.mcl"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        text(&o.stderr).contains("when `TakeObject()` succeeds, this loop runs its body again")
+    );
+    assert!(
+        text(&o.stdout)
+            .contains("runs its body when: LostTargetContact() ends ok; TakeObject() ends ok")
+    );
+}
+
+#[test]
+fn exhaustive_verify_reports_states_and_the_bound() {
+    let dir = std::env::temp_dir().join(format!("rauvi-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let m = dir.join("small.mcl");
+    std::fs::write(&m, "mission {\n  try { Goto(1, 2); Surface() } catch { WaterLeakage() } do { AbortMission() }\n}\n").expect("write");
+    let o = cli(&["verify", m.to_str().expect("utf8"), "--exhaustive"]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.contains("exhaustive from rest + Begin:") && out.contains("every property holds"),
+        "{out}"
+    );
+    let o = cli(&[
+        "verify",
+        m.to_str().expect("utf8"),
+        "--exhaustive",
+        "--max-states",
+        "5",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "the certificate still proves it");
+    assert!(text(&o.stdout).contains("inconclusive"));
+    let o = cli(&[
+        "verify",
+        m.to_str().expect("utf8"),
+        "--exhaustive",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(v["proved"], true);
+    assert!(
+        v["exhaustive"]["runs"][0]["states"]
+            .as_u64()
+            .expect("states")
+            > 5
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn compile_writes_every_format() {
+    let dir = std::env::temp_dir().join(format!("rauvi-cli-fmt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    for (fmt, needle) in [
+        ("json", "\"format\": \"rauvi-petri-net\""),
+        ("pnml", "<pnml"),
+        ("dot", "digraph net"),
+        ("promela", "active proctype net"),
+    ] {
+        let out = dir.join(format!("m.{fmt}"));
+        let o = cli(&[
+            "compile",
+            "missions/object_recovery.mcl",
+            "--format",
+            fmt,
+            "-o",
+            out.to_str().expect("utf8"),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{fmt}: {}", text(&o.stderr));
+        let body = std::fs::read_to_string(&out).expect("written");
+        assert!(body.contains(needle), "{fmt}");
+    }
+    let json = std::fs::read_to_string(dir.join("m.json")).expect("json");
+    let (net, root) = petri::export::from_json(&json).expect("reads back");
+    assert!(!petri::verify::instant_facts(&net, &root).instant_ok, "the mission waits for events");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_input_and_usage_exit_2() {
+    assert_eq!(cli(&["verify", "missions/none.mcl"]).status.code(), Some(2));
+    assert_eq!(cli(&["frobnicate"]).status.code(), Some(2));
+    let o = cli(&[
+        "verify",
+        "missions/object_recovery.mcl",
+        "--param",
+        "OBJECT_X=north",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("`OBJECT_X` = `north` is not a number"));
+    let o = cli(&[
+        "verify",
+        "missions/object_recovery.mcl",
+        "--param",
+        "lower=1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("not a parameter name"));
+}
+
+#[test]
+fn version_and_help_have_examples() {
+    let o = cli(&["--version"]);
+    assert!(text(&o.stdout).starts_with("rauvi-cli "));
+    for sub in ["compile", "verify", "catalog"] {
+        let o = cli(&[sub, "--help"]);
+        assert!(text(&o.stdout).contains("Example"), "{sub}");
+    }
+}
+
+#[test]
+fn catalog_lists_every_fig5_primitive() {
+    let o = cli(&["catalog"]);
+    let out = text(&o.stdout);
+    for p in [
+        "Vehicle",
+        "Manipulator",
+        "Mode",
+        "Logs",
+        "True",
+        "HeartBeat",
+        "AchieveAltitude",
+        "KeepAltitude",
+        "Goto",
+        "Lights",
+        "SearchObject",
+        "StationKeeping",
+        "ReshapeHand",
+        "ReachTarget",
+        "LostTargetContact",
+        "Grasp",
+        "TakeObject",
+        "Surface",
+        "Timeout",
+        "LowBattery",
+        "WaterLeakage",
+        "AbortMission",
+    ] {
+        assert!(
+            out.lines().any(|l| l.starts_with(&format!("{p}("))),
+            "{p} missing"
+        );
+    }
+}
