@@ -53,3 +53,25 @@ pub fn compile_source(
         (None, _) => Err(diags),
     }
 }
+
+/// A mission compiled and verified at Rust build time by `mcl_macros::mission!`.
+#[derive(Copy, Clone, Debug)]
+pub struct Embedded {
+    /// The file or `inline mission`.
+    pub name: &'static str,
+    /// The verified net in the JSON form of `docs/net-json.md`.
+    pub json: &'static str,
+    /// Number of tasks.
+    pub tasks: u32,
+    /// Number of structures.
+    pub structures: u32,
+    /// Template parameters still unbound.
+    pub unbound: &'static [&'static str],
+}
+
+impl Embedded {
+    /// The net and its root interface.
+    pub fn net(&self) -> Result<(petri::Net, petri::Interface), petri::export::json::JsonError> {
+        petri::export::from_json(self.json)
+    }
+}
