@@ -80,6 +80,45 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Turn the HMI's intervention XML (Fig. 4: target and grasp points in mosaic pixels)
+    /// into a concrete mission from a template, through a georeference of the mosaic.
+    #[command(
+        after_help = "Example:\n  rauvi-cli instantiate --hmi missions/hmi/fig4_object_recovery.xml \\\n    --template missions/object_recovery.mcl --georef missions/hmi/mosaic_georef.toml \\\n    --params missions/object_recovery.params.toml -o mission.mcl\n\nThe HMI defines OBJECT_X, OBJECT_Y, OBJECT_CHARACTERISTICS and HAND_CHARACTERISTICS;\n--params and --param give the others (--param wins over both)."
+    )]
+    Instantiate {
+        /// The HMI's XML file.
+        #[arg(long, value_name = "FILE.xml")]
+        hmi: PathBuf,
+        /// The mission template (MCL with upper-case parameters).
+        #[arg(long, value_name = "MISSION")]
+        template: PathBuf,
+        /// Georeference of the mosaic (TOML: origin_north, origin_east, metres_per_pixel, rotation_deg).
+        #[arg(long, value_name = "FILE", conflicts_with_all = ["origin", "metres_per_pixel"])]
+        georef: Option<PathBuf>,
+        /// Mission-frame position of pixel (0, 0): NORTH,EAST in metres.
+        #[arg(
+            long,
+            value_name = "NORTH,EAST",
+            allow_hyphen_values = true,
+            requires = "metres_per_pixel"
+        )]
+        origin: Option<String>,
+        /// Pixel size in metres.
+        #[arg(long = "metres-per-pixel", value_name = "M")]
+        metres_per_pixel: Option<f64>,
+        /// Clockwise angle from north to the image's up direction, degrees.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        rotation: f64,
+        /// Binds a further template parameter: NAME=VALUE (repeatable).
+        #[arg(long = "param", value_name = "NAME=VALUE")]
+        params: Vec<String>,
+        /// A TOML file of further parameters.
+        #[arg(long = "params", value_name = "FILE")]
+        params_file: Option<PathBuf>,
+        /// Output file (standard output if absent).
+        #[arg(short = 'o', long = "output", value_name = "FILE")]
+        output: Option<PathBuf>,
+    },
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
     #[command(after_help = "Example:\n  rauvi-cli catalog --catalog my_primitives.toml")]
     Catalog {
@@ -124,9 +163,12 @@ fn load_catalog(extra: &[PathBuf]) -> Result<Catalog, Fail> {
     Ok(c)
 }
 
-fn bindings(m: &MissionArgs) -> Result<BTreeMap<String, String>, Fail> {
+fn bindings(
+    params_file: Option<&Path>,
+    params: &[String],
+) -> Result<BTreeMap<String, String>, Fail> {
     let mut out = BTreeMap::new();
-    if let Some(path) = &m.params_file {
+    if let Some(path) = params_file {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Fail(2, format!("cannot read parameters {}: {e}", path.display())))?;
         let table: toml::Table = text
@@ -151,7 +193,7 @@ fn bindings(m: &MissionArgs) -> Result<BTreeMap<String, String>, Fail> {
             out.insert(k, s);
         }
     }
-    for p in &m.params {
+    for p in params {
         let Some((k, v)) = p.split_once('=') else {
             return Err(Fail(2, format!("--param `{p}`: expected NAME=VALUE")));
         };
@@ -172,7 +214,7 @@ fn bindings(m: &MissionArgs) -> Result<BTreeMap<String, String>, Fail> {
 /// Reads and compiles a mission; prints diagnostics (warnings too) to standard error.
 fn compile(m: &MissionArgs) -> Result<(String, Compiled), Fail> {
     let catalog = load_catalog(&m.catalogs)?;
-    let binds = bindings(m)?;
+    let binds = bindings(m.params_file.as_deref(), &m.params)?;
     let src = std::fs::read_to_string(&m.mission)
         .map_err(|e| Fail(2, format!("cannot read {}: {e}", m.mission.display())))?;
     let file = m.mission.display().to_string();
@@ -243,6 +285,87 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             max_states,
             json,
         } => verify(&m, exhaustive, max_states, json),
+        Command::Instantiate {
+            hmi,
+            template,
+            georef,
+            origin,
+            metres_per_pixel,
+            rotation,
+            params,
+            params_file,
+            output,
+        } => {
+            let g = match (georef, origin, metres_per_pixel) {
+                (Some(path), _, _) => {
+                    let text = std::fs::read_to_string(&path).map_err(|e| Fail(2, format!("cannot read {}: {e}", path.display())))?;
+                    toml::from_str::<mcl::hmi::Georef>(&text).map_err(|e| Fail(2, format!("georeference {}: {e}", path.display())))?
+                }
+                (None, Some(o), Some(m)) => {
+                    let (n, e) = o.split_once(',').ok_or_else(|| Fail(2, format!("--origin `{o}`: expected NORTH,EAST")))?;
+                    let p = |v: &str| v.trim().parse::<f64>().map_err(|_| Fail(2, format!("--origin `{o}`: `{v}` is not a number")));
+                    mcl::hmi::Georef { origin_north: p(n)?, origin_east: p(e)?, metres_per_pixel: m, rotation_deg: rotation }
+                }
+                _ => return Err(Fail(2, "a georeference is needed: --georef FILE, or --origin NORTH,EAST --metres-per-pixel M [--rotation DEG]".into())),
+            };
+            g.validate()?;
+            let xml = std::fs::read_to_string(&hmi)
+                .map_err(|e| Fail(2, format!("cannot read {}: {e}", hmi.display())))?;
+            let intervention = mcl::hmi::parse_intervention(&hmi.display().to_string(), &xml)?;
+            // Precedence: the parameters file, then the HMI, then --param.
+            let mut values = bindings(params_file.as_deref(), &[])?;
+            values.extend(mcl::hmi::bindings(&intervention, &g));
+            values.extend(bindings(None, &params)?);
+            let src = std::fs::read_to_string(&template)
+                .map_err(|e| Fail(2, format!("cannot read {}: {e}", template.display())))?;
+            let catalog = load_catalog(&[])?;
+            let file = template.display().to_string();
+            let color = std::io::stderr().is_terminal();
+            let unbound_template =
+                mcl::compile_source(&src, &catalog, &BTreeMap::new()).map_err(|d| {
+                    eprint!("{}", mcl::render(&d, &file, &src, color));
+                    Fail(2, format!("the template {file} does not compile"))
+                })?;
+            let is_text = |name: &str| {
+                unbound_template
+                    .params
+                    .get(name)
+                    .is_some_and(|u| u.expected == "a string")
+            };
+            let used: BTreeMap<String, String> = values
+                .into_iter()
+                .filter(|(k, _)| unbound_template.params.contains_key(k))
+                .collect();
+            let body = mcl::hmi::substitute(&src, &used, is_text);
+            let out = format!(
+                "// Instantiated by rauvi-cli from {} ({}) with template {}.\n{body}",
+                hmi.display(),
+                intervention.kind,
+                template.display()
+            );
+            let check = mcl::compile_source(&out, &catalog, &BTreeMap::new()).map_err(|d| {
+                eprint!("{}", mcl::render(&d, "instantiated mission", &out, color));
+                Fail(
+                    2,
+                    "the instantiated mission does not compile (a bound value has the wrong type?)"
+                        .into(),
+                )
+            })?;
+            write_out(output.as_deref(), &out)?;
+            let left = check.unbound();
+            eprintln!(
+                "instantiated {} from {}: bound {}{}",
+                template.display(),
+                hmi.display(),
+                used.keys().cloned().collect::<Vec<_>>().join(", "),
+                if left.is_empty() {
+                    String::new()
+                } else {
+                    format!("; still unbound: {}", left.join(", "))
+                }
+            );
+            Ok(0)
+        }
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;
             if json {

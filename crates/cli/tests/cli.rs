@@ -168,7 +168,7 @@ fn bad_input_and_usage_exit_2() {
 fn version_and_help_have_examples() {
     let o = cli(&["--version"]);
     assert!(text(&o.stdout).starts_with("rauvi-cli "));
-    for sub in ["compile", "verify", "catalog"] {
+    for sub in ["compile", "verify", "instantiate", "catalog"] {
         let o = cli(&[sub, "--help"]);
         assert!(text(&o.stdout).contains("Example"), "{sub}");
     }
@@ -207,4 +207,66 @@ fn catalog_lists_every_fig5_primitive() {
             "{p} missing"
         );
     }
+}
+
+#[test]
+fn instantiate_binds_the_hmi_parameters_and_the_result_runs_through_verify() {
+    let dir = std::env::temp_dir().join(format!("rauvi-cli-inst-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let out = dir.join("mission.mcl");
+    let o = cli(&[
+        "instantiate",
+        "--hmi",
+        "missions/hmi/fig4_object_recovery.xml",
+        "--template",
+        "missions/object_recovery.mcl",
+        "--origin",
+        "20,-30",
+        "--metres-per-pixel",
+        "0.02",
+        "--params",
+        "missions/object_recovery.params.toml",
+        "-o",
+        out.to_str().expect("utf8"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let m = std::fs::read_to_string(&out).expect("written");
+    assert!(m.contains("Goto(12.56, -15.12)"), "{m}");
+    let v = cli(&["verify", out.to_str().expect("utf8")]);
+    assert_eq!(v.status.code(), Some(0));
+    assert!(
+        !text(&v.stdout).contains("unbound"),
+        "every parameter is bound"
+    );
+    // A broken HMI file is bad input naming the field.
+    let bad = dir.join("bad.xml");
+    std::fs::write(
+        &bad,
+        "<Root><Target><TargetWidth>wide</TargetWidth></Target></Root>",
+    )
+    .expect("write");
+    let o = cli(&[
+        "instantiate",
+        "--hmi",
+        bad.to_str().expect("utf8"),
+        "--template",
+        "missions/object_recovery.mcl",
+        "--georef",
+        "missions/hmi/mosaic_georef.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("Intervention/Type") || text(&o.stderr).contains("TargetWidth"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = cli(&[
+        "instantiate",
+        "--hmi",
+        "missions/hmi/fig4_object_recovery.xml",
+        "--template",
+        "missions/object_recovery.mcl",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "a georeference is required");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,6 +9,7 @@ pub mod ast;
 pub mod catalog;
 pub mod compile;
 pub mod diag;
+pub mod hmi;
 pub mod lexer;
 pub mod parser;
 

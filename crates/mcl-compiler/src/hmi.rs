@@ -1,0 +1,336 @@
+//! The HMI's intervention description (Fig. 4 of the paper: target centroid, size and
+//! orientation, grasp points, in mosaic pixels, with comma decimal separators) and its
+//! instantiation into a concrete mission from a template.
+
+use std::collections::BTreeMap;
+
+use quick_xml::Reader;
+use quick_xml::events::Event;
+use serde::Deserialize;
+
+use crate::lexer::{Tok, lex};
+
+/// Why an HMI file or georeference could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum HmiError {
+    /// Not well-formed XML.
+    #[error("{file}: malformed XML at byte {pos}: {msg}")]
+    Xml {
+        /// The file.
+        file: String,
+        /// Byte offset.
+        pos: u64,
+        /// What the parser said.
+        msg: String,
+    },
+    /// A field is missing.
+    #[error("{file}: missing field <{field}>")]
+    Missing {
+        /// The file.
+        file: String,
+        /// The field, e.g. `Target/TargetWidth`.
+        field: String,
+    },
+    /// A field has a bad value.
+    #[error("{file}: field <{field}> = `{value}`: {why}")]
+    BadValue {
+        /// The file.
+        file: String,
+        /// The field.
+        field: String,
+        /// Its text.
+        value: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// The georeference is wrong.
+    #[error("georeference: {0}")]
+    Georef(String),
+}
+
+/// The intervention as the HMI describes it, in mosaic pixels and degrees.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Intervention {
+    /// `Intervention/Type`, e.g. `Object recovery`.
+    pub kind: String,
+    /// Target width and height (px).
+    pub target_size_px: (f64, f64),
+    /// Target centroid (px; x right, y down).
+    pub target_centroid_px: (f64, f64),
+    /// Target orientation (degrees, image frame).
+    pub target_orientation_deg: f64,
+    /// Grasp length (px).
+    pub grasp_length_px: f64,
+    /// Grasp points 1 and 2 (px).
+    pub grasp_points_px: [(f64, f64); 2],
+}
+
+/// How mosaic pixels map to the mission frame (north, east in metres).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Georef {
+    /// North of pixel (0, 0), m.
+    pub origin_north: f64,
+    /// East of pixel (0, 0), m.
+    pub origin_east: f64,
+    /// Pixel size, m.
+    pub metres_per_pixel: f64,
+    /// Clockwise angle from north to the image's up direction, degrees.
+    #[serde(default)]
+    pub rotation_deg: f64,
+}
+
+impl Georef {
+    /// Checks the values.
+    pub fn validate(&self) -> Result<(), HmiError> {
+        let all = [
+            self.origin_north,
+            self.origin_east,
+            self.metres_per_pixel,
+            self.rotation_deg,
+        ];
+        if all.iter().any(|x| !x.is_finite()) {
+            return Err(HmiError::Georef(
+                "every value must be a finite number".into(),
+            ));
+        }
+        if self.metres_per_pixel <= 0.0 {
+            return Err(HmiError::Georef(format!(
+                "metres_per_pixel must be positive, got {}",
+                self.metres_per_pixel
+            )));
+        }
+        Ok(())
+    }
+
+    /// Pixel (x right, y down) to (north, east).
+    pub fn to_world(&self, px: (f64, f64)) -> (f64, f64) {
+        let right = px.0 * self.metres_per_pixel;
+        let up = -px.1 * self.metres_per_pixel;
+        let (s, c) = self.rotation_deg.to_radians().sin_cos();
+        (
+            self.origin_north + up * c - right * s,
+            self.origin_east + up * s + right * c,
+        )
+    }
+}
+
+/// Parses a number written with `.` or `,` as decimal separator.
+fn number(file: &str, field: &str, text: &str) -> Result<f64, HmiError> {
+    let t = text.trim();
+    let bad = |why: &str| HmiError::BadValue {
+        file: file.into(),
+        field: field.into(),
+        value: t.into(),
+        why: why.into(),
+    };
+    if t.matches(',').count() + t.matches('.').count() > 1 {
+        return Err(bad(
+            "more than one decimal separator (thousands separators are not accepted)",
+        ));
+    }
+    match t.replace(',', ".").parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(bad("not a number")),
+    }
+}
+
+/// Reads the HMI's XML.
+pub fn parse_intervention(file: &str, xml: &str) -> Result<Intervention, HmiError> {
+    let mut r = Reader::from_str(xml);
+    let mut path: Vec<String> = Vec::new();
+    let mut fields: BTreeMap<String, String> = BTreeMap::new();
+    let mut text = String::new();
+    loop {
+        let ev = r.read_event().map_err(|e| HmiError::Xml {
+            file: file.into(),
+            pos: r.buffer_position(),
+            msg: e.to_string(),
+        })?;
+        match ev {
+            Event::Start(e) => {
+                path.push(String::from_utf8_lossy(e.local_name().as_ref()).into_owned());
+                text.clear();
+            }
+            Event::Text(t) => {
+                let s = t.decode().map_err(|e| HmiError::Xml {
+                    file: file.into(),
+                    pos: r.buffer_position(),
+                    msg: e.to_string(),
+                })?;
+                text.push_str(&s);
+            }
+            Event::GeneralRef(g) => {
+                let name = g.decode().map_err(|e| HmiError::Xml {
+                    file: file.into(),
+                    pos: r.buffer_position(),
+                    msg: e.to_string(),
+                })?;
+                let ent = format!("&{name};");
+                let s = quick_xml::escape::unescape(&ent).map_err(|e| HmiError::Xml {
+                    file: file.into(),
+                    pos: r.buffer_position(),
+                    msg: e.to_string(),
+                })?;
+                text.push_str(&s);
+            }
+            Event::End(_) => {
+                if path.len() >= 2 {
+                    let key = path[path.len() - 2..].join("/");
+                    fields.entry(key).or_insert_with(|| text.trim().to_string());
+                }
+                path.pop();
+                text.clear();
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    if !path.is_empty() {
+        return Err(HmiError::Xml {
+            file: file.into(),
+            pos: r.buffer_position(),
+            msg: format!("<{}> is never closed", path.join("/")),
+        });
+    }
+    let get = |field: &str| {
+        fields.get(field).cloned().ok_or_else(|| HmiError::Missing {
+            file: file.into(),
+            field: field.into(),
+        })
+    };
+    let num = |field: &str| -> Result<f64, HmiError> { number(file, field, &get(field)?) };
+    let positive = |field: &str| -> Result<f64, HmiError> {
+        let x = num(field)?;
+        if x <= 0.0 {
+            return Err(HmiError::BadValue {
+                file: file.into(),
+                field: field.into(),
+                value: x.to_string(),
+                why: "must be positive".into(),
+            });
+        }
+        Ok(x)
+    };
+    let pixel = |field: &str| -> Result<f64, HmiError> {
+        let x = num(field)?;
+        if x < 0.0 {
+            return Err(HmiError::BadValue {
+                file: file.into(),
+                field: field.into(),
+                value: x.to_string(),
+                why: "pixel coordinates are not negative".into(),
+            });
+        }
+        Ok(x)
+    };
+    // The paper's HMI writes `GraspPlx` (a lower-case L for the digit 1); accept both.
+    let grasp1 = |axis: char| -> Result<f64, HmiError> {
+        let l = format!("Grasp/GraspPl{axis}");
+        let one = format!("Grasp/GraspP1{axis}");
+        if fields.contains_key(&l) {
+            pixel(&l)
+        } else {
+            pixel(&one)
+        }
+    };
+    // Fields are checked in document order, so the first error is the first bad field.
+    let kind = get("Intervention/Type")?;
+    let target_size_px = (
+        positive("Target/TargetWidth")?,
+        positive("Target/TargetHeight")?,
+    );
+    let target_centroid_px = (
+        pixel("Target/TargetXCentroid")?,
+        pixel("Target/TargetYCentroid")?,
+    );
+    let orientation = num("Target/TargetOrientation")?;
+    if orientation.abs() > 360.0 {
+        return Err(HmiError::BadValue {
+            file: file.into(),
+            field: "Target/TargetOrientation".into(),
+            value: orientation.to_string(),
+            why: "an orientation in degrees lies within [-360, 360]".into(),
+        });
+    }
+    Ok(Intervention {
+        kind,
+        target_size_px,
+        target_centroid_px,
+        target_orientation_deg: orientation,
+        grasp_length_px: positive("Grasp/GraspLength")?,
+        grasp_points_px: [
+            (grasp1('x')?, grasp1('y')?),
+            (pixel("Grasp/GraspP2x")?, pixel("Grasp/GraspP2y")?),
+        ],
+    })
+}
+
+/// The template parameters an intervention defines: `OBJECT_X`, `OBJECT_Y` (m, mission
+/// frame), `OBJECT_CHARACTERISTICS` and `HAND_CHARACTERISTICS` (text, metres and degrees in
+/// the mission frame).
+pub fn bindings(i: &Intervention, g: &Georef) -> BTreeMap<String, String> {
+    let (n, e) = g.to_world(i.target_centroid_px);
+    let m = g.metres_per_pixel;
+    let yaw = i.target_orientation_deg + g.rotation_deg;
+    let (p1, p2) = (
+        g.to_world(i.grasp_points_px[0]),
+        g.to_world(i.grasp_points_px[1]),
+    );
+    let r = |x: f64| (x * 1e4).round() / 1e4;
+    let mut b = BTreeMap::new();
+    b.insert("OBJECT_X".into(), r(n).to_string());
+    b.insert("OBJECT_Y".into(), r(e).to_string());
+    b.insert(
+        "OBJECT_CHARACTERISTICS".into(),
+        format!(
+            "width={};height={};orientation={}",
+            r(i.target_size_px.0 * m),
+            r(i.target_size_px.1 * m),
+            r(yaw)
+        ),
+    );
+    b.insert(
+        "HAND_CHARACTERISTICS".into(),
+        format!(
+            "length={};p1=({},{});p2=({},{});orientation={}",
+            r(i.grasp_length_px * m),
+            r(p1.0),
+            r(p1.1),
+            r(p2.0),
+            r(p2.1),
+            r(yaw)
+        ),
+    );
+    b
+}
+
+/// Replaces every bound parameter of `src` by its value, keeping comments and layout;
+/// `kind_of` tells whether a parameter is text (quoted) or a number/symbol (as is).
+pub fn substitute(
+    src: &str,
+    values: &BTreeMap<String, String>,
+    is_text: impl Fn(&str) -> bool,
+) -> String {
+    let mut diags = Vec::new();
+    let toks = lex(src, &mut diags);
+    let mut out = String::with_capacity(src.len());
+    let mut last = 0usize;
+    for t in toks {
+        if let Tok::Ident(name) = &t.tok
+            && let Some(v) = values.get(name)
+        {
+            out.push_str(&src[last..t.span.start as usize]);
+            if is_text(name) {
+                out.push('"');
+                out.push_str(&v.replace('\\', "\\\\").replace('"', "\\\""));
+                out.push('"');
+            } else {
+                out.push_str(v);
+            }
+            last = t.span.end as usize;
+        }
+    }
+    out.push_str(&src[last..]);
+    out
+}
