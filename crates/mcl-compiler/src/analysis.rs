@@ -78,7 +78,7 @@ impl fmt::Display for LoopReport {
 }
 
 struct Analyser<'a> {
-    src: &'a str,
+    lines: crate::diag::LineIndex,
     catalog: &'a Catalog,
     loops: BTreeMap<u32, LoopReport>,
     lints: BTreeMap<u32, Diagnostic>,
@@ -96,7 +96,7 @@ pub fn analyse_loops_in(
     src: &str,
 ) -> (Vec<LoopReport>, Vec<Diagnostic>) {
     let mut a = Analyser {
-        src,
+        lines: crate::diag::LineIndex::new(src),
         catalog,
         loops: BTreeMap::new(),
         lints: BTreeMap::new(),
@@ -212,7 +212,7 @@ impl Analyser<'_> {
                     }
                     body_ok = bo;
                 };
-                let (line, column) = crate::diag::line_col(self.src, span.start);
+                let (line, column) = self.lines.line_col(span.start);
                 let inside = |c: &Cause| c.at >= cond.span.start && c.at < cond.span.end;
                 let successes: Vec<&Cause> = co
                     .iter()

@@ -87,6 +87,31 @@ impl Diagnostic {
     }
 }
 
+/// Line starts of a source, for many line/column lookups (each a binary search).
+#[derive(Clone, Debug)]
+pub struct LineIndex {
+    starts: Vec<u32>,
+}
+
+impl LineIndex {
+    /// Indexes `src`.
+    pub fn new(src: &str) -> Self {
+        let mut starts = vec![0u32];
+        starts.extend(
+            src.bytes()
+                .enumerate()
+                .filter(|(_, b)| *b == b'\n')
+                .map(|(i, _)| i as u32 + 1),
+        );
+        Self { starts }
+    }
+    /// 1-based line and column (in bytes) of a byte offset.
+    pub fn line_col(&self, offset: u32) -> (usize, usize) {
+        let line = self.starts.partition_point(|&s| s <= offset).max(1);
+        (line, (offset - self.starts[line - 1]) as usize + 1)
+    }
+}
+
 /// 1-based line and column of a byte offset.
 pub fn line_col(src: &str, offset: u32) -> (usize, usize) {
     let off = (offset as usize).min(src.len());

@@ -96,6 +96,7 @@ impl<'s> Parser<'s> {
         self.peek() == t
     }
     fn line(&self, s: Span) -> usize {
+        // Only used while reporting an error, so a scan is fine.
         line_col(self.src, s.start).0
     }
 
