@@ -10,6 +10,7 @@ pub mod export;
 pub mod marking;
 pub mod net;
 pub mod operators;
+pub mod player;
 pub mod shapes;
 pub mod template;
 pub mod verify;

@@ -81,10 +81,16 @@ pub fn build(b: &mut NetBuilder, t: &Tree) -> TaskNet {
     let src = |s: &'static str| Source::label(s);
     let r = match t {
         Tree::Leaf(k) => {
+            // Timers need a duration for the player.
+            let args = if *k == PrimitiveKind::Timer {
+                vec![petri::Arg::Number(1.0)]
+            } else {
+                vec![]
+            };
             return b.task(
                 k.certified().expect("builtin"),
                 k.name(),
-                vec![],
+                args,
                 src(k.name()),
             );
         }

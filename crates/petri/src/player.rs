@@ -1,0 +1,507 @@
+//! The Petri-net player (the Mission Control System's core): runs a net with exactly the
+//! verifier's firing rule, event-driven and deterministic.
+//!
+//! - After each input it fires enabled internal transitions until none is left
+//!   (quiescence), always the lowest-numbered enabled one first, so the same inputs give the
+//!   same firings and actions.
+//! - An event fires the enabled transition waiting for it; an event that no enabled
+//!   transition waits for is recorded and dropped (counted), never turned into a token.
+//! - Enabling is incremental: a firing re-examines only the transitions that read the places
+//!   it changed (a count of marked input places per transition).
+//! - Timers of the executive (tasks built from the `timer` template) run on the time the
+//!   caller passes in: simulated time under the simulator, monotonic time on a vehicle.
+//! - Every input, firing and action goes to a trace with its timestamp; replaying the
+//!   recorded inputs reproduces the same trace.
+
+use std::borrow::Cow;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+use serde::Serialize;
+
+use crate::marking::Marking;
+use crate::net::{Action, Arg, Interface, Net, PlaceId, TaskId, TransitionId, Trigger};
+
+/// Nanoseconds on the caller's clock.
+pub type Nanos = u64;
+
+/// An input to the player.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Input {
+    /// An event from an architecture: `task` reports `event` (`ok`, `fail`, ...).
+    Event {
+        /// The task instance.
+        task: TaskId,
+        /// The event's name.
+        event: Cow<'static, str>,
+    },
+    /// An operator command.
+    Operator {
+        /// Which.
+        command: Command,
+    },
+}
+
+/// Operator commands.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Command {
+    /// Stop firing; inputs are queued until `Resume`.
+    Pause,
+    /// Process queued inputs and go on.
+    Resume,
+    /// Abort the mission through its own structure (every running primitive is disabled).
+    Abort,
+}
+
+/// How the mission ended.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The root block ended ok.
+    Ok,
+    /// The root block ended with a failure.
+    Fail,
+    /// The root block took the operator's abort.
+    Aborted,
+}
+
+/// One line of the trace.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "what", rename_all = "snake_case")]
+pub enum TraceEntry {
+    /// An input arrived.
+    Input {
+        /// When.
+        at: Nanos,
+        /// What.
+        input: Input,
+    },
+    /// An executive timer expired.
+    TimerExpired {
+        /// When.
+        at: Nanos,
+        /// The timer task.
+        task: TaskId,
+    },
+    /// A transition fired (the marking change is its pre- and postset).
+    Fired {
+        /// When.
+        at: Nanos,
+        /// Which.
+        transition: TransitionId,
+    },
+    /// An action was dispatched.
+    Action {
+        /// When.
+        at: Nanos,
+        /// Which.
+        action: Action,
+    },
+    /// An input no enabled transition was waiting for; dropped.
+    Dropped {
+        /// When.
+        at: Nanos,
+        /// What.
+        input: Input,
+    },
+}
+
+/// Counters.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct PlayerStats {
+    /// Transitions fired.
+    pub firings: u64,
+    /// Actions dispatched.
+    pub actions: u64,
+    /// Inputs dropped because nothing waited for them.
+    pub dropped: u64,
+}
+
+/// Why the player could not be built.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PlayerError {
+    /// The net is malformed.
+    #[error("the net is malformed: {0}")]
+    Net(#[from] crate::net::NetError),
+    /// A timer task has no duration argument in seconds.
+    #[error("timer task {0} needs a duration in seconds as its first argument, got {1}")]
+    TimerArgument(u32, String),
+    /// A firing would break 1-safety: the net was not verified.
+    #[error("firing {0} would put a second token on {1}: the net is not 1-safe")]
+    Unsafe(String, String),
+}
+
+/// Runs one net.
+pub struct Player<'n> {
+    net: &'n Net,
+    root: Interface,
+    marking: Marking,
+    marked_inputs: Vec<u32>,
+    pre_len: Vec<u32>,
+    consumers_off: Vec<u32>,
+    consumers: Vec<u32>,
+    ready: BTreeSet<u32>,
+    waiting: HashMap<(TaskId, Cow<'static, str>), BTreeSet<u32>>,
+    timers: BTreeMap<(Nanos, TaskId), ()>,
+    timer_task: Vec<Option<Nanos>>,
+    started: bool,
+    paused: bool,
+    queued: Vec<(Nanos, Input)>,
+    trace: Vec<TraceEntry>,
+    actions: Vec<Action>,
+    stats: PlayerStats,
+    record_trace: bool,
+}
+
+impl<'n> Player<'n> {
+    /// A player for `net` with root block `root`, at the rest marking (not started).
+    pub fn new(net: &'n Net, root: Interface) -> Result<Self, PlayerError> {
+        net.validate()?;
+        let np = net.place_count();
+        let nt = net.transition_count();
+        let mut count = vec![0u32; np + 1];
+        for (t, _) in net.transitions() {
+            for p in net.pre(t) {
+                count[p.index() + 1] += 1;
+            }
+        }
+        for k in 0..np {
+            count[k + 1] += count[k];
+        }
+        let mut fill = count.clone();
+        let mut consumers = vec![0u32; count[np] as usize];
+        for (t, _) in net.transitions() {
+            for p in net.pre(t) {
+                consumers[fill[p.index()] as usize] = t.0;
+                fill[p.index()] += 1;
+            }
+        }
+        let mut timer_task = vec![None; net.tasks().len()];
+        for (k, task) in net.tasks().iter().enumerate() {
+            if &*task.template == "timer" {
+                let secs = match task.args.first() {
+                    Some(Arg::Number(s)) if s.is_finite() && *s >= 0.0 => *s,
+                    other => {
+                        return Err(PlayerError::TimerArgument(k as u32, format!("{other:?}")));
+                    }
+                };
+                timer_task[k] = Some((secs * 1e9).round() as Nanos);
+            }
+        }
+        let mut p = Player {
+            net,
+            root,
+            marking: Marking::empty(np),
+            marked_inputs: vec![0; nt],
+            pre_len: net
+                .transitions()
+                .map(|(t, _)| net.pre(t).len() as u32)
+                .collect(),
+            consumers_off: count,
+            consumers,
+            ready: BTreeSet::new(),
+            waiting: HashMap::new(),
+            timers: BTreeMap::new(),
+            timer_task,
+            started: false,
+            paused: false,
+            queued: Vec::new(),
+            trace: Vec::new(),
+            actions: Vec::new(),
+            stats: PlayerStats::default(),
+            record_trace: true,
+        };
+        for &pl in net.rest_places() {
+            p.add_token(pl)?;
+        }
+        Ok(p)
+    }
+
+    /// Turns the trace off (benchmarks); counters are kept.
+    pub fn without_trace(mut self) -> Self {
+        self.record_trace = false;
+        self
+    }
+
+    fn log(&mut self, e: TraceEntry) {
+        if self.record_trace {
+            self.trace.push(e);
+        }
+    }
+
+    fn add_token(&mut self, p: PlaceId) -> Result<(), PlayerError> {
+        if !self.marking.insert(p) {
+            return Err(PlayerError::Unsafe(
+                String::from("(input)"),
+                self.net.place_name(p),
+            ));
+        }
+        let (a, b) = (
+            self.consumers_off[p.index()] as usize,
+            self.consumers_off[p.index() + 1] as usize,
+        );
+        for k in a..b {
+            let t = self.consumers[k] as usize;
+            self.marked_inputs[t] += 1;
+            if self.marked_inputs[t] == self.pre_len[t] {
+                self.enable(t as u32);
+            }
+        }
+        Ok(())
+    }
+
+    fn remove_token(&mut self, p: PlaceId) {
+        self.marking.remove(p);
+        let (a, b) = (
+            self.consumers_off[p.index()] as usize,
+            self.consumers_off[p.index() + 1] as usize,
+        );
+        for k in a..b {
+            let t = self.consumers[k] as usize;
+            if self.marked_inputs[t] == self.pre_len[t] {
+                self.disable(t as u32);
+            }
+            self.marked_inputs[t] -= 1;
+        }
+    }
+
+    fn enable(&mut self, t: u32) {
+        match &self.net.transition(TransitionId(t)).trigger {
+            Trigger::Internal => {
+                self.ready.insert(t);
+            }
+            Trigger::Event { task, event } => {
+                self.waiting
+                    .entry((*task, event.clone()))
+                    .or_default()
+                    .insert(t);
+            }
+        }
+    }
+
+    fn disable(&mut self, t: u32) {
+        match &self.net.transition(TransitionId(t)).trigger {
+            Trigger::Internal => {
+                self.ready.remove(&t);
+            }
+            Trigger::Event { task, event } => {
+                if let Some(set) = self.waiting.get_mut(&(*task, event.clone())) {
+                    set.remove(&t);
+                }
+            }
+        }
+    }
+
+    fn fire(&mut self, now: Nanos, t: TransitionId) -> Result<(), PlayerError> {
+        let net = self.net;
+        for &p in net.pre(t) {
+            self.remove_token(p);
+        }
+        for &p in net.post(t) {
+            if self.marking.contains(p) {
+                return Err(PlayerError::Unsafe(
+                    net.transition_name(t),
+                    net.place_name(p),
+                ));
+            }
+            self.add_token(p)?;
+        }
+        self.stats.firings += 1;
+        self.log(TraceEntry::Fired {
+            at: now,
+            transition: t,
+        });
+        if let Some(a) = net.transition(t).action {
+            self.stats.actions += 1;
+            self.actions.push(a);
+            self.log(TraceEntry::Action { at: now, action: a });
+            if let Some(d) = self.timer_task.get(a.task.index()).copied().flatten() {
+                match a.verb {
+                    crate::net::Verb::Enable => {
+                        self.timers.insert((now.saturating_add(d), a.task), ());
+                    }
+                    _ => self.timers.retain(|&(_, task), _| task != a.task),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Fires internal transitions until none is enabled (lowest id first).
+    fn settle(&mut self, now: Nanos) -> Result<(), PlayerError> {
+        while !self.paused {
+            let Some(t) = self.ready.pop_first() else {
+                break;
+            };
+            self.fire(now, TransitionId(t))?;
+        }
+        Ok(())
+    }
+
+    /// Begins the mission: marks the root's Begin and runs to quiescence. Returns the actions
+    /// dispatched.
+    pub fn start(&mut self, now: Nanos) -> Result<Vec<Action>, PlayerError> {
+        self.add_token(self.root.begin)?;
+        self.started = true;
+        self.settle(now)?;
+        Ok(std::mem::take(&mut self.actions))
+    }
+
+    /// Processes one input at time `now` and runs to quiescence; returns the actions
+    /// dispatched.
+    pub fn input(&mut self, now: Nanos, input: Input) -> Result<Vec<Action>, PlayerError> {
+        self.log(TraceEntry::Input {
+            at: now,
+            input: input.clone(),
+        });
+        if self.paused
+            && !matches!(
+                input,
+                Input::Operator {
+                    command: Command::Resume
+                }
+            )
+        {
+            self.queued.push((now, input));
+            return Ok(Vec::new());
+        }
+        match input {
+            Input::Event { task, event } => self.event(now, task, event)?,
+            Input::Operator {
+                command: Command::Pause,
+            } => self.paused = true,
+            Input::Operator {
+                command: Command::Resume,
+            } => {
+                self.paused = false;
+                self.settle(now)?;
+                for (at, q) in std::mem::take(&mut self.queued) {
+                    let _ = at;
+                    match q {
+                        Input::Event { task, event } => self.event(now, task, event)?,
+                        Input::Operator {
+                            command: Command::Abort,
+                        } => self.abort(now)?,
+                        Input::Operator {
+                            command: Command::Pause,
+                        } => {
+                            self.paused = true;
+                            break;
+                        }
+                        Input::Operator {
+                            command: Command::Resume,
+                        } => {}
+                    }
+                }
+            }
+            Input::Operator {
+                command: Command::Abort,
+            } => self.abort(now)?,
+        }
+        self.settle(now)?;
+        Ok(std::mem::take(&mut self.actions))
+    }
+
+    fn event(
+        &mut self,
+        now: Nanos,
+        task: TaskId,
+        event: Cow<'static, str>,
+    ) -> Result<(), PlayerError> {
+        let t = self
+            .waiting
+            .get(&(task, event.clone()))
+            .and_then(|s| s.first().copied());
+        match t {
+            Some(t) => {
+                self.fire(now, TransitionId(t))?;
+                self.settle(now)
+            }
+            None => {
+                self.stats.dropped += 1;
+                self.log(TraceEntry::Dropped {
+                    at: now,
+                    input: Input::Event { task, event },
+                });
+                Ok(())
+            }
+        }
+    }
+
+    fn abort(&mut self, now: Nanos) -> Result<(), PlayerError> {
+        if self.started && self.finished().is_none() && !self.marking.contains(self.root.abort) {
+            self.add_token(self.root.abort)?;
+            self.settle(now)
+        } else {
+            self.stats.dropped += 1;
+            self.log(TraceEntry::Dropped {
+                at: now,
+                input: Input::Operator {
+                    command: Command::Abort,
+                },
+            });
+            Ok(())
+        }
+    }
+
+    /// The earliest pending executive timer.
+    pub fn next_timer(&self) -> Option<Nanos> {
+        self.timers.keys().next().map(|&(t, _)| t)
+    }
+
+    /// Expires every executive timer due at or before `now` (as `expired` events, in time
+    /// order) and runs to quiescence.
+    pub fn advance(&mut self, now: Nanos) -> Result<Vec<Action>, PlayerError> {
+        while let Some(&(due, task)) = self.timers.keys().next() {
+            if due > now || self.paused {
+                break;
+            }
+            self.timers.remove(&(due, task));
+            self.log(TraceEntry::TimerExpired { at: due, task });
+            self.event(due, task, Cow::Borrowed("expired"))?;
+        }
+        Ok(std::mem::take(&mut self.actions))
+    }
+
+    /// How the mission ended, once it has.
+    pub fn finished(&self) -> Option<Outcome> {
+        if self.marking.contains(self.root.ok) {
+            Some(Outcome::Ok)
+        } else if self.marking.contains(self.root.fail) {
+            Some(Outcome::Fail)
+        } else if self.marking.contains(self.root.aborted) {
+            Some(Outcome::Aborted)
+        } else {
+            None
+        }
+    }
+
+    /// Tasks whose primitive is enabled now (enabled and not yet disabled).
+    pub fn active_tasks(&self) -> Vec<TaskId> {
+        let mut out: BTreeSet<TaskId> = BTreeSet::new();
+        for ((task, _), set) in &self.waiting {
+            if !set.is_empty() {
+                out.insert(*task);
+            }
+        }
+        out.into_iter().collect()
+    }
+
+    /// The current marking.
+    pub fn marking(&self) -> &Marking {
+        &self.marking
+    }
+    /// The trace so far.
+    pub fn trace(&self) -> &[TraceEntry] {
+        &self.trace
+    }
+    /// Counters.
+    pub fn stats(&self) -> &PlayerStats {
+        &self.stats
+    }
+    /// Whether the player is paused.
+    pub fn is_paused(&self) -> bool {
+        self.paused
+    }
+}

@@ -1,0 +1,294 @@
+//! The player: deterministic, replayable, drops stale events, aborts through the mission's
+//! structure, runs executive timers, pauses; and every marking it reaches is one the verifier
+//! explored (the same semantics).
+
+mod common;
+
+use std::borrow::Cow;
+use std::collections::HashSet;
+
+use petri::explore::{ExploreOptions, explore};
+use petri::net::{Trigger, Verb};
+use petri::player::{Command, Input, Outcome, Player, TraceEntry};
+use petri::shapes::generated_mission;
+use petri::{Arg, CertifiedNet, NetBuilder, PrimitiveKind, Source, TaskId};
+
+/// A deterministic environment: answers enabled tasks with `ok` or `fail` chosen by a
+/// linear congruential generator.
+struct Env {
+    state: u64,
+}
+
+impl Env {
+    fn next(&mut self) -> u64 {
+        self.state = self
+            .state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.state >> 33
+    }
+    /// Picks an event some waiting transition accepts (or, one time in eight, a stale one).
+    fn pick(&mut self, net: &CertifiedNet, p: &Player) -> Option<Input> {
+        let waiting: Vec<(TaskId, Cow<'static, str>)> = net
+            .net
+            .transitions()
+            .filter(|(t, _)| p.marking().enables(&net.net, *t))
+            .filter_map(|(_, tr)| match &tr.trigger {
+                Trigger::Event { task, event } => Some((*task, event.clone())),
+                Trigger::Internal => None,
+            })
+            .collect();
+        if waiting.is_empty() {
+            return None;
+        }
+        if self.next().is_multiple_of(8) {
+            return Some(Input::Event {
+                task: TaskId(0),
+                event: Cow::Borrowed("no-such-event"),
+            });
+        }
+        let (task, event) = waiting[self.next() as usize % waiting.len()].clone();
+        Some(Input::Event { task, event })
+    }
+}
+
+fn run(
+    net: &CertifiedNet,
+    seed: u64,
+    steps: usize,
+) -> (Vec<TraceEntry>, Vec<(u64, Input)>, Option<Outcome>) {
+    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let mut env = Env { state: seed };
+    p.start(0).expect("start");
+    let mut inputs = Vec::new();
+    for k in 0..steps {
+        if p.finished().is_some() {
+            break;
+        }
+        let Some(i) = env.pick(net, &p) else { break };
+        let now = (k as u64 + 1) * 1_000_000;
+        inputs.push((now, i.clone()));
+        p.input(now, i).expect("input");
+    }
+    (p.trace().to_vec(), inputs, p.finished())
+}
+
+#[test]
+fn same_inputs_same_trace_and_replay_reproduces_it() {
+    let net = generated_mission(40).expect("builds");
+    for seed in 1..20 {
+        let (trace, inputs, _) = run(&net, seed, 400);
+        let (again, _, _) = run(&net, seed, 400);
+        assert_eq!(trace, again, "deterministic for seed {seed}");
+        // Replaying only the recorded inputs reproduces the whole trace.
+        let mut p = Player::new(&net.net, net.interface).expect("player");
+        p.start(0).expect("start");
+        for (t, i) in inputs {
+            p.input(t, i).expect("input");
+        }
+        assert_eq!(p.trace(), &trace[..], "replay for seed {seed}");
+    }
+}
+
+#[test]
+fn stale_events_are_dropped_and_change_nothing() {
+    let net = generated_mission(13).expect("builds");
+    let mut p = Player::new(&net.net, net.interface).expect("player");
+    p.start(0).expect("start");
+    let before = p.marking().clone();
+    let acts = p
+        .input(
+            5,
+            Input::Event {
+                task: TaskId(3),
+                event: Cow::Borrowed("ok"),
+            },
+        )
+        .expect("input");
+    assert!(acts.is_empty());
+    assert_eq!(p.marking(), &before);
+    assert_eq!(p.stats().dropped, 1);
+    assert!(matches!(p.trace().last(), Some(TraceEntry::Dropped { .. })));
+}
+
+#[test]
+fn operator_abort_disables_every_running_primitive() {
+    let net = generated_mission(13).expect("builds");
+    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let started = p.start(0).expect("start");
+    let enabled: HashSet<TaskId> = started
+        .iter()
+        .filter(|a| a.verb == Verb::Enable)
+        .map(|a| a.task)
+        .collect();
+    assert!(!enabled.is_empty());
+    let acts = p
+        .input(
+            10,
+            Input::Operator {
+                command: Command::Abort,
+            },
+        )
+        .expect("abort");
+    let disabled: HashSet<TaskId> = acts
+        .iter()
+        .filter(|a| a.verb == Verb::Disable)
+        .map(|a| a.task)
+        .collect();
+    assert_eq!(enabled, disabled, "every enabled primitive is disabled");
+    assert_eq!(p.finished(), Some(Outcome::Aborted));
+    assert!(p.active_tasks().is_empty());
+    // A second abort has nothing to abort.
+    p.input(
+        11,
+        Input::Operator {
+            command: Command::Abort,
+        },
+    )
+    .expect("abort");
+    assert_eq!(p.stats().dropped, 1);
+}
+
+#[test]
+fn executive_timer_fires_the_catch_block() {
+    let k = |k: PrimitiveKind| k.certified().expect("builtin");
+    let mut b = NetBuilder::new();
+    let work = b.task(
+        k(PrimitiveKind::Behaviour),
+        "StationKeeping",
+        vec![],
+        Source::label("StationKeeping()"),
+    );
+    let t = b.task(
+        k(PrimitiveKind::Timer),
+        "Timeout",
+        vec![Arg::Number(600.0)],
+        Source::label("Timeout(600)"),
+    );
+    let abort = b.task(
+        k(PrimitiveKind::Action),
+        "AbortMission",
+        vec![],
+        Source::label("AbortMission()"),
+    );
+    let root = b
+        .try_catch_do(Source::label("try"), work, t, abort)
+        .expect("builds");
+    let net = b.finish(root).expect("builds");
+    let mut p = Player::new(&net.net, net.interface).expect("player");
+    p.start(0).expect("start");
+    assert_eq!(p.next_timer(), Some(600_000_000_000));
+    assert!(
+        p.advance(599_999_999_999).expect("advance").is_empty(),
+        "not yet"
+    );
+    let acts = p.advance(600_000_000_000).expect("advance");
+    let names: Vec<(String, Verb)> = acts
+        .iter()
+        .map(|a| (net.net.task(a.task).primitive.to_string(), a.verb))
+        .collect();
+    assert_eq!(
+        names,
+        vec![
+            ("StationKeeping".to_string(), Verb::Disable),
+            ("AbortMission".to_string(), Verb::Enable)
+        ]
+    );
+    let abort_task = acts[1].task;
+    p.input(
+        700_000_000_000,
+        Input::Event {
+            task: abort_task,
+            event: Cow::Borrowed("ok"),
+        },
+    )
+    .expect("input");
+    assert_eq!(p.finished(), Some(Outcome::Ok), "the do block's outcome");
+}
+
+#[test]
+fn pause_queues_inputs_until_resume() {
+    let net = generated_mission(13).expect("builds");
+    let mut p = Player::new(&net.net, net.interface).expect("player");
+    p.start(0).expect("start");
+    p.input(
+        1,
+        Input::Operator {
+            command: Command::Pause,
+        },
+    )
+    .expect("pause");
+    let acts = p
+        .input(
+            2,
+            Input::Operator {
+                command: Command::Abort,
+            },
+        )
+        .expect("queued");
+    assert!(acts.is_empty() && p.finished().is_none() && p.is_paused());
+    let acts = p
+        .input(
+            3,
+            Input::Operator {
+                command: Command::Resume,
+            },
+        )
+        .expect("resume");
+    assert!(!acts.is_empty());
+    assert_eq!(p.finished(), Some(Outcome::Aborted));
+}
+
+#[test]
+fn every_marking_the_player_reaches_was_explored_by_the_verifier() {
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let mut checked = 0;
+    while checked < 30 {
+        let t = proptest::strategy::ValueTree::current(
+            &proptest::strategy::Strategy::new_tree(&common::tree(), &mut runner).expect("tree"),
+        );
+        let mut b = NetBuilder::new();
+        let root = common::build(&mut b, &t);
+        let net = b.finish(root).expect("builds");
+        if !net.certificate.is_proved() {
+            continue; // an eventless loop: the player would spin
+        }
+        let init = petri::verify::InputMarking::Begin.marking(&net.net, &net.interface);
+        let Ok(ss) = explore(
+            &net.net,
+            &init,
+            &ExploreOptions {
+                max_states: 200_000,
+                ..ExploreOptions::default()
+            },
+        ) else {
+            continue;
+        };
+        if ss.truncated {
+            continue;
+        }
+        let known: HashSet<Vec<u64>> = (0..ss.len() as u32)
+            .map(|s| ss.state_words(s).to_vec())
+            .collect();
+        let words = |m: &petri::Marking| {
+            let mut w = m.words().to_vec();
+            w.resize(ss.words(), 0);
+            w
+        };
+        let mut p = Player::new(&net.net, net.interface).expect("player");
+        let mut env = Env {
+            state: checked as u64 + 7,
+        };
+        p.start(0).expect("start");
+        assert!(known.contains(&words(p.marking())));
+        for k in 0..200u64 {
+            let Some(i) = env.pick(&net, &p) else { break };
+            p.input(k, i).expect("input");
+            assert!(
+                known.contains(&words(p.marking())),
+                "the player reached a marking the verifier never saw"
+            );
+        }
+        checked += 1;
+    }
+}
