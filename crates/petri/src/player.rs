@@ -14,7 +14,8 @@
 //!   recorded inputs reproduces the same trace.
 
 use std::borrow::Cow;
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap};
 
 use serde::Serialize;
 
@@ -141,8 +142,14 @@ pub struct Player<'n> {
     pre_len: Vec<u32>,
     consumers_off: Vec<u32>,
     consumers: Vec<u32>,
-    ready: BTreeSet<u32>,
-    waiting: HashMap<(TaskId, Cow<'static, str>), BTreeSet<u32>>,
+    /// Enabled internal transitions, lowest id first (entries are checked when popped).
+    ready: BinaryHeap<Reverse<u32>>,
+    in_ready: Vec<bool>,
+    /// For each event transition, its slot: one per distinct (task, event).
+    slot_of: Vec<u32>,
+    slots: HashMap<(TaskId, Cow<'static, str>), u32>,
+    /// Enabled transitions waiting for each slot's event.
+    waiting: Vec<Vec<u32>>,
     timers: BTreeMap<(Nanos, TaskId), ()>,
     timer_task: Vec<Option<Nanos>>,
     started: bool,
@@ -177,6 +184,15 @@ impl<'n> Player<'n> {
                 fill[p.index()] += 1;
             }
         }
+        let mut slots: HashMap<(TaskId, Cow<'static, str>), u32> = HashMap::new();
+        let mut slot_of = vec![u32::MAX; nt];
+        for (t, tr) in net.transitions() {
+            if let Trigger::Event { task, event } = &tr.trigger {
+                let n = slots.len() as u32;
+                slot_of[t.index()] = *slots.entry((*task, event.clone())).or_insert(n);
+            }
+        }
+        let waiting = vec![Vec::new(); slots.len()];
         let mut timer_task = vec![None; net.tasks().len()];
         for (k, task) in net.tasks().iter().enumerate() {
             if &*task.template == "timer" {
@@ -200,8 +216,11 @@ impl<'n> Player<'n> {
                 .collect(),
             consumers_off: count,
             consumers,
-            ready: BTreeSet::new(),
-            waiting: HashMap::new(),
+            ready: BinaryHeap::new(),
+            in_ready: vec![false; nt],
+            slot_of,
+            slots,
+            waiting,
             timers: BTreeMap::new(),
             timer_task,
             started: false,
@@ -267,30 +286,28 @@ impl<'n> Player<'n> {
     }
 
     fn enable(&mut self, t: u32) {
-        match &self.net.transition(TransitionId(t)).trigger {
-            Trigger::Internal => {
-                self.ready.insert(t);
+        let slot = self.slot_of[t as usize];
+        if slot == u32::MAX {
+            if !self.in_ready[t as usize] {
+                self.in_ready[t as usize] = true;
+                self.ready.push(Reverse(t));
             }
-            Trigger::Event { task, event } => {
-                self.waiting
-                    .entry((*task, event.clone()))
-                    .or_default()
-                    .insert(t);
-            }
+        } else {
+            self.waiting[slot as usize].push(t);
         }
     }
 
     fn disable(&mut self, t: u32) {
-        match &self.net.transition(TransitionId(t)).trigger {
-            Trigger::Internal => {
-                self.ready.remove(&t);
-            }
-            Trigger::Event { task, event } => {
-                if let Some(set) = self.waiting.get_mut(&(*task, event.clone())) {
-                    set.remove(&t);
-                }
-            }
+        // Internal transitions stay in the heap and are skipped when popped if no longer
+        // enabled; event transitions leave their slot now.
+        let slot = self.slot_of[t as usize];
+        if slot != u32::MAX {
+            self.waiting[slot as usize].retain(|&x| x != t);
         }
+    }
+
+    fn is_enabled(&self, t: u32) -> bool {
+        self.marked_inputs[t as usize] == self.pre_len[t as usize]
     }
 
     fn fire(&mut self, now: Nanos, t: TransitionId) -> Result<(), PlayerError> {
@@ -331,10 +348,13 @@ impl<'n> Player<'n> {
     /// Fires internal transitions until none is enabled (lowest id first).
     fn settle(&mut self, now: Nanos) -> Result<(), PlayerError> {
         while !self.paused {
-            let Some(t) = self.ready.pop_first() else {
+            let Some(Reverse(t)) = self.ready.pop() else {
                 break;
             };
-            self.fire(now, TransitionId(t))?;
+            self.in_ready[t as usize] = false;
+            if self.is_enabled(t) {
+                self.fire(now, TransitionId(t))?;
+            }
         }
         Ok(())
     }
@@ -410,9 +430,9 @@ impl<'n> Player<'n> {
         event: Cow<'static, str>,
     ) -> Result<(), PlayerError> {
         let t = self
-            .waiting
+            .slots
             .get(&(task, event.clone()))
-            .and_then(|s| s.first().copied());
+            .and_then(|&slot| self.waiting[slot as usize].iter().min().copied());
         match t {
             Some(t) => {
                 self.fire(now, TransitionId(t))?;
@@ -480,8 +500,8 @@ impl<'n> Player<'n> {
     /// Tasks whose primitive is enabled now (enabled and not yet disabled).
     pub fn active_tasks(&self) -> Vec<TaskId> {
         let mut out: BTreeSet<TaskId> = BTreeSet::new();
-        for ((task, _), set) in &self.waiting {
-            if !set.is_empty() {
+        for ((task, _), &slot) in &self.slots {
+            if !self.waiting[slot as usize].is_empty() {
                 out.insert(*task);
             }
         }
