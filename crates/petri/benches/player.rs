@@ -5,7 +5,7 @@
 use std::borrow::Cow;
 use std::time::Instant;
 
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use petri::player::{Input, Player};
 use petri::{CertifiedNet, NetBuilder, PrimitiveKind, Source};
 
@@ -45,22 +45,23 @@ fn bench(c: &mut Criterion) {
             p.stats().firings
         };
         g.throughput(Throughput::Elements(firings));
+        // The player is built in the untimed setup: only firing is measured.
         g.bench_with_input(BenchmarkId::new("long_sequence", n), &n, |b, _| {
-            b.iter(|| {
-                let mut p = Player::new(&net.net, net.interface)
-                    .expect("player")
-                    .without_trace();
-                p.start(0).map(|a| a.len())
-            })
+            b.iter_batched(
+                || {
+                    Player::new(&net.net, net.interface)
+                        .expect("player")
+                        .without_trace()
+                },
+                |mut p| p.start(0).map(|a| a.len()),
+                BatchSize::LargeInput,
+            )
         });
     }
     for n in [1_000usize, 10_000] {
         let net = wide_or(n);
         let first = net.net.tasks().len() as u32 / 2;
-        let run = |net: &CertifiedNet| {
-            let mut p = Player::new(&net.net, net.interface)
-                .expect("player")
-                .without_trace();
+        let play = |mut p: Player| {
             p.start(0).expect("runs");
             p.input(
                 1,
@@ -72,9 +73,19 @@ fn bench(c: &mut Criterion) {
             .expect("runs");
             p.stats().firings
         };
-        g.throughput(Throughput::Elements(run(&net)));
+        g.throughput(Throughput::Elements(play(
+            Player::new(&net.net, net.interface).expect("player"),
+        )));
         g.bench_with_input(BenchmarkId::new("wide_parallel_or", n), &n, |b, _| {
-            b.iter(|| run(&net))
+            b.iter_batched(
+                || {
+                    Player::new(&net.net, net.interface)
+                        .expect("player")
+                        .without_trace()
+                },
+                play,
+                BatchSize::LargeInput,
+            )
         });
     }
     g.finish();

@@ -490,6 +490,32 @@ impl NetBuilder {
         src: Source,
         children: Vec<TaskNet>,
     ) -> Result<TaskNet, BuildError> {
+        if children.len() <= BROADCAST_MAX_BRANCHES {
+            self.parallel_or_broadcast(src, children)
+        } else {
+            self.parallel(src, children, Join::Or)
+        }
+    }
+
+    /// Parallel-or in the linear shape whatever the number of branches (what
+    /// [`NetBuilder::parallel_or`] uses above [`BROADCAST_MAX_BRANCHES`] branches); exposed so
+    /// that the wide shape is verified at small arities too.
+    pub fn parallel_or_wide(
+        &mut self,
+        src: Source,
+        children: Vec<TaskNet>,
+    ) -> Result<TaskNet, BuildError> {
+        self.parallel(src, children, Join::Or)
+    }
+
+    /// Parallel-or for few branches: the first branch to end aborts all the others in the same
+    /// firing (fewer intermediate markings to explore); its transitions have O(n) arcs each,
+    /// so wide parallels use the linear shape of [`NetBuilder::parallel`] instead.
+    fn parallel_or_broadcast(
+        &mut self,
+        src: Source,
+        children: Vec<TaskNet>,
+    ) -> Result<TaskNet, BuildError> {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
         let mut g = self.structure(src, &refs);
@@ -568,6 +594,18 @@ impl NetBuilder {
         src: Source,
         children: Vec<TaskNet>,
     ) -> Result<TaskNet, BuildError> {
+        self.parallel(src, children, Join::And)
+    }
+
+    /// Both parallels share one shape, linear in the number of branches: every branch has an
+    /// `active` place; the end of the race (or the structure's own abort) marks `stopping`,
+    /// which each `cancel_k` reads to abort branch k if it is still active; `settled_k` joins.
+    fn parallel(
+        &mut self,
+        src: Source,
+        children: Vec<TaskNet>,
+        join: Join,
+    ) -> Result<TaskNet, BuildError> {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
         let mut g = self.structure(src, &refs);
@@ -587,45 +625,69 @@ impl NetBuilder {
         let n = children.len();
         let run = g.place("run");
         let ph = g.place("stopping");
+        let v_ok = g.place("verdict_ok");
         let v_fail = g.place("verdict_fail");
         let v_ab = g.place("verdict_aborted");
         let act: Vec<PlaceId> = (0..n).map(|k| g.place_i("active", k + 1)).collect();
-        let done: Vec<PlaceId> = (0..n).map(|k| g.place_i("done", k + 1)).collect();
         let s: Vec<PlaceId> = (0..n).map(|k| g.place_i("settled", k + 1)).collect();
         let mut post: Vec<PlaceId> = children.iter().map(|c| c.iface.begin).collect();
         post.extend_from_slice(&act);
         post.push(run);
         g.t("start", &[i.begin], &post);
-        let mut pre = done.clone();
-        pre.push(run);
-        g.t("all_ok", &pre, &[i.ok]);
         g.t("abort", &[i.abort, run], &[ph, v_ab]);
+        let done: Vec<PlaceId> = match join {
+            Join::And => (0..n).map(|k| g.place_i("done", k + 1)).collect(),
+            Join::Or => Vec::new(),
+        };
         for (k, c) in children.iter().enumerate() {
             let ci = c.iface;
-            g.t_i("branch_ok", k + 1, &[ci.ok, act[k]], &[done[k]]);
+            match join {
+                Join::Or => {
+                    g.t_i("first_ok", k + 1, &[ci.ok, act[k], run], &[s[k], ph, v_ok]);
+                    g.t_i("late_ok", k + 1, &[ci.ok, act[k], ph], &[s[k], ph]);
+                }
+                Join::And => {
+                    g.t_i("branch_ok", k + 1, &[ci.ok, act[k]], &[done[k]]);
+                    g.t_i("collect", k + 1, &[done[k], ph], &[s[k], ph]);
+                }
+            }
             g.t_i(
-                "branch_fail",
+                "first_fail",
                 k + 1,
                 &[ci.fail, act[k], run],
                 &[s[k], ph, v_fail],
             );
             g.t_i("late_fail", k + 1, &[ci.fail, act[k], ph], &[s[k], ph]);
-            g.t_i("collect", k + 1, &[done[k], ph], &[s[k], ph]);
             let w = g.settle(&ci, "w", Some(k + 1), &[s[k]]);
             g.t_i("cancel", k + 1, &[act[k], ph], &[ci.abort, w, ph]);
         }
+        if join == Join::And {
+            let mut pre = done.clone();
+            pre.push(run);
+            g.t("all_ok", &pre, &[i.ok]);
+        }
         for (role, v, out) in [
+            ("end_ok", v_ok, i.ok),
             ("end_fail", v_fail, i.fail),
             ("end_aborted", v_ab, i.aborted),
         ] {
+            if join == Join::And && v == v_ok {
+                continue;
+            }
             let mut pre = s.clone();
             pre.push(ph);
             pre.push(v);
             g.t(role, &pre, &[out]);
         }
-        let facts = Facts {
-            instant_ok: children.iter().all(|c| c.facts.instant_ok),
-            instant_fail: children.iter().any(|c| c.facts.instant_fail),
+        let facts = match join {
+            Join::Or => Facts {
+                instant_ok: children.iter().any(|c| c.facts.instant_ok),
+                instant_fail: children.iter().any(|c| c.facts.instant_fail),
+            },
+            Join::And => Facts {
+                instant_ok: children.iter().all(|c| c.facts.instant_ok),
+                instant_fail: children.iter().any(|c| c.facts.instant_fail),
+            },
         };
         let (o, iface) = (g.o, g.i);
         Ok(self.done(o, iface, facts))
@@ -718,6 +780,15 @@ impl NetBuilder {
         };
         Ok(self.done(o, iface, facts))
     }
+}
+
+/// Up to this many branches, parallel-or aborts the other branches in one firing.
+pub const BROADCAST_MAX_BRANCHES: usize = 8;
+
+#[derive(Copy, Clone, PartialEq, Eq)]
+enum Join {
+    Or,
+    And,
 }
 
 /// Writes one operator's glue into the net.

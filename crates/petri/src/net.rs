@@ -455,6 +455,8 @@ impl Net {
                 )));
             }
         }
+        let mut seen = vec![u32::MAX; self.places.len()];
+        let mut stamp = 0u32;
         for (t, tr) in self.transitions() {
             if tr.origin.index() >= self.origins.len() {
                 return Err(NetError::BadId(format!(
@@ -478,17 +480,20 @@ impl Net {
                 return Err(NetError::NoInput(t));
             }
             for set in [pre, post] {
-                for (k, p) in set.iter().enumerate() {
+                for p in set {
                     if p.0 >= np {
                         return Err(NetError::BadId(format!(
                             "transition {} has arc to place {}",
                             t.0, p.0
                         )));
                     }
-                    if set[..k].contains(p) {
+                    // A stamp per place keeps the duplicate check linear in the arcs.
+                    if seen[p.index()] == stamp {
                         return Err(NetError::DuplicateArc(t, *p));
                     }
+                    seen[p.index()] = stamp;
                 }
+                stamp += 1;
             }
             for a in [tr.trigger_task(), tr.action.map(|a| a.task)]
                 .into_iter()

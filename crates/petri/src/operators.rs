@@ -18,6 +18,9 @@ pub enum Operator {
     TryCatchDo,
     /// `parallel {A} or {B} ...`
     ParallelOr,
+    /// `parallel {A} or {B} ...` in the linear shape used above
+    /// [`crate::builder::BROADCAST_MAX_BRANCHES`] branches.
+    ParallelOrWide,
     /// `parallel {A} and {B} ...`
     ParallelAnd,
     /// `if (C) {T} else {E}`
@@ -30,10 +33,11 @@ pub enum Operator {
 
 impl Operator {
     /// All operators.
-    pub const ALL: [Operator; 7] = [
+    pub const ALL: [Operator; 8] = [
         Operator::Sequence,
         Operator::TryCatchDo,
         Operator::ParallelOr,
+        Operator::ParallelOrWide,
         Operator::ParallelAnd,
         Operator::IfThenElse,
         Operator::IfThen,
@@ -46,6 +50,7 @@ impl Operator {
             Operator::Sequence => "sequence",
             Operator::TryCatchDo => "try-catch-do",
             Operator::ParallelOr => "parallel-or",
+            Operator::ParallelOrWide => "parallel-or (wide)",
             Operator::ParallelAnd => "parallel-and",
             Operator::IfThenElse => "if-then-else",
             Operator::IfThen => "if-then",
@@ -57,7 +62,9 @@ impl Operator {
     pub fn verified_arities(self) -> Vec<usize> {
         match self {
             Operator::Sequence => vec![0, 2, 3, 4],
-            Operator::ParallelOr | Operator::ParallelAnd => vec![0, 1, 2, 3, 4],
+            Operator::ParallelOr | Operator::ParallelOrWide | Operator::ParallelAnd => {
+                vec![0, 1, 2, 3, 4]
+            }
             Operator::TryCatchDo | Operator::IfThenElse => vec![3],
             Operator::IfThen | Operator::WhileDo => vec![2],
         }
@@ -75,6 +82,7 @@ impl Operator {
         match self {
             Operator::Sequence => b.sequence(src, it_collect(next)),
             Operator::ParallelOr => b.parallel_or(src, it_collect(next)),
+            Operator::ParallelOrWide => b.parallel_or_wide(src, it_collect(next)),
             Operator::ParallelAnd => b.parallel_and(src, it_collect(next)),
             Operator::TryCatchDo => {
                 let (t, c, d) = (next()?, next()?, next()?);

@@ -312,10 +312,19 @@ impl<'n> Player<'n> {
 
     fn fire(&mut self, now: Nanos, t: TransitionId) -> Result<(), PlayerError> {
         let net = self.net;
-        for &p in net.pre(t) {
-            self.remove_token(p);
+        // A place both read and written (a read arc, like `stopping` in the parallels) keeps
+        // its token: leaving it untouched gives the same marking without re-examining all
+        // the transitions that read it.
+        let (pre, post) = (net.pre(t), net.post(t));
+        for &p in pre {
+            if !post.contains(&p) {
+                self.remove_token(p);
+            }
         }
-        for &p in net.post(t) {
+        for &p in post {
+            if pre.contains(&p) {
+                continue;
+            }
             if self.marking.contains(p) {
                 return Err(PlayerError::Unsafe(
                     net.transition_name(t),
