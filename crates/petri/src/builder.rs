@@ -157,14 +157,14 @@ impl NetBuilder {
     /// Pre-allocates for about `tasks` primitive tasks.
     pub fn with_capacity(tasks: usize) -> Self {
         let mut b = Self::new();
-        b.net.places.reserve(tasks * 9);
+        b.net.places.reserve(tasks * 12);
         b.net.transitions.reserve(tasks * 8);
-        b.net.pre_arcs.reserve(tasks * 14);
-        b.net.post_arcs.reserve(tasks * 14);
+        b.net.pre_arcs.reserve(tasks * 16);
+        b.net.post_arcs.reserve(tasks * 16);
         b.net.origins.reserve(tasks * 2);
         b.net.tasks.reserve(tasks);
         b.net.interfaces.reserve(tasks * 2);
-        b.alias.reserve(tasks * 9);
+        b.alias.reserve(tasks * 12);
         b
     }
 
@@ -399,19 +399,10 @@ impl NetBuilder {
                 .next()
                 .ok_or(BuildError::ForeignTaskNet);
         }
-        let mut g = self.structure(src, &refs);
-        let i = g.i;
+        let id = self.id;
+        let g = self.structure(src, &refs);
         if children.is_empty() {
-            g.t("empty", &[i.begin], &[i.ok]);
-            let (o, iface) = (g.o, g.i);
-            return Ok(self.done(
-                o,
-                iface,
-                Facts {
-                    instant_ok: true,
-                    instant_fail: false,
-                },
-            ));
+            return Ok(g.empty(id));
         }
         // Fusion, no glue: seq.begin = c1.begin, c(k).ok = c(k+1).begin, c(n).ok = seq.ok;
         // Fail, Abort and Aborted are shared by all children (only one runs at a time, and
@@ -518,19 +509,11 @@ impl NetBuilder {
     ) -> Result<TaskNet, BuildError> {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
+        let id = self.id;
         let mut g = self.structure(src, &refs);
         let i = g.i;
         if children.is_empty() {
-            g.t("empty", &[i.begin], &[i.ok]);
-            let (o, iface) = (g.o, g.i);
-            return Ok(self.done(
-                o,
-                iface,
-                Facts {
-                    instant_ok: true,
-                    instant_fail: false,
-                },
-            ));
+            return Ok(g.empty(id));
         }
         let n = children.len();
         let run = g.place("run");
@@ -608,19 +591,11 @@ impl NetBuilder {
     ) -> Result<TaskNet, BuildError> {
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
+        let id = self.id;
         let mut g = self.structure(src, &refs);
         let i = g.i;
         if children.is_empty() {
-            g.t("empty", &[i.begin], &[i.ok]);
-            let (o, iface) = (g.o, g.i);
-            return Ok(self.done(
-                o,
-                iface,
-                Facts {
-                    instant_ok: true,
-                    instant_fail: false,
-                },
-            ));
+            return Ok(g.empty(id));
         }
         let n = children.len();
         let run = g.place("run");
@@ -799,6 +774,21 @@ struct Glue<'n> {
 }
 
 impl Glue<'_> {
+    /// Finishes an empty block: it ends ok at once.
+    fn empty(mut self, builder: u64) -> TaskNet {
+        let i = self.i;
+        self.t("empty", &[i.begin], &[i.ok]);
+        TaskNet {
+            iface: i,
+            origin: self.o,
+            builder,
+            facts: Facts {
+                instant_ok: true,
+                instant_fail: false,
+            },
+        }
+    }
+
     fn place(&mut self, role: &'static str) -> PlaceId {
         self.net.add_place(self.o, LocalName::new(role))
     }

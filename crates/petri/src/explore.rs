@@ -420,30 +420,24 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
         }
         std::hint::black_box(acc);
         for &(next, t, h, src) in &succ {
-            if n_states >= opts.max_states {
+            let dst = if n_states >= opts.max_states {
                 // Only look up: a new marking is not stored any more.
                 match table.find(&next, h) {
-                    Some(dst) => {
-                        if record {
-                            while edge_off.len() <= src as usize {
-                                edge_off.push(edge_dst.len() as u32);
-                            }
-                            if !c.is_event[t as usize] {
-                                edge_dst.push(dst);
-                                edge_tr.push(t);
-                            }
-                        }
+                    Some(dst) => dst,
+                    None => {
+                        truncated = true;
+                        continue;
                     }
-                    None => truncated = true,
                 }
-                continue;
-            }
-            let (dst, fresh) = table.find_or_insert(&next, h, n_states as u32);
-            if fresh {
-                states.extend_from_slice(&next);
-                n_states += 1;
-                parent.push((src, t));
-            }
+            } else {
+                let (dst, fresh) = table.find_or_insert(&next, h, n_states as u32);
+                if fresh {
+                    states.extend_from_slice(&next);
+                    n_states += 1;
+                    parent.push((src, t));
+                }
+                dst
+            };
             if record {
                 // Close the edge lists of the sources before `src` (they come in order).
                 while edge_off.len() <= src as usize {
