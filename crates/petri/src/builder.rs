@@ -91,6 +91,19 @@ pub enum BuildError {
     /// A block from another builder was passed in.
     #[error("a task net from another builder was used")]
     ForeignTaskNet,
+    /// A template could not be certified (a bug if it is a built-in one).
+    #[error("template not certified: {0}")]
+    Uncertified(String),
+    /// A fixed-arity operator was given the wrong number of blocks.
+    #[error("{operator} takes {expected} blocks, {got} given")]
+    Arity {
+        /// The operator.
+        operator: &'static str,
+        /// How many it takes.
+        expected: usize,
+        /// How many were given.
+        got: usize,
+    },
 }
 
 /// The certificate of a composition: how it was built and what that proves.
@@ -390,15 +403,19 @@ impl NetBuilder {
     /// `A; B; ...`: runs the blocks in order; the first failure ends the sequence with a
     /// failure (later blocks do not run); ok when the last one ends ok. An empty sequence
     /// ends ok at once; a sequence of one block is that block.
-    pub fn sequence(&mut self, src: Source, children: Vec<TaskNet>) -> Result<TaskNet, BuildError> {
+    pub fn sequence(
+        &mut self,
+        src: Source,
+        mut children: Vec<TaskNet>,
+    ) -> Result<TaskNet, BuildError> {
+        if children.len() == 1
+            && let Some(only) = children.pop()
+        {
+            self.check(&[&only])?;
+            return Ok(only);
+        }
         let refs: Vec<&TaskNet> = children.iter().collect();
         self.check(&refs)?;
-        if children.len() == 1 {
-            return children
-                .into_iter()
-                .next()
-                .ok_or(BuildError::ForeignTaskNet);
-        }
         let id = self.id;
         let g = self.structure(src, &refs);
         if children.is_empty() {

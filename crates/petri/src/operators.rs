@@ -77,35 +77,61 @@ impl Operator {
         src: Source,
         children: Vec<TaskNet>,
     ) -> Result<TaskNet, BuildError> {
+        let fixed = match self {
+            Operator::TryCatchDo | Operator::IfThenElse => Some(3),
+            Operator::IfThen | Operator::WhileDo => Some(2),
+            _ => None,
+        };
+        if let Some(expected) = fixed
+            && children.len() != expected
+        {
+            return Err(BuildError::Arity {
+                operator: self.name(),
+                expected,
+                got: children.len(),
+            });
+        }
         let mut it = children.into_iter();
-        let mut next = || it.next().ok_or(BuildError::ForeignTaskNet);
         match self {
-            Operator::Sequence => b.sequence(src, it_collect(next)),
-            Operator::ParallelOr => b.parallel_or(src, it_collect(next)),
-            Operator::ParallelOrWide => b.parallel_or_wide(src, it_collect(next)),
-            Operator::ParallelAnd => b.parallel_and(src, it_collect(next)),
-            Operator::TryCatchDo => {
-                let (t, c, d) = (next()?, next()?, next()?);
-                b.try_catch_do(src, t, c, d)
-            }
-            Operator::IfThenElse => {
-                let (c, t, e) = (next()?, next()?, next()?);
-                b.if_then_else(src, c, t, Some(e))
-            }
-            Operator::IfThen => {
-                let (c, t) = (next()?, next()?);
-                b.if_then_else(src, c, t, None)
-            }
-            Operator::WhileDo => {
-                let (c, body) = (next()?, next()?);
-                b.while_do(src, c, body)
-            }
+            Operator::Sequence => b.sequence(src, it.collect()),
+            Operator::ParallelOr => b.parallel_or(src, it.collect()),
+            Operator::ParallelOrWide => b.parallel_or_wide(src, it.collect()),
+            Operator::ParallelAnd => b.parallel_and(src, it.collect()),
+            // The arity was checked above, so `next` always has a block here.
+            Operator::TryCatchDo => match (it.next(), it.next(), it.next()) {
+                (Some(t), Some(c), Some(d)) => b.try_catch_do(src, t, c, d),
+                _ => Err(BuildError::Arity {
+                    operator: self.name(),
+                    expected: 3,
+                    got: 0,
+                }),
+            },
+            Operator::IfThenElse => match (it.next(), it.next(), it.next()) {
+                (Some(c), Some(t), Some(e)) => b.if_then_else(src, c, t, Some(e)),
+                _ => Err(BuildError::Arity {
+                    operator: self.name(),
+                    expected: 3,
+                    got: 0,
+                }),
+            },
+            Operator::IfThen => match (it.next(), it.next()) {
+                (Some(c), Some(t)) => b.if_then_else(src, c, t, None),
+                _ => Err(BuildError::Arity {
+                    operator: self.name(),
+                    expected: 2,
+                    got: 0,
+                }),
+            },
+            Operator::WhileDo => match (it.next(), it.next()) {
+                (Some(c), Some(body)) => b.while_do(src, c, body),
+                _ => Err(BuildError::Arity {
+                    operator: self.name(),
+                    expected: 2,
+                    got: 0,
+                }),
+            },
         }
     }
-}
-
-fn it_collect(mut next: impl FnMut() -> Result<TaskNet, BuildError>) -> Vec<TaskNet> {
-    std::iter::from_fn(|| next().ok()).collect()
 }
 
 /// The operator applied to `n` abstract children (fixed-arity operators ignore `n`).

@@ -12,7 +12,7 @@ pub fn parallel_and_of_sequences(
 ) -> Result<CertifiedNet, BuildError> {
     let act = PrimitiveKind::Action
         .certified()
-        .map_err(|_| BuildError::ForeignTaskNet)?;
+        .map_err(|e| BuildError::Uncertified(e.to_string()))?;
     let mut b = NetBuilder::new();
     let mut kids = Vec::with_capacity(branches);
     for k in 0..branches {
@@ -38,7 +38,10 @@ pub fn parallel_and_of_sequences(
 /// while (HeartBeat) {Mode(USBL)}; if (LowBattery) {Goto} else {Surface} }
 /// catch { parallel {Timeout} or {WaterLeakage} } do { AbortMission }`.
 pub fn generated_mission(tasks: usize) -> Result<CertifiedNet, BuildError> {
-    let k = |kind: PrimitiveKind| kind.certified().map_err(|_| BuildError::ForeignTaskNet);
+    let k = |kind: PrimitiveKind| {
+        kind.certified()
+            .map_err(|e| BuildError::Uncertified(e.to_string()))
+    };
     let (cmd, beh, act, cond, timer) = (
         k(PrimitiveKind::Command)?,
         k(PrimitiveKind::Behaviour)?,
