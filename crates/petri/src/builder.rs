@@ -617,7 +617,8 @@ impl NetBuilder {
         let n = children.len();
         let run = g.place("run");
         let ph = g.place("stopping");
-        let v_ok = g.place("verdict_ok");
+        // Parallel-and ends ok through `all_ok`, so only parallel-or has an ok verdict.
+        let v_ok = (join == Join::Or).then(|| g.place("verdict_ok"));
         let v_fail = g.place("verdict_fail");
         let v_ab = g.place("verdict_aborted");
         let act: Vec<PlaceId> = (0..n).map(|k| g.place_i("active", k + 1)).collect();
@@ -633,12 +634,12 @@ impl NetBuilder {
         };
         for (k, c) in children.iter().enumerate() {
             let ci = c.iface;
-            match join {
-                Join::Or => {
+            match v_ok {
+                Some(v_ok) => {
                     g.t_i("first_ok", k + 1, &[ci.ok, act[k], run], &[s[k], ph, v_ok]);
                     g.t_i("late_ok", k + 1, &[ci.ok, act[k], ph], &[s[k], ph]);
                 }
-                Join::And => {
+                None => {
                     g.t_i("branch_ok", k + 1, &[ci.ok, act[k]], &[done[k]]);
                     g.t_i("collect", k + 1, &[done[k], ph], &[s[k], ph]);
                 }
@@ -660,12 +661,10 @@ impl NetBuilder {
         }
         for (role, v, out) in [
             ("end_ok", v_ok, i.ok),
-            ("end_fail", v_fail, i.fail),
-            ("end_aborted", v_ab, i.aborted),
+            ("end_fail", Some(v_fail), i.fail),
+            ("end_aborted", Some(v_ab), i.aborted),
         ] {
-            if join == Join::And && v == v_ok {
-                continue;
-            }
+            let Some(v) = v else { continue };
             let mut pre = s.clone();
             pre.push(ph);
             pre.push(v);

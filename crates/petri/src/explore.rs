@@ -236,7 +236,7 @@ impl<const W: usize> Table<W> {
             if slot.1 == EMPTY {
                 *slot = (*m, new_idx);
                 self.len += 1;
-                if self.len * 10 > self.slots.len() * 7 {
+                if self.len * 20 > self.slots.len() * 17 {
                     self.grow();
                 }
                 return (new_idx, true);
