@@ -66,8 +66,22 @@ impl PrimitiveKind {
             self != PrimitiveKind::ConstantOk && self != PrimitiveKind::ConstantFail,
         );
         let i = b.interface();
+        // Kinds that run between Begin and their end: `begin` enables the primitive, `abort`
+        // disables it and acknowledges; they differ only in how they end on their own.
+        let endings: &[(&'static str, &'static str, Option<Verb>, PlaceId)] = match self {
+            PrimitiveKind::Action | PrimitiveKind::Condition => &[
+                ("ok", "ok", Some(Verb::Disable), i.ok),
+                ("fail", "fail", Some(Verb::Disable), i.fail),
+            ],
+            PrimitiveKind::Behaviour => &[("fail", "fail", Some(Verb::Disable), i.fail)],
+            PrimitiveKind::Timer => &[("expired", "expired", None, i.ok)],
+            _ => &[],
+        };
         match self {
-            PrimitiveKind::Action | PrimitiveKind::Condition => {
+            PrimitiveKind::Action
+            | PrimitiveKind::Condition
+            | PrimitiveKind::Behaviour
+            | PrimitiveKind::Timer => {
                 let run = b.place("run");
                 b.transition(
                     "begin",
@@ -76,56 +90,9 @@ impl PrimitiveKind {
                     &[i.begin],
                     &[run],
                 );
-                b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
-                b.transition(
-                    "fail",
-                    b.event("fail"),
-                    Some(Verb::Disable),
-                    &[run],
-                    &[i.fail],
-                );
-                b.transition(
-                    "abort",
-                    Trigger::Internal,
-                    Some(Verb::Disable),
-                    &[run, i.abort],
-                    &[i.aborted],
-                );
-            }
-            PrimitiveKind::Behaviour => {
-                let run = b.place("run");
-                b.transition(
-                    "begin",
-                    Trigger::Internal,
-                    Some(Verb::Enable),
-                    &[i.begin],
-                    &[run],
-                );
-                b.transition(
-                    "fail",
-                    b.event("fail"),
-                    Some(Verb::Disable),
-                    &[run],
-                    &[i.fail],
-                );
-                b.transition(
-                    "abort",
-                    Trigger::Internal,
-                    Some(Verb::Disable),
-                    &[run, i.abort],
-                    &[i.aborted],
-                );
-            }
-            PrimitiveKind::Timer => {
-                let run = b.place("run");
-                b.transition(
-                    "begin",
-                    Trigger::Internal,
-                    Some(Verb::Enable),
-                    &[i.begin],
-                    &[run],
-                );
-                b.transition("expired", b.event("expired"), None, &[run], &[i.ok]);
+                for &(role, event, verb, out) in endings {
+                    b.transition(role, b.event(event), verb, &[run], &[out]);
+                }
                 b.transition(
                     "abort",
                     Trigger::Internal,
