@@ -485,21 +485,21 @@ pub struct GraphCounts {
     pub dead: usize,
 }
 
-/// The obviously-correct reference search: breadth-first over [`Marking::fire`] with a std
-/// `HashSet`, trying every transition in every state. Tests check the fast explorer against
-/// it; benchmarks use it as the baseline. `None` if a firing is unsafe or the bound is hit.
+/// The obviously-correct reference search: depth-first (a different search order from the
+/// explorer's breadth-first one) over [`Marking::fire`] with a std `HashSet`, trying every
+/// transition in every state. Tests check that the fast explorer finds the same counts;
+/// benchmarks use it as the baseline. `None` if a firing is unsafe or the bound is hit.
 pub fn reference_counts(net: &Net, initial: &Marking, max_states: usize) -> Option<GraphCounts> {
-    use std::collections::{HashSet, VecDeque};
+    use std::collections::HashSet;
     let mut seen: HashSet<Marking> = HashSet::new();
-    let mut queue = VecDeque::new();
+    let mut stack = vec![initial.clone()];
     seen.insert(initial.clone());
-    queue.push_back(initial.clone());
     let mut counts = GraphCounts {
         states: 1,
         edges: 0,
         dead: 0,
     };
-    while let Some(m) = queue.pop_front() {
+    while let Some(m) = stack.pop() {
         let mut any = false;
         for (t, _) in net.transitions() {
             if !m.enables(net, t) {
@@ -514,7 +514,7 @@ pub fn reference_counts(net: &Net, initial: &Marking, max_states: usize) -> Opti
                 if counts.states > max_states {
                     return None;
                 }
-                queue.push_back(next);
+                stack.push(next);
             }
         }
         if !any {

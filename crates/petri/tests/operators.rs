@@ -41,3 +41,42 @@ fn every_operator_is_verified_over_abstract_children() {
         }
     }
 }
+
+/// Exact state counts of small reference models (rest + Begin, rest + Begin + Abort): a change
+/// of semantics shows here first. Both the explorer and the depth-first reference agree.
+#[test]
+fn pinned_state_counts_of_reference_models() {
+    use petri::explore::{ExploreOptions, explore, reference_counts};
+    use petri::verify::InputMarking;
+    let child = petri::template::abstract_child()
+        .certify()
+        .expect("certified");
+    let cases: [(Operator, usize, [usize; 2]); 8] = [
+        (Operator::Sequence, 3, [8, 9]),
+        (Operator::TryCatchDo, 3, [38, 80]),
+        (Operator::ParallelOr, 2, [41, 78]),
+        (Operator::ParallelOrWide, 2, [57, 158]),
+        (Operator::ParallelAnd, 2, [49, 171]),
+        (Operator::IfThenElse, 3, [8, 9]),
+        (Operator::IfThen, 2, [6, 7]),
+        (Operator::WhileDo, 2, [7, 8]),
+    ];
+    for (op, n, want) in cases {
+        let net = petri::operators::with_abstract_children(op, n, &child).expect("builds");
+        for (k, input) in [InputMarking::Begin, InputMarking::BeginAbort]
+            .into_iter()
+            .enumerate()
+        {
+            let init = input.marking(&net.net, &net.interface);
+            let ss = explore(&net.net, &init, &ExploreOptions::default()).expect("explores");
+            assert_eq!(ss.len(), want[k], "{} n={n} from {input}", op.name());
+            let r = reference_counts(&net.net, &init, 1_000_000).expect("reference");
+            assert_eq!(
+                (r.states, r.edges, r.dead),
+                (ss.len(), ss.edge_count, ss.dead.len()),
+                "{} n={n} from {input}",
+                op.name()
+            );
+        }
+    }
+}
