@@ -1,5 +1,5 @@
 //! Explorer throughput on N parallel-and branches of 3 action tasks, next to two baselines
-//! measured in the same run: the reference BFS (`explore::reference_counts`) and, when it
+//! measured in the same run: the reference depth-first search (`explore::reference_counts`) and, when it
 //! is installed, spin's `pan` on our Promela export of the same net.
 //! `cargo bench -p rauvi-petri --bench explore`
 
@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| explore(&net.net, &init, &opts).map(|s| s.len()))
         });
         if n <= 5 {
-            g.bench_with_input(BenchmarkId::new("reference_bfs", n), &n, |b, _| {
+            g.bench_with_input(BenchmarkId::new("reference_dfs", n), &n, |b, _| {
                 b.iter(|| reference_counts(&net.net, &init, 100_000_000))
             });
         }
