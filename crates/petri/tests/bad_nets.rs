@@ -8,6 +8,23 @@ use common::check_replays;
 use petri::verify::{InputMarking, Report};
 use petri::{NetBuilder, PrimitiveKind, Property, Source, Verb, VerifyOptions, verify};
 
+/// A template that enables its primitive on Begin and ends Ok on the `ok` event, with no
+/// abort handling yet: the common start of several broken nets below.
+fn enabled_until_ok(name: &str) -> (TemplateBuilder, petri::Interface, petri::PlaceId) {
+    let mut b = TemplateBuilder::new(name, true);
+    let i = b.interface();
+    let run = b.place("run");
+    b.transition(
+        "begin",
+        Trigger::Internal,
+        Some(Verb::Enable),
+        &[i.begin],
+        &[run],
+    );
+    b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
+    (b, i, run)
+}
+
 fn verify_template(b: TemplateBuilder) -> (Net, Interface, Report) {
     let t = b.finish();
     let r = verify(&t.net, &t.interface, &VerifyOptions::default());
@@ -82,17 +99,7 @@ fn missing_transition_deadlocks() {
 fn abort_reported_as_fail_is_improper_termination() {
     // The classic: the aborted task ends in Fail, so the parent cannot tell it from a real
     // failure and the Abort token's fate is ambiguous.
-    let mut b = TemplateBuilder::new("abort_as_fail", true);
-    let i = b.interface();
-    let run = b.place("run");
-    b.transition(
-        "begin",
-        Trigger::Internal,
-        Some(Verb::Enable),
-        &[i.begin],
-        &[run],
-    );
-    b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
+    let (mut b, i, run) = enabled_until_ok("abort_as_fail");
     b.transition(
         "abort",
         Trigger::Internal,
@@ -111,17 +118,7 @@ fn abort_reported_as_fail_is_improper_termination() {
 
 #[test]
 fn ignoring_abort_does_not_terminate_after_abort() {
-    let mut b = TemplateBuilder::new("deaf", true);
-    let i = b.interface();
-    let run = b.place("run");
-    b.transition(
-        "begin",
-        Trigger::Internal,
-        Some(Verb::Enable),
-        &[i.begin],
-        &[run],
-    );
-    b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
+    let (b, _, _) = enabled_until_ok("deaf");
     let (_, _, r) = verify_template(b);
     assert!(
         r.fails(Property::TerminatesAfterAbort),
@@ -284,17 +281,7 @@ fn a_loop_that_waits_for_an_event_is_not_a_livelock() {
 
 #[test]
 fn a_user_template_that_fails_cannot_be_certified() {
-    let mut b = TemplateBuilder::new("deaf", true);
-    let i = b.interface();
-    let run = b.place("run");
-    b.transition(
-        "begin",
-        Trigger::Internal,
-        Some(Verb::Enable),
-        &[i.begin],
-        &[run],
-    );
-    b.transition("ok", b.event("ok"), Some(Verb::Disable), &[run], &[i.ok]);
+    let (b, _, _) = enabled_until_ok("deaf");
     let err = b.finish().certify().expect_err("must be refused");
     let msg = err.to_string();
     assert!(msg.contains("terminates after abort"), "{msg}");
