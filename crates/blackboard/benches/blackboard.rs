@@ -1,0 +1,133 @@
+//! Update + read of a 256-byte state through `blackboard`, side by side with a raw iceoryx2
+//! blackboard entry of the same 256 bytes in the same run (the baseline).
+//!
+//! `cargo bench -p rauvi-blackboard --bench blackboard`
+
+use std::hint::black_box;
+
+use blackboard::{BoardReader, Domain, Key, ProducerBuilder, ZeroCopySend};
+use criterion::{Criterion, criterion_group, criterion_main};
+use iceoryx2::prelude::*;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+struct State256 {
+    data: [f64; 32],
+}
+
+const STATE: Key<State256> = Key::new(1, "state");
+
+fn bench(c: &mut Criterion) {
+    assert_eq!(std::mem::size_of::<State256>(), 256);
+    let domain = Domain::isolated("bench");
+    let mut group = c.benchmark_group("update_and_read_256B");
+
+    // Baseline: raw iceoryx2, non-thread-safe ipc service, one entry of 256 bytes.
+    {
+        let node = NodeBuilder::new()
+            .config(domain.config())
+            .create::<ipc::Service>()
+            .expect("iceoryx2 setup");
+        let board = node
+            .service_builder(&"rauvi/bench/raw".try_into().expect("iceoryx2 setup"))
+            .blackboard_creator::<u64>()
+            .add::<State256>(1, State256::default())
+            .create()
+            .expect("iceoryx2 setup");
+        let writer = board.writer_builder().create().expect("iceoryx2 setup");
+        let w = writer.entry::<State256>(&1).expect("iceoryx2 setup");
+        let reader = board.reader_builder().create().expect("iceoryx2 setup");
+        let r = reader.entry::<State256>(&1).expect("iceoryx2 setup");
+        let mut v = State256::default();
+        group.bench_function("raw_iceoryx2_ipc", |b| {
+            b.iter(|| {
+                v.data[0] += 1.0;
+                w.update_with_copy(black_box(v));
+                black_box(*r.get())
+            })
+        });
+    }
+    // The same raw entry holding what rauvi stores: header + 256 bytes.
+    {
+        let node = NodeBuilder::new()
+            .config(domain.config())
+            .create::<ipc::Service>()
+            .expect("iceoryx2 setup");
+        let board = node
+            .service_builder(
+                &"rauvi/bench/raw_stamped"
+                    .try_into()
+                    .expect("iceoryx2 setup"),
+            )
+            .blackboard_creator::<u64>()
+            .add::<blackboard::Stamped<State256>>(1, Default::default())
+            .create()
+            .expect("iceoryx2 setup");
+        let writer = board.writer_builder().create().expect("iceoryx2 setup");
+        let w = writer
+            .entry::<blackboard::Stamped<State256>>(&1)
+            .expect("iceoryx2 setup");
+        let reader = board.reader_builder().create().expect("iceoryx2 setup");
+        let r = reader
+            .entry::<blackboard::Stamped<State256>>(&1)
+            .expect("iceoryx2 setup");
+        let mut v = blackboard::Stamped::<State256>::default();
+        group.bench_function("raw_iceoryx2_ipc_header_plus_256B", |b| {
+            b.iter(|| {
+                v.value.data[0] += 1.0;
+                v.header.seq += 1;
+                w.update_with_copy(black_box(v));
+                black_box(*r.get())
+            })
+        });
+    }
+    // Baseline with the thread-safe service variant rauvi uses.
+    {
+        let node = NodeBuilder::new()
+            .config(domain.config())
+            .create::<ipc_threadsafe::Service>()
+            .expect("iceoryx2 setup");
+        let board = node
+            .service_builder(&"rauvi/bench/raw_ts".try_into().expect("iceoryx2 setup"))
+            .blackboard_creator::<u64>()
+            .add::<State256>(1, State256::default())
+            .create()
+            .expect("iceoryx2 setup");
+        let writer = board.writer_builder().create().expect("iceoryx2 setup");
+        let w = writer.entry::<State256>(&1).expect("iceoryx2 setup");
+        let reader = board.reader_builder().create().expect("iceoryx2 setup");
+        let r = reader.entry::<State256>(&1).expect("iceoryx2 setup");
+        let mut v = State256::default();
+        group.bench_function("raw_iceoryx2_ipc_threadsafe", |b| {
+            b.iter(|| {
+                v.data[0] += 1.0;
+                w.update_with_copy(black_box(v));
+                black_box(*r.get())
+            })
+        });
+    }
+    // rauvi's blackboard: header (stamp, seq, incarnation) + freshness on read.
+    {
+        let node = domain.node("bench").expect("iceoryx2 setup");
+        let mut producer = ProducerBuilder::new(node.clone(), "bench")
+            .entry(STATE)
+            .create()
+            .expect("iceoryx2 setup");
+        let mut w = producer.writer(STATE).expect("iceoryx2 setup");
+        let r = BoardReader::open(node, "bench", STATE, u64::MAX).expect("iceoryx2 setup");
+        let mut v = State256::default();
+        let mut t = 0;
+        group.bench_function("rauvi_blackboard", |b| {
+            b.iter(|| {
+                t += 1;
+                v.data[0] += 1.0;
+                w.publish(t, black_box(v));
+                black_box(r.read(t))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
