@@ -171,27 +171,8 @@ fn bindings(
     if let Some(path) = params_file {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Fail(2, format!("cannot read parameters {}: {e}", path.display())))?;
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e| Fail(2, format!("parameters {}: {e}", path.display())))?;
-        for (k, v) in table {
-            let s = match v {
-                toml::Value::String(s) => s,
-                toml::Value::Integer(i) => i.to_string(),
-                toml::Value::Float(f) => f.to_string(),
-                toml::Value::Boolean(b) => b.to_string(),
-                other => {
-                    return Err(Fail(
-                        2,
-                        format!(
-                            "parameters {}: `{k}` = {other} is not a number, string or symbol",
-                            path.display()
-                        ),
-                    ));
-                }
-            };
-            out.insert(k, s);
-        }
+        out = mcl::compile::params_from_toml(&text, &path.display().to_string())
+            .map_err(|e| Fail(2, e))?;
     }
     for p in params {
         let Some((k, v)) = p.split_once('=') else {

@@ -49,6 +49,35 @@ impl Compiled {
     }
 }
 
+/// Reads a parameters file (TOML: `NAME = value` with numbers, strings or booleans) into
+/// the bindings `compile_mission` takes. `origin` names the file in errors.
+pub fn params_from_toml(text: &str, origin: &str) -> Result<BTreeMap<String, String>, String> {
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e| format!("parameters {origin}: {e}"))?;
+    let mut out = BTreeMap::new();
+    for (k, v) in table {
+        let s = match v {
+            toml::Value::String(s) => s,
+            toml::Value::Integer(i) => i.to_string(),
+            toml::Value::Float(f) => f.to_string(),
+            toml::Value::Boolean(b) => b.to_string(),
+            other => {
+                return Err(format!(
+                    "parameters {origin}: `{k}` = {other} is not a number, string or symbol"
+                ));
+            }
+        };
+        if !is_param_name(&k) {
+            return Err(format!(
+                "parameters {origin}: `{k}` is not a parameter name (upper case, digits and `_`)"
+            ));
+        }
+        out.insert(k, s);
+    }
+    Ok(out)
+}
+
 /// Whether an identifier names a template parameter: upper case, digits and `_`, with a letter.
 pub fn is_param_name(s: &str) -> bool {
     s.chars().any(|c| c.is_ascii_uppercase())

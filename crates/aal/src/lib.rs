@@ -1,0 +1,119 @@
+//! The Architecture Abstraction Layer: the seam between the mission executive and any
+//! vehicle or arm architecture.
+//!
+//! - **Actions out** ([`ActionMsg`]): enable or disable a primitive instance with its resolved
+//!   arguments, or run a command. **Events in** ([`EventMsg`]): a primitive instance ended
+//!   ok, failed (with a reason), or reported a template's own event.
+//! - **Bindings** ([`bind`]): driven by the same primitive catalog as the compiler. Every
+//!   architecture announces the primitives it executes ([`Hello`]); a mission that uses a
+//!   primitive nobody provides is refused before it starts, with the complete list.
+//! - **Transport** ([`ArchitectureLink`], [`ExecutiveLink`]): iceoryx2 publish-subscribe for
+//!   actions and events and the Event service to wake the receiver, across processes or within
+//!   one (the same services either way).
+//! - **Dead peers**: a crashed architecture process is reported as [`Fault::Dead`] (iceoryx2's
+//!   notifier-dead event, delivered when the executive cleans up dead nodes), a silent one as
+//!   [`Fault::Silent`]; [`fault_events`] turns a fault into the `fail` events of the
+//!   primitives that peer was running, so the mission's own structure reacts (its catch
+//!   blocks, an abort and surface).
+
+#![deny(unsafe_code)]
+
+mod binding;
+mod link;
+mod messages;
+
+pub use binding::{BindError, Bindings, Missing, Provider, Route, bind};
+pub use link::{
+    ArchitectureLink, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, Incoming, QUEUE,
+    SUPERVISION_PERIOD,
+};
+pub use messages::{
+    ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,
+    TEXT_LEN, Text, arg_kind, verb,
+};
+
+use petri::net::{Net, TaskId};
+use petri::player::Input;
+
+/// Errors of the AAL.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Error {
+    /// A string that does not fit its fixed-size field.
+    #[error("{what} `{value}` is longer than {max}")]
+    TooLong {
+        /// Which field.
+        what: &'static str,
+        /// The value.
+        value: String,
+        /// The limit.
+        max: usize,
+    },
+    /// An action with more arguments than a message carries.
+    #[error("primitive `{primitive}` has {count} arguments; an action carries at most {MAX_ARGS}")]
+    TooManyArgs {
+        /// The primitive.
+        primitive: String,
+        /// How many.
+        count: usize,
+    },
+    /// An action whose argument is an unbound template parameter.
+    #[error(
+        "primitive `{primitive}` has the unbound parameter `{param}`: bind it (--param) before running"
+    )]
+    Unbound {
+        /// The primitive.
+        primitive: String,
+        /// The parameter.
+        param: String,
+    },
+    /// A name that cannot be part of a service name.
+    #[error("`{0}` is not an architecture name: use 1 to 32 letters, digits, `_` or `-`")]
+    ArchitectureName(String),
+    /// Architectures that did not announce themselves in time.
+    #[error("no hello from {}: is the process running in this domain?", .0.join(", "))]
+    NotConnected(Vec<String>),
+    /// No architecture with this index.
+    #[error("no architecture number {0}")]
+    NoSuchArchitecture(usize),
+    /// An action for an architecture known to be dead.
+    #[error("the {0} architecture is dead: its actions cannot be delivered")]
+    PeerDead(String),
+    /// Something iceoryx2 refused.
+    #[error("iceoryx2: {what}: {detail}")]
+    Iox {
+        /// What was being done.
+        what: &'static str,
+        /// iceoryx2's error.
+        detail: String,
+    },
+}
+
+impl Error {
+    pub(crate) fn iox(what: &'static str, e: impl std::fmt::Debug) -> Self {
+        Error::Iox {
+            what,
+            detail: format!("{e:?}"),
+        }
+    }
+}
+
+/// The inputs a fault of architecture `n` gives the player: a `fail` event for each of the
+/// `active` tasks routed to that architecture, so every primitive it was running ends as
+/// failed and the mission's structure decides what to do. (Events no transition waits for
+/// are dropped by the player, so passing every active task is safe.)
+pub fn fault_events(
+    net: &Net,
+    bindings: &Bindings,
+    architecture: usize,
+    active: &[TaskId],
+) -> Vec<Input> {
+    active
+        .iter()
+        .filter(|&&t| bindings.route(t) == Route::Architecture(architecture))
+        .filter(|&&t| t.index() < net.tasks().len())
+        .map(|&task| Input::Event {
+            task,
+            event: std::borrow::Cow::Borrowed("fail"),
+        })
+        .collect()
+}

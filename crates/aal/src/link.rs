@@ -1,0 +1,514 @@
+//! The transport: iceoryx2 publish-subscribe for actions and events, the Event service to
+//! wake the receiver, dead-node detection for crashed peers.
+//!
+//! Per architecture `A`, five services:
+//! - `rauvi/aal/A/actions` (executive → A) and `rauvi/aal/A/actions_ready` (its wake-up),
+//! - `rauvi/aal/A/events` (A → executive) and `rauvi/aal/A/events_ready` (its wake-up; the
+//!   notifier-dead event of this service tells the executive that A's process died),
+//! - `rauvi/aal/A/hello` (A's primitive list, kept as history for a late executive).
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use blackboard::Ipc;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::event::PortFactory as EventService;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubService;
+
+use crate::Error;
+use crate::binding::Provider;
+use crate::messages::{ActionMsg, EventMsg, Hello};
+
+/// Event id: data was published.
+pub const DATA: EventId = EventId::new(1);
+/// Event id: the architecture is alive (sent by [`ArchitectureLink::heartbeat`]).
+pub const HEARTBEAT: EventId = EventId::new(2);
+/// Event id: iceoryx2's notifier-dead event (the peer's process died).
+pub const DEAD: EventId = EventId::new(3);
+
+/// Queued messages per subscriber: a burst larger than this is an error, never a silent loss.
+pub const QUEUE: usize = 1024;
+
+struct Services {
+    actions: PubSubService<Ipc, ActionMsg, ()>,
+    actions_ready: EventService<Ipc>,
+    events: PubSubService<Ipc, EventMsg, ()>,
+    events_ready: EventService<Ipc>,
+    hello: PubSubService<Ipc, Hello, ()>,
+}
+
+fn name(architecture: &str, what: &str) -> Result<ServiceName, Error> {
+    ServiceName::new(&format!("rauvi/aal/{architecture}/{what}"))
+        .map_err(|e| Error::iox("service name", e))
+}
+
+fn check_architecture(architecture: &str) -> Result<(), Error> {
+    let ok = !architecture.is_empty()
+        && architecture.len() <= 32
+        && architecture
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::ArchitectureName(architecture.to_owned()))
+    }
+}
+
+fn port_err(e: impl std::fmt::Debug) -> Error {
+    Error::iox("creating a port", e)
+}
+
+fn services(node: &Node<Ipc>, architecture: &str) -> Result<Services, Error> {
+    check_architecture(architecture)?;
+    fn pubsub_err(e: impl std::fmt::Debug) -> Error {
+        Error::iox("opening a publish-subscribe service", e)
+    }
+    fn event_err(e: impl std::fmt::Debug) -> Error {
+        Error::iox("opening an event service", e)
+    }
+    Ok(Services {
+        actions: node
+            .service_builder(&name(architecture, "actions")?)
+            .publish_subscribe::<ActionMsg>()
+            .subscriber_max_buffer_size(QUEUE)
+            .history_size(0)
+            .open_or_create()
+            .map_err(pubsub_err)?,
+        actions_ready: node
+            .service_builder(&name(architecture, "actions_ready")?)
+            .event()
+            .event_id_max_value(8)
+            .open_or_create()
+            .map_err(event_err)?,
+        events: node
+            .service_builder(&name(architecture, "events")?)
+            .publish_subscribe::<EventMsg>()
+            .subscriber_max_buffer_size(QUEUE)
+            .history_size(0)
+            .open_or_create()
+            .map_err(pubsub_err)?,
+        events_ready: node
+            .service_builder(&name(architecture, "events_ready")?)
+            .event()
+            .event_id_max_value(8)
+            .notifier_dead_event(DEAD)
+            .open_or_create()
+            .map_err(event_err)?,
+        hello: node
+            .service_builder(&name(architecture, "hello")?)
+            .publish_subscribe::<Hello>()
+            .history_size(1)
+            .subscriber_max_buffer_size(4)
+            .open_or_create()
+            .map_err(pubsub_err)?,
+    })
+}
+
+/// The architecture's end: receives actions, sends events.
+pub struct ArchitectureLink {
+    architecture: String,
+    actions: Subscriber<Ipc, ActionMsg, ()>,
+    actions_ready: Listener<Ipc>,
+    events: Publisher<Ipc, EventMsg, ()>,
+    events_ready: Notifier<Ipc>,
+    hello: Publisher<Ipc, Hello, ()>,
+    seq: u64,
+    _services: Services,
+    _node: Arc<Node<Ipc>>,
+}
+
+impl ArchitectureLink {
+    /// Connects architecture `architecture`, announcing the primitives it executes.
+    pub fn connect(
+        node: Arc<Node<Ipc>>,
+        architecture: &str,
+        primitives: &[&str],
+    ) -> Result<Self, Error> {
+        let s = services(&node, architecture)?;
+        let hello = Hello::new(architecture, primitives)?;
+        let link = Self {
+            architecture: architecture.to_owned(),
+            actions: s.actions.subscriber_builder().create().map_err(port_err)?,
+            actions_ready: s
+                .actions_ready
+                .listener_builder()
+                .create()
+                .map_err(port_err)?,
+            events: s.events.publisher_builder().create().map_err(port_err)?,
+            events_ready: s
+                .events_ready
+                .notifier_builder()
+                .create()
+                .map_err(port_err)?,
+            hello: s.hello.publisher_builder().create().map_err(port_err)?,
+            seq: 0,
+            _services: s,
+            _node: node,
+        };
+        link.hello
+            .send_copy(hello)
+            .map_err(|e| Error::iox("sending hello", e))?;
+        Ok(link)
+    }
+
+    /// The architecture's name.
+    pub fn architecture(&self) -> &str {
+        &self.architecture
+    }
+
+    /// The next action, if one is queued (never blocks).
+    pub fn try_recv(&self) -> Result<Option<ActionMsg>, Error> {
+        self.actions_ready
+            .try_wait(|_| {})
+            .map_err(|e| Error::iox("draining wake-ups", e))?;
+        match self.actions.receive() {
+            Ok(Some(sample)) => Ok(Some(*sample)),
+            Ok(None) => Ok(None),
+            Err(e) => Err(Error::iox("receiving an action", e)),
+        }
+    }
+
+    /// Blocks until an action arrives or `timeout` passes; `true` if woken by the executive.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, Error> {
+        let mut woken = false;
+        self.actions_ready
+            .timed_wait(|_| woken = true, timeout)
+            .map_err(|e| Error::iox("waiting for actions", e))?;
+        Ok(woken)
+    }
+
+    /// Sends `event` and wakes the executive.
+    pub fn send(&mut self, mut event: EventMsg) -> Result<(), Error> {
+        self.seq += 1;
+        event.seq = self.seq;
+        self.events
+            .send_copy(event)
+            .map_err(|e| Error::iox("sending an event", e))?;
+        self.events_ready
+            .notify_with_custom_event_id(DATA)
+            .map_err(|e| Error::iox("waking the executive", e))?;
+        Ok(())
+    }
+
+    /// Tells the executive this architecture is alive (call it at least once per silence
+    /// limit the executive uses), and lets a late executive receive the hello.
+    pub fn heartbeat(&self) -> Result<(), Error> {
+        let _ = self.hello.update_connections();
+        let _ = self.events.update_connections();
+        self.events_ready
+            .notify_with_custom_event_id(HEARTBEAT)
+            .map_err(|e| Error::iox("sending a heartbeat", e))?;
+        Ok(())
+    }
+}
+
+/// A fault the executive detected in an architecture.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// The architecture's process died (iceoryx2 dead-node detection).
+    Dead {
+        /// Which.
+        architecture: String,
+    },
+    /// Nothing (no event, no heartbeat) came from it for longer than the silence limit.
+    Silent {
+        /// Which.
+        architecture: String,
+        /// For how long.
+        for_ms: u64,
+    },
+}
+
+impl std::fmt::Display for Fault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Fault::Dead { architecture } => {
+                write!(f, "the {architecture} architecture's process died")
+            }
+            Fault::Silent {
+                architecture,
+                for_ms,
+            } => write!(
+                f,
+                "the {architecture} architecture is silent for {for_ms} ms"
+            ),
+        }
+    }
+}
+
+/// What the executive receives.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Incoming {
+    /// An event from architecture number `from`.
+    Event {
+        /// The architecture's index.
+        from: usize,
+        /// The event.
+        event: EventMsg,
+    },
+    /// A fault.
+    Fault(Fault),
+}
+
+struct Peer {
+    architecture: String,
+    actions: Publisher<Ipc, ActionMsg, ()>,
+    actions_ready: Notifier<Ipc>,
+    events: Subscriber<Ipc, EventMsg, ()>,
+    events_ready: Listener<Ipc>,
+    hello: Subscriber<Ipc, Hello, ()>,
+    announced: Option<Hello>,
+    heard: Instant,
+    dead: bool,
+    silent: bool,
+    /// Wake-ups consumed by a blocking wait, not yet accounted by `poll`.
+    woke: bool,
+    woke_dead: bool,
+    _services: Services,
+}
+
+/// The executive's end: one peer per architecture.
+pub struct ExecutiveLink {
+    node: Arc<Node<Ipc>>,
+    peers: Vec<Peer>,
+    seq: u64,
+    silence: Option<Duration>,
+    supervised: Instant,
+}
+
+/// How often [`ExecutiveLink::poll`] asks iceoryx2 to clean up dead nodes (which is what
+/// delivers the notifier-dead event).
+pub const SUPERVISION_PERIOD: Duration = Duration::from_millis(50);
+
+impl ExecutiveLink {
+    /// Links to `architectures`. `silence`: report [`Fault::Silent`] after this long without
+    /// anything from a peer (`None`: only dead processes are faults).
+    pub fn new(
+        node: Arc<Node<Ipc>>,
+        architectures: &[&str],
+        silence: Option<Duration>,
+    ) -> Result<Self, Error> {
+        let mut peers = Vec::new();
+        for &a in architectures {
+            let s = services(&node, a)?;
+            peers.push(Peer {
+                architecture: a.to_owned(),
+                actions: s.actions.publisher_builder().create().map_err(port_err)?,
+                actions_ready: s
+                    .actions_ready
+                    .notifier_builder()
+                    .create()
+                    .map_err(port_err)?,
+                events: s.events.subscriber_builder().create().map_err(port_err)?,
+                events_ready: s
+                    .events_ready
+                    .listener_builder()
+                    .create()
+                    .map_err(port_err)?,
+                hello: s.hello.subscriber_builder().create().map_err(port_err)?,
+                announced: None,
+                heard: Instant::now(),
+                dead: false,
+                silent: false,
+                woke: false,
+                woke_dead: false,
+                _services: s,
+            });
+        }
+        Ok(Self {
+            node,
+            peers,
+            seq: 0,
+            silence,
+            supervised: Instant::now(),
+        })
+    }
+
+    /// Waits until every architecture has said hello (at most `timeout`), and returns what
+    /// each provides, for [`crate::bind`].
+    pub fn providers(&mut self, timeout: Duration) -> Result<Vec<Provider>, Error> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            for p in &mut self.peers {
+                while let Some(h) = p
+                    .hello
+                    .receive()
+                    .map_err(|e| Error::iox("receiving hello", e))?
+                {
+                    p.announced = Some(*h);
+                    p.heard = Instant::now();
+                }
+            }
+            if self.peers.iter().all(|p| p.announced.is_some()) {
+                break;
+            }
+            if Instant::now() >= deadline {
+                return Err(Error::NotConnected(
+                    self.peers
+                        .iter()
+                        .filter(|p| p.announced.is_none())
+                        .map(|p| p.architecture.clone())
+                        .collect(),
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        Ok(self
+            .peers
+            .iter()
+            .map(|p| Provider {
+                architecture: p.architecture.clone(),
+                primitives: p
+                    .announced
+                    .iter()
+                    .flat_map(|h| h.primitives().map(str::to_owned))
+                    .collect(),
+            })
+            .collect())
+    }
+
+    /// Sends `action` to architecture number `to` and wakes it.
+    pub fn dispatch(&mut self, to: usize, mut action: ActionMsg) -> Result<(), Error> {
+        let peer = self.peers.get(to).ok_or(Error::NoSuchArchitecture(to))?;
+        if peer.dead {
+            return Err(Error::PeerDead(peer.architecture.clone()));
+        }
+        self.seq += 1;
+        action.seq = self.seq;
+        peer.actions
+            .send_copy(action)
+            .map_err(|e| Error::iox("sending an action", e))?;
+        peer.actions_ready
+            .notify_with_custom_event_id(DATA)
+            .map_err(|e| Error::iox("waking an architecture", e))?;
+        Ok(())
+    }
+
+    /// Everything that arrived, without blocking: events in arrival order per peer, then
+    /// faults. Every [`SUPERVISION_PERIOD`] it also cleans up dead nodes, which is what makes
+    /// a crashed peer's dead event arrive.
+    pub fn poll(&mut self, out: &mut Vec<Incoming>) -> Result<(), Error> {
+        if self.supervised.elapsed() >= SUPERVISION_PERIOD {
+            self.supervised = Instant::now();
+            let _ = self.node.try_cleanup_dead_nodes();
+        }
+        let now = Instant::now();
+        for (i, p) in self.peers.iter_mut().enumerate() {
+            let mut died = std::mem::take(&mut p.woke_dead);
+            let mut heard = std::mem::take(&mut p.woke);
+            p.events_ready
+                .try_wait(|a| {
+                    heard = true;
+                    if a.id == DEAD {
+                        died = true;
+                    }
+                })
+                .map_err(|e| Error::iox("draining wake-ups", e))?;
+            while let Some(sample) = p
+                .events
+                .receive()
+                .map_err(|e| Error::iox("receiving an event", e))?
+            {
+                heard = true;
+                out.push(Incoming::Event {
+                    from: i,
+                    event: *sample,
+                });
+            }
+            if died && !p.dead {
+                p.dead = true;
+                out.push(Incoming::Fault(Fault::Dead {
+                    architecture: p.architecture.clone(),
+                }));
+            }
+            if heard && !died {
+                p.heard = now;
+                p.silent = false;
+            }
+            if let Some(limit) = self.silence
+                && !p.dead
+                && !p.silent
+                && now.duration_since(p.heard) > limit
+            {
+                p.silent = true;
+                out.push(Incoming::Fault(Fault::Silent {
+                    architecture: p.architecture.clone(),
+                    for_ms: now.duration_since(p.heard).as_millis() as u64,
+                }));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sleeps until a peer wakes the executive or `timeout` passes (no polling loop: the
+    /// thread blocks in the kernel on the peers' event services), then [`poll`](Self::poll)s.
+    pub fn wait(&mut self, timeout: Duration, out: &mut Vec<Incoming>) -> Result<(), Error> {
+        self.poll(out)?;
+        if !out.is_empty() {
+            return Ok(());
+        }
+        // Wake in time for supervision and the silence limit.
+        let mut timeout = timeout.min(SUPERVISION_PERIOD);
+        if let Some(limit) = self.silence {
+            for p in self.peers.iter().filter(|p| !p.dead && !p.silent) {
+                timeout = timeout.min((p.heard + limit).saturating_duration_since(Instant::now()));
+            }
+        }
+        let live: Vec<usize> = (0..self.peers.len())
+            .filter(|&i| !self.peers[i].dead)
+            .collect();
+        match live.as_slice() {
+            [] => std::thread::sleep(timeout),
+            // One peer: block on its listener directly (no wait set to build).
+            [only] => {
+                let p = &mut self.peers[*only];
+                let (mut woke, mut dead) = (false, false);
+                p.events_ready
+                    .timed_wait(
+                        |a| {
+                            woke = true;
+                            dead |= a.id == DEAD;
+                        },
+                        timeout,
+                    )
+                    .map_err(|e| Error::iox("waiting", e))?;
+                p.woke |= woke;
+                p.woke_dead |= dead;
+            }
+            _ => {
+                let waitset = WaitSetBuilder::new()
+                    .signal_handling_mode(SignalHandlingMode::Disabled)
+                    .create::<Ipc>()
+                    .map_err(|e| Error::iox("creating a wait set", e))?;
+                let mut guards = Vec::new();
+                for &i in &live {
+                    guards.push(
+                        waitset
+                            .attach_notification(&self.peers[i].events_ready)
+                            .map_err(|e| Error::iox("attaching a listener", e))?,
+                    );
+                }
+                waitset
+                    .wait_and_process_once_with_timeout(|_| CallbackProgression::Stop, timeout)
+                    .map_err(|e| Error::iox("waiting", e))?;
+            }
+        }
+        self.poll(out)
+    }
+
+    /// The architectures, in the order given.
+    pub fn architectures(&self) -> impl Iterator<Item = &str> {
+        self.peers.iter().map(|p| p.architecture.as_str())
+    }
+
+    /// Whether architecture `n` was seen dead.
+    pub fn is_dead(&self, n: usize) -> bool {
+        self.peers.get(n).is_some_and(|p| p.dead)
+    }
+}

@@ -1,0 +1,295 @@
+//! What crosses the AAL: fixed-size `#[repr(C)]` messages that iceoryx2 moves zero-copy.
+
+use std::borrow::Cow;
+
+use iceoryx2::prelude::ZeroCopySend;
+use petri::net::{Action, Arg, Net, TaskId, Verb};
+use petri::player::Input;
+
+use crate::Error;
+
+/// Bytes in a [`Name`].
+pub const NAME_LEN: usize = 32;
+/// Bytes in a [`Text`].
+pub const TEXT_LEN: usize = 96;
+/// Arguments an action carries at most.
+pub const MAX_ARGS: usize = 8;
+/// Primitives an architecture can announce.
+pub const MAX_PRIMITIVES: usize = 64;
+
+/// A UTF-8 string of at most `N` bytes, NUL-padded.
+#[repr(C)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash, ZeroCopySend)]
+pub struct FixedStr<const N: usize> {
+    bytes: [u8; N],
+}
+
+/// Primitive, event and architecture names.
+pub type Name = FixedStr<NAME_LEN>;
+/// Symbols and strings in arguments, failure reasons.
+pub type Text = FixedStr<TEXT_LEN>;
+
+impl<const N: usize> Default for FixedStr<N> {
+    fn default() -> Self {
+        Self { bytes: [0; N] }
+    }
+}
+
+impl<const N: usize> FixedStr<N> {
+    /// `s`; at most `N` bytes, no NUL.
+    pub fn new(s: &str) -> Result<Self, Error> {
+        if s.len() > N || s.contains('\0') {
+            return Err(Error::TooLong {
+                what: if N == NAME_LEN { "name" } else { "text" },
+                value: s.to_owned(),
+                max: N,
+            });
+        }
+        let mut bytes = [0; N];
+        bytes[..s.len()].copy_from_slice(s.as_bytes());
+        Ok(Self { bytes })
+    }
+
+    /// `s` cut to at most `N` bytes at a character boundary.
+    pub fn truncated(s: &str) -> Self {
+        let mut cut = s.len().min(N);
+        while !s.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        let s = &s[..cut];
+        Self::new(s).unwrap_or_default()
+    }
+
+    /// The string (empty if the bytes are not UTF-8, which `new` never makes).
+    pub fn as_str(&self) -> &str {
+        let len = self.bytes.iter().position(|&b| b == 0).unwrap_or(N);
+        std::str::from_utf8(&self.bytes[..len]).unwrap_or("")
+    }
+}
+
+impl<const N: usize> std::fmt::Debug for FixedStr<N> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", self.as_str())
+    }
+}
+
+/// Kinds of [`ArgMsg`].
+pub mod arg_kind {
+    /// No argument in this slot.
+    pub const NONE: u8 = 0;
+    /// A number.
+    pub const NUMBER: u8 = 1;
+    /// A symbolic constant (`ON`, `USBL`).
+    pub const SYMBOL: u8 = 2;
+    /// A string.
+    pub const TEXT: u8 = 3;
+}
+
+/// One argument of an action.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct ArgMsg {
+    /// One of [`arg_kind`].
+    pub kind: u8,
+    _pad: [u8; 7],
+    /// The number, for [`arg_kind::NUMBER`].
+    pub number: f64,
+    /// The symbol or string.
+    pub text: Text,
+}
+
+impl ArgMsg {
+    /// The argument as the net has it.
+    pub fn to_arg(&self) -> Option<Arg> {
+        match self.kind {
+            arg_kind::NUMBER => Some(Arg::Number(self.number)),
+            arg_kind::SYMBOL => Some(Arg::Symbol(self.text.as_str().to_owned())),
+            arg_kind::TEXT => Some(Arg::Text(self.text.as_str().to_owned())),
+            _ => None,
+        }
+    }
+}
+
+/// Verbs on the wire.
+pub mod verb {
+    /// Start a primitive.
+    pub const ENABLE: u8 = 1;
+    /// Stop it.
+    pub const DISABLE: u8 = 2;
+    /// Run a command.
+    pub const EXECUTE: u8 = 3;
+}
+
+/// An action: enable or disable a primitive instance, or run a command.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct ActionMsg {
+    /// Per link, from 1.
+    pub seq: u64,
+    /// When the executive dispatched it (its clock).
+    pub stamp: u64,
+    /// The task instance; events about it carry the same id.
+    pub task: u32,
+    /// One of [`verb`].
+    pub verb: u8,
+    /// Arguments used in `args`.
+    pub nargs: u8,
+    _pad: [u8; 2],
+    /// The primitive, e.g. `Goto`.
+    pub primitive: Name,
+    /// Resolved arguments.
+    pub args: [ArgMsg; MAX_ARGS],
+}
+
+impl ActionMsg {
+    /// The message for `action` of `net`, stamped `stamp`.
+    pub fn from_action(net: &Net, action: &Action, stamp: u64) -> Result<Self, Error> {
+        let task = net.task(action.task);
+        let mut msg = ActionMsg {
+            stamp,
+            task: action.task.0,
+            verb: match action.verb {
+                Verb::Enable => verb::ENABLE,
+                Verb::Disable => verb::DISABLE,
+                Verb::Execute => verb::EXECUTE,
+            },
+            primitive: Name::new(&task.primitive)?,
+            ..ActionMsg::default()
+        };
+        if task.args.len() > MAX_ARGS {
+            return Err(Error::TooManyArgs {
+                primitive: task.primitive.to_string(),
+                count: task.args.len(),
+            });
+        }
+        for (slot, arg) in msg.args.iter_mut().zip(&task.args) {
+            *slot = match arg {
+                Arg::Number(x) => ArgMsg {
+                    kind: arg_kind::NUMBER,
+                    number: *x,
+                    ..ArgMsg::default()
+                },
+                Arg::Symbol(s) => ArgMsg {
+                    kind: arg_kind::SYMBOL,
+                    text: Text::new(s)?,
+                    ..ArgMsg::default()
+                },
+                Arg::Text(s) => ArgMsg {
+                    kind: arg_kind::TEXT,
+                    text: Text::new(s)?,
+                    ..ArgMsg::default()
+                },
+                Arg::Param(p) => {
+                    return Err(Error::Unbound {
+                        primitive: task.primitive.to_string(),
+                        param: p.clone(),
+                    });
+                }
+            };
+        }
+        msg.nargs = task.args.len() as u8;
+        Ok(msg)
+    }
+
+    /// The arguments.
+    pub fn args(&self) -> impl Iterator<Item = Arg> + '_ {
+        self.args[..usize::from(self.nargs).min(MAX_ARGS)]
+            .iter()
+            .filter_map(ArgMsg::to_arg)
+    }
+
+    /// The first numeric argument, or `default`.
+    pub fn number(&self, index: usize, default: f64) -> f64 {
+        self.args
+            .get(index)
+            .filter(|a| a.kind == arg_kind::NUMBER && index < usize::from(self.nargs))
+            .map_or(default, |a| a.number)
+    }
+}
+
+/// An event from an architecture about a task instance.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct EventMsg {
+    /// Per link, from 1.
+    pub seq: u64,
+    /// When it happened (the architecture's clock).
+    pub stamp: u64,
+    /// The task instance the action named.
+    pub task: u32,
+    _pad: u32,
+    /// The event: `ok`, `fail`, or a template's own event.
+    pub event: Name,
+    /// Why, for a failure (`timeout`, `unreachable`, `lost navigation`); may be empty.
+    pub reason: Text,
+}
+
+impl EventMsg {
+    /// Event `event` about `task`, with a reason (cut to [`TEXT_LEN`] bytes).
+    pub fn new(task: TaskId, event: &str, reason: &str, stamp: u64) -> Result<Self, Error> {
+        Ok(Self {
+            stamp,
+            task: task.0,
+            event: Name::new(event)?,
+            reason: Text::truncated(reason),
+            ..Self::default()
+        })
+    }
+
+    /// The player's input for this event.
+    pub fn to_input(&self) -> Input {
+        let event = match self.event.as_str() {
+            "ok" => Cow::Borrowed("ok"),
+            "fail" => Cow::Borrowed("fail"),
+            other => Cow::Owned(other.to_owned()),
+        };
+        Input::Event {
+            task: TaskId(self.task),
+            event,
+        }
+    }
+}
+
+/// What an architecture announces when it starts (kept as history for late subscribers).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+pub struct Hello {
+    /// The architecture (`vehicle`, `arm`).
+    pub architecture: Name,
+    /// Process id, for the operator.
+    pub pid: u32,
+    /// Used entries of `primitives`.
+    pub count: u32,
+    /// The primitives it executes.
+    pub primitives: [Name; MAX_PRIMITIVES],
+}
+
+impl Hello {
+    /// The hello of `architecture` providing `primitives`.
+    pub fn new(architecture: &str, primitives: &[&str]) -> Result<Self, Error> {
+        if primitives.len() > MAX_PRIMITIVES {
+            return Err(Error::TooLong {
+                what: "primitive list",
+                value: format!("{} primitives", primitives.len()),
+                max: MAX_PRIMITIVES,
+            });
+        }
+        let mut hello = Hello {
+            architecture: Name::new(architecture)?,
+            pid: std::process::id(),
+            count: primitives.len() as u32,
+            primitives: [Name::default(); MAX_PRIMITIVES],
+        };
+        for (slot, p) in hello.primitives.iter_mut().zip(primitives) {
+            *slot = Name::new(p)?;
+        }
+        Ok(hello)
+    }
+
+    /// The primitives.
+    pub fn primitives(&self) -> impl Iterator<Item = &str> {
+        self.primitives[..(self.count as usize).min(MAX_PRIMITIVES)]
+            .iter()
+            .map(Name::as_str)
+    }
+}

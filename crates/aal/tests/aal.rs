@@ -1,0 +1,338 @@
+//! The AAL over real iceoryx2 services: bindings against the catalog, actions and events in
+//! one process and across processes, a killed architecture reported as dead.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use aal::{
+    ActionMsg, ArchitectureLink, BindError, EventMsg, ExecutiveLink, Fault, Incoming, Provider,
+    Route, bind, fault_events, verb,
+};
+use blackboard::{Domain, PREFIX_ENV};
+use mcl::Catalog;
+use petri::net::{Action, Arg, TaskId, Verb};
+use petri::player::{Input, Player};
+
+fn mission() -> (petri::CertifiedNet, Catalog) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions");
+    let src = std::fs::read_to_string(root.join("object_recovery.mcl")).expect("mission");
+    let params = std::fs::read_to_string(root.join("object_recovery.params.toml")).expect("params");
+    let params = mcl::compile::params_from_toml(&params, "params").expect("params parse");
+    let catalog = Catalog::builtin().expect("catalog");
+    let compiled = mcl::compile_source(&src, &catalog, &params).expect("compiles");
+    (compiled.net, catalog)
+}
+
+fn provider(name: &str, catalog: &Catalog, subsystem: mcl::catalog::Subsystem) -> Provider {
+    Provider {
+        architecture: name.into(),
+        primitives: catalog
+            .primitives()
+            .iter()
+            .filter(|p| p.subsystem == subsystem)
+            .map(|p| p.name.to_string())
+            .collect(),
+    }
+}
+
+#[test]
+fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise() {
+    use mcl::catalog::Subsystem;
+    let (net, catalog) = mission();
+    let vehicle = provider("vehicle", &catalog, Subsystem::Vehicle);
+    let arm = provider("arm", &catalog, Subsystem::Arm);
+    let b = bind(&net.net, &catalog, &[vehicle.clone(), arm.clone()]).expect("binds");
+    let mut seen = BTreeMap::new();
+    for (i, t) in net.net.tasks().iter().enumerate() {
+        let r = b.route(TaskId(i as u32));
+        seen.insert(t.primitive.to_string(), r);
+    }
+    assert_eq!(seen["Goto"], Route::Architecture(0));
+    assert_eq!(seen["Grasp"], Route::Architecture(1));
+    assert_eq!(seen["Logs"], Route::Executive);
+    assert_eq!(seen["Timeout"], Route::Executive, "{seen:?}");
+
+    // Without the arm: refused, every arm primitive listed once, sorted, with its uses.
+    let err = bind(&net.net, &catalog, std::slice::from_ref(&vehicle)).expect_err("no arm");
+    let BindError::Missing { missing, providers } = &err else {
+        panic!("{err}")
+    };
+    let names: Vec<&str> = missing.iter().map(|m| m.primitive.as_str()).collect();
+    let mut sorted = names.clone();
+    sorted.sort_unstable();
+    assert_eq!(names, sorted);
+    for p in [
+        "Grasp",
+        "ReachTarget",
+        "ReshapeHand",
+        "TakeObject",
+        "Manipulator",
+    ] {
+        assert!(names.contains(&p), "{p} missing from {names:?}");
+    }
+    assert!(missing.iter().all(|m| m.subsystem == "arm" && m.uses >= 1));
+    assert_eq!(
+        providers,
+        &vec![("vehicle".to_string(), vehicle.primitives.len())]
+    );
+    let text = err.to_string();
+    assert!(
+        text.contains("no architecture provides") && text.contains("Grasp (arm"),
+        "{text}"
+    );
+
+    let err = bind(&net.net, &catalog, &[]).expect_err("nothing connected");
+    assert!(err.to_string().contains("no architecture is connected"));
+
+    let mut twice = arm.clone();
+    twice.primitives.push("Goto".into());
+    let err = bind(&net.net, &catalog, &[vehicle, twice]).expect_err("ambiguous");
+    assert!(matches!(err, BindError::Ambiguous { ref primitive, .. } if primitive == "Goto"));
+}
+
+#[test]
+fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
+    let (net, _) = mission();
+    let (id, task) = net
+        .net
+        .tasks()
+        .iter()
+        .enumerate()
+        .find(|(_, t)| &*t.primitive == "Goto")
+        .expect("a Goto");
+    let action = Action {
+        task: TaskId(id as u32),
+        verb: Verb::Enable,
+    };
+    let msg = ActionMsg::from_action(&net.net, &action, 42).expect("fits");
+    assert_eq!(msg.primitive.as_str(), "Goto");
+    assert_eq!(msg.verb, verb::ENABLE);
+    assert_eq!(msg.stamp, 42);
+    let args: Vec<Arg> = msg.args().collect();
+    assert_eq!(args, task.args);
+    // The long characterization string of ReshapeHand fits too.
+    let (rid, rtask) = net
+        .net
+        .tasks()
+        .iter()
+        .enumerate()
+        .find(|(_, t)| &*t.primitive == "ReshapeHand")
+        .expect("ReshapeHand");
+    let msg = ActionMsg::from_action(
+        &net.net,
+        &Action {
+            task: TaskId(rid as u32),
+            verb: Verb::Enable,
+        },
+        0,
+    )
+    .expect("fits");
+    assert_eq!(msg.args().collect::<Vec<_>>(), rtask.args);
+
+    // Unbound parameters never reach an architecture.
+    let src = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions/object_recovery.mcl"),
+    )
+    .expect("mission");
+    let catalog = Catalog::builtin().expect("catalog");
+    let unbound = mcl::compile_source(&src, &catalog, &BTreeMap::new()).expect("compiles");
+    let (gid, _) = unbound
+        .net
+        .net
+        .tasks()
+        .iter()
+        .enumerate()
+        .find(|(_, t)| &*t.primitive == "Goto")
+        .expect("Goto");
+    let err = ActionMsg::from_action(
+        &unbound.net.net,
+        &Action {
+            task: TaskId(gid as u32),
+            verb: Verb::Enable,
+        },
+        0,
+    )
+    .expect_err("unbound");
+    assert!(err.to_string().contains("unbound parameter"), "{err}");
+    assert!(aal::Name::new(&"x".repeat(33)).is_err());
+}
+
+fn wait_incoming(
+    link: &mut ExecutiveLink,
+    what: &str,
+    pred: impl Fn(&Incoming) -> bool,
+) -> Incoming {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut out = Vec::new();
+    loop {
+        link.wait(Duration::from_millis(20), &mut out)
+            .expect("wait");
+        if let Some(i) = out.iter().position(&pred) {
+            return out.swap_remove(i);
+        }
+        out.clear();
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+    }
+}
+
+#[test]
+fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
+    let domain = Domain::isolated("aal1");
+    let arch_node = domain.node("vehicle").expect("node");
+    let mut arch =
+        ArchitectureLink::connect(arch_node, "vehicle", &["Goto", "Surface"]).expect("arch");
+    let exec_node = domain.node("mcs").expect("node");
+    let mut exec = ExecutiveLink::new(exec_node, &["vehicle"], Some(Duration::from_millis(200)))
+        .expect("exec");
+    // A late executive gets the hello as history when the architecture next heartbeats.
+    arch.heartbeat().expect("heartbeat");
+    let providers = exec.providers(Duration::from_secs(5)).expect("hello");
+    assert_eq!(providers[0].primitives, vec!["Goto", "Surface"]);
+
+    let mut action = ActionMsg::default();
+    action.task = 7;
+    action.verb = verb::ENABLE;
+    action.primitive = aal::Name::new("Goto").expect("name");
+    exec.dispatch(0, action).expect("dispatch");
+    assert!(arch.wait(Duration::from_secs(5)).expect("wait"), "woken");
+    let got = arch.try_recv().expect("recv").expect("an action");
+    assert_eq!((got.task, got.verb, got.seq), (7, verb::ENABLE, 1));
+    assert_eq!(got.primitive.as_str(), "Goto");
+    assert!(arch.try_recv().expect("recv").is_none());
+
+    arch.send(EventMsg::new(TaskId(7), "fail", "unreachable: depth 3000 m", 9).expect("event"))
+        .expect("send");
+    let Incoming::Event { from, event } = wait_incoming(&mut exec, "the event", |i| {
+        matches!(i, Incoming::Event { .. })
+    }) else {
+        unreachable!()
+    };
+    assert_eq!(from, 0);
+    assert_eq!(event.reason.as_str(), "unreachable: depth 3000 m");
+    assert_eq!(
+        event.to_input(),
+        Input::Event {
+            task: TaskId(7),
+            event: "fail".into()
+        }
+    );
+    // Heartbeats keep it alive; then silence is reported once.
+    for _ in 0..5 {
+        arch.heartbeat().expect("heartbeat");
+        std::thread::sleep(Duration::from_millis(50));
+        let mut out = Vec::new();
+        exec.poll(&mut out).expect("poll");
+        assert!(
+            out.iter().all(|i| !matches!(i, Incoming::Fault(_))),
+            "{out:?}"
+        );
+    }
+    let fault = wait_incoming(&mut exec, "silence", |i| matches!(i, Incoming::Fault(_)));
+    assert!(
+        matches!(fault, Incoming::Fault(Fault::Silent { ref architecture, for_ms }) if architecture == "vehicle" && for_ms >= 200),
+        "{fault:?}"
+    );
+}
+
+const ROLE: &str = "RAUVI_AAL_ROLE";
+
+/// The architecture process: announces `Goto`, answers every enable with `ok`.
+#[test]
+fn child_architecture() {
+    if std::env::var(ROLE).as_deref() != Ok("vehicle") {
+        return;
+    }
+    let domain = Domain::from_env().expect("domain");
+    let node = domain.node("vehicle").expect("node");
+    let mut link = ArchitectureLink::connect(node, "vehicle", &["Goto"]).expect("link");
+    let end = Instant::now() + Duration::from_secs(60);
+    while Instant::now() < end {
+        link.wait(Duration::from_millis(10)).expect("wait");
+        while let Some(a) = link.try_recv().expect("recv") {
+            if a.verb == verb::ENABLE {
+                link.send(EventMsg::new(TaskId(a.task), "ok", "", a.stamp).expect("event"))
+                    .expect("send");
+            }
+        }
+        link.heartbeat().expect("heartbeat");
+    }
+}
+
+fn spawn_child(domain: &Domain) -> Child {
+    Command::new(std::env::current_exe().expect("exe"))
+        .args([
+            "--exact",
+            "child_architecture",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(ROLE, "vehicle")
+        .env(PREFIX_ENV, domain.prefix())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("spawn")
+}
+
+#[test]
+fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives() {
+    let domain = Domain::isolated("aal2");
+    let mut child = spawn_child(&domain);
+    let node = domain.node("mcs").expect("node");
+    let mut exec = ExecutiveLink::new(node, &["vehicle"], None).expect("exec");
+    let providers = exec
+        .providers(Duration::from_secs(20))
+        .expect("hello from the child");
+    assert_eq!(providers[0].primitives, vec!["Goto"]);
+
+    // A round trip across processes.
+    let mut action = ActionMsg::default();
+    action.task = 3;
+    action.verb = verb::ENABLE;
+    exec.dispatch(0, action).expect("dispatch");
+    let ev = wait_incoming(&mut exec, "the echo", |i| {
+        matches!(i, Incoming::Event { .. })
+    });
+    assert!(
+        matches!(ev, Incoming::Event { event, .. } if event.task == 3 && event.event.as_str() == "ok")
+    );
+
+    child.kill().expect("kill");
+    child.wait().expect("reap");
+    let fault = wait_incoming(&mut exec, "the dead fault", |i| {
+        matches!(i, Incoming::Fault(_))
+    });
+    assert_eq!(
+        fault,
+        Incoming::Fault(Fault::Dead {
+            architecture: "vehicle".into()
+        })
+    );
+    assert!(exec.is_dead(0));
+    let err = exec.dispatch(0, ActionMsg::default()).expect_err("dead");
+    assert!(err.to_string().contains("is dead"), "{err}");
+
+    // What the executive does with it: the running vehicle primitives end as failed.
+    let (net, catalog) = mission();
+    let b = bind(
+        &net.net,
+        &catalog,
+        &[
+            provider("vehicle", &catalog, mcl::catalog::Subsystem::Vehicle),
+            provider("arm", &catalog, mcl::catalog::Subsystem::Arm),
+        ],
+    )
+    .expect("binds");
+    let mut player = Player::new(&net.net, net.interface).expect("player");
+    player.start(0).expect("start");
+    let active = player.active_tasks();
+    let inputs = fault_events(&net.net, &b, 0, &active);
+    assert!(!inputs.is_empty());
+    for i in &inputs {
+        let Input::Event { task, .. } = i else {
+            unreachable!()
+        };
+        assert_eq!(b.route(*task), Route::Architecture(0));
+    }
+}
