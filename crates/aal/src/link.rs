@@ -110,6 +110,21 @@ fn services(node: &Node<Ipc>, architecture: &str) -> Result<Services, Error> {
     })
 }
 
+/// Publishes `msg` and wakes the receiver's listener.
+fn send_and_wake<T: std::fmt::Debug + ZeroCopySend>(
+    publisher: &Publisher<Ipc, T, ()>,
+    notifier: &Notifier<Ipc>,
+    msg: T,
+) -> Result<(), Error> {
+    publisher
+        .send_copy(msg)
+        .map_err(|e| Error::iox("publishing", e))?;
+    notifier
+        .notify_with_custom_event_id(DATA)
+        .map_err(|e| Error::iox("waking the receiver", e))?;
+    Ok(())
+}
+
 /// The architecture's end: receives actions, sends events.
 pub struct ArchitectureLink {
     architecture: String,
@@ -187,13 +202,7 @@ impl ArchitectureLink {
     pub fn send(&mut self, mut event: EventMsg) -> Result<(), Error> {
         self.seq += 1;
         event.seq = self.seq;
-        self.events
-            .send_copy(event)
-            .map_err(|e| Error::iox("sending an event", e))?;
-        self.events_ready
-            .notify_with_custom_event_id(DATA)
-            .map_err(|e| Error::iox("waking the executive", e))?;
-        Ok(())
+        send_and_wake(&self.events, &self.events_ready, event)
     }
 
     /// Tells the executive this architecture is alive (call it at least once per silence
@@ -381,13 +390,7 @@ impl ExecutiveLink {
         }
         self.seq += 1;
         action.seq = self.seq;
-        peer.actions
-            .send_copy(action)
-            .map_err(|e| Error::iox("sending an action", e))?;
-        peer.actions_ready
-            .notify_with_custom_event_id(DATA)
-            .map_err(|e| Error::iox("waking an architecture", e))?;
-        Ok(())
+        send_and_wake(&peer.actions, &peer.actions_ready, action)
     }
 
     /// Everything that arrived, without blocking: events in arrival order per peer, then
