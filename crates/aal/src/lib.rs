@@ -15,21 +15,29 @@
 //!   [`Fault::Silent`]; [`fault_events`] turns a fault into the `fail` events of the
 //!   primitives that peer was running, so the mission's own structure reacts (its catch
 //!   blocks, an abort and surface).
+//! - **Operators** ([`OperatorLink`]): pause, resume and abort, from any process of the domain.
+//! - **The executive** ([`Executive`]): the Mission Control System's loop — binds the
+//!   mission, starts the player, and then, event-driven ([`Executive::run`]) or one round per
+//!   release of a lockstep scheduler ([`Executive::step`]), feeds it events, operator commands,
+//!   faults and timer expiries and dispatches the actions it fires; it tells the operator what
+//!   happened ([`Notice`]).
 
 #![deny(unsafe_code)]
 
 mod binding;
+mod executive;
 mod link;
 mod messages;
 
 pub use binding::{BindError, Bindings, Missing, Provider, Route, bind};
+pub use executive::{ExecError, Executive, FaultPolicy, Notice};
 pub use link::{
-    ArchitectureLink, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, Incoming, QUEUE,
+    ArchitectureLink, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, Incoming, OperatorLink, QUEUE,
     SUPERVISION_PERIOD,
 };
 pub use messages::{
     ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,
-    TEXT_LEN, Text, arg_kind, verb,
+    OperatorMsg, TEXT_LEN, Text, arg_kind, operator, verb,
 };
 
 use petri::net::{Net, TaskId};

@@ -22,7 +22,7 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubSer
 
 use crate::Error;
 use crate::binding::Provider;
-use crate::messages::{ActionMsg, EventMsg, Hello};
+use crate::messages::{ActionMsg, EventMsg, Hello, OperatorMsg};
 
 /// Event id: data was published.
 pub const DATA: EventId = EventId::new(1);
@@ -33,6 +33,68 @@ pub const DEAD: EventId = EventId::new(3);
 
 /// Queued messages per subscriber: a burst larger than this is an error, never a silent loss.
 pub const QUEUE: usize = 1024;
+
+/// The operator's services: commands and their wake-up.
+struct OperatorServices {
+    commands: PubSubService<Ipc, OperatorMsg, ()>,
+    ready: EventService<Ipc>,
+}
+
+fn operator_services(node: &Node<Ipc>) -> Result<OperatorServices, Error> {
+    Ok(OperatorServices {
+        commands: node
+            .service_builder(
+                &ServiceName::new("rauvi/aal/operator")
+                    .map_err(|e| Error::iox("service name", e))?,
+            )
+            .publish_subscribe::<OperatorMsg>()
+            .subscriber_max_buffer_size(64)
+            .max_publishers(8)
+            .open_or_create()
+            .map_err(|e| Error::iox("opening the operator service", e))?,
+        ready: node
+            .service_builder(
+                &ServiceName::new("rauvi/aal/operator_ready")
+                    .map_err(|e| Error::iox("service name", e))?,
+            )
+            .event()
+            .event_id_max_value(8)
+            .open_or_create()
+            .map_err(|e| Error::iox("opening the operator service", e))?,
+    })
+}
+
+/// An operator's end: sends pause, resume and abort to the executive of its domain.
+pub struct OperatorLink {
+    commands: Publisher<Ipc, OperatorMsg, ()>,
+    ready: Notifier<Ipc>,
+    who: String,
+    _services: OperatorServices,
+    _node: Arc<Node<Ipc>>,
+}
+
+impl OperatorLink {
+    /// Connects operator `who`.
+    pub fn connect(node: Arc<Node<Ipc>>, who: &str) -> Result<Self, Error> {
+        let s = operator_services(&node)?;
+        Ok(Self {
+            commands: s.commands.publisher_builder().create().map_err(port_err)?,
+            ready: s.ready.notifier_builder().create().map_err(port_err)?,
+            who: who.to_owned(),
+            _services: s,
+            _node: node,
+        })
+    }
+
+    /// Sends `command`.
+    pub fn send(&self, command: petri::player::Command) -> Result<(), Error> {
+        send_and_wake(
+            &self.commands,
+            &self.ready,
+            OperatorMsg::new(command, &self.who),
+        )
+    }
+}
 
 struct Services {
     actions: PubSubService<Ipc, ActionMsg, ()>,
@@ -263,6 +325,13 @@ pub enum Incoming {
     },
     /// A fault.
     Fault(Fault),
+    /// An operator's command.
+    Operator {
+        /// The command.
+        command: petri::player::Command,
+        /// Who sent it.
+        who: String,
+    },
 }
 
 struct Peer {
@@ -276,16 +345,20 @@ struct Peer {
     heard: Instant,
     dead: bool,
     silent: bool,
-    /// Wake-ups consumed by a blocking wait, not yet accounted by `poll`.
-    woke: bool,
-    woke_dead: bool,
     _services: Services,
 }
 
-/// The executive's end: one peer per architecture.
+struct OperatorInbox {
+    commands: Subscriber<Ipc, OperatorMsg, ()>,
+    ready: Listener<Ipc>,
+    _services: OperatorServices,
+}
+
+/// The executive's end: one peer per architecture, and the operators' commands.
 pub struct ExecutiveLink {
     node: Arc<Node<Ipc>>,
     peers: Vec<Peer>,
+    operator: OperatorInbox,
     seq: u64,
     silence: Option<Duration>,
     supervised: Instant,
@@ -325,14 +398,19 @@ impl ExecutiveLink {
                 heard: Instant::now(),
                 dead: false,
                 silent: false,
-                woke: false,
-                woke_dead: false,
                 _services: s,
             });
         }
+        let o = operator_services(&node)?;
+        let operator = OperatorInbox {
+            commands: o.commands.subscriber_builder().create().map_err(port_err)?,
+            ready: o.ready.listener_builder().create().map_err(port_err)?,
+            _services: o,
+        };
         Ok(Self {
             node,
             peers,
+            operator,
             seq: 0,
             silence,
             supervised: Instant::now(),
@@ -403,8 +481,8 @@ impl ExecutiveLink {
         }
         let now = Instant::now();
         for (i, p) in self.peers.iter_mut().enumerate() {
-            let mut died = std::mem::take(&mut p.woke_dead);
-            let mut heard = std::mem::take(&mut p.woke);
+            let mut died = false;
+            let mut heard = false;
             p.events_ready
                 .try_wait(|a| {
                     heard = true;
@@ -446,6 +524,23 @@ impl ExecutiveLink {
                 }));
             }
         }
+        self.operator
+            .ready
+            .try_wait(|_| {})
+            .map_err(|e| Error::iox("draining wake-ups", e))?;
+        while let Some(m) = self
+            .operator
+            .commands
+            .receive()
+            .map_err(|e| Error::iox("receiving an operator command", e))?
+        {
+            if let Some(command) = m.command() {
+                out.push(Incoming::Operator {
+                    command,
+                    who: m.who.as_str().to_owned(),
+                });
+            }
+        }
         Ok(())
     }
 
@@ -463,45 +558,27 @@ impl ExecutiveLink {
                 timeout = timeout.min((p.heard + limit).saturating_duration_since(Instant::now()));
             }
         }
-        let live: Vec<usize> = (0..self.peers.len())
-            .filter(|&i| !self.peers[i].dead)
-            .collect();
-        match live.as_slice() {
-            [] => std::thread::sleep(timeout),
-            // One peer: block on its listener directly (no wait set to build).
-            [only] => {
-                let p = &mut self.peers[*only];
-                let (mut woke, mut dead) = (false, false);
-                p.events_ready
-                    .timed_wait(
-                        |a| {
-                            woke = true;
-                            dead |= a.id == DEAD;
-                        },
-                        timeout,
-                    )
-                    .map_err(|e| Error::iox("waiting", e))?;
-                p.woke |= woke;
-                p.woke_dead |= dead;
-            }
-            _ => {
-                let waitset = WaitSetBuilder::new()
-                    .signal_handling_mode(SignalHandlingMode::Disabled)
-                    .create::<Ipc>()
-                    .map_err(|e| Error::iox("creating a wait set", e))?;
-                let mut guards = Vec::new();
-                for &i in &live {
-                    guards.push(
-                        waitset
-                            .attach_notification(&self.peers[i].events_ready)
-                            .map_err(|e| Error::iox("attaching a listener", e))?,
-                    );
-                }
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Ipc>()
+            .map_err(|e| Error::iox("creating a wait set", e))?;
+        let mut guards = Vec::new();
+        for p in self.peers.iter().filter(|p| !p.dead) {
+            guards.push(
                 waitset
-                    .wait_and_process_once_with_timeout(|_| CallbackProgression::Stop, timeout)
-                    .map_err(|e| Error::iox("waiting", e))?;
-            }
+                    .attach_notification(&p.events_ready)
+                    .map_err(|e| Error::iox("attaching a listener", e))?,
+            );
         }
+        guards.push(
+            waitset
+                .attach_notification(&self.operator.ready)
+                .map_err(|e| Error::iox("attaching a listener", e))?,
+        );
+        waitset
+            .wait_and_process_once_with_timeout(|_| CallbackProgression::Stop, timeout)
+            .map_err(|e| Error::iox("waiting", e))?;
+        drop(guards);
         self.poll(out)
     }
 

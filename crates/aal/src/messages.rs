@@ -293,3 +293,49 @@ impl Hello {
             .map(Name::as_str)
     }
 }
+
+/// Operator commands on the wire.
+pub mod operator {
+    /// Stop firing; inputs are queued.
+    pub const PAUSE: u8 = 1;
+    /// Go on.
+    pub const RESUME: u8 = 2;
+    /// Abort the mission through its own structure.
+    pub const ABORT: u8 = 3;
+}
+
+/// A command from an operator (HMI, `rauvi-cli`, a supervisor).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+pub struct OperatorMsg {
+    /// One of [`operator`].
+    pub command: u8,
+    _pad: [u8; 7],
+    /// Who sent it, for the trace.
+    pub who: Name,
+}
+
+impl OperatorMsg {
+    /// The message for `command`, from `who`.
+    pub fn new(command: petri::player::Command, who: &str) -> Self {
+        Self {
+            command: match command {
+                petri::player::Command::Pause => operator::PAUSE,
+                petri::player::Command::Resume => operator::RESUME,
+                petri::player::Command::Abort => operator::ABORT,
+            },
+            who: Name::truncated(who),
+            ..Self::default()
+        }
+    }
+
+    /// The player's command (`None` for an unknown code, which is dropped).
+    pub fn command(&self) -> Option<petri::player::Command> {
+        match self.command {
+            operator::PAUSE => Some(petri::player::Command::Pause),
+            operator::RESUME => Some(petri::player::Command::Resume),
+            operator::ABORT => Some(petri::player::Command::Abort),
+            _ => None,
+        }
+    }
+}

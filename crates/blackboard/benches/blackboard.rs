@@ -126,6 +126,25 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    {
+        let node = domain.node("bench2").expect("iceoryx2 setup");
+        let mut producer = ProducerBuilder::new(node.clone(), "bench2")
+            .entry(STATE)
+            .create()
+            .expect("iceoryx2 setup");
+        let mut w = producer.writer(STATE).expect("iceoryx2 setup");
+        let r = BoardReader::open(node, "bench2", STATE, u64::MAX).expect("iceoryx2 setup");
+        let mut v = State256::default();
+        let mut t = 0;
+        group.bench_function("rauvi_blackboard_raw_read", |b| {
+            b.iter(|| {
+                t += 1;
+                v.data[0] += 1.0;
+                w.publish(t, black_box(v));
+                black_box(r.read_raw())
+            })
+        });
+    }
     group.finish();
 }
 

@@ -563,6 +563,11 @@ impl<T: State> BoardReader<T> {
         }
     }
 
+    #[doc(hidden)]
+    pub fn read_raw(&self) -> iceoryx2::port::reader::BlackboardValue<Stamped<T>> {
+        self.conn.handle.get()
+    }
+
     /// Looks at the writer: cleans up dead nodes of the domain (a killed writer is seen
     /// here), and if the writer is gone, moves to a generation with a live writer if there is
     /// one. This touches the file system: call it at a supervisory rate, or when
