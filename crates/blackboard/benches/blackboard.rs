@@ -1,5 +1,7 @@
 //! Update + read of a 256-byte state through `blackboard`, side by side with a raw iceoryx2
-//! blackboard entry of the same 256 bytes in the same run (the baseline).
+//! blackboard entry of the same 256 bytes in the same run (the baseline). Each iteration
+//! writes the whole state and reads it back the way a controller does: the copy out of shared
+//! memory, then one field (and, for rauvi, the freshness verdict).
 //!
 //! `cargo bench -p rauvi-blackboard --bench blackboard`
 
@@ -43,7 +45,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 v.data[0] += 1.0;
                 w.update_with_copy(black_box(v));
-                black_box(*r.get())
+                black_box(r.get().data[0])
             })
         });
     }
@@ -77,7 +79,7 @@ fn bench(c: &mut Criterion) {
                 v.value.data[0] += 1.0;
                 v.header.seq += 1;
                 w.update_with_copy(black_box(v));
-                black_box(*r.get())
+                black_box(r.get().value.data[0])
             })
         });
     }
@@ -102,7 +104,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 v.data[0] += 1.0;
                 w.update_with_copy(black_box(v));
-                black_box(*r.get())
+                black_box(r.get().data[0])
             })
         });
     }
@@ -122,26 +124,10 @@ fn bench(c: &mut Criterion) {
                 t += 1;
                 v.data[0] += 1.0;
                 w.publish(t, black_box(v));
-                black_box(r.read(t))
-            })
-        });
-    }
-    {
-        let node = domain.node("bench2").expect("iceoryx2 setup");
-        let mut producer = ProducerBuilder::new(node.clone(), "bench2")
-            .entry(STATE)
-            .create()
-            .expect("iceoryx2 setup");
-        let mut w = producer.writer(STATE).expect("iceoryx2 setup");
-        let r = BoardReader::open(node, "bench2", STATE, u64::MAX).expect("iceoryx2 setup");
-        let mut v = State256::default();
-        let mut t = 0;
-        group.bench_function("rauvi_blackboard_raw_read", |b| {
-            b.iter(|| {
-                t += 1;
-                v.data[0] += 1.0;
-                w.publish(t, black_box(v));
-                black_box(r.read_raw())
+                {
+                    let read = r.read(t);
+                    black_box((read.value().data[0], read.freshness()))
+                }
             })
         });
     }

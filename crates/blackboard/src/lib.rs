@@ -28,7 +28,7 @@ use std::marker::PhantomData;
 use std::sync::Arc;
 
 use iceoryx2::port::reader::Reader as IoxReader;
-use iceoryx2::port::reader::{EntryHandle, EntryHandleError};
+use iceoryx2::port::reader::{BlackboardValue, EntryHandle, EntryHandleError};
 use iceoryx2::port::writer::{EntryHandleMut, Writer as IoxWriter};
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::blackboard::{BlackboardCreateError, BlackboardOpenError};
@@ -464,19 +464,49 @@ pub enum WriterState {
     },
 }
 
-/// One read.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct Read<T> {
+/// One read: the copy taken out of shared memory, and what the reader knows about it.
+pub struct Read<T: State> {
+    raw: BlackboardValue<Stamped<T>>,
+    age: Nanos,
+    freshness: Freshness,
+    writer: WriterState,
+}
+
+impl<T: State> Read<T> {
     /// The value.
-    pub value: T,
+    #[inline]
+    pub fn value(&self) -> &T {
+        &self.raw.value
+    }
     /// Its header.
-    pub header: Header,
+    #[inline]
+    pub fn header(&self) -> &Header {
+        &self.raw.header
+    }
     /// `now - stamp`, 0 if the stamp is in the reader's future.
-    pub age: Nanos,
+    pub fn age(&self) -> Nanos {
+        self.age
+    }
     /// Fresh or stale.
-    pub freshness: Freshness,
+    pub fn freshness(&self) -> Freshness {
+        self.freshness
+    }
     /// The writer, as of the last check.
-    pub writer: WriterState,
+    pub fn writer(&self) -> WriterState {
+        self.writer
+    }
+}
+
+impl<T: State + std::fmt::Debug> std::fmt::Debug for Read<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Read")
+            .field("value", self.value())
+            .field("header", self.header())
+            .field("age", &self.age)
+            .field("freshness", &self.freshness)
+            .field("writer", &self.writer)
+            .finish()
+    }
 }
 
 struct Connection<T: State> {
@@ -545,9 +575,9 @@ impl<T: State> BoardReader<T> {
     /// The current value (no system call: a seqlocked copy out of shared memory).
     #[inline]
     pub fn read(&self, now: Nanos) -> Read<T> {
-        let stamped = self.conn.handle.get();
-        let age = now.saturating_sub(stamped.header.stamp);
-        let freshness = if stamped.header.seq == 0 {
+        let raw = self.conn.handle.get();
+        let age = now.saturating_sub(raw.header.stamp);
+        let freshness = if raw.header.seq == 0 {
             Freshness::NeverWritten
         } else if age > self.max_age {
             Freshness::Stale
@@ -555,17 +585,11 @@ impl<T: State> BoardReader<T> {
             Freshness::Fresh
         };
         Read {
-            value: stamped.value,
-            header: stamped.header,
+            raw,
             age,
             freshness,
             writer: self.writer,
         }
-    }
-
-    #[doc(hidden)]
-    pub fn read_raw(&self) -> iceoryx2::port::reader::BlackboardValue<Stamped<T>> {
-        self.conn.handle.get()
     }
 
     /// Looks at the writer: cleans up dead nodes of the domain (a killed writer is seen
@@ -598,10 +622,10 @@ impl<T: State> BoardReader<T> {
         self.conn.generation
     }
 
-    /// Whether the entry changed since `last` was read.
+    /// Whether the entry changed since `last` was read. Never misses a change; may say
+    /// `true` once for an update that landed while `last` was being read.
     pub fn changed_since(&self, last: &Read<T>) -> bool {
-        let now = *self.conn.handle.get();
-        now.header != last.header
+        !self.conn.handle.is_up_to_date(&last.raw)
     }
 }
 

@@ -113,10 +113,10 @@ fn reader_detects_a_killed_writer_and_follows_its_restart() {
     });
     let before = wait_for("values from the first writer", || {
         let r = reader.read(wall_ns());
-        (r.header.seq > 20).then_some(r)
+        (r.header().seq > 20).then_some(r)
     });
-    assert_eq!(before.value.pid, first.0.id());
-    assert_eq!(before.freshness, Freshness::Fresh);
+    assert_eq!(before.value().pid, first.0.id());
+    assert_eq!(before.freshness(), Freshness::Fresh);
     assert_eq!(
         reader.check_writer().expect("iceoryx2 setup"),
         WriterState::Alive
@@ -128,12 +128,12 @@ fn reader_detects_a_killed_writer_and_follows_its_restart() {
     let frozen = reader.read(wall_ns());
     std::thread::sleep(Duration::from_millis(80));
     let later = reader.read(wall_ns());
-    assert_eq!(later.header, frozen.header, "nothing writes any more");
-    assert_eq!(later.freshness, Freshness::Stale);
+    assert_eq!(later.header(), frozen.header(), "nothing writes any more");
+    assert_eq!(later.freshness(), Freshness::Stale);
     wait_for("the reader to see the writer gone", || {
         (reader.check_writer().expect("iceoryx2 setup") == WriterState::Gone).then_some(())
     });
-    assert_eq!(reader.read(wall_ns()).writer, WriterState::Gone);
+    assert_eq!(reader.read(wall_ns()).writer(), WriterState::Gone);
 
     let second = KillOnDrop(spawn_writer(&domain));
     let state = wait_for("the reader to follow the new writer", || {
@@ -146,15 +146,15 @@ fn reader_detects_a_killed_writer_and_follows_its_restart() {
     );
     let after = wait_for("values from the second writer", || {
         let r = reader.read(wall_ns());
-        (r.value.pid == second.0.id() && r.header.seq > 5).then_some(r)
+        (r.value().pid == second.0.id() && r.header().seq > 5).then_some(r)
     });
-    assert_ne!(after.header.incarnation, before.header.incarnation);
-    assert_eq!(after.writer, WriterState::Alive);
+    assert_ne!(after.header().incarnation, before.header().incarnation);
+    assert_eq!(after.writer(), WriterState::Alive);
     let r = wait_for("the count to go on", || {
         let r = reader.read(wall_ns());
-        (r.header.seq > after.header.seq).then_some(r)
+        (r.header().seq > after.header().seq).then_some(r)
     });
-    assert_eq!(r.freshness, Freshness::Fresh);
+    assert_eq!(r.freshness(), Freshness::Fresh);
 }
 
 #[test]
@@ -166,13 +166,15 @@ fn a_reader_started_after_the_writer_died_sees_it_gone() {
     let holder = wait_for("the writer", || {
         BoardReader::open(node.clone(), "probe", COUNTER, 1).ok()
     });
-    wait_for("a value", || (holder.read(0).header.seq > 0).then_some(()));
+    wait_for("a value", || {
+        (holder.read(0).header().seq > 0).then_some(())
+    });
     writer.0.kill().expect("iceoryx2 setup");
     writer.0.wait().expect("iceoryx2 setup");
     let late = domain.node("late").expect("iceoryx2 setup");
     let reader = BoardReader::open(late, "probe", COUNTER, 1).expect("iceoryx2 setup");
     let r = reader.read(wall_ns());
-    assert_eq!(r.writer, WriterState::Gone);
-    assert_eq!(r.freshness, Freshness::Stale);
-    assert!(r.value.count > 0, "the last value is still there");
+    assert_eq!(r.writer(), WriterState::Gone);
+    assert_eq!(r.freshness(), Freshness::Stale);
+    assert!(r.value().count > 0, "the last value is still there");
 }

@@ -50,34 +50,34 @@ fn values_flow_with_stamps_sequence_numbers_and_freshness() {
         BoardReader::open(reader_node, "vehicle", BATTERY, 100 * MS).expect("iceoryx2 setup");
 
     let first = nav_r.read(0);
-    assert_eq!(first.freshness, Freshness::NeverWritten);
-    assert_eq!(first.header.seq, 0);
-    assert_eq!(first.writer, WriterState::Alive);
+    assert_eq!(first.freshness(), Freshness::NeverWritten);
+    assert_eq!(first.header().seq, 0);
+    assert_eq!(first.writer(), WriterState::Alive);
 
     assert_eq!(nav_w.publish(10 * MS, nav(1.0)), 1);
     assert!(nav_r.changed_since(&first));
     let r = nav_r.read(50 * MS);
-    assert_eq!(r.value, nav(1.0));
-    assert_eq!(r.header.seq, 1);
-    assert_eq!(r.header.stamp, 10 * MS);
-    assert_eq!(r.header.incarnation, producer.incarnation());
-    assert_eq!(r.age, 40 * MS);
-    assert_eq!(r.freshness, Freshness::Fresh);
+    assert_eq!(*r.value(), nav(1.0));
+    assert_eq!(r.header().seq, 1);
+    assert_eq!(r.header().stamp, 10 * MS);
+    assert_eq!(r.header().incarnation, producer.incarnation());
+    assert_eq!(r.age(), 40 * MS);
+    assert_eq!(r.freshness(), Freshness::Fresh);
     assert!(!nav_r.changed_since(&r));
-    assert_eq!(nav_r.read(111 * MS).freshness, Freshness::Stale);
+    assert_eq!(nav_r.read(111 * MS).freshness(), Freshness::Stale);
     // A stamp in the reader's future is age 0, not an underflow.
-    assert_eq!(nav_r.read(0).age, 0);
+    assert_eq!(nav_r.read(0).age(), 0);
 
     for i in 2..=100 {
         nav_w.publish(i * MS, nav(i as f64));
     }
     let r = nav_r.read(100 * MS);
-    assert_eq!(r.header.seq, 100);
-    assert_eq!(r.value.position[0], 100.0);
+    assert_eq!(r.header().seq, 100);
+    assert_eq!(r.value().position[0], 100.0);
     // Entries are independent.
-    assert_eq!(bat_r.read(0).freshness, Freshness::NeverWritten);
+    assert_eq!(bat_r.read(0).freshness(), Freshness::NeverWritten);
     bat_w.publish(5, Battery { charge: 0.9 });
-    assert_eq!(bat_r.read(5).value.charge, 0.9);
+    assert_eq!(bat_r.read(5).value().charge, 0.9);
 }
 
 #[test]
@@ -118,8 +118,8 @@ fn a_dropped_writer_is_gone_and_a_new_one_is_followed() {
     assert_eq!(r.check_writer().expect("iceoryx2 setup"), WriterState::Gone);
     // The last value stays readable, and says who wrote it.
     let last = r.read(2);
-    assert_eq!(last.value, nav(1.0));
-    assert_eq!(last.writer, WriterState::Gone);
+    assert_eq!(*last.value(), nav(1.0));
+    assert_eq!(last.writer(), WriterState::Gone);
 
     let mut producer = ProducerBuilder::new(writer_node, "vehicle")
         .entry(NAV)
@@ -134,9 +134,9 @@ fn a_dropped_writer_is_gone_and_a_new_one_is_followed() {
         "{state:?}"
     );
     let now = r.read(3);
-    assert_eq!(now.value, nav(3.0));
-    assert_eq!(now.header.seq, 1, "a new writer counts from 1");
-    assert_eq!(now.header.incarnation, producer.incarnation());
+    assert_eq!(*now.value(), nav(3.0));
+    assert_eq!(now.header().seq, 1, "a new writer counts from 1");
+    assert_eq!(now.header().incarnation, producer.incarnation());
 }
 
 #[test]
