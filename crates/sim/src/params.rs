@@ -1,0 +1,203 @@
+//! The vehicle description: mass, inertia, hydrodynamic coefficients, thrusters.
+//!
+//! Defaults: the Girona 500 lumped model of UWSim (`dynamics_g500.yaml`, see
+//! `../shared/reference/vehicle-and-arm.md`), with thruster positions from the Stonefish
+//! geometric model. Frames: NED world (x north, y east, z down); body frame x forward, y
+//! starboard, z down, **origin at the centre of gravity** (the coefficients are taken about
+//! it).
+
+use serde::{Deserialize, Serialize};
+
+/// One thruster.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThrusterParams {
+    /// Its name.
+    pub name: String,
+    /// Position in the body frame (m).
+    pub position: [f64; 3],
+    /// Direction of positive thrust in the body frame (unit vector).
+    pub direction: [f64; 3],
+    /// Thrust = `k·|u|·u` with `u = rpm_per_command · cmd`, `cmd ∈ [−1, 1]` (N).
+    pub k: f64,
+    /// Propeller speed per unit command.
+    pub rpm_per_command: f64,
+    /// First-order time constant of the thrust (s).
+    pub time_constant: f64,
+}
+
+impl ThrusterParams {
+    /// Thrust at full command (N).
+    pub fn max_thrust(&self) -> f64 {
+        self.k * self.rpm_per_command * self.rpm_per_command
+    }
+}
+
+/// How the vehicle's buoyancy is set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Buoyancy {
+    /// Displaced volume chosen so that buoyancy equals weight (a trimmed vehicle).
+    Neutral,
+    /// Buoyancy minus weight (N, positive floats up).
+    Net(f64),
+    /// The displaced volume (m³).
+    Volume(f64),
+}
+
+/// The vehicle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Dry mass (kg).
+    pub mass: f64,
+    /// Principal inertia about the centre of gravity (kg·m²).
+    pub inertia: [f64; 3],
+    /// Added mass, diagonal (surge, sway, heave: kg; roll, pitch, yaw: kg·m²).
+    pub added_mass: [f64; 6],
+    /// Linear damping, diagonal (N·s/m, N·m·s/rad).
+    pub linear_damping: [f64; 6],
+    /// Quadratic damping, diagonal (N·s²/m², N·m·s²/rad²).
+    pub quadratic_damping: [f64; 6],
+    /// Centre of buoyancy in the body frame (m; z negative = above the centre of gravity).
+    pub centre_of_buoyancy: [f64; 3],
+    /// Buoyancy.
+    pub buoyancy: Buoyancy,
+    /// Half extents of the hull's collision box (m).
+    pub hull_half_extents: [f64; 3],
+    /// Radius of the sphere whose submerged fraction scales buoyancy at the surface (m).
+    pub surface_radius: f64,
+    /// Heave damping while the hull crosses the surface (N·s/m): the energy that waves
+    /// radiated by a floating body carry away, which the deep-water coefficients lack.
+    pub surface_heave_damping: f64,
+    /// Thrusters.
+    pub thrusters: Vec<ThrusterParams>,
+}
+
+/// The world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterParams {
+    /// Water density (kg/m³).
+    pub density: f64,
+    /// Gravity (m/s²).
+    pub gravity: f64,
+}
+
+impl Default for WaterParams {
+    fn default() -> Self {
+        Self {
+            density: 1000.0,
+            gravity: 9.81,
+        }
+    }
+}
+
+fn thruster(name: &str, position: [f64; 3], direction: [f64; 3]) -> ThrusterParams {
+    ThrusterParams {
+        name: name.to_owned(),
+        position,
+        direction,
+        k: 6.835e-5,
+        rpm_per_command: 1500.0,
+        time_constant: 0.2,
+    }
+}
+
+impl VehicleParams {
+    /// Girona 500 (UWSim lumped model; Stonefish thruster positions).
+    pub fn girona500() -> Self {
+        Self {
+            mass: 98.0,
+            inertia: [8.0, 8.0, 8.0],
+            added_mass: [49.0, 49.0, 49.0, 0.0, 0.0, 0.0],
+            linear_damping: [0.0, 0.0, 0.0, 130.0, 130.0, 130.0],
+            quadratic_damping: [148.0, 148.0, 148.0, 180.0, 180.0, 180.0],
+            centre_of_buoyancy: [0.0, 0.0, -0.05],
+            buoyancy: Buoyancy::Neutral,
+            hull_half_extents: [0.75, 0.5, 0.5],
+            surface_radius: 0.3,
+            surface_heave_damping: 600.0,
+            thrusters: vec![
+                thruster("surge_port", [-0.3297, -0.2587, -0.021], [1.0, 0.0, 0.0]),
+                thruster("surge_starboard", [-0.3297, 0.2587, -0.021], [1.0, 0.0, 0.0]),
+                thruster("heave_bow", [0.5347, 0.0, -0.3137], [0.0, 0.0, 1.0]),
+                thruster("heave_stern", [-0.5827, 0.0, -0.3137], [0.0, 0.0, 1.0]),
+                thruster("sway", [-0.0627, 0.0307, -0.021], [0.0, 1.0, 0.0]),
+            ],
+        }
+    }
+
+    /// The displaced volume (m³).
+    pub fn volume(&self, water: &WaterParams) -> f64 {
+        match self.buoyancy {
+            Buoyancy::Neutral => self.mass / water.density,
+            Buoyancy::Net(net) => (self.mass * water.gravity + net) / (water.density * water.gravity),
+            Buoyancy::Volume(v) => v,
+        }
+    }
+
+    /// Checks that the description can be simulated; says which field is wrong and why.
+    pub fn validate(&self) -> Result<(), crate::Error> {
+        let bad = |field: &str, why: &str| {
+            Err(crate::Error::Params {
+                field: field.to_owned(),
+                why: why.to_owned(),
+            })
+        };
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(self.mass.is_finite() && self.mass > 0.0) {
+            return bad("mass", "must be a positive number");
+        }
+        if !finite(&self.inertia) || self.inertia.iter().any(|&i| i <= 0.0) {
+            return bad("inertia", "must be three positive numbers");
+        }
+        for (name, v) in [
+            ("added_mass", &self.added_mass),
+            ("linear_damping", &self.linear_damping),
+            ("quadratic_damping", &self.quadratic_damping),
+        ] {
+            if !finite(v) || v.iter().any(|&x| x < 0.0) {
+                return bad(name, "must be six numbers ≥ 0");
+            }
+        }
+        if !finite(&self.centre_of_buoyancy) {
+            return bad("centre_of_buoyancy", "must be finite");
+        }
+        let v = self.volume(&WaterParams::default());
+        if !(v.is_finite() && v > 0.0) {
+            return bad("buoyancy", "gives a displaced volume ≤ 0");
+        }
+        if !finite(&self.hull_half_extents) || self.hull_half_extents.iter().any(|&h| h <= 0.0) {
+            return bad("hull_half_extents", "must be three positive numbers");
+        }
+        if !(self.surface_radius.is_finite() && self.surface_radius > 0.0) {
+            return bad("surface_radius", "must be positive");
+        }
+        if !(self.surface_heave_damping.is_finite() && self.surface_heave_damping >= 0.0) {
+            return bad("surface_heave_damping", "must be ≥ 0");
+        }
+        for (i, t) in self.thrusters.iter().enumerate() {
+            let field = format!("thrusters[{i}] ({})", t.name);
+            let norm = t.direction.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if !finite(&t.position) || !(norm - 1.0).abs().lt(&1e-6) {
+                return bad(&field, "needs a finite position and a unit direction");
+            }
+            if !(t.k > 0.0 && t.rpm_per_command > 0.0 && t.time_constant >= 0.0)
+                || !t.k.is_finite()
+                || !t.rpm_per_command.is_finite()
+                || !t.time_constant.is_finite()
+            {
+                return bad(&field, "needs k > 0, rpm_per_command > 0, time_constant ≥ 0");
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads a vehicle description (TOML); every field is required.
+    pub fn from_toml(text: &str) -> Result<Self, crate::Error> {
+        let p: Self = toml::from_str(text).map_err(|e| crate::Error::Toml(e.to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+}

@@ -1,0 +1,263 @@
+//! The simulated world: Rapier bodies, the hydrodynamic wrench every step, thrusters.
+
+use rapier3d_f64::prelude::*;
+use rapier3d_f64::math::{Rotation, Vector};
+use rapier3d_f64::glamx::EulerRot;
+
+use crate::hydro::{Thruster, Wrench, wrench};
+use crate::params::{VehicleParams, WaterParams};
+use crate::Error;
+
+/// What the run needs besides the vehicle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldConfig {
+    /// Physics steps per second.
+    pub rate_hz: f64,
+    /// Depth of the seabed (m, NED z), if there is one.
+    pub seabed_depth: Option<f64>,
+    /// Water current (world, m/s).
+    pub current: [f64; 3],
+    /// Initial position of the vehicle's centre of gravity (NED, m).
+    pub position: [f64; 3],
+    /// Initial roll, pitch, yaw (rad; ZYX).
+    pub rpy: [f64; 3],
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 500.0,
+            seabed_depth: None,
+            current: [0.0; 3],
+            position: [0.0, 0.0, 10.0],
+            rpy: [0.0; 3],
+        }
+    }
+}
+
+/// The vehicle's ground truth (what the simulator knows and the architectures never read).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct VehicleTruth {
+    /// Position of the centre of gravity (NED, m).
+    pub position: [f64; 3],
+    /// Orientation, body to world (w, x, y, z).
+    pub quaternion: [f64; 4],
+    /// Roll, pitch, yaw (rad, ZYX).
+    pub rpy: [f64; 3],
+    /// Velocity in the body frame (u, v, w; m/s).
+    pub body_velocity: [f64; 3],
+    /// Angular velocity in the body frame (p, q, r; rad/s).
+    pub body_rates: [f64; 3],
+    /// Velocity in the world frame (m/s).
+    pub world_velocity: [f64; 3],
+    /// Submerged fraction (1 under water).
+    pub submerged: f64,
+}
+
+/// A simulated world with one vehicle.
+pub struct Sim {
+    world: PhysicsWorld,
+    vehicle: RigidBodyHandle,
+    params: VehicleParams,
+    water: WaterParams,
+    thrusters: Vec<Thruster>,
+    current: Vector,
+    dt: f64,
+    steps: u64,
+    last: Option<Wrench>,
+}
+
+impl std::fmt::Debug for Sim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sim")
+            .field("steps", &self.steps)
+            .field("dt", &self.dt)
+            .finish_non_exhaustive()
+    }
+}
+
+fn rotation_from_rpy(rpy: [f64; 3]) -> Rotation {
+    Rotation::from_euler(EulerRot::ZYX, rpy[2], rpy[1], rpy[0])
+}
+
+impl Sim {
+    /// A world with `params`' vehicle.
+    pub fn new(params: VehicleParams, water: WaterParams, config: &WorldConfig) -> Result<Self, Error> {
+        params.validate()?;
+        if !(config.rate_hz.is_finite() && config.rate_hz >= 10.0 && config.rate_hz <= 100_000.0) {
+            return Err(Error::Params {
+                field: "rate_hz".into(),
+                why: format!("{} is not a physics rate in 10..=100000 Hz", config.rate_hz),
+            });
+        }
+        let dt = 1.0 / config.rate_hz;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO; // weight and buoyancy are applied explicitly
+        world.integration_parameters.dt = dt;
+
+        let a = &params.added_mass;
+        let m_a = (a[0] + a[1] + a[2]) / 3.0;
+        let mass = params.mass + m_a;
+        let inertia = Vector::new(
+            params.inertia[0] + a[3],
+            params.inertia[1] + a[4],
+            params.inertia[2] + a[5],
+        );
+        let body = RigidBodyBuilder::dynamic()
+            .translation(Vector::from(config.position))
+            .rotation(rotation_from_rpy(config.rpy).to_scaled_axis())
+            .additional_mass_properties(MassProperties::new(Vector::ZERO, mass, inertia))
+            .can_sleep(false);
+        let h = params.hull_half_extents;
+        let hull = ColliderBuilder::cuboid(h[0], h[1], h[2])
+            .density(0.0)
+            .friction(0.5);
+        let (vehicle, _) = world.insert(body, hull);
+        if let Some(depth) = config.seabed_depth {
+            world.insert(
+                RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, depth + 1.0)),
+                ColliderBuilder::cuboid(5000.0, 5000.0, 1.0).friction(0.8),
+            );
+        }
+        let thrusters = params.thrusters.iter().cloned().map(Thruster::new).collect();
+        Ok(Self {
+            world,
+            vehicle,
+            params,
+            water,
+            thrusters,
+            current: Vector::from(config.current),
+            dt,
+            steps: 0,
+            last: None,
+        })
+    }
+
+    /// The physics step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Simulated time (ns).
+    pub fn time_ns(&self) -> u64 {
+        (self.steps as f64 * self.dt * 1e9).round() as u64
+    }
+
+    /// Steps done.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The vehicle description.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    /// Thruster commands in [−1, 1], in the order of the description (saturated).
+    pub fn set_thrusters(&mut self, commands: &[f64]) -> Result<(), Error> {
+        if commands.len() != self.thrusters.len() {
+            return Err(Error::Params {
+                field: "thruster commands".into(),
+                why: format!(
+                    "{} commands for {} thrusters",
+                    commands.len(),
+                    self.thrusters.len()
+                ),
+            });
+        }
+        for (t, &c) in self.thrusters.iter_mut().zip(commands) {
+            t.set_command(c);
+        }
+        Ok(())
+    }
+
+    /// Fails (or repairs) thruster `i`.
+    pub fn set_thruster_failed(&mut self, i: usize, failed: bool) {
+        if let Some(t) = self.thrusters.get_mut(i) {
+            t.failed = failed;
+        }
+    }
+
+    /// The thrusters.
+    pub fn thrusters(&self) -> &[Thruster] {
+        &self.thrusters
+    }
+
+    /// Sets the water current (world, m/s).
+    pub fn set_current(&mut self, current: [f64; 3]) {
+        self.current = Vector::from(current);
+    }
+
+    /// Places the vehicle (tests: initial conditions).
+    pub fn set_vehicle(&mut self, position: [f64; 3], rpy: [f64; 3], body_velocity: [f64; 3], body_rates: [f64; 3]) {
+        let rotation = rotation_from_rpy(rpy);
+        let b = &mut self.world.bodies[self.vehicle];
+        b.set_position(Pose::from_parts(Vector::from(position), rotation), true);
+        b.set_linvel(rotation * Vector::from(body_velocity), true);
+        b.set_angvel(rotation * Vector::from(body_rates), true);
+    }
+
+    /// One physics step: thrusters, the hydrodynamic wrench of the current state, Rapier.
+    pub fn step(&mut self) {
+        let dt = self.dt;
+        for t in &mut self.thrusters {
+            t.advance(dt);
+        }
+        let b = &self.world.bodies[self.vehicle];
+        let (position, rotation) = (b.translation(), *b.rotation());
+        let w = wrench(
+            &self.params,
+            &self.water,
+            position,
+            rotation,
+            b.linvel(),
+            b.angvel(),
+            self.current,
+        );
+        let forces: Vec<_> = self
+            .thrusters
+            .iter()
+            .map(|t| t.force(position, rotation))
+            .collect();
+        let b = &mut self.world.bodies[self.vehicle];
+        b.reset_forces(true);
+        b.reset_torques(true);
+        b.add_force(w.damping_force, true);
+        b.add_torque(w.damping_torque, true);
+        for f in [w.weight, w.buoyancy].iter().chain(&forces) {
+            b.add_force_at_point(f.force, f.point, true);
+        }
+        self.last = Some(w);
+        self.world.step();
+        self.steps += 1;
+    }
+
+    /// Runs `seconds` of simulated time.
+    pub fn run_for(&mut self, seconds: f64) {
+        let n = (seconds / self.dt).round() as u64;
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// The vehicle's ground truth.
+    pub fn vehicle(&self) -> VehicleTruth {
+        let b = &self.world.bodies[self.vehicle];
+        let q = *b.rotation();
+        let inv = q.inverse();
+        let (yaw, pitch, roll) = q.to_euler(EulerRot::ZYX);
+        let v = b.linvel();
+        let vb = inv * v;
+        let wb = inv * b.angvel();
+        let p = b.translation();
+        VehicleTruth {
+            position: p.to_array(),
+            quaternion: [q.w, q.x, q.y, q.z],
+            rpy: [roll, pitch, yaw],
+            body_velocity: vb.to_array(),
+            body_rates: wb.to_array(),
+            world_velocity: v.to_array(),
+            submerged: self.last.map_or(1.0, |w| w.submerged),
+        }
+    }
+}

@@ -1,0 +1,160 @@
+//! The simulator against independent figures: neutral buoyancy, top speed from the
+//! parameters, the roll decay of the linearised restoring model, surfacing, determinism.
+
+use sim::{Buoyancy, Sim, VehicleParams, WaterParams, WorldConfig};
+
+fn sim(params: VehicleParams, config: WorldConfig) -> Sim {
+    Sim::new(params, WaterParams::default(), &config).expect("valid")
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+#[test]
+fn a_neutral_vehicle_without_thrust_stays_put_for_a_minute() {
+    let mut s = sim(VehicleParams::girona500(), WorldConfig::default());
+    let start = s.vehicle().position;
+    s.run_for(60.0);
+    let v = s.vehicle();
+    let drift = dist(start, v.position);
+    assert!(drift < 0.03, "drifted {drift} m");
+    assert!(v.rpy.iter().all(|a| a.abs() < 1e-3), "{:?}", v.rpy);
+}
+
+#[test]
+fn a_heavy_vehicle_sinks_and_the_check_above_can_fail() {
+    // The UWSim sphere (r = 0.286 m) is 0.1 N lighter than the weight: it sinks.
+    let mut p = VehicleParams::girona500();
+    p.buoyancy = Buoyancy::Volume(4.0 / 3.0 * std::f64::consts::PI * 0.286_f64.powi(3));
+    let mut s = sim(p, WorldConfig::default());
+    let start = s.vehicle().position;
+    s.run_for(60.0);
+    assert!(s.vehicle().position[2] - start[2] > 0.3);
+}
+
+#[test]
+fn top_speed_with_both_surge_thrusters_matches_the_damping_balance() {
+    let p = VehicleParams::girona500();
+    let thrust: f64 = p.thrusters[..2].iter().map(|t| t.max_thrust()).sum();
+    let expected = (thrust / p.quadratic_damping[0]).sqrt();
+    let mut s = sim(p, WorldConfig::default());
+    s.set_thrusters(&[1.0, 1.0, 0.0, 0.0, 0.0]).expect("5 thrusters");
+    s.run_for(60.0);
+    let u = s.vehicle().body_velocity[0];
+    assert!(
+        (u - expected).abs() < 0.02 * expected,
+        "u = {u}, √(T/X_uu) = {expected}"
+    );
+    assert!((expected - 1.4416).abs() < 1e-3, "{expected}");
+}
+
+/// Roll free decay against `I φ̈ + K_p φ̇ + W·BG φ = 0`. With the Girona 500 figures the
+/// motion is overdamped (ζ = 3.3): no period, two real roots; the slow one dominates.
+#[test]
+fn roll_free_decay_follows_the_linearised_restoring_model() {
+    let p = VehicleParams::girona500();
+    let w = WaterParams::default();
+    let i = p.inertia[0] + p.added_mass[3];
+    let k = p.mass * w.gravity * (-p.centre_of_buoyancy[2]);
+    let c = p.linear_damping[3];
+    let disc = c * c - 4.0 * i * k;
+    assert!(disc > 0.0, "overdamped with these figures");
+    let s1 = (-c + disc.sqrt()) / (2.0 * i);
+    let s2 = (-c - disc.sqrt()) / (2.0 * i);
+    let phi0 = 0.05;
+    // φ(0) = φ0, φ̇(0) = 0.
+    let a1 = phi0 * s2 / (s2 - s1);
+    let a2 = -phi0 * s1 / (s2 - s1);
+    let linear = |t: f64| a1 * (s1 * t).exp() + a2 * (s2 * t).exp();
+
+    let mut s = sim(p, WorldConfig::default());
+    s.set_vehicle([0.0, 0.0, 10.0], [phi0, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+    let mut worst: f64 = 0.0;
+    for step in 1..=5000 {
+        s.step();
+        let t = step as f64 * s.dt();
+        let roll = s.vehicle().rpy[0];
+        worst = worst.max((roll - linear(t)).abs());
+    }
+    assert!(worst < 0.02 * phi0, "worst deviation {worst} rad");
+    // The decay rate of the slow mode, from the simulated roll between 4 and 8 s.
+    let mut s = sim(VehicleParams::girona500(), WorldConfig::default());
+    s.set_vehicle([0.0, 0.0, 10.0], [phi0, 0.0, 0.0], [0.0; 3], [0.0; 3]);
+    s.run_for(4.0);
+    let r4 = s.vehicle().rpy[0];
+    s.run_for(4.0);
+    let r8 = s.vehicle().rpy[0];
+    let rate = (r8 / r4).ln() / 4.0;
+    assert!((rate - s1).abs() < 0.03 * s1.abs(), "rate {rate} vs {s1}");
+}
+
+#[test]
+fn a_buoyant_vehicle_surfaces_and_floats_without_blowing_up() {
+    let mut p = VehicleParams::girona500();
+    p.buoyancy = Buoyancy::Net(20.0);
+    let mut s = sim(p, WorldConfig {
+        position: [0.0, 0.0, 5.0],
+        ..WorldConfig::default()
+    });
+    s.run_for(120.0);
+    let v = s.vehicle();
+    assert!(v.position.iter().all(|x| x.is_finite()));
+    // Floating: partly out of the water, at rest.
+    assert!(v.submerged > 0.5 && v.submerged < 1.0, "{v:?}");
+    assert!(v.position[2] < 0.3 && v.position[2] > -0.3, "{v:?}");
+    assert!(v.world_velocity.iter().all(|x| x.abs() < 0.01), "{v:?}");
+}
+
+#[test]
+fn two_runs_are_identical_bit_for_bit() {
+    let run = || {
+        let mut s = sim(VehicleParams::girona500(), WorldConfig {
+            current: [0.1, -0.05, 0.0],
+            seabed_depth: Some(12.0),
+            ..WorldConfig::default()
+        });
+        let mut trace = Vec::new();
+        for k in 0..5000u32 {
+            let t = f64::from(k) * s.dt();
+            s.set_thrusters(&[(t * 0.7).sin(), (t * 0.3).cos(), 0.5, -0.2, (t * 1.1).sin()])
+                .expect("5");
+            s.step();
+            trace.push(s.vehicle());
+        }
+        trace
+    };
+    let a = run();
+    let b = run();
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.position.map(f64::to_bits), y.position.map(f64::to_bits));
+        assert_eq!(x.quaternion.map(f64::to_bits), y.quaternion.map(f64::to_bits));
+    }
+}
+
+#[test]
+fn bad_descriptions_are_refused_with_the_field() {
+    let mut p = VehicleParams::girona500();
+    p.mass = -1.0;
+    let err = Sim::new(p, WaterParams::default(), &WorldConfig::default()).expect_err("mass");
+    assert!(err.to_string().contains("`mass`"), "{err}");
+    let mut p = VehicleParams::girona500();
+    p.thrusters[2].direction = [0.0, 0.0, 2.0];
+    let err = Sim::new(p, WaterParams::default(), &WorldConfig::default()).expect_err("dir");
+    assert!(err.to_string().contains("heave_bow"), "{err}");
+    let err = Sim::new(
+        VehicleParams::girona500(),
+        WaterParams::default(),
+        &WorldConfig {
+            rate_hz: f64::NAN,
+            ..WorldConfig::default()
+        },
+    )
+    .expect_err("rate");
+    assert!(err.to_string().contains("rate_hz"), "{err}");
+    let mut s = sim(VehicleParams::girona500(), WorldConfig::default());
+    assert!(s.set_thrusters(&[1.0]).is_err());
+    let err = VehicleParams::from_toml("mass = 3").expect_err("incomplete");
+    assert!(err.to_string().contains("missing field"), "{err}");
+}
