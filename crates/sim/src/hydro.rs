@@ -126,7 +126,11 @@ impl Thruster {
 
     /// Sets the command, saturated to [−1, 1] (NaN counts as 0).
     pub fn set_command(&mut self, cmd: f64) {
-        self.command = if cmd.is_nan() { 0.0 } else { cmd.clamp(-1.0, 1.0) };
+        self.command = if cmd.is_nan() {
+            0.0
+        } else {
+            cmd.clamp(-1.0, 1.0)
+        };
     }
 
     /// The steady thrust of the current command.
@@ -142,7 +146,11 @@ impl Thruster {
     pub fn advance(&mut self, dt: f64) {
         let target = self.target_thrust();
         let tau = self.params.time_constant;
-        let alpha = if tau > 0.0 { 1.0 - (-dt / tau).exp() } else { 1.0 };
+        let alpha = if tau > 0.0 {
+            1.0 - (-dt / tau).exp()
+        } else {
+            1.0
+        };
         self.thrust += alpha * (target - self.thrust);
     }
 

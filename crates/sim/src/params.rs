@@ -120,7 +120,11 @@ impl VehicleParams {
             surface_heave_damping: 600.0,
             thrusters: vec![
                 thruster("surge_port", [-0.3297, -0.2587, -0.021], [1.0, 0.0, 0.0]),
-                thruster("surge_starboard", [-0.3297, 0.2587, -0.021], [1.0, 0.0, 0.0]),
+                thruster(
+                    "surge_starboard",
+                    [-0.3297, 0.2587, -0.021],
+                    [1.0, 0.0, 0.0],
+                ),
                 thruster("heave_bow", [0.5347, 0.0, -0.3137], [0.0, 0.0, 1.0]),
                 thruster("heave_stern", [-0.5827, 0.0, -0.3137], [0.0, 0.0, 1.0]),
                 thruster("sway", [-0.0627, 0.0307, -0.021], [0.0, 1.0, 0.0]),
@@ -132,7 +136,9 @@ impl VehicleParams {
     pub fn volume(&self, water: &WaterParams) -> f64 {
         match self.buoyancy {
             Buoyancy::Neutral => self.mass / water.density,
-            Buoyancy::Net(net) => (self.mass * water.gravity + net) / (water.density * water.gravity),
+            Buoyancy::Net(net) => {
+                (self.mass * water.gravity + net) / (water.density * water.gravity)
+            }
             Buoyancy::Volume(v) => v,
         }
     }
@@ -180,15 +186,19 @@ impl VehicleParams {
         for (i, t) in self.thrusters.iter().enumerate() {
             let field = format!("thrusters[{i}] ({})", t.name);
             let norm = t.direction.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if !finite(&t.position) || !(norm - 1.0).abs().lt(&1e-6) {
+            if !finite(&t.position) || (norm - 1.0).abs() >= 1e-6 || norm.is_nan() {
                 return bad(&field, "needs a finite position and a unit direction");
             }
-            if !(t.k > 0.0 && t.rpm_per_command > 0.0 && t.time_constant >= 0.0)
-                || !t.k.is_finite()
-                || !t.rpm_per_command.is_finite()
-                || !t.time_constant.is_finite()
+            let positive = |x: f64| x.is_finite() && x > 0.0;
+            if !(positive(t.k)
+                && positive(t.rpm_per_command)
+                && t.time_constant.is_finite()
+                && t.time_constant >= 0.0)
             {
-                return bad(&field, "needs k > 0, rpm_per_command > 0, time_constant ≥ 0");
+                return bad(
+                    &field,
+                    "needs k > 0, rpm_per_command > 0, time_constant ≥ 0",
+                );
             }
         }
         Ok(())

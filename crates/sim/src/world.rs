@@ -1,12 +1,12 @@
 //! The simulated world: Rapier bodies, the hydrodynamic wrench every step, thrusters.
 
-use rapier3d_f64::prelude::*;
-use rapier3d_f64::math::{Rotation, Vector};
 use rapier3d_f64::glamx::EulerRot;
+use rapier3d_f64::math::{Rotation, Vector};
+use rapier3d_f64::prelude::*;
 
+use crate::Error;
 use crate::hydro::{Thruster, Wrench, wrench};
 use crate::params::{VehicleParams, WaterParams};
-use crate::Error;
 
 /// What the run needs besides the vehicle.
 #[derive(Clone, Debug, PartialEq)]
@@ -82,7 +82,11 @@ fn rotation_from_rpy(rpy: [f64; 3]) -> Rotation {
 
 impl Sim {
     /// A world with `params`' vehicle.
-    pub fn new(params: VehicleParams, water: WaterParams, config: &WorldConfig) -> Result<Self, Error> {
+    pub fn new(
+        params: VehicleParams,
+        water: WaterParams,
+        config: &WorldConfig,
+    ) -> Result<Self, Error> {
         params.validate()?;
         if !(config.rate_hz.is_finite() && config.rate_hz >= 10.0 && config.rate_hz <= 100_000.0) {
             return Err(Error::Params {
@@ -119,7 +123,12 @@ impl Sim {
                 ColliderBuilder::cuboid(5000.0, 5000.0, 1.0).friction(0.8),
             );
         }
-        let thrusters = params.thrusters.iter().cloned().map(Thruster::new).collect();
+        let thrusters = params
+            .thrusters
+            .iter()
+            .cloned()
+            .map(Thruster::new)
+            .collect();
         Ok(Self {
             world,
             vehicle,
@@ -189,7 +198,13 @@ impl Sim {
     }
 
     /// Places the vehicle (tests: initial conditions).
-    pub fn set_vehicle(&mut self, position: [f64; 3], rpy: [f64; 3], body_velocity: [f64; 3], body_rates: [f64; 3]) {
+    pub fn set_vehicle(
+        &mut self,
+        position: [f64; 3],
+        rpy: [f64; 3],
+        body_velocity: [f64; 3],
+        body_rates: [f64; 3],
+    ) {
         let rotation = rotation_from_rpy(rpy);
         let b = &mut self.world.bodies[self.vehicle];
         b.set_position(Pose::from_parts(Vector::from(position), rotation), true);

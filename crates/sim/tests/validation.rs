@@ -39,7 +39,8 @@ fn top_speed_with_both_surge_thrusters_matches_the_damping_balance() {
     let thrust: f64 = p.thrusters[..2].iter().map(|t| t.max_thrust()).sum();
     let expected = (thrust / p.quadratic_damping[0]).sqrt();
     let mut s = sim(p, WorldConfig::default());
-    s.set_thrusters(&[1.0, 1.0, 0.0, 0.0, 0.0]).expect("5 thrusters");
+    s.set_thrusters(&[1.0, 1.0, 0.0, 0.0, 0.0])
+        .expect("5 thrusters");
     s.run_for(60.0);
     let u = s.vehicle().body_velocity[0];
     assert!(
@@ -93,10 +94,13 @@ fn roll_free_decay_follows_the_linearised_restoring_model() {
 fn a_buoyant_vehicle_surfaces_and_floats_without_blowing_up() {
     let mut p = VehicleParams::girona500();
     p.buoyancy = Buoyancy::Net(20.0);
-    let mut s = sim(p, WorldConfig {
-        position: [0.0, 0.0, 5.0],
-        ..WorldConfig::default()
-    });
+    let mut s = sim(
+        p,
+        WorldConfig {
+            position: [0.0, 0.0, 5.0],
+            ..WorldConfig::default()
+        },
+    );
     s.run_for(120.0);
     let v = s.vehicle();
     assert!(v.position.iter().all(|x| x.is_finite()));
@@ -109,11 +113,14 @@ fn a_buoyant_vehicle_surfaces_and_floats_without_blowing_up() {
 #[test]
 fn two_runs_are_identical_bit_for_bit() {
     let run = || {
-        let mut s = sim(VehicleParams::girona500(), WorldConfig {
-            current: [0.1, -0.05, 0.0],
-            seabed_depth: Some(12.0),
-            ..WorldConfig::default()
-        });
+        let mut s = sim(
+            VehicleParams::girona500(),
+            WorldConfig {
+                current: [0.1, -0.05, 0.0],
+                seabed_depth: Some(12.0),
+                ..WorldConfig::default()
+            },
+        );
         let mut trace = Vec::new();
         for k in 0..5000u32 {
             let t = f64::from(k) * s.dt();
@@ -129,7 +136,10 @@ fn two_runs_are_identical_bit_for_bit() {
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(&b) {
         assert_eq!(x.position.map(f64::to_bits), y.position.map(f64::to_bits));
-        assert_eq!(x.quaternion.map(f64::to_bits), y.quaternion.map(f64::to_bits));
+        assert_eq!(
+            x.quaternion.map(f64::to_bits),
+            y.quaternion.map(f64::to_bits)
+        );
     }
 }
 
@@ -157,4 +167,20 @@ fn bad_descriptions_are_refused_with_the_field() {
     assert!(s.set_thrusters(&[1.0]).is_err());
     let err = VehicleParams::from_toml("mass = 3").expect_err("incomplete");
     assert!(err.to_string().contains("missing field"), "{err}");
+}
+
+#[test]
+fn the_shipped_vehicle_file_is_the_built_in_default() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../missions/vehicles/girona500.toml");
+    let text = std::fs::read_to_string(path).expect("shipped");
+    assert_eq!(
+        VehicleParams::from_toml(&text).expect("valid"),
+        VehicleParams::girona500()
+    );
+    let broken = text.replace("mass = 98.0", "mass = -98.0");
+    let err = VehicleParams::from_toml(&broken).expect_err("negative mass");
+    assert!(err.to_string().contains("`mass`"), "{err}");
+    let typo = text.replace("inertia =", "inertai =");
+    assert!(VehicleParams::from_toml(&typo).is_err());
 }
