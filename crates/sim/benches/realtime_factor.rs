@@ -4,12 +4,12 @@
 //!
 //! `cargo bench -p rauvi-sim --bench realtime_factor`
 //!
-//! Today the world holds the vehicle and the seabed; the arm, the object and the sensors
-//! come with their parts of issue #5, and this bench grows with them.
+//! Today the world holds the vehicle, the 4-DOF arm (moving) and the seabed; the jaws, the
+//! object and the sensors come with their parts of issue #5, and this bench grows with them.
 
 use std::time::Instant;
 
-use sim::{Sim, VehicleParams, WaterParams, WorldConfig};
+use sim::{ArmParams, Sim, VehicleParams, WaterParams, WorldConfig};
 
 fn run(rate: f64, seconds: f64) -> f64 {
     let mut s = Sim::new(
@@ -19,6 +19,7 @@ fn run(rate: f64, seconds: f64) -> f64 {
             rate_hz: rate,
             seabed_depth: Some(30.0),
             current: [0.1, 0.05, 0.0],
+            arm: Some(ArmParams::arm5e()),
             ..WorldConfig::default()
         },
     )
@@ -29,6 +30,8 @@ fn run(rate: f64, seconds: f64) -> f64 {
         let t = k as f64 / rate;
         s.set_thrusters(&[0.5, 0.6, (0.1 * t).sin(), (0.1 * t).cos(), 0.1])
             .expect("5");
+        let w = 0.3 * (0.2 * t).sin();
+        s.set_arm_velocities(&[w, w, -w, 0.2]).expect("4");
         s.step();
     }
     std::hint::black_box(s.vehicle());

@@ -11,10 +11,35 @@
 
 #![deny(unsafe_code)]
 
+pub mod arm;
 pub mod hydro;
 pub mod params;
 mod world;
 
+/// Collision groups: the hull and the arm's links do not collide with each other (the arm is
+/// mounted against the hull); both collide with the world (seabed, obstacles, the object).
+pub(crate) mod groups {
+    use rapier3d_f64::prelude::{Group, InteractionGroups, InteractionTestMode};
+
+    const HULL: Group = Group::GROUP_1;
+    const ARM: Group = Group::GROUP_2;
+    const WORLD: Group = Group::GROUP_3;
+
+    /// The vehicle's hull.
+    pub fn hull() -> InteractionGroups {
+        InteractionGroups::new(HULL, WORLD, InteractionTestMode::And)
+    }
+    /// The arm's links.
+    pub fn arm() -> InteractionGroups {
+        InteractionGroups::new(ARM, WORLD, InteractionTestMode::And)
+    }
+    /// Everything else.
+    pub fn world() -> InteractionGroups {
+        InteractionGroups::new(WORLD, Group::ALL, InteractionTestMode::And)
+    }
+}
+
+pub use arm::{Arm, ArmParams, JointParams};
 pub use params::{Buoyancy, ThrusterParams, VehicleParams, WaterParams};
 pub use world::{Sim, VehicleTruth, WorldConfig};
 

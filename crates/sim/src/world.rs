@@ -5,6 +5,7 @@ use rapier3d_f64::math::{Rotation, Vector};
 use rapier3d_f64::prelude::*;
 
 use crate::Error;
+use crate::arm::{Arm, ArmParams};
 use crate::hydro::{Thruster, Wrench, wrench};
 use crate::params::{VehicleParams, WaterParams};
 
@@ -21,6 +22,12 @@ pub struct WorldConfig {
     pub position: [f64; 3],
     /// Initial roll, pitch, yaw (rad; ZYX).
     pub rpy: [f64; 3],
+    /// The manipulator, if the vehicle carries one.
+    pub arm: Option<ArmParams>,
+    /// Rapier solver iterations (substeps) per step. Each one refactors the arm multibody's
+    /// mass matrix, which is most of a step's cost; 1 holds joints, limits and contacts at
+    /// these step sizes (every validation and arm test passes with it).
+    pub solver_iterations: usize,
 }
 
 impl Default for WorldConfig {
@@ -31,6 +38,8 @@ impl Default for WorldConfig {
             current: [0.0; 3],
             position: [0.0, 0.0, 10.0],
             rpy: [0.0; 3],
+            arm: None,
+            solver_iterations: 1,
         }
     }
 }
@@ -65,6 +74,7 @@ pub struct Sim {
     dt: f64,
     steps: u64,
     last: Option<Wrench>,
+    arm: Option<Arm>,
 }
 
 impl std::fmt::Debug for Sim {
@@ -98,6 +108,7 @@ impl Sim {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO; // weight and buoyancy are applied explicitly
         world.integration_parameters.dt = dt;
+        world.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
 
         let a = &params.added_mass;
         let m_a = (a[0] + a[1] + a[2]) / 3.0;
@@ -115,12 +126,15 @@ impl Sim {
         let h = params.hull_half_extents;
         let hull = ColliderBuilder::cuboid(h[0], h[1], h[2])
             .density(0.0)
-            .friction(0.5);
+            .friction(0.5)
+            .collision_groups(crate::groups::hull());
         let (vehicle, _) = world.insert(body, hull);
         if let Some(depth) = config.seabed_depth {
             world.insert(
                 RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, depth + 1.0)),
-                ColliderBuilder::cuboid(5000.0, 5000.0, 1.0).friction(0.8),
+                ColliderBuilder::cuboid(5000.0, 5000.0, 1.0)
+                    .friction(0.8)
+                    .collision_groups(crate::groups::world()),
             );
         }
         let thrusters = params
@@ -129,6 +143,10 @@ impl Sim {
             .cloned()
             .map(Thruster::new)
             .collect();
+        let arm = match &config.arm {
+            Some(a) => Some(Arm::build(a.clone(), &mut world, vehicle)?),
+            None => None,
+        };
         Ok(Self {
             world,
             vehicle,
@@ -139,6 +157,7 @@ impl Sim {
             dt,
             steps: 0,
             last: None,
+            arm,
         })
     }
 
@@ -243,6 +262,15 @@ impl Sim {
             b.add_force_at_point(f.force, f.point, true);
         }
         self.last = Some(w);
+        if let Some(arm) = &self.arm {
+            for &l in &arm.links {
+                let b = &mut self.world.bodies[l];
+                b.reset_forces(true);
+                b.reset_torques(true);
+            }
+            arm.apply(&mut self.world);
+            arm.drag(&mut self.world, self.current);
+        }
         self.world.step();
         self.steps += 1;
     }
@@ -253,6 +281,39 @@ impl Sim {
         for _ in 0..n {
             self.step();
         }
+    }
+
+    /// The arm, if there is one.
+    pub fn arm(&self) -> Option<&Arm> {
+        self.arm.as_ref()
+    }
+
+    /// Joint velocity commands (rad/s; see [`Arm::set_velocities`]).
+    pub fn set_arm_velocities(&mut self, speeds: &[f64]) -> Result<(), Error> {
+        match &mut self.arm {
+            Some(arm) => arm.set_velocities(speeds),
+            None => Err(Error::Params {
+                field: "arm".into(),
+                why: "this vehicle has no arm".into(),
+            }),
+        }
+    }
+
+    /// Joint angles (rad), empty without an arm.
+    pub fn arm_angles(&self) -> Vec<f64> {
+        self.arm
+            .as_ref()
+            .map_or_else(Vec::new, |a| a.angles(&self.world))
+    }
+
+    /// The tool frame's pose in the world (NED), if there is an arm.
+    pub fn tool_pose(&self) -> Option<Pose> {
+        self.arm.as_ref().map(|a| a.tool_pose(&self.world))
+    }
+
+    /// The vehicle's pose in the world.
+    pub fn vehicle_pose(&self) -> Pose {
+        *self.world.bodies[self.vehicle].position()
     }
 
     /// The vehicle's ground truth.

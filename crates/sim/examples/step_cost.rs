@@ -1,0 +1,51 @@
+//! Step cost of the simulator in a few configurations (a diagnostic for the bench).
+//! `cargo run --release -p rauvi-sim --example step_cost`
+
+use std::time::Instant;
+
+use sim::{ArmParams, Sim, VehicleParams, WaterParams, WorldConfig};
+
+fn cost(name: &str, config: WorldConfig, move_arm: bool) {
+    let mut s = Sim::new(VehicleParams::girona500(), WaterParams::default(), &config).expect("sim");
+    let n = 20_000;
+    let t0 = Instant::now();
+    for k in 0..n {
+        if move_arm {
+            let w = 0.3 * (k as f64 * 0.001).sin();
+            s.set_arm_velocities(&[w, w, -w, 0.2]).expect("4");
+        }
+        s.step();
+    }
+    println!(
+        "{name:<40} {:>7.2} µs/step",
+        t0.elapsed().as_secs_f64() * 1e6 / n as f64
+    );
+}
+
+fn main() {
+    cost("vehicle", WorldConfig::default(), false);
+    cost(
+        "vehicle + seabed",
+        WorldConfig {
+            seabed_depth: Some(30.0),
+            ..WorldConfig::default()
+        },
+        false,
+    );
+    cost(
+        "vehicle + arm (still)",
+        WorldConfig {
+            arm: Some(ArmParams::arm5e()),
+            ..WorldConfig::default()
+        },
+        false,
+    );
+    cost(
+        "vehicle + arm (moving)",
+        WorldConfig {
+            arm: Some(ArmParams::arm5e()),
+            ..WorldConfig::default()
+        },
+        true,
+    );
+}
