@@ -144,6 +144,10 @@ impl Thruster {
 
     /// Advances the first-order thrust dynamics by `dt` (exact discretisation).
     pub fn advance(&mut self, dt: f64) {
+        if self.failed {
+            self.thrust = 0.0;
+            return;
+        }
         let target = self.target_thrust();
         let tau = self.params.time_constant;
         let alpha = if tau > 0.0 {

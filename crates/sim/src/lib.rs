@@ -14,6 +14,8 @@
 pub mod arm;
 pub mod hydro;
 pub mod params;
+pub mod scenario;
+pub mod sensors;
 mod world;
 
 /// Collision groups: the hull and the arm's links do not collide with each other (the arm is
@@ -41,20 +43,27 @@ pub(crate) mod groups {
 
 pub use arm::{Arm, ArmParams, JointParams};
 pub use params::{Buoyancy, ThrusterParams, VehicleParams, WaterParams};
+pub use scenario::{BatteryParams, DEFAULT_SCENARIO, FaultKind, FaultSpec, Scenario, Simulation};
+pub use sensors::{Reading, SensorParams, Sensors};
 pub use world::{Sim, VehicleTruth, WorldConfig};
 
 /// Errors.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
     /// A parameter that cannot be simulated.
-    #[error("vehicle description: `{field}` {why}")]
+    #[error("`{field}` {why}")]
     Params {
         /// Which.
         field: String,
         /// Why.
         why: String,
     },
-    /// A description file that is not valid TOML or lacks fields.
-    #[error("vehicle description: {0}")]
-    Toml(String),
+    /// A file that is not valid TOML, lacks fields or has unknown ones.
+    #[error("{what}: {detail}")]
+    Toml {
+        /// Which kind of file.
+        what: &'static str,
+        /// What the parser said (line, column, field).
+        detail: String,
+    },
 }

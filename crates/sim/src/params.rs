@@ -206,7 +206,10 @@ impl VehicleParams {
 
     /// Reads a vehicle description (TOML); every field is required.
     pub fn from_toml(text: &str) -> Result<Self, crate::Error> {
-        let p: Self = toml::from_str(text).map_err(|e| crate::Error::Toml(e.to_string()))?;
+        let p: Self = toml::from_str(text).map_err(|e| crate::Error::Toml {
+            what: "vehicle description",
+            detail: e.to_string(),
+        })?;
         p.validate()?;
         Ok(p)
     }

@@ -1,0 +1,362 @@
+//! Scenarios (seabed, current, start, battery, faults, seed) and the simulation that runs
+//! one: physics, safety models, sensors and faults together.
+
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+use crate::arm::ArmParams;
+use crate::params::{VehicleParams, WaterParams};
+use crate::sensors::{Environment, Reading, SensorParams, Sensors};
+use crate::world::{Sim, WorldConfig};
+
+/// The battery and the power it feeds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BatteryParams {
+    /// Capacity (Wh).
+    pub capacity_wh: f64,
+    /// State of charge at the start (0..1).
+    pub initial: f64,
+    /// Electronics, sensors, lights (W).
+    pub hotel_w: f64,
+    /// Electrical power of one thruster at full thrust (W); it scales as thrust^1.5.
+    pub thruster_max_w: f64,
+}
+
+impl Default for BatteryParams {
+    fn default() -> Self {
+        Self {
+            capacity_wh: 2200.0,
+            initial: 1.0,
+            hotel_w: 150.0,
+            thruster_max_w: 300.0,
+        }
+    }
+}
+
+/// A fault, injected at `at` seconds of simulated time. (Unknown fields are refused by the
+/// kind's own table: serde cannot deny them on a struct with a flattened field.)
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FaultSpec {
+    /// When (s).
+    pub at: f64,
+    /// What.
+    #[serde(flatten)]
+    pub kind: FaultKind,
+}
+
+/// Kinds of faults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FaultKind {
+    /// Water gets into a housing (the leak detectors trip).
+    Leak,
+    /// The battery drains `factor` times faster than nominal from now on.
+    BatteryDrain {
+        /// Multiplier (> 1).
+        factor: f64,
+    },
+    /// No USBL fixes for `duration` seconds.
+    UsblOutage {
+        /// Seconds.
+        duration: f64,
+    },
+    /// The DVL loses bottom lock for `duration` seconds.
+    DvlLoss {
+        /// Seconds.
+        duration: f64,
+    },
+    /// A thruster stops producing thrust.
+    ThrusterFailure {
+        /// Its name in the vehicle description.
+        thruster: String,
+    },
+    /// The current changes.
+    Current {
+        /// New current (world, m/s).
+        velocity: [f64; 3],
+    },
+}
+
+/// A scenario file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Physics rate (Hz).
+    #[serde(default = "default_rate")]
+    pub physics_rate: f64,
+    /// Depth of the flat seabed (m).
+    pub seabed_depth: f64,
+    /// Water current (world, m/s).
+    #[serde(default)]
+    pub current: [f64; 3],
+    /// Where the vehicle starts (NED, m) — usually at the surface.
+    pub start: [f64; 3],
+    /// Its heading at the start (rad).
+    #[serde(default)]
+    pub start_yaw: f64,
+    /// Where the mission should bring the object back (north, east; m).
+    pub recovery: [f64; 2],
+    /// The battery.
+    #[serde(default)]
+    pub battery: BatteryParams,
+    /// Sensor rates and noise.
+    #[serde(default)]
+    pub sensors: SensorParams,
+    /// Faults, in any order.
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
+}
+
+fn default_rate() -> f64 {
+    500.0
+}
+
+/// The scenario `rauvi-cli run` uses when given none.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../../missions/scenarios/nominal.toml");
+
+impl Scenario {
+    /// Reads and checks a scenario (TOML).
+    pub fn from_toml(text: &str) -> Result<Self, Error> {
+        let s: Self = toml::from_str(text).map_err(|e| Error::Toml {
+            what: "scenario",
+            detail: e.to_string(),
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The built-in default.
+    pub fn default_scenario() -> Result<Self, Error> {
+        Self::from_toml(DEFAULT_SCENARIO)
+    }
+
+    /// Checks values; names the bad field.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |field: String, why: &str| {
+            Err(Error::Params {
+                field,
+                why: why.to_owned(),
+            })
+        };
+        if !(self.seabed_depth.is_finite() && self.seabed_depth > 0.0) {
+            return bad("seabed_depth".into(), "must be a positive depth");
+        }
+        if self.start[2] >= self.seabed_depth {
+            return bad("start".into(), "is at or below the seabed");
+        }
+        let b = &self.battery;
+        if !(b.capacity_wh > 0.0
+            && (0.0..=1.0).contains(&b.initial)
+            && b.hotel_w >= 0.0
+            && b.thruster_max_w >= 0.0)
+        {
+            return bad(
+                "battery".into(),
+                "needs capacity_wh > 0, initial in [0, 1], powers ≥ 0",
+            );
+        }
+        for (i, f) in self.faults.iter().enumerate() {
+            let field = format!("faults[{i}]");
+            if !(f.at.is_finite() && f.at >= 0.0) {
+                return bad(field, "needs `at` ≥ 0 (seconds)");
+            }
+            match &f.kind {
+                FaultKind::BatteryDrain { factor } if !(factor.is_finite() && *factor >= 1.0) => {
+                    return bad(field, "battery_drain needs factor ≥ 1");
+                }
+                FaultKind::UsblOutage { duration } | FaultKind::DvlLoss { duration }
+                    if !(duration.is_finite() && *duration > 0.0) =>
+                {
+                    return bad(field, "needs a duration > 0 (seconds)");
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A running scenario: the physics, the battery, leak and temperature models, the faults
+/// and the sensors.
+pub struct Simulation {
+    sim: Sim,
+    sensors: Sensors,
+    scenario: Scenario,
+    /// Faults not yet applied, sorted by time.
+    pending: Vec<FaultSpec>,
+    charge_wh: f64,
+    drain: f64,
+    leak: bool,
+    temperature: f64,
+    usbl_until: u64,
+    dvl_until: u64,
+    /// Faults applied so far (time, fault), for the log.
+    applied: Vec<(u64, FaultKind)>,
+    readings: Vec<Reading>,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("time_ns", &self.sim.time_ns())
+            .finish_non_exhaustive()
+    }
+}
+
+const WATER_TEMPERATURE: f64 = 14.0;
+
+impl Simulation {
+    /// Builds the world of `scenario` for `vehicle` (with `arm`, if any).
+    pub fn new(
+        scenario: Scenario,
+        vehicle: VehicleParams,
+        arm: Option<ArmParams>,
+    ) -> Result<Self, Error> {
+        scenario.validate()?;
+        for (i, f) in scenario.faults.iter().enumerate() {
+            if let FaultKind::ThrusterFailure { thruster } = &f.kind
+                && !vehicle.thrusters.iter().any(|t| &t.name == thruster)
+            {
+                return Err(Error::Params {
+                    field: format!("faults[{i}]"),
+                    why: format!("names thruster `{thruster}`, which the vehicle does not have"),
+                });
+            }
+        }
+        let sim = Sim::new(
+            vehicle,
+            WaterParams::default(),
+            &WorldConfig {
+                rate_hz: scenario.physics_rate,
+                seabed_depth: Some(scenario.seabed_depth),
+                current: scenario.current,
+                position: scenario.start,
+                rpy: [0.0, 0.0, scenario.start_yaw],
+                arm,
+                ..WorldConfig::default()
+            },
+        )?;
+        let mut pending = scenario.faults.clone();
+        pending.sort_by(|a, b| a.at.total_cmp(&b.at));
+        Ok(Self {
+            sensors: Sensors::new(scenario.sensors.clone(), scenario.seed),
+            charge_wh: scenario.battery.capacity_wh * scenario.battery.initial,
+            drain: 1.0,
+            leak: false,
+            temperature: WATER_TEMPERATURE + 8.0,
+            usbl_until: 0,
+            dvl_until: 0,
+            applied: Vec::new(),
+            readings: Vec::new(),
+            pending,
+            scenario,
+            sim,
+        })
+    }
+
+    /// The physics (ground truth, commands).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The physics, to command thrusters and joints.
+    pub fn sim_mut(&mut self) -> &mut Sim {
+        &mut self.sim
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Simulated time (ns).
+    pub fn time_ns(&self) -> u64 {
+        self.sim.time_ns()
+    }
+
+    /// State of charge (0..1).
+    pub fn battery(&self) -> f64 {
+        (self.charge_wh / self.scenario.battery.capacity_wh).clamp(0.0, 1.0)
+    }
+
+    /// Faults applied so far.
+    pub fn applied_faults(&self) -> &[(u64, FaultKind)] {
+        &self.applied
+    }
+
+    /// One physics step, then faults, safety models and sensors. Returns the readings that
+    /// became available at the new time.
+    pub fn step(&mut self) -> &[Reading] {
+        self.sim.step();
+        let now = self.sim.time_ns();
+        let dt = self.sim.dt();
+        while self
+            .pending
+            .first()
+            .is_some_and(|f| (f.at * 1e9) as u64 <= now)
+        {
+            let f = self.pending.remove(0);
+            self.apply(now, f.kind);
+        }
+        // Power: hotel load plus thrusters (∝ thrust^1.5).
+        let b = &self.scenario.battery;
+        let thrust_power: f64 = self
+            .sim
+            .thrusters()
+            .iter()
+            .map(|t| {
+                let max = t.params.max_thrust();
+                if max > 0.0 {
+                    b.thruster_max_w * (t.thrust.abs() / max).powf(1.5)
+                } else {
+                    0.0
+                }
+            })
+            .sum();
+        let power = b.hotel_w + thrust_power;
+        self.charge_wh = (self.charge_wh - power * self.drain * dt / 3600.0).max(0.0);
+        // Internal temperature: first order towards water + 0.02 K/W, 10 min time constant.
+        let target = WATER_TEMPERATURE + 0.02 * power + if self.leak { 5.0 } else { 0.0 };
+        self.temperature += (target - self.temperature) * (dt / 600.0).min(1.0);
+        let env = Environment {
+            seabed_depth: Some(self.scenario.seabed_depth),
+            usbl: now >= self.usbl_until,
+            dvl: now >= self.dvl_until,
+            battery: self.battery(),
+            leak: self.leak,
+            temperature: self.temperature,
+        };
+        let truth = self.sim.vehicle();
+        self.readings.clear();
+        self.sensors.sample(now, &truth, &env, &mut self.readings);
+        &self.readings
+    }
+
+    fn apply(&mut self, now: u64, kind: FaultKind) {
+        match &kind {
+            FaultKind::Leak => self.leak = true,
+            FaultKind::BatteryDrain { factor } => self.drain = *factor,
+            FaultKind::UsblOutage { duration } => {
+                self.usbl_until = now + (duration * 1e9) as u64;
+            }
+            FaultKind::DvlLoss { duration } => {
+                self.dvl_until = now + (duration * 1e9) as u64;
+            }
+            FaultKind::ThrusterFailure { thruster } => {
+                let i = self
+                    .sim
+                    .thrusters()
+                    .iter()
+                    .position(|t| &t.params.name == thruster);
+                if let Some(i) = i {
+                    self.sim.set_thruster_failed(i, true);
+                }
+            }
+            FaultKind::Current { velocity } => self.sim.set_current(*velocity),
+        }
+        self.applied.push((now, kind));
+    }
+}
