@@ -12,6 +12,7 @@
 #![deny(unsafe_code)]
 
 pub mod arm;
+pub mod grasp;
 pub mod hydro;
 pub mod params;
 pub mod scenario;
@@ -42,6 +43,7 @@ pub(crate) mod groups {
 }
 
 pub use arm::{Arm, ArmParams, JointParams};
+pub use grasp::{JawParams, ObjectParams};
 pub use params::{Buoyancy, ThrusterParams, VehicleParams, WaterParams};
 pub use scenario::{BatteryParams, DEFAULT_SCENARIO, FaultKind, FaultSpec, Scenario, Simulation};
 pub use sensors::{Reading, SensorParams, Sensors};

@@ -6,6 +6,7 @@ use rapier3d_f64::prelude::*;
 
 use crate::Error;
 use crate::arm::{Arm, ArmParams};
+use crate::grasp::{Gripper, JawParams, Object, ObjectParams};
 use crate::hydro::{Thruster, Wrench, wrench};
 use crate::params::{VehicleParams, WaterParams};
 
@@ -28,6 +29,10 @@ pub struct WorldConfig {
     /// mass matrix, which is most of a step's cost; 1 holds joints, limits and contacts at
     /// these step sizes (every validation and arm test passes with it).
     pub solver_iterations: usize,
+    /// The jaws on the arm's wrist (only with an arm).
+    pub jaws: Option<JawParams>,
+    /// The object lying on the seabed (needs a seabed).
+    pub object: Option<ObjectParams>,
 }
 
 impl Default for WorldConfig {
@@ -40,6 +45,8 @@ impl Default for WorldConfig {
             rpy: [0.0; 3],
             arm: None,
             solver_iterations: 1,
+            jaws: None,
+            object: None,
         }
     }
 }
@@ -75,6 +82,8 @@ pub struct Sim {
     steps: u64,
     last: Option<Wrench>,
     arm: Option<Arm>,
+    gripper: Option<Gripper>,
+    object: Option<Object>,
 }
 
 impl std::fmt::Debug for Sim {
@@ -109,6 +118,9 @@ impl Sim {
         world.gravity = Vector::ZERO; // weight and buoyancy are applied explicitly
         world.integration_parameters.dt = dt;
         world.integration_parameters.num_solver_iterations = config.solver_iterations.max(1);
+        // Recycling keeps contact points up to 5 cm stale: fingers closing on an object by a
+        // centimetre would press against where it was. Contacts are few here; update them.
+        world.integration_parameters.contact_recycling = false;
 
         let a = &params.added_mass;
         let m_a = (a[0] + a[1] + a[2]) / 3.0;
@@ -147,6 +159,32 @@ impl Sim {
             Some(a) => Some(Arm::build(a.clone(), &mut world, vehicle)?),
             None => None,
         };
+        let gripper = match (&config.jaws, &arm) {
+            (Some(j), Some(a)) => {
+                let wrist = *a.links.last().ok_or_else(|| Error::Params {
+                    field: "arm".into(),
+                    why: "has no links for the jaws".into(),
+                })?;
+                Some(Gripper::build(j.clone(), &mut world, wrist)?)
+            }
+            (Some(_), None) => {
+                return Err(Error::Params {
+                    field: "jaws".into(),
+                    why: "need an arm".into(),
+                });
+            }
+            (None, _) => None,
+        };
+        let object = match (&config.object, config.seabed_depth) {
+            (Some(o), Some(depth)) => Some(Object::build(o.clone(), &mut world, depth)?),
+            (Some(_), None) => {
+                return Err(Error::Params {
+                    field: "object".into(),
+                    why: "needs a seabed to lie on".into(),
+                });
+            }
+            (None, _) => None,
+        };
         Ok(Self {
             world,
             vehicle,
@@ -158,6 +196,8 @@ impl Sim {
             steps: 0,
             last: None,
             arm,
+            gripper,
+            object,
         })
     }
 
@@ -271,6 +311,22 @@ impl Sim {
             arm.apply(&mut self.world);
             arm.drag(&mut self.world, self.current);
         }
+        if let Some(o) = &self.object {
+            o.forces(
+                &mut self.world,
+                self.current,
+                self.water.density,
+                self.water.gravity,
+            );
+        }
+        if let Some(g) = &mut self.gripper {
+            for &f in &g.fingers {
+                let b = &mut self.world.bodies[f];
+                b.reset_forces(true);
+                b.reset_torques(true);
+            }
+            g.update(&mut self.world, self.object.as_ref(), self.dt);
+        }
         self.world.step();
         self.steps += 1;
     }
@@ -309,6 +365,66 @@ impl Sim {
     /// The tool frame's pose in the world (NED), if there is an arm.
     pub fn tool_pose(&self) -> Option<Pose> {
         self.arm.as_ref().map(|a| a.tool_pose(&self.world))
+    }
+
+    /// Jaw opening speed (m/s, negative closes).
+    pub fn set_jaw_velocity(&mut self, v: f64) -> Result<(), Error> {
+        match &mut self.gripper {
+            Some(g) => {
+                g.set_velocity(v);
+                Ok(())
+            }
+            None => Err(Error::Params {
+                field: "jaws".into(),
+                why: "this vehicle has no jaws".into(),
+            }),
+        }
+    }
+
+    /// The opening between the fingers (m), if there are jaws.
+    pub fn jaw_opening(&self) -> Option<f64> {
+        self.gripper.as_ref().map(|g| g.opening(&self.world))
+    }
+
+    /// Whether each finger touches the object (real contacts).
+    pub fn jaw_contacts(&self) -> [bool; 2] {
+        match (&self.gripper, &self.object) {
+            (Some(g), Some(o)) => g.contacts(&self.world, o),
+            _ => [false; 2],
+        }
+    }
+
+    /// Whether the jaws hold the object.
+    pub fn holds_object(&self) -> bool {
+        self.gripper.as_ref().is_some_and(Gripper::holds)
+    }
+
+    /// The object slips out of the jaws (a fault): the hold goes and the fingers turn
+    /// slippery for half a second, so the object slides out under its own weight and the
+    /// contact is lost for real. Returns whether it was held.
+    pub fn slip_object(&mut self) -> bool {
+        match &mut self.gripper {
+            Some(g) => g.slip(&mut self.world),
+            None => false,
+        }
+    }
+
+    /// The object's pose, if there is one.
+    pub fn object_pose(&self) -> Option<Pose> {
+        self.object.as_ref().map(|o| o.pose(&self.world))
+    }
+
+    /// The object's description, if there is one.
+    pub fn object_params(&self) -> Option<&ObjectParams> {
+        self.object.as_ref().map(|o| &o.params)
+    }
+
+    /// Force on the wrist from the object (world frame, N).
+    pub fn wrist_force(&self) -> [f64; 3] {
+        match (&self.gripper, &self.object) {
+            (Some(g), Some(o)) => g.wrist_force(&self.world, o, self.dt).to_array(),
+            _ => [0.0; 3],
+        }
     }
 
     /// The vehicle's pose in the world.
