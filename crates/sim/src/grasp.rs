@@ -1,7 +1,7 @@
 //! The gripper's jaws, the target object, and the rule that makes a grasp hold.
 //!
 //! **Decided** (a documented simplification, as the issue allows): the jaws are two parallel
-//! fingers on prismatic joints of the arm's multibody (the ARM 5E's jaws turn through 0–45°;
+//! fingers on prismatic joints on the arm's wrist (the ARM 5E's jaws turn through 0–45°;
 //! the opening width is what matters for the grasp), and a grasp *holds* by an attach rule
 //! driven by real contact conditions rather than by friction alone, which a one-iteration
 //! solver does not hold reliably: when both fingers are in Rapier contact with the object, the
@@ -43,7 +43,7 @@ impl Default for JawParams {
         Self {
             max_opening: 0.25,
             min_opening: 0.01,
-            initial_opening: 0.1,
+            initial_opening: 0.2,
             finger_length: 0.12,
             finger_size: [0.05, 0.02],
             finger_mass: 0.3,
@@ -118,7 +118,7 @@ pub struct Gripper {
     pub(crate) wrist: RigidBodyHandle,
     pub(crate) fingers: [RigidBodyHandle; 2],
     pub(crate) finger_colliders: [ColliderHandle; 2],
-    joints: [MultibodyJointHandle; 2],
+    joints: [ImpulseJointHandle; 2],
     /// Opening speed command (m/s; negative closes).
     command: f64,
     attached: Option<ImpulseJointHandle>,
@@ -174,7 +174,11 @@ impl Gripper {
         for side in [1.0, -1.0] {
             // Joint frame in the wrist: at the fingers' mid-length, X along ±y.
             let anchor = Pose::from_parts(Vector::new(0.0, 0.0, p.finger_length / 2.0), x_to(side));
-            let finger_local = Pose::from_translation(Vector::new(0.0, 0.0, p.finger_length / 2.0));
+            let finger_local = Pose::from_translation(Vector::new(
+                0.0,
+                side * p.initial_opening / 2.0,
+                p.finger_length / 2.0,
+            ));
             let m = p.finger_mass;
             let inertia = Vector::new(
                 m * (half.y * half.y + half.z * half.z) / 3.0,
@@ -201,32 +205,12 @@ impl Gripper {
                 .motor_max_force(JointAxis::LinX, p.max_force)
                 .contacts_enabled(false)
                 .build();
-            let joint = world
-                .multibody_joints
-                .insert(wrist, finger, data, true)
-                .ok_or_else(|| Error::Params {
-                    field: "jaws".into(),
-                    why: "could not be added to the arm's multibody".into(),
-                })?;
+            // An impulse joint, not a multibody link: two more degrees of freedom in the arm's
+            // multibody would refactor a 12×12 mass matrix every step for two light fingers.
+            let joint = world.impulse_joints.insert(wrist, finger, data, true);
             fingers.push(finger);
             colliders.push(collider);
             joints.push(joint);
-        }
-        let PhysicsWorld {
-            multibody_joints,
-            bodies,
-            ..
-        } = world;
-        for &h in &joints {
-            if let Some((mb, id)) = multibody_joints.get_mut(h)
-                && let Some(link) = mb.link_mut(id)
-            {
-                link.joint.apply_displacement(&[p.initial_opening / 2.0]);
-            }
-        }
-        if let Some((mb, _)) = multibody_joints.get_mut(joints[0]) {
-            mb.forward_kinematics(bodies, true);
-            mb.update_rigid_bodies(bodies, true);
         }
         Ok(Self {
             params,
@@ -318,11 +302,8 @@ impl Gripper {
             self.command / 2.0
         };
         for &h in &self.joints {
-            if let Some((mb, id)) = world.multibody_joints.get_mut(h)
-                && let Some(link) = mb.link_mut(id)
-            {
-                link.joint
-                    .data
+            if let Some(j) = world.impulse_joints.get_mut(h, true) {
+                j.data
                     .set_motor_velocity(JointAxis::LinX, finger_speed, 1.0e4);
             }
         }

@@ -4,9 +4,12 @@
 use serde::{Deserialize, Serialize};
 
 use crate::Error;
+use rapier3d_f64::math::Vector;
+
 use crate::arm::ArmParams;
+use crate::grasp::{JawParams, ObjectParams};
 use crate::params::{VehicleParams, WaterParams};
-use crate::sensors::{Environment, Reading, SensorParams, Sensors};
+use crate::sensors::{ArmTruth, Environment, Reading, SensorParams, Sensors, TargetView};
 use crate::world::{Sim, WorldConfig};
 
 /// The battery and the power it feeds.
@@ -76,6 +79,9 @@ pub enum FaultKind {
         /// New current (world, m/s).
         velocity: [f64; 3],
     },
+    /// The object slips out of the jaws: at `at` if it is held then, else the next time it is
+    /// held (once).
+    ObjectSlip,
 }
 
 /// A scenario file.
@@ -105,6 +111,9 @@ pub struct Scenario {
     /// Sensor rates and noise.
     #[serde(default)]
     pub sensors: SensorParams,
+    /// The object on the seabed, if any.
+    #[serde(default)]
+    pub object: Option<ObjectParams>,
     /// Faults, in any order.
     #[serde(default)]
     pub faults: Vec<FaultSpec>,
@@ -196,6 +205,9 @@ pub struct Simulation {
     /// Faults applied so far (time, fault), for the log.
     applied: Vec<(u64, FaultKind)>,
     readings: Vec<Reading>,
+    lights: bool,
+    /// A slip waits for the object to be held.
+    slip_armed: bool,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -207,6 +219,10 @@ impl std::fmt::Debug for Simulation {
 }
 
 const WATER_TEMPERATURE: f64 = 14.0;
+
+/// The downward camera's position in the body frame (m): under the hull, forward of the
+/// centre; its optical axis is the body's z (down).
+pub const CAMERA_POSITION: [f64; 3] = [0.3, 0.0, 0.5];
 
 impl Simulation {
     /// Builds the world of `scenario` for `vehicle` (with `arm`, if any).
@@ -235,7 +251,9 @@ impl Simulation {
                 current: scenario.current,
                 position: scenario.start,
                 rpy: [0.0, 0.0, scenario.start_yaw],
+                jaws: arm.as_ref().map(|_| JawParams::default()),
                 arm,
+                object: scenario.object.clone(),
                 ..WorldConfig::default()
             },
         )?;
@@ -251,6 +269,8 @@ impl Simulation {
             dvl_until: 0,
             applied: Vec::new(),
             readings: Vec::new(),
+            lights: false,
+            slip_armed: false,
             pending,
             scenario,
             sim,
@@ -287,6 +307,16 @@ impl Simulation {
         &self.applied
     }
 
+    /// Switches the lights for the camera.
+    pub fn set_lights(&mut self, on: bool) {
+        self.lights = on;
+    }
+
+    /// Whether the lights are on.
+    pub fn lights(&self) -> bool {
+        self.lights
+    }
+
     /// One physics step, then faults, safety models and sensors. Returns the readings that
     /// became available at the new time.
     pub fn step(&mut self) -> &[Reading] {
@@ -321,6 +351,11 @@ impl Simulation {
         // Internal temperature: first order towards water + 0.02 K/W, 10 min time constant.
         let target = WATER_TEMPERATURE + 0.02 * power + if self.leak { 5.0 } else { 0.0 };
         self.temperature += (target - self.temperature) * (dt / 600.0).min(1.0);
+        if self.slip_armed && self.sim.holds_object() {
+            self.slip_armed = false;
+            self.sim.slip_object();
+            self.applied.push((now, FaultKind::ObjectSlip));
+        }
         let env = Environment {
             seabed_depth: Some(self.scenario.seabed_depth),
             usbl: now >= self.usbl_until,
@@ -328,6 +363,17 @@ impl Simulation {
             battery: self.battery(),
             leak: self.leak,
             temperature: self.temperature,
+            lights: self.lights,
+            target: if self.sensors.camera_due(now) {
+                self.target_view()
+            } else {
+                None
+            },
+            arm: if self.sensors.arm_due(now) {
+                self.arm_truth()
+            } else {
+                None
+            },
         };
         let truth = self.sim.vehicle();
         self.readings.clear();
@@ -335,7 +381,48 @@ impl Simulation {
         &self.readings
     }
 
+    /// Where the object is relative to the downward camera.
+    fn target_view(&self) -> Option<TargetView> {
+        let object = self.sim.object_pose()?;
+        let size = self.sim.object_params()?.size;
+        let vehicle = self.sim.vehicle_pose();
+        let body = vehicle.inverse() * object.translation - Vector::from(CAMERA_POSITION);
+        let (yaw_o, _, _) = object.rotation.to_euler(rapier3d_f64::glamx::EulerRot::ZYX);
+        let (yaw_v, _, _) = vehicle
+            .rotation
+            .to_euler(rapier3d_f64::glamx::EulerRot::ZYX);
+        Some(TargetView {
+            position: [body.y, -body.x, body.z],
+            yaw: yaw_o - yaw_v,
+            size: [size[0], size[1]],
+        })
+    }
+
+    fn arm_truth(&self) -> Option<ArmTruth> {
+        let q = self.sim.arm_angles();
+        let tool = self.sim.tool_pose()?;
+        let f = tool.rotation.inverse() * Vector::from(self.sim.wrist_force());
+        let mut joints = [0.0; 4];
+        for (j, v) in joints.iter_mut().zip(&q) {
+            *j = *v;
+        }
+        Some(ArmTruth {
+            joints,
+            opening: self.sim.jaw_opening().unwrap_or(0.0),
+            contact: self.sim.jaw_contacts(),
+            force: f.to_array(),
+        })
+    }
+
     fn apply(&mut self, now: u64, kind: FaultKind) {
+        if kind == FaultKind::ObjectSlip {
+            if self.sim.slip_object() {
+                self.applied.push((now, kind));
+            } else {
+                self.slip_armed = true;
+            }
+            return;
+        }
         match &kind {
             FaultKind::Leak => self.leak = true,
             FaultKind::BatteryDrain { factor } => self.drain = *factor,
@@ -356,6 +443,7 @@ impl Simulation {
                 }
             }
             FaultKind::Current { velocity } => self.sim.set_current(*velocity),
+            FaultKind::ObjectSlip => {}
         }
         self.applied.push((now, kind));
     }

@@ -50,6 +50,24 @@ pub struct SensorParams {
     pub altimeter_range: f64,
     /// Safety sensors' rate (Hz): battery, leak, temperature.
     pub safety_rate: f64,
+    /// Camera frame rate (Hz).
+    pub camera_rate: f64,
+    /// Image size (px).
+    pub camera_resolution: [f64; 2],
+    /// Horizontal field of view (rad).
+    pub camera_hfov: f64,
+    /// Farthest a target is seen (m; turbidity).
+    pub camera_range: f64,
+    /// Deeper than this the camera needs the lights (m).
+    pub daylight_depth: f64,
+    /// Detection noise: centroid (px), size (fraction), orientation (rad).
+    pub camera_sigma: [f64; 3],
+    /// Arm sensors' rate (Hz): encoders, jaw opening and contact, wrist force/torque.
+    pub arm_rate: f64,
+    /// Encoder σ (rad).
+    pub encoder_sigma: f64,
+    /// Wrist force σ (N).
+    pub force_sigma: f64,
 }
 
 impl Default for SensorParams {
@@ -72,6 +90,15 @@ impl Default for SensorParams {
             altimeter_sigma: 0.02,
             altimeter_range: 50.0,
             safety_rate: 1.0,
+            camera_rate: 10.0,
+            camera_resolution: [640.0, 480.0],
+            camera_hfov: 70f64.to_radians(),
+            camera_range: 6.0,
+            daylight_depth: 5.0,
+            camera_sigma: [2.0, 0.03, 2f64.to_radians()],
+            arm_rate: 100.0,
+            encoder_sigma: 0.001,
+            force_sigma: 0.25,
         }
     }
 }
@@ -121,6 +148,26 @@ pub enum Reading {
         /// Altitude.
         altitude: Option<f64>,
     },
+    /// The downward camera: the target, if it sees it.
+    Camera {
+        /// When.
+        stamp: u64,
+        /// The detection (the same quantities as the HMI's target description).
+        detection: Option<Detection>,
+    },
+    /// Joint encoders, jaws, wrist force.
+    Arm {
+        /// When.
+        stamp: u64,
+        /// Joint angles (rad).
+        joints: [f64; 4],
+        /// Opening between the fingers (m).
+        opening: f64,
+        /// Each finger touches something graspable.
+        contact: [bool; 2],
+        /// Force on the wrist in the tool frame (N).
+        force: [f64; 3],
+    },
     /// Battery, leak, internal temperature.
     Safety {
         /// When.
@@ -143,9 +190,47 @@ impl Reading {
             | Reading::Depth { stamp, .. }
             | Reading::Ahrs { stamp, .. }
             | Reading::Altimeter { stamp, .. }
+            | Reading::Camera { stamp, .. }
+            | Reading::Arm { stamp, .. }
             | Reading::Safety { stamp, .. } => stamp,
         }
     }
+}
+
+/// A target in the image.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Detection {
+    /// Centroid (px; u right = starboard, v down = aft).
+    pub centroid: [f64; 2],
+    /// Length and width in the image (px).
+    pub size: [f64; 2],
+    /// Orientation of the long axis in the image (rad, from the image's up = forward, positive
+    /// clockwise = towards starboard).
+    pub orientation: f64,
+}
+
+/// Where the target is relative to the camera (computed by the simulation from ground truth).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetView {
+    /// Its centre in the camera frame (x starboard, y aft, z along the optical axis; m).
+    pub position: [f64; 3],
+    /// Its long axis' heading relative to the vehicle's (rad).
+    pub yaw: f64,
+    /// Its length and width (m).
+    pub size: [f64; 2],
+}
+
+/// The arm's true state (computed by the simulation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmTruth {
+    /// Joint angles (rad).
+    pub joints: [f64; 4],
+    /// Jaw opening (m).
+    pub opening: f64,
+    /// Finger contacts.
+    pub contact: [bool; 2],
+    /// Wrist force in the tool frame (N).
+    pub force: [f64; 3],
 }
 
 /// What the sensors see of the world besides the vehicle.
@@ -163,9 +248,15 @@ pub struct Environment {
     pub leak: bool,
     /// Internal temperature.
     pub temperature: f64,
+    /// The lights are on.
+    pub lights: bool,
+    /// The target relative to the camera, if there is one.
+    pub target: Option<TargetView>,
+    /// The arm, if there is one.
+    pub arm: Option<ArmTruth>,
 }
 
-const N_SENSORS: usize = 6;
+const N_SENSORS: usize = 8;
 
 /// The sensor suite.
 #[derive(Debug)]
@@ -210,6 +301,16 @@ impl Sensors {
         }
     }
 
+    /// Whether the camera samples at `now` (so that the caller computes its view only then).
+    pub fn camera_due(&self, now: u64) -> bool {
+        now >= self.next[6]
+    }
+
+    /// Whether the arm's sensors sample at `now`.
+    pub fn arm_due(&self, now: u64) -> bool {
+        now >= self.next[7]
+    }
+
     /// The parameters.
     pub fn params(&self) -> &SensorParams {
         &self.params
@@ -232,6 +333,8 @@ impl Sensors {
             (p.usbl_period * 1e9).round() as u64,
             period_ns(p.altimeter_rate),
             period_ns(p.safety_rate),
+            period_ns(p.camera_rate),
+            period_ns(p.arm_rate),
         ];
         let altitude = env.seabed_depth.map(|d| d - truth.position[2]);
         for (i, &period) in periods.iter().enumerate() {
@@ -320,12 +423,31 @@ impl Sensors {
                         altitude: a.map(|a| a + gauss(rng, p.altimeter_sigma)),
                     });
                 }
-                _ => out.push(Reading::Safety {
+                5 => out.push(Reading::Safety {
                     stamp: now,
                     battery: env.battery,
                     leak: env.leak,
                     temperature: env.temperature,
                 }),
+                6 => {
+                    let lit = env.lights || truth.position[2] < p.daylight_depth;
+                    let detection = env.target.filter(|_| lit).and_then(|t| detect(p, &t, rng));
+                    out.push(Reading::Camera {
+                        stamp: now,
+                        detection,
+                    });
+                }
+                _ => {
+                    if let Some(a) = env.arm {
+                        out.push(Reading::Arm {
+                            stamp: now,
+                            joints: a.joints.map(|q| q + gauss(rng, p.encoder_sigma)),
+                            opening: a.opening + gauss(rng, p.encoder_sigma * 0.05),
+                            contact: a.contact,
+                            force: a.force.map(|f| f + gauss(rng, p.force_sigma)),
+                        });
+                    }
+                }
             }
         }
         let mut i = 0;
@@ -337,6 +459,34 @@ impl Sensors {
             }
         }
     }
+}
+
+/// The pinhole camera: the target's detection, if it is in the image and in range.
+fn detect(p: &SensorParams, t: &TargetView, rng: &mut ChaCha8Rng) -> Option<Detection> {
+    let [x, y, z] = t.position;
+    if z < 0.2 || z > p.camera_range {
+        return None;
+    }
+    let [w, h] = p.camera_resolution;
+    let f = (w / 2.0) / (p.camera_hfov / 2.0).tan();
+    let u = w / 2.0 + f * x / z;
+    let v = h / 2.0 + f * y / z;
+    if !(0.0..w).contains(&u) || !(0.0..h).contains(&v) {
+        return None;
+    }
+    let [sc, ss, so] = p.camera_sigma;
+    let scale = |m: f64, r: &mut ChaCha8Rng| f * m / z * (1.0 + gauss(r, ss));
+    let length = scale(t.size[0], rng);
+    let width = scale(t.size[1], rng);
+    let orientation = t.yaw + gauss(rng, so);
+    // The long axis has no head: keep the orientation in (−π/2, π/2].
+    let orientation = (orientation + std::f64::consts::FRAC_PI_2).rem_euclid(std::f64::consts::PI)
+        - std::f64::consts::FRAC_PI_2;
+    Some(Detection {
+        centroid: [u + gauss(rng, sc), v + gauss(rng, sc)],
+        size: [length, width],
+        orientation,
+    })
 }
 
 /// Two unit vectors perpendicular to `v` and to each other.

@@ -152,3 +152,47 @@ fn closing_on_nothing_holds_nothing() {
         "{closed}"
     );
 }
+
+/// The scenario's slip fault waits for the object to be held, then drops it; the arm's
+/// sensors show the contact and then its loss.
+#[test]
+fn a_scenario_slip_waits_for_the_hold_and_the_arm_sensors_see_it() {
+    use sim::{FaultKind, FaultSpec, Reading, Scenario, Simulation};
+    let template = world();
+    let start = template.vehicle().position;
+    let object = template.object_params().expect("object").clone();
+    let mut arm = ArmParams::arm5e();
+    arm.initial = tool_down(&arm);
+    let mut scenario = Scenario::default_scenario().expect("default");
+    scenario.seabed_depth = SEABED;
+    scenario.start = start;
+    scenario.current = [0.0; 3];
+    scenario.object = Some(object);
+    scenario.faults = vec![FaultSpec {
+        at: 0.0,
+        kind: FaultKind::ObjectSlip,
+    }];
+    let mut s = Simulation::new(scenario, VehicleParams::girona500(), Some(arm)).expect("valid");
+    s.sim_mut().set_jaw_velocity(-0.05).expect("jaws");
+    let mut contact_seen = false;
+    let mut held_at = None;
+    for _ in 0..1500 {
+        let readings = s.step().to_vec();
+        for r in readings {
+            if let Reading::Arm { contact, .. } = r {
+                contact_seen |= contact == [true, true];
+            }
+        }
+        if held_at.is_none() && !s.applied_faults().is_empty() {
+            held_at = Some(s.time_ns());
+            assert!(!s.sim().holds_object(), "the slip let go at once");
+        }
+    }
+    assert!(contact_seen, "the arm's sensors saw both fingers touch");
+    let (t, kind) = s.applied_faults()[0].clone();
+    assert_eq!(kind, FaultKind::ObjectSlip);
+    assert!(t > 500_000_000, "the slip waited for the hold (at {t} ns)");
+    assert_eq!(s.applied_faults().len(), 1, "once");
+    // The jaws are still closing on it where it lies: after the slip they hold it again.
+    assert!(s.sim().holds_object());
+}
