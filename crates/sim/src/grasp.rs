@@ -267,20 +267,30 @@ impl Gripper {
         self.attached.is_some()
     }
 
-    /// The force the wrist feels from the object (world frame, N), from the holding joint's
-    /// impulse, or from the fingers' contact impulses when not held.
-    pub fn wrist_force(&self, world: &PhysicsWorld, object: &Object, dt: f64) -> Vector {
+    /// The force (N) and torque about the wrist's origin (N·m) that the wrist feels from the
+    /// object, world frame: from the holding joint's impulses, or, when not held, from the
+    /// fingers' contact impulses (each taken at its finger's centre).
+    pub fn wrist_wrench(&self, world: &PhysicsWorld, object: &Object, dt: f64) -> (Vector, Vector) {
+        let wrist = world.bodies[self.wrist].position();
         if let Some(h) = self.attached
             && let Some(j) = world.impulse_joints.get(h)
         {
-            let local = Vector::new(j.impulses[0], j.impulses[1], j.impulses[2]) / dt;
-            return *world.bodies[self.wrist].rotation() * (j.data.local_frame1.rotation * local);
+            let frame = wrist.rotation * j.data.local_frame1.rotation;
+            let f = Vector::new(j.impulses[0], j.impulses[1], j.impulses[2]) / dt;
+            let t = Vector::new(j.impulses[3], j.impulses[4], j.impulses[5]) / dt;
+            return (frame * f, frame * t);
         }
-        self.finger_colliders
-            .iter()
-            .filter_map(|&c| world.narrow_phase.contact_pair(c, object.collider))
-            .map(|p| p.total_impulse() / dt)
-            .fold(Vector::ZERO, |a, b| a + b)
+        let mut force = Vector::ZERO;
+        let mut torque = Vector::ZERO;
+        for (&c, &finger) in self.finger_colliders.iter().zip(&self.fingers) {
+            if let Some(p) = world.narrow_phase.contact_pair(c, object.collider) {
+                let f = p.total_impulse() / dt;
+                let r = world.bodies[finger].translation() - wrist.translation;
+                force += f;
+                torque += r.cross(f);
+            }
+        }
+        (force, torque)
     }
 
     /// Pushes the command to the finger motors and applies the attach rule.

@@ -26,7 +26,8 @@ pub(crate) mod groups {
 
     const HULL: Group = Group::GROUP_1;
     const ARM: Group = Group::GROUP_2;
-    const WORLD: Group = Group::GROUP_3;
+    /// The world's group (ray casts of the echo sounder look for it).
+    pub const WORLD: Group = Group::GROUP_3;
 
     /// The vehicle's hull.
     pub fn hull() -> InteractionGroups {
@@ -44,10 +45,12 @@ pub(crate) mod groups {
 
 pub use arm::{Arm, ArmParams, JointParams};
 pub use grasp::{JawParams, ObjectParams};
-pub use params::{Buoyancy, ThrusterParams, VehicleParams, WaterParams};
+pub use params::{
+    Buoyancy, GIRONA500_TOML, ThrusterParams, VehicleDescription, VehicleParams, WaterParams,
+};
 pub use scenario::{BatteryParams, DEFAULT_SCENARIO, FaultKind, FaultSpec, Scenario, Simulation};
 pub use sensors::{Reading, SensorParams, Sensors};
-pub use world::{Sim, VehicleTruth, WorldConfig};
+pub use world::{Obstacle, Sim, VehicleTruth, WorldConfig};
 
 /// Errors.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -214,3 +214,52 @@ impl VehicleParams {
         Ok(p)
     }
 }
+
+/// A vehicle description file: the vehicle, and its arm and jaws if it carries them.
+/// (Sensor rates and noise live in the scenario, which is where they change: water turbidity,
+/// USBL quality.)
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleDescription {
+    /// The vehicle.
+    pub vehicle: VehicleParams,
+    /// The manipulator.
+    #[serde(default)]
+    pub arm: Option<crate::arm::ArmParams>,
+    /// Its jaws (only with an arm).
+    #[serde(default)]
+    pub jaws: Option<crate::grasp::JawParams>,
+}
+
+/// The shipped description of the Girona 500 with the ARM 5E (`missions/vehicles/girona500.toml`).
+pub const GIRONA500_TOML: &str = include_str!("../../../missions/vehicles/girona500.toml");
+
+impl VehicleDescription {
+    /// Girona 500 with the ARM 5E and its jaws (the built-in defaults).
+    pub fn girona500_arm5e() -> Self {
+        Self {
+            vehicle: VehicleParams::girona500(),
+            arm: Some(crate::arm::ArmParams::arm5e()),
+            jaws: Some(crate::grasp::JawParams::default()),
+        }
+    }
+
+    /// Reads and checks a description (TOML).
+    pub fn from_toml(text: &str) -> Result<Self, crate::Error> {
+        let d: Self = toml::from_str(text).map_err(|e| crate::Error::Toml {
+            what: "vehicle description",
+            detail: e.to_string(),
+        })?;
+        d.vehicle.validate()?;
+        if let Some(a) = &d.arm {
+            a.validate()?;
+        }
+        if d.jaws.is_some() && d.arm.is_none() {
+            return Err(crate::Error::Params {
+                field: "jaws".into(),
+                why: "need an arm".into(),
+            });
+        }
+        Ok(d)
+    }
+}

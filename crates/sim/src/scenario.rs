@@ -114,6 +114,9 @@ pub struct Scenario {
     /// The object on the seabed, if any.
     #[serde(default)]
     pub object: Option<ObjectParams>,
+    /// Fixed obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<crate::world::Obstacle>,
     /// Faults, in any order.
     #[serde(default)]
     pub faults: Vec<FaultSpec>,
@@ -254,6 +257,7 @@ impl Simulation {
                 jaws: arm.as_ref().map(|_| JawParams::default()),
                 arm,
                 object: scenario.object.clone(),
+                obstacles: scenario.obstacles.clone(),
                 ..WorldConfig::default()
             },
         )?;
@@ -357,7 +361,13 @@ impl Simulation {
             self.applied.push((now, FaultKind::ObjectSlip));
         }
         let env = Environment {
-            seabed_depth: Some(self.scenario.seabed_depth),
+            altitude: if self.sensors.altitude_due(now) {
+                let p = self.sensors.params();
+                self.sim
+                    .range_below(p.altimeter_range.max(p.dvl_altitude[1]) + 1.0)
+            } else {
+                None
+            },
             usbl: now >= self.usbl_until,
             dvl: now >= self.dvl_until,
             battery: self.battery(),
@@ -401,7 +411,9 @@ impl Simulation {
     fn arm_truth(&self) -> Option<ArmTruth> {
         let q = self.sim.arm_angles();
         let tool = self.sim.tool_pose()?;
-        let f = tool.rotation.inverse() * Vector::from(self.sim.wrist_force());
+        let (f, t) = self.sim.wrist_wrench();
+        let inv = tool.rotation.inverse();
+        let (f, t) = (inv * Vector::from(f), inv * Vector::from(t));
         let mut joints = [0.0; 4];
         for (j, v) in joints.iter_mut().zip(&q) {
             *j = *v;
@@ -411,6 +423,7 @@ impl Simulation {
             opening: self.sim.jaw_opening().unwrap_or(0.0),
             contact: self.sim.jaw_contacts(),
             force: f.to_array(),
+            torque: t.to_array(),
         })
     }
 

@@ -68,6 +68,8 @@ pub struct SensorParams {
     pub encoder_sigma: f64,
     /// Wrist force σ (N).
     pub force_sigma: f64,
+    /// Wrist torque σ (N·m).
+    pub torque_sigma: f64,
 }
 
 impl Default for SensorParams {
@@ -99,6 +101,7 @@ impl Default for SensorParams {
             arm_rate: 100.0,
             encoder_sigma: 0.001,
             force_sigma: 0.25,
+            torque_sigma: 0.005,
         }
     }
 }
@@ -167,6 +170,8 @@ pub enum Reading {
         contact: [bool; 2],
         /// Force on the wrist in the tool frame (N).
         force: [f64; 3],
+        /// Torque about the wrist in the tool frame (N·m).
+        torque: [f64; 3],
     },
     /// Battery, leak, internal temperature.
     Safety {
@@ -231,13 +236,16 @@ pub struct ArmTruth {
     pub contact: [bool; 2],
     /// Wrist force in the tool frame (N).
     pub force: [f64; 3],
+    /// Wrist torque in the tool frame (N·m).
+    pub torque: [f64; 3],
 }
 
 /// What the sensors see of the world besides the vehicle.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Environment {
-    /// Seabed depth (m), if any.
-    pub seabed_depth: Option<f64>,
+    /// Range below the vehicle to the seabed or whatever lies on it (m), if within the
+    /// sensors' reach.
+    pub altitude: Option<f64>,
     /// USBL available now (not in an outage window).
     pub usbl: bool,
     /// DVL working.
@@ -301,6 +309,11 @@ impl Sensors {
         }
     }
 
+    /// Whether the DVL or the altimeter samples at `now` (they need the range below).
+    pub fn altitude_due(&self, now: u64) -> bool {
+        now >= self.next[0] || now >= self.next[4]
+    }
+
     /// Whether the camera samples at `now` (so that the caller computes its view only then).
     pub fn camera_due(&self, now: u64) -> bool {
         now >= self.next[6]
@@ -336,7 +349,7 @@ impl Sensors {
             period_ns(p.camera_rate),
             period_ns(p.arm_rate),
         ];
-        let altitude = env.seabed_depth.map(|d| d - truth.position[2]);
+        let altitude = env.altitude;
         for (i, &period) in periods.iter().enumerate() {
             if period == u64::MAX || now < self.next[i] {
                 continue;
@@ -445,6 +458,7 @@ impl Sensors {
                             opening: a.opening + gauss(rng, p.encoder_sigma * 0.05),
                             contact: a.contact,
                             force: a.force.map(|f| f + gauss(rng, p.force_sigma)),
+                            torque: a.torque.map(|t| t + gauss(rng, p.torque_sigma)),
                         });
                     }
                 }

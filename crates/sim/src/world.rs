@@ -33,6 +33,21 @@ pub struct WorldConfig {
     pub jaws: Option<JawParams>,
     /// The object lying on the seabed (needs a seabed).
     pub object: Option<ObjectParams>,
+    /// Fixed obstacles (boxes).
+    pub obstacles: Vec<Obstacle>,
+}
+
+/// A fixed box in the world (a rock, a wreck's part).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    /// Its centre (NED, m).
+    pub position: [f64; 3],
+    /// Length, width, height (m).
+    pub size: [f64; 3],
+    /// Heading (rad).
+    #[serde(default)]
+    pub yaw: f64,
 }
 
 impl Default for WorldConfig {
@@ -47,6 +62,7 @@ impl Default for WorldConfig {
             solver_iterations: 1,
             jaws: None,
             object: None,
+            obstacles: Vec::new(),
         }
     }
 }
@@ -145,6 +161,30 @@ impl Sim {
             world.insert(
                 RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, depth + 1.0)),
                 ColliderBuilder::cuboid(5000.0, 5000.0, 1.0)
+                    .friction(0.8)
+                    .collision_groups(crate::groups::world()),
+            );
+        }
+        for (i, o) in config.obstacles.iter().enumerate() {
+            let ok = o
+                .position
+                .iter()
+                .chain(&o.size)
+                .chain([&o.yaw])
+                .all(|x| x.is_finite())
+                && o.size.iter().all(|&x| x > 0.0);
+            if !ok {
+                return Err(Error::Params {
+                    field: format!("obstacles[{i}]"),
+                    why: "needs a finite position and yaw and a positive size".into(),
+                });
+            }
+            world.insert(
+                RigidBodyBuilder::fixed().pose(Pose::from_parts(
+                    Vector::from(o.position),
+                    Rotation::from_rotation_z(o.yaw),
+                )),
+                ColliderBuilder::cuboid(o.size[0] / 2.0, o.size[1] / 2.0, o.size[2] / 2.0)
                     .friction(0.8)
                     .collision_groups(crate::groups::world()),
             );
@@ -367,6 +407,23 @@ impl Sim {
         self.arm.as_ref().map(|a| a.tool_pose(&self.world))
     }
 
+    /// Range from the vehicle's centre along its body z (down) to the seabed, an obstacle or
+    /// the object, up to `max` m: what an echo sounder under the hull measures.
+    pub fn range_below(&self, max: f64) -> Option<f64> {
+        let b = &self.world.bodies[self.vehicle];
+        let ray = Ray::new(b.translation(), *b.rotation() * Vector::Z);
+        let filter = QueryFilter::new()
+            .groups(InteractionGroups::new(
+                Group::ALL,
+                crate::groups::WORLD,
+                InteractionTestMode::And,
+            ))
+            .exclude_rigid_body(self.vehicle);
+        self.world
+            .cast_ray(&ray, max, true, filter)
+            .map(|(_, toi)| toi)
+    }
+
     /// Jaw opening speed (m/s, negative closes).
     pub fn set_jaw_velocity(&mut self, v: f64) -> Result<(), Error> {
         match &mut self.gripper {
@@ -419,12 +476,20 @@ impl Sim {
         self.object.as_ref().map(|o| &o.params)
     }
 
+    /// Force (N) and torque about the wrist (N·m) from the object, world frame.
+    pub fn wrist_wrench(&self) -> ([f64; 3], [f64; 3]) {
+        match (&self.gripper, &self.object) {
+            (Some(g), Some(o)) => {
+                let (f, t) = g.wrist_wrench(&self.world, o, self.dt);
+                (f.to_array(), t.to_array())
+            }
+            _ => ([0.0; 3], [0.0; 3]),
+        }
+    }
+
     /// Force on the wrist from the object (world frame, N).
     pub fn wrist_force(&self) -> [f64; 3] {
-        match (&self.gripper, &self.object) {
-            (Some(g), Some(o)) => g.wrist_force(&self.world, o, self.dt).to_array(),
-            _ => [0.0; 3],
-        }
+        self.wrist_wrench().0
     }
 
     /// The vehicle's pose in the world.

@@ -344,3 +344,87 @@ fn the_camera_sees_the_lit_target_below_with_its_size_and_orientation() {
     let side = detections(&above_object(3.0, true, [0.0, -0.5]));
     assert!(side.iter().all(|x| x.centroid[0] > 340.0), "{side:?}");
 }
+
+#[test]
+fn the_echo_sounder_sees_obstacles_and_the_world_is_solid() {
+    let mut s = scenario(); // vehicle at 8 m, seabed at 12 m
+    s.obstacles = vec![sim::Obstacle {
+        position: [0.0, 0.0, 11.0],
+        size: [2.0, 2.0, 2.0],
+        yaw: 0.3,
+    }];
+    let r = run(s.clone(), 2.0, |_| {});
+    let alt: Vec<f64> = r
+        .iter()
+        .filter_map(|x| match x {
+            Reading::Altimeter { altitude, .. } => *altitude,
+            _ => None,
+        })
+        .collect();
+    assert!(
+        !alt.is_empty() && alt.iter().all(|a| (a - 2.0).abs() < 0.1),
+        "{alt:?}"
+    );
+    // Sinking onto it: the vehicle rests on the obstacle, not in it.
+    let mut sim = Simulation::new(s, VehicleParams::girona500(), None).expect("valid");
+    sim.sim_mut()
+        .set_thrusters(&[0.0, 0.0, 1.0, 1.0, 0.0])
+        .expect("5");
+    for _ in 0..(10 * 500) {
+        sim.step();
+    }
+    let z = sim.sim().vehicle().position[2];
+    assert!(
+        z < 10.0 - 0.45 && z > 10.0 - 0.6,
+        "hull bottom on the obstacle top: {z}"
+    );
+    let mut bad = scenario();
+    bad.obstacles = vec![sim::Obstacle {
+        position: [0.0, 0.0, 11.0],
+        size: [0.0, 1.0, 1.0],
+        yaw: 0.0,
+    }];
+    let err = Simulation::new(bad, VehicleParams::girona500(), None).expect_err("size 0");
+    assert!(err.to_string().contains("obstacles[0]"), "{err}");
+}
+
+#[test]
+fn the_whole_world_is_deterministic() {
+    let go = || {
+        let mut s = Scenario::default_scenario().expect("default");
+        s.start = [11.0, -4.0, 10.0];
+        s.faults.push(FaultSpec {
+            at: 1.0,
+            kind: FaultKind::Current {
+                velocity: [0.2, 0.1, 0.0],
+            },
+        });
+        let mut sim = Simulation::new(s, VehicleParams::girona500(), Some(sim::ArmParams::arm5e()))
+            .expect("valid");
+        sim.set_lights(true);
+        let mut out = Vec::new();
+        for k in 0..2000u32 {
+            let t = f64::from(k) * 0.002;
+            let w = 0.3 * (t * 0.7).sin();
+            sim.sim_mut()
+                .set_arm_velocities(&[w, w, -w, 0.1])
+                .expect("4");
+            sim.sim_mut().set_jaw_velocity(-0.02).expect("jaws");
+            sim.sim_mut()
+                .set_thrusters(&[0.3, 0.2, (t * 0.5).sin(), 0.1, 0.0])
+                .expect("5");
+            out.extend_from_slice(sim.step());
+            let v = sim.sim().vehicle();
+            out.push(Reading::Depth {
+                stamp: u64::MAX,
+                depth: v.position[0] + v.position[1] * 1e3 + v.quaternion[1],
+            });
+        }
+        out
+    };
+    let (a, b) = (go(), go());
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(format!("{x:?}"), format!("{y:?}"));
+    }
+}

@@ -171,16 +171,41 @@ fn bad_descriptions_are_refused_with_the_field() {
 
 #[test]
 fn the_shipped_vehicle_file_is_the_built_in_default() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../missions/vehicles/girona500.toml");
-    let text = std::fs::read_to_string(path).expect("shipped");
-    assert_eq!(
-        VehicleParams::from_toml(&text).expect("valid"),
-        VehicleParams::girona500()
-    );
-    let broken = text.replace("mass = 98.0", "mass = -98.0");
-    let err = VehicleParams::from_toml(&broken).expect_err("negative mass");
+    use sim::{GIRONA500_TOML, VehicleDescription};
+    let d = VehicleDescription::from_toml(GIRONA500_TOML).expect("valid");
+    let built_in = VehicleDescription::girona500_arm5e();
+    assert_eq!(d.vehicle, built_in.vehicle);
+    assert_eq!(d.jaws, built_in.jaws);
+    // Angles are written in radians to 16 digits: equal to the degrees converted in code.
+    let (a, b) = (d.arm.expect("arm"), built_in.arm.expect("arm"));
+    assert_eq!(a.joints.len(), b.joints.len());
+    for (x, y) in a.joints.iter().zip(&b.joints) {
+        assert_eq!(x.name, y.name);
+        for (u, v) in [
+            (x.a, y.a),
+            (x.alpha, y.alpha),
+            (x.d, y.d),
+            (x.theta_offset, y.theta_offset),
+            (x.limits[0], y.limits[0]),
+            (x.limits[1], y.limits[1]),
+        ] {
+            assert!((u - v).abs() < 1e-12, "{}: {u} vs {v}", x.name);
+        }
+    }
+    let broken = GIRONA500_TOML.replace("mass = 98.0", "mass = -98.0");
+    let err = VehicleDescription::from_toml(&broken).expect_err("negative mass");
     assert!(err.to_string().contains("`mass`"), "{err}");
-    let typo = text.replace("inertia =", "inertai =");
-    assert!(VehicleParams::from_toml(&typo).is_err());
+    let typo = GIRONA500_TOML.replace("inertia =", "inertai =");
+    let err = VehicleDescription::from_toml(&typo)
+        .expect_err("typo")
+        .to_string();
+    assert!(err.contains("inertai"), "{err}");
+    let limits = GIRONA500_TOML.replace(
+        "limits = [0.0, 1.5707963267948966]",
+        "limits = [1.5707963267948966, 0.0]",
+    );
+    let err = VehicleDescription::from_toml(&limits)
+        .expect_err("limits")
+        .to_string();
+    assert!(err.contains("shoulder"), "{err}");
 }
