@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use sim::{ArmParams, Sim, VehicleParams, WaterParams, WorldConfig};
+use sim::{ArmParams, JawParams, ObjectParams, Sim, VehicleParams, WaterParams, WorldConfig};
 
 fn cost(name: &str, config: WorldConfig, move_arm: bool) {
     let mut s = Sim::new(VehicleParams::girona500(), WaterParams::default(), &config).expect("sim");
@@ -45,6 +45,21 @@ fn main() {
         WorldConfig {
             arm: Some(ArmParams::arm5e()),
             ..WorldConfig::default()
+        },
+        true,
+    );
+    let full = WorldConfig {
+        arm: Some(ArmParams::arm5e()),
+        jaws: Some(JawParams::default()),
+        seabed_depth: Some(12.0),
+        ..WorldConfig::default()
+    };
+    cost("vehicle + arm + jaws + seabed (moving)", full.clone(), true);
+    cost(
+        "vehicle + arm + jaws + seabed + object (moving)",
+        WorldConfig {
+            object: Some(ObjectParams::default()),
+            ..full
         },
         true,
     );

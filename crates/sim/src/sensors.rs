@@ -22,6 +22,10 @@ pub struct SensorParams {
     pub dvl_sigma: [f64; 2],
     /// DVL bottom-lock altitude range (m).
     pub dvl_altitude: [f64; 2],
+    /// σ of the DVL's scale-factor error (fraction), drawn once per run from the seed.
+    pub dvl_scale_sigma: f64,
+    /// σ of the AHRS heading bias (rad), drawn once per run: what makes dead reckoning drift.
+    pub heading_bias_sigma: f64,
     /// Pressure depth rate (Hz) and σ (m).
     pub depth_rate: f64,
     /// Depth σ (m).
@@ -78,6 +82,8 @@ impl Default for SensorParams {
             dvl_rate: 5.0,
             dvl_sigma: [0.003, 0.003],
             dvl_altitude: [0.3, 30.0],
+            dvl_scale_sigma: 0.002,
+            heading_bias_sigma: 0.5f64.to_radians(),
             depth_rate: 10.0,
             depth_sigma: 0.02,
             ahrs_rate: 50.0,
@@ -273,6 +279,9 @@ pub struct Sensors {
     rngs: Vec<ChaCha8Rng>,
     next: [u64; N_SENSORS],
     in_flight: Vec<Reading>,
+    /// DVL scale factor (1 + error) and AHRS heading bias, fixed for the run.
+    dvl_scale: f64,
+    heading_bias: f64,
 }
 
 fn period_ns(rate: f64) -> u64 {
@@ -294,18 +303,25 @@ fn gauss(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
 impl Sensors {
     /// The suite, seeded.
     pub fn new(params: SensorParams, seed: u64) -> Self {
-        let rngs = (0..N_SENSORS as u64)
+        let rngs: Vec<ChaCha8Rng> = (0..N_SENSORS as u64)
             .map(|i| {
                 let mut r = ChaCha8Rng::seed_from_u64(seed);
                 r.set_stream(i);
                 r
             })
             .collect();
+        // The biases come from their own stream, so that they do not shift any sensor's noise.
+        let mut bias = ChaCha8Rng::seed_from_u64(seed);
+        bias.set_stream(1000);
+        let dvl_scale = 1.0 + gauss(&mut bias, params.dvl_scale_sigma);
+        let heading_bias = gauss(&mut bias, params.heading_bias_sigma);
         Self {
             params,
             rngs,
             next: [0; N_SENSORS],
             in_flight: Vec::new(),
+            dvl_scale,
+            heading_bias,
         }
     }
 
@@ -364,11 +380,12 @@ impl Sensors {
                     let v = truth.body_velocity;
                     let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
                     let sigma = p.dvl_sigma[0] * speed + p.dvl_sigma[1];
+                    let k = self.dvl_scale;
                     let velocity = if lock {
                         [
-                            v[0] + gauss(rng, sigma),
-                            v[1] + gauss(rng, sigma),
-                            v[2] + gauss(rng, sigma),
+                            k * v[0] + gauss(rng, sigma),
+                            k * v[1] + gauss(rng, sigma),
+                            k * v[2] + gauss(rng, sigma),
                         ]
                     } else {
                         [0.0; 3]
@@ -392,7 +409,7 @@ impl Sensors {
                         rpy: [
                             r[0] + gauss(rng, s[0]),
                             r[1] + gauss(rng, s[0]),
-                            r[2] + gauss(rng, s[1]),
+                            r[2] + self.heading_bias + gauss(rng, s[1]),
                         ],
                         rates: [
                             w[0] + gauss(rng, p.gyro_sigma),

@@ -1,0 +1,240 @@
+//! Controllers: cascaded position → velocity → force loops for surge, sway, heave and yaw
+//! (roll and pitch are passively stable), and the thruster allocation.
+
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+use crate::navigator::NavState;
+
+/// One thruster as the allocator sees it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ThrusterModel {
+    /// Position in the body frame (m).
+    pub position: [f64; 3],
+    /// Direction of positive thrust (unit).
+    pub direction: [f64; 3],
+    /// Thrust at full command (N).
+    pub max_thrust: f64,
+}
+
+/// Maps a body wrench (X, Y, Z, K, M, N) to thruster commands.
+#[derive(Clone, Debug)]
+pub struct Allocator {
+    thrusters: Vec<ThrusterModel>,
+    /// Pseudo-inverse of the 6×n configuration matrix.
+    pinv: nalgebra::DMatrix<f64>,
+}
+
+impl Allocator {
+    /// The allocator for these thrusters.
+    pub fn new(thrusters: Vec<ThrusterModel>) -> Self {
+        let n = thrusters.len();
+        let mut b = nalgebra::DMatrix::<f64>::zeros(6, n);
+        for (j, t) in thrusters.iter().enumerate() {
+            let d = Vector3::from(t.direction);
+            let r = Vector3::from(t.position);
+            let m = r.cross(&d);
+            for i in 0..3 {
+                b[(i, j)] = d[i];
+                b[(i + 3, j)] = m[i];
+            }
+        }
+        let pinv = b
+            .clone()
+            .pseudo_inverse(1e-9)
+            .unwrap_or_else(|_| nalgebra::DMatrix::zeros(n, 6));
+        Self { thrusters, pinv }
+    }
+
+    /// Thrusts (N) for the wrench; roll and pitch moments asked are zero. When a thruster
+    /// would saturate, all thrusts are scaled down together (the wrench keeps its direction).
+    pub fn thrusts(&self, wrench: [f64; 6]) -> Vec<f64> {
+        let w = nalgebra::DVector::from_column_slice(&wrench);
+        let t = &self.pinv * w;
+        let mut scale: f64 = 1.0;
+        for (ti, m) in t.iter().zip(&self.thrusters) {
+            if ti.abs() > m.max_thrust {
+                scale = scale.min(m.max_thrust / ti.abs());
+            }
+        }
+        t.iter().map(|x| x * scale).collect()
+    }
+
+    /// Commands in [−1, 1] for the thrusts (inverse of `thrust = max·|cmd|·cmd`).
+    pub fn commands(&self, thrusts: &[f64]) -> Vec<f64> {
+        thrusts
+            .iter()
+            .zip(&self.thrusters)
+            .map(|(t, m)| (t.abs() / m.max_thrust).sqrt().min(1.0).copysign(*t))
+            .collect()
+    }
+}
+
+/// Gains and limits of the cascades.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlParams {
+    /// Position → velocity gain (1/s) for surge/sway, heave, yaw.
+    pub kp_position: [f64; 3],
+    /// Velocity → force gain (N·s/m; N·m·s/rad for yaw) for surge, sway, heave, yaw.
+    pub kp_velocity: [f64; 4],
+    /// Velocity loop integral gains (N/m; N·m/rad), same order.
+    pub ki_velocity: [f64; 4],
+    /// Velocity limits (m/s, m/s, m/s, rad/s).
+    pub max_velocity: [f64; 4],
+    /// Damping the feed-forward cancels: quadratic (surge, sway, heave, yaw).
+    pub quadratic_damping: [f64; 4],
+    /// Linear damping for the feed-forward (surge, sway, heave, yaw).
+    pub linear_damping: [f64; 4],
+    /// Integral limit (N, N·m).
+    pub integral_limit: f64,
+}
+
+impl Default for ControlParams {
+    fn default() -> Self {
+        Self {
+            kp_position: [0.4, 0.5, 0.8],
+            kp_velocity: [200.0, 200.0, 250.0, 60.0],
+            ki_velocity: [40.0, 40.0, 50.0, 10.0],
+            max_velocity: [0.6, 0.4, 0.3, 0.3],
+            quadratic_damping: [148.0, 148.0, 148.0, 180.0],
+            linear_damping: [0.0, 0.0, 0.0, 130.0],
+            integral_limit: 120.0,
+        }
+    }
+}
+
+/// What the vehicle should do on each axis.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum Setpoint {
+    /// Hold or go to a value (north/east: m; depth: m; yaw: rad).
+    Position(f64),
+    /// Move at this velocity (m/s, rad/s).
+    Velocity(f64),
+    /// Nothing on this axis (zero force).
+    Off,
+}
+
+/// The goal of the cascades.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Goal {
+    /// North and east: both positions (station, waypoint), or body velocities (surge, sway)
+    /// when `horizontal_velocity` is set.
+    pub north_east: Option<[f64; 2]>,
+    /// Body surge and sway velocities, used when `north_east` is `None`.
+    pub horizontal_velocity: [f64; 2],
+    /// Heave: depth (m) or velocity.
+    pub depth: Setpoint,
+    /// Yaw: heading (rad) or rate.
+    pub yaw: Setpoint,
+}
+
+impl Goal {
+    /// Nothing: all forces zero.
+    pub fn idle() -> Self {
+        Self {
+            north_east: None,
+            horizontal_velocity: [0.0; 2],
+            depth: Setpoint::Off,
+            yaw: Setpoint::Off,
+        }
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI);
+    t - std::f64::consts::PI
+}
+
+/// The cascaded controller.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    params: ControlParams,
+    integral: SVector<f64, 4>,
+}
+
+impl Controller {
+    /// A controller with these gains.
+    pub fn new(params: ControlParams) -> Self {
+        Self {
+            params,
+            integral: SVector::zeros(),
+        }
+    }
+
+    /// Forgets the integrators (when a new primitive takes over).
+    pub fn reset(&mut self) {
+        self.integral = SVector::zeros();
+    }
+
+    /// The body wrench (X, Y, Z, K, M, N) for `goal` given the navigation, over `dt` s.
+    pub fn wrench(&mut self, goal: &Goal, nav: &NavState, dt: f64) -> [f64; 6] {
+        let p = &self.params;
+        let yaw = nav.rpy[2];
+        let (s, c) = yaw.sin_cos();
+        // Velocity references: surge, sway, heave (body), yaw rate.
+        let mut vref = [0.0; 4];
+        let mut active = [false; 4];
+        match goal.north_east {
+            Some([n, e]) => {
+                let dn = n - nav.position[0];
+                let de = e - nav.position[1];
+                // World error into the body frame (yaw only: roll and pitch are small).
+                let ex = c * dn + s * de;
+                let ey = -s * dn + c * de;
+                vref[0] = p.kp_position[0] * ex;
+                vref[1] = p.kp_position[0] * ey;
+                active[0] = true;
+                active[1] = true;
+            }
+            None => {
+                vref[0] = goal.horizontal_velocity[0];
+                vref[1] = goal.horizontal_velocity[1];
+                active[0] = true;
+                active[1] = true;
+            }
+        }
+        match goal.depth {
+            Setpoint::Position(d) => {
+                vref[2] = p.kp_position[1] * (d - nav.position[2]);
+                active[2] = true;
+            }
+            Setpoint::Velocity(w) => {
+                vref[2] = w;
+                active[2] = true;
+            }
+            Setpoint::Off => {}
+        }
+        match goal.yaw {
+            Setpoint::Position(h) => {
+                vref[3] = p.kp_position[2] * wrap(h - yaw);
+                active[3] = true;
+            }
+            Setpoint::Velocity(r) => {
+                vref[3] = r;
+                active[3] = true;
+            }
+            Setpoint::Off => {}
+        }
+        let v = [
+            nav.velocity[0],
+            nav.velocity[1],
+            nav.velocity[2],
+            nav.rates[2],
+        ];
+        let mut force = [0.0; 4];
+        for k in 0..4 {
+            if !active[k] {
+                self.integral[k] = 0.0;
+                continue;
+            }
+            let r = vref[k].clamp(-p.max_velocity[k], p.max_velocity[k]);
+            let e = r - v[k];
+            self.integral[k] = (self.integral[k] + p.ki_velocity[k] * e * dt)
+                .clamp(-p.integral_limit, p.integral_limit);
+            let feedforward = p.linear_damping[k] * r + p.quadratic_damping[k] * r.abs() * r;
+            force[k] = feedforward + p.kp_velocity[k] * e + self.integral[k];
+        }
+        [force[0], force[1], force[2], 0.0, 0.0, force[3]]
+    }
+}

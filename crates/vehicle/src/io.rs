@@ -1,0 +1,72 @@
+//! The robot interface: what the vehicle architecture reads and commands. The simulator and a
+//! hardware driver both implement [`VehicleIo`]; the architecture never sees more.
+
+/// Nanoseconds on the vehicle's clock (simulated time under the simulator).
+pub type Nanos = u64;
+
+/// One sensor measurement, stamped with the time it is true.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Measurement {
+    /// Body velocity over the seabed (m/s); only sent with bottom lock.
+    Dvl {
+        /// When.
+        stamp: Nanos,
+        /// u, v, w.
+        velocity: [f64; 3],
+    },
+    /// Depth from pressure (m).
+    Depth {
+        /// When.
+        stamp: Nanos,
+        /// Depth.
+        depth: f64,
+    },
+    /// Attitude (rad) and body rates (rad/s).
+    Ahrs {
+        /// When.
+        stamp: Nanos,
+        /// Roll, pitch, yaw.
+        rpy: [f64; 3],
+        /// p, q, r.
+        rates: [f64; 3],
+    },
+    /// A USBL fix: where the vehicle was at `stamp` (NED, m). It arrives late.
+    Usbl {
+        /// When the vehicle was there.
+        stamp: Nanos,
+        /// NED position.
+        position: [f64; 3],
+    },
+    /// Altitude above the seabed (m); `None` out of range.
+    Altitude {
+        /// When.
+        stamp: Nanos,
+        /// Altitude.
+        altitude: Option<f64>,
+    },
+}
+
+impl Measurement {
+    /// When it is true.
+    pub fn stamp(&self) -> Nanos {
+        match *self {
+            Measurement::Dvl { stamp, .. }
+            | Measurement::Depth { stamp, .. }
+            | Measurement::Ahrs { stamp, .. }
+            | Measurement::Usbl { stamp, .. }
+            | Measurement::Altitude { stamp, .. } => stamp,
+        }
+    }
+}
+
+/// What a vehicle's driver provides.
+pub trait VehicleIo {
+    /// The current time.
+    fn now(&self) -> Nanos;
+    /// Measurements that arrived since the last call, in arrival order.
+    fn measurements(&mut self, out: &mut Vec<Measurement>);
+    /// Thruster commands in [−1, 1], in the order of the vehicle's thruster list.
+    fn set_thrusters(&mut self, commands: &[f64]);
+    /// Switches the camera lights.
+    fn set_lights(&mut self, on: bool);
+}
