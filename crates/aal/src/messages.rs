@@ -99,6 +99,33 @@ pub struct ArgMsg {
 }
 
 impl ArgMsg {
+    /// A number.
+    pub fn number(x: f64) -> Self {
+        Self {
+            kind: arg_kind::NUMBER,
+            number: x,
+            ..Self::default()
+        }
+    }
+
+    /// A symbolic constant (`ON`, `USBL`).
+    pub fn symbol(s: &str) -> Result<Self, Error> {
+        Ok(Self {
+            kind: arg_kind::SYMBOL,
+            text: Text::new(s)?,
+            ..Self::default()
+        })
+    }
+
+    /// A string.
+    pub fn text(s: &str) -> Result<Self, Error> {
+        Ok(Self {
+            kind: arg_kind::TEXT,
+            text: Text::new(s)?,
+            ..Self::default()
+        })
+    }
+
     /// The argument as the net has it.
     pub fn to_arg(&self) -> Option<Arg> {
         match self.kind {
@@ -142,6 +169,25 @@ pub struct ActionMsg {
 }
 
 impl ActionMsg {
+    /// An action for task `task` of `primitive` with these arguments (at most [`MAX_ARGS`]).
+    pub fn new(task: u32, verb: u8, primitive: &str, args: &[ArgMsg]) -> Result<Self, Error> {
+        if args.len() > MAX_ARGS {
+            return Err(Error::TooManyArgs {
+                primitive: primitive.to_owned(),
+                count: args.len(),
+            });
+        }
+        let mut msg = Self {
+            task,
+            verb,
+            primitive: Name::new(primitive)?,
+            nargs: args.len() as u8,
+            ..Self::default()
+        };
+        msg.args[..args.len()].copy_from_slice(args);
+        Ok(msg)
+    }
+
     /// The message for `action` of `net`, stamped `stamp`.
     pub fn from_action(net: &Net, action: &Action, stamp: u64) -> Result<Self, Error> {
         let task = net.task(action.task);
@@ -164,21 +210,9 @@ impl ActionMsg {
         }
         for (slot, arg) in msg.args.iter_mut().zip(&task.args) {
             *slot = match arg {
-                Arg::Number(x) => ArgMsg {
-                    kind: arg_kind::NUMBER,
-                    number: *x,
-                    ..ArgMsg::default()
-                },
-                Arg::Symbol(s) => ArgMsg {
-                    kind: arg_kind::SYMBOL,
-                    text: Text::new(s)?,
-                    ..ArgMsg::default()
-                },
-                Arg::Text(s) => ArgMsg {
-                    kind: arg_kind::TEXT,
-                    text: Text::new(s)?,
-                    ..ArgMsg::default()
-                },
+                Arg::Number(x) => ArgMsg::number(*x),
+                Arg::Symbol(s) => ArgMsg::symbol(s)?,
+                Arg::Text(s) => ArgMsg::text(s)?,
                 Arg::Param(p) => {
                     return Err(Error::Unbound {
                         primitive: task.primitive.to_string(),

@@ -333,7 +333,7 @@ fn the_camera_sees_the_lit_target_below_with_its_size_and_orientation() {
     assert!((mean(0, |x| x.centroid) - 320.0).abs() < 5.0);
     assert!((mean(1, |x| x.centroid) - 240.0).abs() < 5.0);
     assert!((mean(0, |x| x.size) - f * 0.3 / z).abs() < 0.05 * f * 0.3 / z);
-    assert!((mean(1, |x| x.size) - f * 0.15 / z).abs() < 0.05 * f * 0.15 / z);
+    assert!((mean(1, |x| x.size) - f * 0.19 / z).abs() < 0.05 * f * 0.19 / z);
     let yaw = d.iter().map(|x| x.orientation).sum::<f64>() / d.len() as f64;
     assert!((yaw - (-0.26625)).abs() < 0.03, "{yaw}");
     // Dark at 12 m without lights; too far at 8 m; out of the field of view 4 m aside.

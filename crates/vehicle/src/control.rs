@@ -60,6 +60,16 @@ impl Allocator {
         t.iter().map(|x| x * scale).collect()
     }
 
+    /// Number of thrusters.
+    pub fn len(&self) -> usize {
+        self.thrusters.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.thrusters.is_empty()
+    }
+
     /// Commands in [−1, 1] for the thrusts (inverse of `thrust = max·|cmd|·cmd`).
     pub fn commands(&self, thrusts: &[f64]) -> Vec<f64> {
         thrusts

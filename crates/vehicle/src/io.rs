@@ -44,6 +44,36 @@ pub enum Measurement {
         /// Altitude.
         altitude: Option<f64>,
     },
+    /// Battery, leak detectors, internal temperature.
+    Safety {
+        /// When.
+        stamp: Nanos,
+        /// State of charge (0..1).
+        battery: f64,
+        /// Water inside.
+        leak: bool,
+        /// °C.
+        temperature: f64,
+    },
+    /// A camera frame: the target it sees, if any.
+    Camera {
+        /// When.
+        stamp: Nanos,
+        /// Length and width in pixels, and the long axis' orientation in the image (rad from
+        /// forward, clockwise), if a target is seen.
+        target: Option<CameraTarget>,
+    },
+}
+
+/// A target in the downward camera's image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraTarget {
+    /// Centroid (px; u starboard, v aft).
+    pub centroid: [f64; 2],
+    /// Length and width (px).
+    pub size: [f64; 2],
+    /// Orientation of the long axis (rad, relative to the vehicle's heading).
+    pub orientation: f64,
 }
 
 impl Measurement {
@@ -54,7 +84,9 @@ impl Measurement {
             | Measurement::Depth { stamp, .. }
             | Measurement::Ahrs { stamp, .. }
             | Measurement::Usbl { stamp, .. }
-            | Measurement::Altitude { stamp, .. } => stamp,
+            | Measurement::Altitude { stamp, .. }
+            | Measurement::Safety { stamp, .. }
+            | Measurement::Camera { stamp, .. } => stamp,
         }
     }
 }

@@ -7,14 +7,20 @@
 //! - [`control`]: cascaded position → velocity → force loops for surge, sway, heave and yaw,
 //!   and thruster allocation with saturation.
 //!
-//! Status (issue #6): navigator and controllers; the primitives and monitors come next.
+//! - [`architecture`]: the vehicle primitives and monitors of the catalog, enabled and
+//!   disabled by the executive's actions, reporting ok/fail events with reasons.
+//!
+//! Status (issue #6): the vehicle side; the periodic tasks on the blackboard and the arm
+//! architecture come next.
 
 #![deny(unsafe_code)]
 
+pub mod architecture;
 pub mod control;
 pub mod io;
 pub mod navigator;
 
+pub use architecture::{Characterization, PRIMITIVES, PrimitiveParams, VehicleArchitecture};
 pub use control::{Allocator, ControlParams, Controller, Goal, Setpoint, ThrusterModel};
-pub use io::{Measurement, Nanos, VehicleIo};
+pub use io::{CameraTarget, Measurement, Nanos, VehicleIo};
 pub use navigator::{Mode, NavState, Navigator, NavigatorParams};

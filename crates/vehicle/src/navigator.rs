@@ -219,6 +219,7 @@ impl Navigator {
                 self.started = true;
             }
             Measurement::Altitude { altitude, .. } => self.altitude = altitude,
+            Measurement::Safety { .. } | Measurement::Camera { .. } => {}
             Measurement::Usbl { stamp, .. } => {
                 if self.mode == Mode::DeadReckoning {
                     self.stats.ignored += 1;
@@ -389,7 +390,10 @@ impl Navigator {
                 self.p = i_kh * self.p;
                 self.stats.applied += 1;
             }
-            Measurement::Ahrs { .. } | Measurement::Altitude { .. } => {}
+            Measurement::Ahrs { .. }
+            | Measurement::Altitude { .. }
+            | Measurement::Safety { .. }
+            | Measurement::Camera { .. } => {}
         }
     }
 

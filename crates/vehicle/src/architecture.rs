@@ -1,0 +1,565 @@
+//! The vehicle architecture: the primitives of the catalog's `vehicle` subsystem, run from the
+//! executive's actions, reporting their events.
+//!
+//! Each enabled primitive instance claims axes: *vertical* (`AchieveAltitude`,
+//! `KeepAltitude`, `Surface`, `AbortMission`) and/or *horizontal* (position and heading:
+//! `Goto`, `StationKeeping`, `SearchObject`, `Surface` and `AbortMission` hold position).
+//! The most recently enabled claimant of an axis drives it; an axis nobody claims gets no
+//! force. Monitors (`HeartBeat`, `LowBattery`, `WaterLeakage`) claim nothing. Commands
+//! (`Vehicle`, `Mode`, `Lights`) act at once.
+
+use aal::{ActionMsg, EventMsg, verb};
+use petri::net::{Arg, TaskId};
+use serde::{Deserialize, Serialize};
+
+use crate::control::{Allocator, Controller, Goal, Setpoint};
+use crate::io::{CameraTarget, Measurement, Nanos, VehicleIo};
+use crate::navigator::{Mode, NavState, Navigator};
+
+/// The primitives this architecture provides (the AAL checks missions against it).
+pub const PRIMITIVES: &[&str] = &[
+    "Vehicle",
+    "Mode",
+    "Lights",
+    "HeartBeat",
+    "AchieveAltitude",
+    "KeepAltitude",
+    "Goto",
+    "SearchObject",
+    "StationKeeping",
+    "Surface",
+    "LowBattery",
+    "WaterLeakage",
+    "AbortMission",
+];
+
+/// Tolerances, speeds and time limits of the primitives.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PrimitiveParams {
+    /// Altitude tolerance (m) and how long it must hold (s).
+    pub altitude_tolerance: [f64; 2],
+    /// Horizontal position tolerance for `Goto` (m).
+    pub position_tolerance: f64,
+    /// Depth at which `Surface` is done (m).
+    pub surface_depth: f64,
+    /// `Goto` gives up after distance / `min_progress` + `slack` seconds.
+    pub min_progress: f64,
+    /// Seconds added to every time limit.
+    pub slack: f64,
+    /// `KeepAltitude` fails after this long without an altitude (s).
+    pub altitude_lost: f64,
+    /// `SearchObject`: leg spacing of the expanding square (m) and time limit (s).
+    pub search_spacing: f64,
+    /// Search time limit (s).
+    pub search_time: f64,
+    /// A detection matches when the length/width ratio is within this fraction of the
+    /// characterisation's and the orientation within this angle (rad).
+    pub match_tolerance: [f64; 2],
+    /// Navigation is lost when a position σ exceeds this (m).
+    pub max_position_sigma: f64,
+    /// Camera detections in a row that confirm a target.
+    pub confirmations: u32,
+}
+
+impl Default for PrimitiveParams {
+    fn default() -> Self {
+        Self {
+            altitude_tolerance: [0.25, 2.0],
+            position_tolerance: 0.5,
+            surface_depth: 0.5,
+            min_progress: 0.1,
+            slack: 60.0,
+            altitude_lost: 5.0,
+            search_spacing: 2.0,
+            search_time: 300.0,
+            match_tolerance: [0.3, 12f64.to_radians()],
+            max_position_sigma: 5.0,
+            confirmations: 3,
+        }
+    }
+}
+
+/// A target description from the HMI (`width=…;height=…;orientation=…`, pixels and degrees).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Characterization {
+    /// Long over short side.
+    pub aspect: f64,
+    /// Heading of the long axis in the mission frame (rad).
+    pub orientation: f64,
+}
+
+impl Characterization {
+    /// Parses `width=103;height=161;orientation=-15.2551` (any order; pixels, degrees).
+    pub fn parse(s: &str) -> Option<Self> {
+        let mut w = None;
+        let mut h = None;
+        let mut o = None;
+        for part in s.split(';') {
+            let (k, v) = part.split_once('=')?;
+            let v: f64 = v.trim().replace(',', ".").parse().ok()?;
+            match k.trim() {
+                "width" => w = Some(v),
+                "height" => h = Some(v),
+                "orientation" => o = Some(v.to_radians()),
+                _ => {}
+            }
+        }
+        let (w, h) = (w?, h?);
+        if !(w > 0.0 && h > 0.0) {
+            return None;
+        }
+        Some(Self {
+            aspect: w.max(h) / w.min(h),
+            orientation: o.unwrap_or(0.0),
+        })
+    }
+
+    fn matches(&self, t: &CameraTarget, heading: f64, tol: [f64; 2]) -> bool {
+        let [l, w] = t.size;
+        if !(l > 0.0 && w > 0.0) {
+            return false;
+        }
+        let aspect = l.max(w) / l.min(w);
+        let angle = axis_difference(t.orientation + heading, self.orientation);
+        (aspect - self.aspect).abs() <= tol[0] * self.aspect && angle <= tol[1]
+    }
+}
+
+/// The difference between two headless axes (rad, in [0, π/2]).
+fn axis_difference(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::PI);
+    d.min(std::f64::consts::PI - d)
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Kind {
+    AchieveAltitude {
+        target: f64,
+        since: Option<Nanos>,
+    },
+    KeepAltitude {
+        target: f64,
+    },
+    Goto {
+        target: [f64; 2],
+        deadline: Nanos,
+    },
+    SearchObject {
+        what: Characterization,
+        centre: [f64; 2],
+        seen: u32,
+        deadline: Nanos,
+    },
+    StationKeeping {
+        hold: Option<([f64; 2], f64)>,
+    },
+    Surface {
+        hold: Option<[f64; 2]>,
+    },
+    HeartBeat {
+        deadline: Nanos,
+    },
+    LowBattery {
+        level: f64,
+    },
+    WaterLeakage,
+}
+
+#[derive(Clone, Debug)]
+struct Instance {
+    task: u32,
+    kind: Kind,
+    started: Nanos,
+    order: u64,
+}
+
+/// What the architecture knows besides navigation.
+#[derive(Clone, Copy, Debug, Default)]
+struct Senses {
+    battery: Option<f64>,
+    leak: bool,
+    last_usbl_arrival: Option<Nanos>,
+    target: Option<CameraTarget>,
+    altitude_seen: Option<Nanos>,
+}
+
+/// The vehicle architecture.
+pub struct VehicleArchitecture {
+    nav: Navigator,
+    ctl: Controller,
+    alloc: Allocator,
+    params: PrimitiveParams,
+    active: Vec<Instance>,
+    order: u64,
+    on: bool,
+    lights: bool,
+    senses: Senses,
+    inbox: Vec<Measurement>,
+    last_step: Option<Nanos>,
+    last_nav: Option<NavState>,
+}
+
+fn number(a: &ActionMsg, i: usize) -> Option<f64> {
+    match a.args().nth(i)? {
+        Arg::Number(x) => Some(x),
+        _ => None,
+    }
+}
+
+fn text(a: &ActionMsg, i: usize) -> Option<String> {
+    match a.args().nth(i)? {
+        Arg::Text(s) | Arg::Symbol(s) => Some(s),
+        _ => None,
+    }
+}
+
+fn secs(s: f64) -> Nanos {
+    (s.max(0.0) * 1e9) as Nanos
+}
+
+impl VehicleArchitecture {
+    /// The architecture around a navigator, controller and allocator. It starts off
+    /// (`Vehicle(ON)` switches the thrusters on).
+    pub fn new(nav: Navigator, ctl: Controller, alloc: Allocator, params: PrimitiveParams) -> Self {
+        Self {
+            nav,
+            ctl,
+            alloc,
+            params,
+            active: Vec::new(),
+            order: 0,
+            on: false,
+            lights: false,
+            senses: Senses::default(),
+            inbox: Vec::new(),
+            last_step: None,
+            last_nav: None,
+        }
+    }
+
+    /// The last navigation estimate.
+    pub fn navigation(&self) -> Option<NavState> {
+        self.last_nav
+    }
+
+    /// Tasks running now.
+    pub fn active_tasks(&self) -> Vec<u32> {
+        self.active.iter().map(|i| i.task).collect()
+    }
+
+    /// Applies an action from the executive. Returns the events it causes at once (a
+    /// primitive that cannot start fails with the reason).
+    pub fn handle(&mut self, now: Nanos, a: &ActionMsg, io: &mut dyn VehicleIo) -> Vec<EventMsg> {
+        let fail = |why: &str| vec![event(a.task, "fail", why, now)];
+        let name = a.primitive.as_str();
+        match a.verb {
+            verb::DISABLE => {
+                self.active.retain(|i| i.task != a.task);
+                Vec::new()
+            }
+            verb::EXECUTE => {
+                match (name, text(a, 0).as_deref()) {
+                    ("Vehicle", Some("ON")) => self.on = true,
+                    ("Vehicle", Some("OFF")) => {
+                        self.on = false;
+                        io.set_thrusters(&vec![0.0; self.alloc.len()]);
+                    }
+                    ("Lights", Some(s @ ("ON" | "OFF"))) => {
+                        self.lights = s == "ON";
+                        io.set_lights(self.lights);
+                    }
+                    ("Mode", Some(m)) => match Mode::from_symbol(m) {
+                        Some(mode) => self.nav.set_mode(mode),
+                        None => return Vec::new(),
+                    },
+                    _ => {}
+                }
+                Vec::new()
+            }
+            verb::ENABLE => {
+                let p = &self.params;
+                let nav = self.last_nav;
+                let kind = match name {
+                    "AchieveAltitude" => match number(a, 0) {
+                        Some(t) if t > 0.0 => Kind::AchieveAltitude {
+                            target: t,
+                            since: None,
+                        },
+                        _ => return fail("bad arguments: AchieveAltitude(altitude > 0)"),
+                    },
+                    "KeepAltitude" => match number(a, 0) {
+                        Some(t) if t > 0.0 => Kind::KeepAltitude { target: t },
+                        _ => return fail("bad arguments: KeepAltitude(altitude > 0)"),
+                    },
+                    "Goto" => match (number(a, 0), number(a, 1)) {
+                        (Some(x), Some(y)) => {
+                            let d = nav.map_or(0.0, |n| {
+                                ((x - n.position[0]).powi(2) + (y - n.position[1]).powi(2)).sqrt()
+                            });
+                            Kind::Goto {
+                                target: [x, y],
+                                deadline: now + secs(d / p.min_progress + p.slack),
+                            }
+                        }
+                        _ => return fail("bad arguments: Goto(x, y)"),
+                    },
+                    "SearchObject" => match text(a, 0).as_deref().and_then(Characterization::parse)
+                    {
+                        Some(what) => Kind::SearchObject {
+                            what,
+                            centre: nav.map_or([0.0; 2], |n| [n.position[0], n.position[1]]),
+                            seen: 0,
+                            deadline: now + secs(p.search_time),
+                        },
+                        None => {
+                            return fail(
+                                "bad arguments: SearchObject(\"width=…;height=…;orientation=…\")",
+                            );
+                        }
+                    },
+                    "StationKeeping" => Kind::StationKeeping { hold: None },
+                    "Surface" | "AbortMission" => Kind::Surface { hold: None },
+                    "HeartBeat" => match number(a, 0) {
+                        Some(t) if t >= 0.0 => Kind::HeartBeat {
+                            deadline: now + secs(t),
+                        },
+                        _ => return fail("bad arguments: HeartBeat(timeout ≥ 0)"),
+                    },
+                    "LowBattery" => match number(a, 0) {
+                        Some(l) => Kind::LowBattery { level: l / 100.0 },
+                        None => return fail("bad arguments: LowBattery(level %)"),
+                    },
+                    "WaterLeakage" => Kind::WaterLeakage,
+                    other => {
+                        return fail(&format!("primitive {other} is not provided by the vehicle"));
+                    }
+                };
+                self.order += 1;
+                // A new claimant resets the loops it takes over.
+                self.ctl.reset();
+                self.active.retain(|i| i.task != a.task);
+                self.active.push(Instance {
+                    task: a.task,
+                    kind,
+                    started: now,
+                    order: self.order,
+                });
+                Vec::new()
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// One control step at `now`: measurements in, navigation, the primitives' goals and
+    /// outcomes, thrusters out. Returns the events of primitives that ended.
+    pub fn step(&mut self, now: Nanos, io: &mut dyn VehicleIo) -> Vec<EventMsg> {
+        io.measurements(&mut self.inbox);
+        for m in self.inbox.drain(..) {
+            match m {
+                Measurement::Safety { battery, leak, .. } => {
+                    self.senses.battery = Some(battery);
+                    self.senses.leak |= leak;
+                }
+                Measurement::Usbl { .. } => self.senses.last_usbl_arrival = Some(now),
+                Measurement::Camera { target, .. } => self.senses.target = target,
+                Measurement::Altitude {
+                    altitude: Some(_), ..
+                } => self.senses.altitude_seen = Some(now),
+                _ => {}
+            }
+            self.nav.measure(m);
+        }
+        let nav = self.nav.estimate(now);
+        self.last_nav = Some(nav);
+        let dt = self.last_step.map_or(0.1, |t| {
+            (now.saturating_sub(t) as f64 * 1e-9).clamp(1e-3, 1.0)
+        });
+        self.last_step = Some(now);
+
+        let mut events = Vec::new();
+        let mut vertical: Option<(u64, Setpoint)> = None;
+        let mut horizontal: Option<(u64, [f64; 2], Setpoint)> = None;
+        let p = self.params.clone();
+        let lost = nav.position_sigma[0].max(nav.position_sigma[1]) > p.max_position_sigma;
+        let senses = self.senses;
+        let mut ended = Vec::new();
+        for inst in &mut self.active {
+            let order = inst.order;
+            let here = [nav.position[0], nav.position[1]];
+            let depth_for = |alt: f64| nav.altitude.map(|a| nav.position[2] + a - alt);
+            let outcome: Option<(&'static str, String)> = match &mut inst.kind {
+                Kind::AchieveAltitude { target, since } => {
+                    match depth_for(*target) {
+                        Some(d) => vertical = claim(vertical, order, Setpoint::Position(d)),
+                        // No bottom in sight yet: descend slowly.
+                        None => vertical = claim(vertical, order, Setpoint::Velocity(0.2)),
+                    }
+                    let within = nav
+                        .altitude
+                        .is_some_and(|a| (a - *target).abs() < p.altitude_tolerance[0]);
+                    match (within, *since) {
+                        (true, None) => *since = Some(now),
+                        (false, _) => *since = None,
+                        _ => {}
+                    }
+                    let timeout = now.saturating_sub(inst.started) > secs(p.slack * 3.0);
+                    if since.is_some_and(|s| now - s >= secs(p.altitude_tolerance[1])) {
+                        Some(("ok", String::new()))
+                    } else if timeout {
+                        Some(("fail", "timeout".into()))
+                    } else {
+                        None
+                    }
+                }
+                Kind::KeepAltitude { target } => {
+                    if let Some(d) = depth_for(*target) {
+                        vertical = claim(vertical, order, Setpoint::Position(d));
+                    } else {
+                        vertical = claim(vertical, order, Setpoint::Velocity(0.0));
+                    }
+                    let seen = senses.altitude_seen.unwrap_or(inst.started);
+                    (now.saturating_sub(seen) > secs(p.altitude_lost))
+                        .then(|| ("fail", "altitude lost".to_string()))
+                }
+                Kind::Goto { target, deadline } => {
+                    let heading = (target[1] - here[1]).atan2(target[0] - here[0]);
+                    let d = ((target[0] - here[0]).powi(2) + (target[1] - here[1]).powi(2)).sqrt();
+                    let yaw = if d > 1.0 {
+                        Setpoint::Position(heading)
+                    } else {
+                        Setpoint::Position(nav.rpy[2])
+                    };
+                    horizontal = claim_h(horizontal, order, *target, yaw);
+                    if lost {
+                        Some(("fail", "lost navigation".into()))
+                    } else if d < p.position_tolerance {
+                        Some(("ok", String::new()))
+                    } else if now > *deadline {
+                        Some(("fail", "timeout".into()))
+                    } else {
+                        None
+                    }
+                }
+                Kind::SearchObject {
+                    what,
+                    centre,
+                    seen,
+                    deadline,
+                } => {
+                    let t = now.saturating_sub(inst.started) as f64 * 1e-9;
+                    let wp = expanding_square(*centre, p.search_spacing, t, 0.3);
+                    let heading = nav.rpy[2];
+                    horizontal = claim_h(horizontal, order, wp, Setpoint::Position(heading));
+                    let matched = senses
+                        .target
+                        .is_some_and(|tg| what.matches(&tg, nav.rpy[2], p.match_tolerance));
+                    *seen = if matched { *seen + 1 } else { 0 };
+                    if *seen >= p.confirmations {
+                        Some(("ok", String::new()))
+                    } else if now > *deadline {
+                        Some(("fail", "timeout: no matching target".into()))
+                    } else if lost {
+                        Some(("fail", "lost navigation".into()))
+                    } else {
+                        None
+                    }
+                }
+                Kind::StationKeeping { hold } => {
+                    let (pos, yaw) = *hold.get_or_insert((here, nav.rpy[2]));
+                    horizontal = claim_h(horizontal, order, pos, Setpoint::Position(yaw));
+                    lost.then(|| ("fail", "lost navigation".to_string()))
+                }
+                Kind::Surface { hold } => {
+                    let pos = *hold.get_or_insert(here);
+                    horizontal = claim_h(horizontal, order, pos, Setpoint::Position(nav.rpy[2]));
+                    vertical = claim(vertical, order, Setpoint::Position(0.0));
+                    (nav.position[2] < p.surface_depth).then(|| ("ok", String::new()))
+                }
+                Kind::HeartBeat { deadline } => {
+                    if senses.last_usbl_arrival.is_some_and(|t| t >= inst.started) {
+                        Some(("ok", String::new()))
+                    } else if now >= *deadline {
+                        Some(("fail", "no USBL fix".into()))
+                    } else {
+                        None
+                    }
+                }
+                Kind::LowBattery { level } => senses
+                    .battery
+                    .is_some_and(|b| b < *level)
+                    .then(|| ("ok", String::new())),
+                Kind::WaterLeakage => senses.leak.then(|| ("ok", String::new())),
+            };
+            if let Some((e, why)) = outcome {
+                events.push(event(inst.task, e, &why, now));
+                ended.push(inst.task);
+            }
+        }
+        // An ended action stops driving (its disable comes from the executive later).
+        self.active.retain(|i| !ended.contains(&i.task));
+        self.senses.target = None;
+
+        let goal = Goal {
+            north_east: horizontal.map(|(_, ne, _)| ne),
+            horizontal_velocity: [0.0; 2],
+            depth: vertical.map_or(Setpoint::Off, |(_, s)| s),
+            yaw: horizontal.map_or(Setpoint::Off, |(_, _, y)| y),
+        };
+        let commands = if self.on && (horizontal.is_some() || vertical.is_some()) {
+            let mut wrench = self.ctl.wrench(&goal, &nav, dt);
+            if horizontal.is_none() {
+                wrench[0] = 0.0;
+                wrench[1] = 0.0;
+                wrench[5] = 0.0;
+            }
+            let thrusts = self.alloc.thrusts(wrench);
+            self.alloc.commands(&thrusts)
+        } else {
+            vec![0.0; self.alloc.len()]
+        };
+        io.set_thrusters(&commands);
+        events
+    }
+}
+
+fn claim(cur: Option<(u64, Setpoint)>, order: u64, s: Setpoint) -> Option<(u64, Setpoint)> {
+    match cur {
+        Some((o, _)) if o > order => cur,
+        _ => Some((order, s)),
+    }
+}
+
+fn claim_h(
+    cur: Option<(u64, [f64; 2], Setpoint)>,
+    order: u64,
+    ne: [f64; 2],
+    yaw: Setpoint,
+) -> Option<(u64, [f64; 2], Setpoint)> {
+    match cur {
+        Some((o, _, _)) if o > order => cur,
+        _ => Some((order, ne, yaw)),
+    }
+}
+
+/// The expanding-square search: legs of growing length around `centre` at `speed` m/s; the
+/// waypoint the vehicle should chase at time `t` (s since the start).
+pub fn expanding_square(centre: [f64; 2], spacing: f64, t: f64, speed: f64) -> [f64; 2] {
+    let mut left = t * speed;
+    let mut pos = centre;
+    let dirs = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
+    for k in 0..400 {
+        let len = spacing * ((k / 2) + 1) as f64;
+        let d = dirs[k % 4];
+        if left <= len {
+            return [pos[0] + d[0] * left, pos[1] + d[1] * left];
+        }
+        pos = [pos[0] + d[0] * len, pos[1] + d[1] * len];
+        left -= len;
+    }
+    pos
+}
+
+fn event(task: u32, e: &str, why: &str, now: Nanos) -> EventMsg {
+    EventMsg::new(TaskId(task), e, why, now).unwrap_or_default()
+}

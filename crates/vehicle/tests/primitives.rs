@@ -1,0 +1,332 @@
+//! Each vehicle primitive in the simulator, driven by the actions the executive would send:
+//! it reaches its goal under noise and current and reports ok; it fails with the right reason
+//! when it cannot; it stops when disabled.
+
+use aal::{ActionMsg, ArgMsg, EventMsg, verb};
+use sim::{Reading, Scenario, Simulation, VehicleParams};
+use vehicle::{
+    Allocator, CameraTarget, ControlParams, Controller, Measurement, Mode, Navigator,
+    NavigatorParams, PrimitiveParams, ThrusterModel, VehicleArchitecture, VehicleIo,
+};
+
+/// The simulator as a vehicle driver: readings in, thruster and light commands out.
+struct SimIo {
+    sim: Simulation,
+    pending: Vec<Measurement>,
+}
+
+impl SimIo {
+    fn physics(&mut self, steps: usize) {
+        for _ in 0..steps {
+            let readings = self.sim.step().to_vec();
+            for r in readings {
+                let m = match r {
+                    Reading::Dvl {
+                        stamp,
+                        velocity,
+                        valid: true,
+                    } => Measurement::Dvl { stamp, velocity },
+                    Reading::Depth { stamp, depth } => Measurement::Depth { stamp, depth },
+                    Reading::Ahrs { stamp, rpy, rates } => Measurement::Ahrs { stamp, rpy, rates },
+                    Reading::Usbl {
+                        stamp, position, ..
+                    } => Measurement::Usbl { stamp, position },
+                    Reading::Altimeter { stamp, altitude } => {
+                        Measurement::Altitude { stamp, altitude }
+                    }
+                    Reading::Safety {
+                        stamp,
+                        battery,
+                        leak,
+                        temperature,
+                    } => Measurement::Safety {
+                        stamp,
+                        battery,
+                        leak,
+                        temperature,
+                    },
+                    Reading::Camera { stamp, detection } => Measurement::Camera {
+                        stamp,
+                        target: detection.map(|d| CameraTarget {
+                            centroid: d.centroid,
+                            size: d.size,
+                            orientation: d.orientation,
+                        }),
+                    },
+                    _ => continue,
+                };
+                self.pending.push(m);
+            }
+        }
+    }
+}
+
+impl VehicleIo for SimIo {
+    fn now(&self) -> u64 {
+        self.sim.time_ns()
+    }
+    fn measurements(&mut self, out: &mut Vec<Measurement>) {
+        out.append(&mut self.pending);
+    }
+    fn set_thrusters(&mut self, commands: &[f64]) {
+        self.sim
+            .sim_mut()
+            .set_thrusters(commands)
+            .expect("5 thrusters");
+    }
+    fn set_lights(&mut self, on: bool) {
+        self.sim.set_lights(on);
+    }
+}
+
+struct Rig {
+    io: SimIo,
+    arch: VehicleArchitecture,
+    next_task: u32,
+    /// Events of other tasks seen while waiting for one.
+    events: Vec<EventMsg>,
+}
+
+fn rig(scenario: Scenario, params: PrimitiveParams) -> Rig {
+    let p = VehicleParams::girona500();
+    let alloc = Allocator::new(
+        p.thrusters
+            .iter()
+            .map(|t| ThrusterModel {
+                position: t.position,
+                direction: t.direction,
+                max_thrust: t.max_thrust(),
+            })
+            .collect(),
+    );
+    let nav = Navigator::new(NavigatorParams::default(), Mode::Usbl, scenario.start, 0.5);
+    Rig {
+        io: SimIo {
+            sim: Simulation::new(scenario, p, None).expect("valid"),
+            pending: Vec::new(),
+        },
+        arch: VehicleArchitecture::new(
+            nav,
+            Controller::new(ControlParams::default()),
+            alloc,
+            params,
+        ),
+        next_task: 0,
+        events: Vec::new(),
+    }
+}
+
+fn action(task: u32, v: u8, primitive: &str, args: &[ArgMsg]) -> ActionMsg {
+    ActionMsg::new(task, v, primitive, args).expect("fits")
+}
+
+fn num(x: f64) -> ArgMsg {
+    ArgMsg::number(x)
+}
+
+fn sym(s: &str) -> ArgMsg {
+    ArgMsg::symbol(s).expect("short")
+}
+
+fn txt(s: &str) -> ArgMsg {
+    ArgMsg::text(s).expect("short")
+}
+
+impl Rig {
+    fn send(&mut self, v: u8, primitive: &str, args: &[ArgMsg]) -> u32 {
+        self.next_task += 1;
+        let t = self.next_task;
+        self.send_to(t, v, primitive, args);
+        t
+    }
+
+    fn send_to(&mut self, task: u32, v: u8, primitive: &str, args: &[ArgMsg]) {
+        let now = self.io.now();
+        let a = action(task, v, primitive, args);
+        let ev = self.arch.handle(now, &a, &mut self.io);
+        assert!(ev.is_empty(), "{primitive} refused: {ev:?}");
+    }
+
+    /// Runs until `task` reports, at most `limit` s; 10 Hz control at 500 Hz physics.
+    fn until(&mut self, task: u32, limit: f64) -> Option<EventMsg> {
+        for _ in 0..(limit * 10.0) as usize {
+            if let Some(i) = self.events.iter().position(|e| e.task == task) {
+                return Some(self.events.remove(i));
+            }
+            self.io.physics(50);
+            let now = self.io.now();
+            let events = self.arch.step(now, &mut self.io);
+            self.events.extend(events);
+        }
+        None
+    }
+
+    fn truth(&self) -> sim::VehicleTruth {
+        self.io.sim.sim().vehicle()
+    }
+}
+
+fn scenario() -> Scenario {
+    let mut s = Scenario::default_scenario().expect("default");
+    s.current = [0.1, 0.05, 0.0];
+    s
+}
+
+#[test]
+fn the_search_phase_of_the_mission_reaches_each_goal() {
+    let mut r = rig(scenario(), PrimitiveParams::default());
+    r.send(verb::EXECUTE, "Vehicle", &[sym("ON")]);
+    r.send(verb::EXECUTE, "Mode", &[sym("USBL")]);
+    let alt = r.send(verb::ENABLE, "AchieveAltitude", &[num(3.0)]);
+    let e = r.until(alt, 180.0).expect("AchieveAltitude ended");
+    eprintln!(
+        "AchieveAltitude: {} at t = {:.1} s",
+        e.event.as_str(),
+        e.stamp as f64 * 1e-9
+    );
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    let depth = r.truth().position[2];
+    assert!(
+        (12.0 - depth - 3.0).abs() < 0.35,
+        "altitude {}",
+        12.0 - depth
+    );
+    r.send_to(alt, verb::DISABLE, "AchieveAltitude", &[]);
+
+    let keep = r.send(verb::ENABLE, "KeepAltitude", &[num(3.0)]);
+    let goto = r.send(verb::ENABLE, "Goto", &[num(10.0), num(-4.0)]);
+    let e = r.until(goto, 240.0).expect("Goto ended");
+    eprintln!(
+        "Goto: {} at t = {:.1} s",
+        e.event.as_str(),
+        e.stamp as f64 * 1e-9
+    );
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    let p = r.truth().position;
+    assert!(
+        ((p[0] - 10.0).powi(2) + (p[1] + 4.0).powi(2)).sqrt() < 0.8,
+        "at {p:?}"
+    );
+    assert!(
+        (12.0 - p[2] - 3.0).abs() < 0.4,
+        "KeepAltitude held: altitude {}",
+        12.0 - p[2]
+    );
+    r.send_to(goto, verb::DISABLE, "Goto", &[]);
+
+    r.send(verb::EXECUTE, "Lights", &[sym("ON")]);
+    let search = r.send(
+        verb::ENABLE,
+        "SearchObject",
+        &[txt("width=103;height=161;orientation=-15.2551")],
+    );
+    let e = r.until(search, 300.0).expect("SearchObject ended");
+    eprintln!(
+        "SearchObject: {} at t = {:.1} s",
+        e.event.as_str(),
+        e.stamp as f64 * 1e-9
+    );
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    // The object (12, −4) is under the camera.
+    let p = r.truth().position;
+    let d = ((p[0] + 0.3 - 12.0).powi(2) + (p[1] + 4.0).powi(2)).sqrt();
+    assert!(d < 2.5, "found it from {d} m away");
+    r.send_to(search, verb::DISABLE, "SearchObject", &[]);
+    let station = r.send(verb::ENABLE, "StationKeeping", &[]);
+    assert!(
+        r.until(station, 20.0).is_none(),
+        "station keeping runs until disabled"
+    );
+    r.send_to(station, verb::DISABLE, "StationKeeping", &[]);
+    r.send_to(keep, verb::DISABLE, "KeepAltitude", &[]);
+
+    let surface = r.send(verb::ENABLE, "Surface", &[]);
+    let e = r.until(surface, 180.0).expect("Surface ended");
+    eprintln!(
+        "Surface: {} at t = {:.1} s",
+        e.event.as_str(),
+        e.stamp as f64 * 1e-9
+    );
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    assert!(r.truth().position[2] < 0.6);
+}
+
+#[test]
+fn primitives_fail_with_their_reason_and_stop_when_disabled() {
+    // No target of that shape: the search times out.
+    let params = PrimitiveParams {
+        search_time: 20.0,
+        ..PrimitiveParams::default()
+    };
+    let mut s = scenario();
+    s.start = [10.0, -4.0, 8.0];
+    let mut r = rig(s, params);
+    r.send(verb::EXECUTE, "Vehicle", &[sym("ON")]);
+    r.send(verb::EXECUTE, "Lights", &[sym("ON")]);
+    let search = r.send(
+        verb::ENABLE,
+        "SearchObject",
+        &[txt("width=100;height=600;orientation=0")],
+    );
+    let e = r.until(search, 30.0).expect("ended");
+    assert_eq!(e.event.as_str(), "fail");
+    assert!(e.reason.as_str().starts_with("timeout"), "{e:?}");
+
+    // Bad arguments are refused at once, with the signature.
+    let a = action(99, verb::ENABLE, "Goto", &[num(1.0)]);
+    let now = r.io.now();
+    let ev = r.arch.handle(now, &a, &mut r.io);
+    assert_eq!(ev.len(), 1);
+    assert!(ev[0].reason.as_str().contains("Goto(x, y)"), "{ev:?}");
+
+    // Disabled mid-way: the Goto stops driving, the thrusters fall idle, no event.
+    let goto = r.send(verb::ENABLE, "Goto", &[num(40.0), num(-4.0)]);
+    assert!(r.until(goto, 5.0).is_none());
+    r.send_to(goto, verb::DISABLE, "Goto", &[]);
+    assert!(r.until(goto, 1.0).is_none());
+    let thrust: f64 =
+        r.io.sim
+            .sim()
+            .thrusters()
+            .iter()
+            .map(|t| t.command.abs())
+            .sum();
+    assert_eq!(thrust, 0.0, "idle after the disable");
+
+    // A heartbeat fails without USBL fixes, a leak monitor fires on the leak.
+    let mut s = scenario();
+    s.faults = vec![
+        sim::FaultSpec {
+            at: 0.0,
+            kind: sim::FaultKind::UsblOutage { duration: 100.0 },
+        },
+        sim::FaultSpec {
+            at: 3.0,
+            kind: sim::FaultKind::Leak,
+        },
+    ];
+    let mut r = rig(s, PrimitiveParams::default());
+    let hb = r.send(verb::ENABLE, "HeartBeat", &[num(5.0)]);
+    let leak = r.send(verb::ENABLE, "WaterLeakage", &[]);
+    let e = r.until(hb, 10.0).expect("heartbeat ended");
+    assert_eq!(
+        (e.event.as_str(), e.reason.as_str()),
+        ("fail", "no USBL fix")
+    );
+    let e = r.until(leak, 10.0).expect("leak seen");
+    assert_eq!(e.event.as_str(), "ok");
+    assert!(e.stamp >= 3_000_000_000);
+
+    // KeepAltitude over a seabed out of the echo sounder's range: altitude lost.
+    let mut s = scenario();
+    s.seabed_depth = 80.0;
+    s.start = [0.0, 0.0, 5.0];
+    let mut r = rig(s, PrimitiveParams::default());
+    r.send(verb::EXECUTE, "Vehicle", &[sym("ON")]);
+    let keep = r.send(verb::ENABLE, "KeepAltitude", &[num(3.0)]);
+    let e = r.until(keep, 10.0).expect("ended");
+    assert_eq!(
+        (e.event.as_str(), e.reason.as_str()),
+        ("fail", "altitude lost")
+    );
+}
