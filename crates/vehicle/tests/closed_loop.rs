@@ -2,43 +2,17 @@
 //! ground truth): navigation error with and without USBL over ten minutes, station keeping in
 //! a 0.2 m/s current.
 
+mod common;
+
+use common::allocator;
 use sim::{Reading, Scenario, Simulation, VehicleParams};
 use vehicle::{
     Allocator, ControlParams, Controller, Goal, Measurement, Mode, NavState, Navigator,
-    NavigatorParams, Setpoint, ThrusterModel,
+    NavigatorParams, Setpoint,
 };
 
-/// The simulator's readings as the vehicle's driver would give them.
 fn measurements(readings: &[Reading], out: &mut Vec<Measurement>) {
-    for r in readings {
-        out.push(match *r {
-            Reading::Dvl {
-                stamp,
-                velocity,
-                valid: true,
-            } => Measurement::Dvl { stamp, velocity },
-            Reading::Depth { stamp, depth } => Measurement::Depth { stamp, depth },
-            Reading::Ahrs { stamp, rpy, rates } => Measurement::Ahrs { stamp, rpy, rates },
-            Reading::Usbl {
-                stamp, position, ..
-            } => Measurement::Usbl { stamp, position },
-            Reading::Altimeter { stamp, altitude } => Measurement::Altitude { stamp, altitude },
-            _ => continue,
-        });
-    }
-}
-
-fn allocator(p: &VehicleParams) -> Allocator {
-    Allocator::new(
-        p.thrusters
-            .iter()
-            .map(|t| ThrusterModel {
-                position: t.position,
-                direction: t.direction,
-                max_thrust: t.max_thrust(),
-            })
-            .collect(),
-    )
+    out.extend(readings.iter().filter_map(common::measurement));
 }
 
 struct Run {

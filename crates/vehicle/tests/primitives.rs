@@ -2,11 +2,13 @@
 //! it reaches its goal under noise and current and reports ok; it fails with the right reason
 //! when it cannot; it stops when disabled.
 
+mod common;
+
 use aal::{ActionMsg, ArgMsg, EventMsg, verb};
-use sim::{Reading, Scenario, Simulation, VehicleParams};
+use sim::{Scenario, Simulation, VehicleParams};
 use vehicle::{
-    Allocator, CameraTarget, ControlParams, Controller, Measurement, Mode, Navigator,
-    NavigatorParams, PrimitiveParams, ThrusterModel, VehicleArchitecture, VehicleIo,
+    ControlParams, Controller, Measurement, Mode, Navigator, NavigatorParams, PrimitiveParams,
+    VehicleArchitecture, VehicleIo,
 };
 
 /// The simulator as a vehicle driver: readings in, thruster and light commands out.
@@ -19,44 +21,8 @@ impl SimIo {
     fn physics(&mut self, steps: usize) {
         for _ in 0..steps {
             let readings = self.sim.step().to_vec();
-            for r in readings {
-                let m = match r {
-                    Reading::Dvl {
-                        stamp,
-                        velocity,
-                        valid: true,
-                    } => Measurement::Dvl { stamp, velocity },
-                    Reading::Depth { stamp, depth } => Measurement::Depth { stamp, depth },
-                    Reading::Ahrs { stamp, rpy, rates } => Measurement::Ahrs { stamp, rpy, rates },
-                    Reading::Usbl {
-                        stamp, position, ..
-                    } => Measurement::Usbl { stamp, position },
-                    Reading::Altimeter { stamp, altitude } => {
-                        Measurement::Altitude { stamp, altitude }
-                    }
-                    Reading::Safety {
-                        stamp,
-                        battery,
-                        leak,
-                        temperature,
-                    } => Measurement::Safety {
-                        stamp,
-                        battery,
-                        leak,
-                        temperature,
-                    },
-                    Reading::Camera { stamp, detection } => Measurement::Camera {
-                        stamp,
-                        target: detection.map(|d| CameraTarget {
-                            centroid: d.centroid,
-                            size: d.size,
-                            orientation: d.orientation,
-                        }),
-                    },
-                    _ => continue,
-                };
-                self.pending.push(m);
-            }
+            self.pending
+                .extend(readings.iter().filter_map(common::measurement));
         }
     }
 }
@@ -89,16 +55,7 @@ struct Rig {
 
 fn rig(scenario: Scenario, params: PrimitiveParams) -> Rig {
     let p = VehicleParams::girona500();
-    let alloc = Allocator::new(
-        p.thrusters
-            .iter()
-            .map(|t| ThrusterModel {
-                position: t.position,
-                direction: t.direction,
-                max_thrust: t.max_thrust(),
-            })
-            .collect(),
-    );
+    let alloc = common::allocator(&p);
     let nav = Navigator::new(NavigatorParams::default(), Mode::Usbl, scenario.start, 0.5);
     Rig {
         io: SimIo {
