@@ -232,6 +232,22 @@ impl ActionMsg {
             .filter_map(ArgMsg::to_arg)
     }
 
+    /// Argument `i` if it is a number.
+    pub fn number_arg(&self, i: usize) -> Option<f64> {
+        match self.args().nth(i)? {
+            Arg::Number(x) => Some(x),
+            _ => None,
+        }
+    }
+
+    /// Argument `i` if it is a symbol or a string.
+    pub fn text_arg(&self, i: usize) -> Option<String> {
+        match self.args().nth(i)? {
+            Arg::Text(s) | Arg::Symbol(s) => Some(s),
+            _ => None,
+        }
+    }
+
     /// The first numeric argument, or `default`.
     pub fn number(&self, index: usize, default: f64) -> f64 {
         self.args

@@ -9,7 +9,7 @@
 //! (`Vehicle`, `Mode`, `Lights`) act at once.
 
 use aal::{ActionMsg, EventMsg, verb};
-use petri::net::{Arg, TaskId};
+use petri::net::TaskId;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Allocator, Controller, Goal, Setpoint};
@@ -201,17 +201,11 @@ pub struct VehicleArchitecture {
 }
 
 fn number(a: &ActionMsg, i: usize) -> Option<f64> {
-    match a.args().nth(i)? {
-        Arg::Number(x) => Some(x),
-        _ => None,
-    }
+    a.number_arg(i)
 }
 
 fn text(a: &ActionMsg, i: usize) -> Option<String> {
-    match a.args().nth(i)? {
-        Arg::Text(s) | Arg::Symbol(s) => Some(s),
-        _ => None,
-    }
+    a.text_arg(i)
 }
 
 fn secs(s: f64) -> Nanos {

@@ -147,21 +147,9 @@ pub struct Navigator {
     stats: NavStats,
 }
 
+/// Body to NED rotation for roll, pitch, yaw (ZYX: `Rz(ψ)·Ry(θ)·Rx(φ)`).
 fn rotation(rpy: [f64; 3]) -> Matrix3<f64> {
-    let (sf, cf) = rpy[0].sin_cos();
-    let (st, ct) = rpy[1].sin_cos();
-    let (sp, cp) = rpy[2].sin_cos();
-    Matrix3::new(
-        cp * ct,
-        -sp * cf + cp * st * sf,
-        sp * sf + cp * cf * st,
-        sp * ct,
-        cp * cf + sf * st * sp,
-        -cp * sf + st * sp * cf,
-        -st,
-        ct * sf,
-        ct * cf,
-    )
+    nalgebra::Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner()
 }
 
 impl Navigator {

@@ -2,9 +2,7 @@
 //! ground truth): navigation error with and without USBL over ten minutes, station keeping in
 //! a 0.2 m/s current.
 
-mod common;
-
-use common::allocator;
+use bridge::allocator;
 use sim::{Reading, Scenario, Simulation, VehicleParams};
 use vehicle::{
     Allocator, ControlParams, Controller, Goal, Measurement, Mode, NavState, Navigator,
@@ -12,7 +10,7 @@ use vehicle::{
 };
 
 fn measurements(readings: &[Reading], out: &mut Vec<Measurement>) {
-    out.extend(readings.iter().filter_map(common::measurement));
+    out.extend(readings.iter().filter_map(bridge::measurement));
 }
 
 struct Run {

@@ -2,8 +2,6 @@
 //! it reaches its goal under noise and current and reports ok; it fails with the right reason
 //! when it cannot; it stops when disabled.
 
-mod common;
-
 use aal::{ActionMsg, ArgMsg, EventMsg, verb};
 use sim::{Scenario, Simulation, VehicleParams};
 use vehicle::{
@@ -22,7 +20,7 @@ impl SimIo {
         for _ in 0..steps {
             let readings = self.sim.step().to_vec();
             self.pending
-                .extend(readings.iter().filter_map(common::measurement));
+                .extend(readings.iter().filter_map(bridge::measurement));
         }
     }
 }
@@ -55,7 +53,7 @@ struct Rig {
 
 fn rig(scenario: Scenario, params: PrimitiveParams) -> Rig {
     let p = VehicleParams::girona500();
-    let alloc = common::allocator(&p);
+    let alloc = bridge::allocator(&p);
     let nav = Navigator::new(NavigatorParams::default(), Mode::Usbl, scenario.start, 0.5);
     Rig {
         io: SimIo {

@@ -1,0 +1,438 @@
+//! The arm architecture: the catalog's `arm` primitives run from the executive's actions.
+
+use aal::{ActionMsg, EventMsg, verb};
+use nalgebra::{Matrix3, Vector3};
+use petri::net::TaskId;
+use serde::{Deserialize, Serialize};
+
+use crate::kinematics::ArmModel;
+
+/// Nanoseconds.
+pub type Nanos = u64;
+
+/// What the arm's driver reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmReading {
+    /// When.
+    pub stamp: Nanos,
+    /// Joint angles (rad).
+    pub joints: [f64; 4],
+    /// Opening between the fingers (m).
+    pub opening: f64,
+    /// Each finger touches something.
+    pub contact: [bool; 2],
+    /// Wrist force in the tool frame (N).
+    pub force: [f64; 3],
+}
+
+/// Where the vehicle is, as its navigator says (the arm needs it to find a target given in
+/// the mission frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehiclePose {
+    /// NED position (m).
+    pub position: [f64; 3],
+    /// Roll, pitch, yaw (rad).
+    pub rpy: [f64; 3],
+    /// Altitude above the seabed (m).
+    pub altitude: Option<f64>,
+}
+
+/// What an arm driver provides.
+pub trait ArmIo {
+    /// Readings since the last call (the newest last).
+    fn readings(&mut self, out: &mut Vec<ArmReading>);
+    /// Joint velocity commands (rad/s).
+    fn set_joint_velocities(&mut self, v: &[f64]);
+    /// Jaw opening speed (m/s, negative closes).
+    fn set_jaw_velocity(&mut self, v: f64);
+}
+
+/// The primitives this architecture provides.
+pub const PRIMITIVES: &[&str] = &[
+    "Manipulator",
+    "ReshapeHand",
+    "ReachTarget",
+    "Grasp",
+    "TakeObject",
+    "LostTargetContact",
+];
+
+/// Tolerances and figures of the primitives.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArmPrimitiveParams {
+    /// Joint position gain (1/s).
+    pub joint_gain: f64,
+    /// Joint speed limit (rad/s).
+    pub max_speed: f64,
+    /// Reached when within this (m).
+    pub position_tolerance: f64,
+    /// Pre-grasp height above the grasp point (m).
+    pub pregrasp_height: f64,
+    /// Height of the grasp point above the seabed (m): the object's half height.
+    pub grasp_height: f64,
+    /// Metres per pixel of the HMI's hand characterisation (`length=… px`).
+    pub pixel_size: f64,
+    /// Opening margin over the characterised length (fraction).
+    pub opening_margin: f64,
+    /// Jaw limits (m) and speed (m/s).
+    pub jaw: [f64; 3],
+    /// The stowed pose `TakeObject` lifts to (rad).
+    pub stow: [f64; 4],
+    /// Time limit of each action (s).
+    pub timeout: f64,
+}
+
+impl Default for ArmPrimitiveParams {
+    fn default() -> Self {
+        Self {
+            joint_gain: 1.5,
+            max_speed: 0.25,
+            position_tolerance: 0.02,
+            pregrasp_height: 0.15,
+            grasp_height: 0.09,
+            pixel_size: 0.0025,
+            opening_margin: 0.3,
+            jaw: [0.01, 0.25, 0.05],
+            stow: [0.0, 0.2, 0.2, 0.0],
+            timeout: 60.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Kind {
+    Reshape { opening: f64, rotation: f64 },
+    Reach { target: [f64; 2], pregrasp: bool },
+    Grasp { firm_since: Option<Nanos> },
+    Take,
+    LostContact { had: bool },
+}
+
+#[derive(Clone, Debug)]
+struct Instance {
+    task: u32,
+    kind: Kind,
+    started: Nanos,
+}
+
+/// The arm architecture.
+pub struct ArmArchitecture {
+    model: ArmModel,
+    params: ArmPrimitiveParams,
+    active: Vec<Instance>,
+    on: bool,
+    last: Option<ArmReading>,
+    inbox: Vec<ArmReading>,
+    hold_jaws: bool,
+    /// The object's long-axis heading (mission frame) from `ReshapeHand`: the jaws keep the
+    /// fingers across it while reaching.
+    object_heading: Option<f64>,
+}
+
+fn number(a: &ActionMsg, i: usize) -> Option<f64> {
+    a.number_arg(i)
+}
+
+fn text(a: &ActionMsg, i: usize) -> Option<String> {
+    a.text_arg(i)
+}
+
+/// Parses `length=76.53;orientation=-15.2551` (pixels, degrees).
+pub fn hand_characterization(s: &str) -> Option<(f64, f64)> {
+    let mut length = None;
+    let mut orientation = 0.0;
+    for part in s.split(';') {
+        let (k, v) = part.split_once('=')?;
+        let v: f64 = v.trim().replace(',', ".").parse().ok()?;
+        match k.trim() {
+            "length" => length = Some(v),
+            "orientation" => orientation = v.to_radians(),
+            _ => {}
+        }
+    }
+    length.filter(|l| *l > 0.0).map(|l| (l, orientation))
+}
+
+fn event(task: u32, e: &str, why: &str, now: Nanos) -> EventMsg {
+    EventMsg::new(TaskId(task), e, why, now).unwrap_or_default()
+}
+
+/// Body to NED rotation for roll, pitch, yaw (ZYX: `Rz(ψ)·Ry(θ)·Rx(φ)`).
+fn rotation(rpy: [f64; 3]) -> Matrix3<f64> {
+    nalgebra::Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner()
+}
+
+impl ArmArchitecture {
+    /// The architecture for `model`; it starts off (`Manipulator(ON)` switches it on).
+    pub fn new(model: ArmModel, params: ArmPrimitiveParams) -> Self {
+        Self {
+            model,
+            params,
+            active: Vec::new(),
+            on: false,
+            last: None,
+            inbox: Vec::new(),
+            hold_jaws: false,
+            object_heading: None,
+        }
+    }
+
+    /// Tasks running now.
+    pub fn active_tasks(&self) -> Vec<u32> {
+        self.active.iter().map(|i| i.task).collect()
+    }
+
+    /// Applies an action; returns the events it causes at once.
+    pub fn handle(&mut self, now: Nanos, a: &ActionMsg, io: &mut dyn ArmIo) -> Vec<EventMsg> {
+        let fail = |why: &str| vec![event(a.task, "fail", why, now)];
+        let name = a.primitive.as_str();
+        match a.verb {
+            verb::DISABLE => {
+                self.active.retain(|i| i.task != a.task);
+                Vec::new()
+            }
+            verb::EXECUTE => {
+                if name == "Manipulator" {
+                    match text(a, 0).as_deref() {
+                        Some("ON") => self.on = true,
+                        Some("OFF") => {
+                            self.on = false;
+                            io.set_joint_velocities(&[0.0; 4]);
+                            io.set_jaw_velocity(0.0);
+                        }
+                        _ => {}
+                    }
+                }
+                Vec::new()
+            }
+            verb::ENABLE => {
+                if !self.on && name != "LostTargetContact" {
+                    return fail("the manipulator is off");
+                }
+                let p = &self.params;
+                let kind = match name {
+                    "ReshapeHand" => match text(a, 0).as_deref().and_then(hand_characterization) {
+                        Some((length, orientation)) => {
+                            let opening = length * p.pixel_size * (1.0 + p.opening_margin);
+                            if opening > p.jaw[1] {
+                                return fail(&format!(
+                                    "object too large: needs {opening:.2} m, the jaws open {:.2} m",
+                                    p.jaw[1]
+                                ));
+                            }
+                            Kind::Reshape {
+                                opening: opening.max(p.jaw[0]),
+                                rotation: orientation,
+                            }
+                        }
+                        None => {
+                            return fail("bad arguments: ReshapeHand(\"length=…;orientation=…\")");
+                        }
+                    },
+                    "ReachTarget" => match (number(a, 0), number(a, 1)) {
+                        (Some(x), Some(y)) => Kind::Reach {
+                            target: [x, y],
+                            pregrasp: true,
+                        },
+                        _ => return fail("bad arguments: ReachTarget(x, y)"),
+                    },
+                    "Grasp" => Kind::Grasp { firm_since: None },
+                    "TakeObject" => Kind::Take,
+                    "LostTargetContact" => Kind::LostContact {
+                        had: self.last.is_some_and(|r| r.contact == [true, true]),
+                    },
+                    other => return fail(&format!("primitive {other} is not provided by the arm")),
+                };
+                self.active.retain(|i| i.task != a.task);
+                self.active.push(Instance {
+                    task: a.task,
+                    kind,
+                    started: now,
+                });
+                Vec::new()
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// One control step: readings in, joint and jaw commands out, events of primitives that
+    /// ended. `vehicle` is the navigator's latest estimate.
+    pub fn step(
+        &mut self,
+        now: Nanos,
+        io: &mut dyn ArmIo,
+        vehicle: Option<&VehiclePose>,
+    ) -> Vec<EventMsg> {
+        io.readings(&mut self.inbox);
+        if let Some(r) = self.inbox.drain(..).next_back() {
+            self.last = Some(r);
+        }
+        let Some(r) = self.last else {
+            return Vec::new();
+        };
+        let p = self.params.clone();
+        let q = r.joints;
+        let mut joint_target: Option<[f64; 4]> = None;
+        let mut jaw_speed: Option<f64> = None;
+        let mut events = Vec::new();
+        let mut ended = Vec::new();
+        let timed_out =
+            |inst: &Instance| now.saturating_sub(inst.started) > (p.timeout * 1e9) as u64;
+        for inst in &mut self.active {
+            let outcome: Option<(&str, String)> = match &mut inst.kind {
+                Kind::Reshape { opening, rotation } => {
+                    let yaw = vehicle.map_or(0.0, |v| v.rpy[2]);
+                    let mut t = q;
+                    t[3] = jaw_angle(*rotation, yaw, q[0]);
+                    joint_target = Some(t);
+                    self.object_heading = Some(*rotation);
+                    let e = *opening - r.opening;
+                    jaw_speed = Some((2.0 * e).clamp(-p.jaw[2], p.jaw[2]));
+                    if e.abs() < 0.005 && (q[3] - t[3]).abs() < 0.02 {
+                        Some(("ok", String::new()))
+                    } else if timed_out(inst) {
+                        Some(("fail", "timeout".into()))
+                    } else {
+                        None
+                    }
+                }
+                Kind::Reach { target, pregrasp } => {
+                    match vehicle.and_then(|v| v.altitude.map(|a| (v, a))) {
+                        None => Some(("fail", "no navigation or altitude for the target".into())),
+                        Some((v, altitude)) => {
+                            // The target in the body frame, from the navigation (recomputed every
+                            // step: this compensates the vehicle's station-keeping motion).
+                            let seabed = v.position[2] + altitude;
+                            let height =
+                                p.grasp_height + if *pregrasp { p.pregrasp_height } else { 0.0 };
+                            let world = Vector3::new(target[0], target[1], seabed - height);
+                            let r_wb = rotation(v.rpy);
+                            let body = r_wb.transpose() * (world - Vector3::from(v.position));
+                            // The fingers' mid-length is the grasp point: aim the tool 6 cm above.
+                            let tool = body - Vector3::new(0.0, 0.0, 0.06);
+                            match self.model.inverse(tool, &q) {
+                                Err(e) => Some(("fail", e.to_string())),
+                                Ok(sol) => {
+                                    let jaw = self
+                                        .object_heading
+                                        .map_or(q[3], |h| jaw_angle(h, v.rpy[2], sol[0]));
+                                    joint_target = Some([sol[0], sol[1], sol[2], jaw]);
+                                    let (now_p, _) = self.model.forward(&q);
+                                    if (now_p - tool).norm() < p.position_tolerance {
+                                        if *pregrasp {
+                                            *pregrasp = false;
+                                            None
+                                        } else {
+                                            Some(("ok", String::new()))
+                                        }
+                                    } else if timed_out(inst) {
+                                        Some(("fail", "timeout".into()))
+                                    } else {
+                                        None
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                Kind::Grasp { firm_since } => {
+                    jaw_speed = Some(-p.jaw[2]);
+                    if r.contact == [true, true] {
+                        let since = *firm_since.get_or_insert(now);
+                        (now - since > 500_000_000).then(|| ("ok", String::new()))
+                    } else {
+                        *firm_since = None;
+                        if r.opening <= p.jaw[0] + 0.005 {
+                            Some(("fail", "nothing between the jaws".into()))
+                        } else if timed_out(inst) {
+                            Some(("fail", "timeout".into()))
+                        } else {
+                            None
+                        }
+                    }
+                }
+                Kind::Take => {
+                    jaw_speed = Some(-p.jaw[2]);
+                    let mut t = p.stow;
+                    t[3] = q[3];
+                    joint_target = Some(t);
+                    let reached = q.iter().zip(&t).take(3).all(|(a, b)| (a - b).abs() < 0.03);
+                    if r.contact != [true, true] {
+                        Some(("fail", "object lost".into()))
+                    } else if reached {
+                        Some(("ok", String::new()))
+                    } else if timed_out(inst) {
+                        Some(("fail", "timeout".into()))
+                    } else {
+                        None
+                    }
+                }
+                Kind::LostContact { had } => {
+                    let both = r.contact == [true, true];
+                    if both {
+                        *had = true;
+                        None
+                    } else if *had {
+                        Some(("ok", String::new()))
+                    } else {
+                        None
+                    }
+                }
+            };
+            if let Some((e, why)) = outcome {
+                events.push(event(inst.task, e, &why, now));
+                // Conditions end too; actions end and stop driving.
+                ended.push(inst.task);
+            }
+        }
+        self.active.retain(|i| !ended.contains(&i.task));
+        if let Some(j) = jaw_speed {
+            self.hold_jaws = j < 0.0;
+        }
+        if !self.on {
+            io.set_joint_velocities(&[0.0; 4]);
+            io.set_jaw_velocity(0.0);
+            return events;
+        }
+        let v: Vec<f64> = match joint_target {
+            Some(t) => q
+                .iter()
+                .zip(&t)
+                .map(|(a, b)| {
+                    let e = wrap(b - a);
+                    if e.abs() < 0.003 {
+                        0.0
+                    } else {
+                        (p.joint_gain * e).clamp(-p.max_speed, p.max_speed)
+                    }
+                })
+                .collect(),
+            None => vec![0.0; 4],
+        };
+        io.set_joint_velocities(&v);
+        // Once closed on something, the jaws keep squeezing until told otherwise.
+        io.set_jaw_velocity(jaw_speed.unwrap_or(if self.hold_jaws { -p.jaw[2] } else { 0.0 }));
+        events
+    }
+}
+
+/// The jaw rotation that puts the fingers across an object whose long axis heads `object`
+/// (mission frame), for a tool pointing down: with the tool axis down, the fingers' axis
+/// (tool y) heads `−π/2 + slew + q4` relative to the vehicle, and it must head `object + π/2`.
+/// The fingers are symmetric, so the angle is taken within ±π/2.
+fn jaw_angle(object: f64, vehicle_yaw: f64, slew: f64) -> f64 {
+    let a = wrap(object - vehicle_yaw - slew);
+    if a > std::f64::consts::FRAC_PI_2 {
+        a - std::f64::consts::PI
+    } else if a < -std::f64::consts::FRAC_PI_2 {
+        a + std::f64::consts::PI
+    } else {
+        a
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI);
+    t - std::f64::consts::PI
+}

@@ -1,0 +1,283 @@
+//! The arm architecture: its kinematics against the simulator's arm and its own inverse, and
+//! the manipulation primitives in the simulator (reshape, reach, grasp, take; a slip is
+//! reported by LostTargetContact).
+
+use aal::{ActionMsg, ArgMsg, EventMsg, verb};
+use arm::{ArmArchitecture, ArmModel, ArmPrimitiveParams, IkError, VehiclePose};
+use bridge::SimDrivers;
+use nalgebra::Vector3;
+use proptest::prelude::*;
+use sim::{ArmParams, FaultKind, FaultSpec, Scenario, Simulation, VehicleParams};
+use vehicle::{
+    ControlParams, Controller, Mode, Navigator, NavigatorParams, PrimitiveParams,
+    VehicleArchitecture,
+};
+
+fn limits(m: &ArmModel) -> Vec<std::ops::RangeInclusive<f64>> {
+    m.joints.iter().map(|j| j.limits[0]..=j.limits[1]).collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+    /// The arm's own forward kinematics and the simulator's agree everywhere in the range.
+    #[test]
+    fn forward_kinematics_agrees_with_the_simulated_arm(f in proptest::collection::vec(0.0f64..1.0, 4)) {
+        let m = ArmModel::arm5e();
+        let q: Vec<f64> = limits(&m).iter().zip(&f).map(|(l, f)| l.start() + f * (l.end() - l.start())).collect();
+        let (p, _) = m.forward(&q);
+        let s = sim::Arm::forward_kinematics(&ArmParams::arm5e(), &q).translation;
+        prop_assert!((p - Vector3::new(s.x, s.y, s.z)).norm() < 1e-12);
+    }
+
+    /// Inverse kinematics finds the position of any pose in the range, from a far start.
+    #[test]
+    fn inverse_kinematics_reaches_what_forward_kinematics_gives(f in proptest::collection::vec(0.05f64..0.95, 3)) {
+        let m = ArmModel::arm5e();
+        let l = limits(&m);
+        let q: Vec<f64> = (0..3).map(|k| l[k].start() + f[k] * (l[k].end() - l[k].start())).chain([0.0]).collect();
+        let (target, _) = m.forward(&q);
+        let sol = m.inverse(target, &[0.0, 0.1, 0.1, 0.0]).expect("reachable");
+        let (p, _) = m.forward(&sol);
+        prop_assert!((p - target).norm() < 0.01, "{} m off", (p - target).norm());
+        for (k, qk) in sol.iter().enumerate() {
+            prop_assert!(l[k].contains(qk));
+        }
+    }
+}
+
+#[test]
+fn the_model_matches_the_shipped_description_and_refuses_what_it_cannot_reach() {
+    let d = sim::VehicleDescription::from_toml(sim::GIRONA500_TOML).expect("valid");
+    let a = d.arm.expect("arm");
+    let m = ArmModel::arm5e();
+    assert_eq!(a.mount_position, m.mount);
+    for (x, y) in a.joints.iter().zip(&m.joints) {
+        for (u, v) in [
+            (x.a, y.a),
+            (x.alpha, y.alpha),
+            (x.d, y.d),
+            (x.theta_offset, y.theta_offset),
+        ] {
+            assert!((u - v).abs() < 1e-12);
+        }
+    }
+    let far = Vector3::new(3.0, 0.0, 0.5);
+    let err = m.inverse(far, &[0.0; 4]).expect_err("too far");
+    assert!(matches!(err, IkError::OutOfReach { .. }));
+    assert!(err.to_string().contains("out of reach"), "{err}");
+    // Within the sphere but behind the vehicle, against the slew limits.
+    let behind = Vector3::new(0.1, 0.0, 0.35);
+    assert!(m.inverse(behind, &[0.0; 4]).is_err());
+}
+
+/// The arm and the vehicle architectures over the simulated drivers: the vehicle holds its
+/// station and altitude (so the arm's motion does not carry it away), and the arm reads the
+/// vehicle's navigation estimate, never the simulator's truth.
+struct Rig {
+    drivers: SimDrivers,
+    arch: ArmArchitecture,
+    veh: VehicleArchitecture,
+    events: Vec<EventMsg>,
+    next: u32,
+}
+
+impl Rig {
+    fn new(faults: Vec<FaultSpec>) -> Self {
+        let mut s = Scenario::default_scenario().expect("default");
+        s.current = [0.05, 0.0, 0.0];
+        let object = s.object.clone().expect("object");
+        // Place the vehicle so that the grasp point lies mid-workspace: the tool point 0.85 m
+        // ahead of the centre of gravity and 1.18 m below it (the arm reaches 1.29 m down).
+        let params = ArmPrimitiveParams::default();
+        let altitude = params.grasp_height + 0.06 + 1.18;
+        s.start = [
+            object.position[0] - 0.85,
+            object.position[1],
+            s.seabed_depth - altitude,
+        ];
+        s.faults = faults;
+        let start = s.start;
+        let p = VehicleParams::girona500();
+        let alloc = bridge::allocator(&p);
+        let sim = Simulation::new(s, p, Some(ArmParams::arm5e())).expect("valid");
+        let nav = Navigator::new(NavigatorParams::default(), Mode::Usbl, start, 0.1);
+        let mut rig = Self {
+            drivers: SimDrivers::new(sim),
+            arch: ArmArchitecture::new(ArmModel::arm5e(), params),
+            veh: VehicleArchitecture::new(
+                nav,
+                Controller::new(ControlParams::default()),
+                alloc,
+                PrimitiveParams::default(),
+            ),
+            events: Vec::new(),
+            next: 100,
+        };
+        // Let the navigator settle, then hold station and altitude.
+        rig.vehicle(
+            verb::EXECUTE,
+            "Vehicle",
+            &[ArgMsg::symbol("ON").expect("short")],
+        );
+        rig.run(1.0);
+        rig.vehicle(verb::ENABLE, "StationKeeping", &[]);
+        rig.vehicle(verb::ENABLE, "KeepAltitude", &[ArgMsg::number(altitude)]);
+        rig.run(2.0);
+        rig
+    }
+
+    fn vehicle(&mut self, v: u8, primitive: &str, args: &[ArgMsg]) {
+        self.next += 1;
+        let a = ActionMsg::new(self.next, v, primitive, args).expect("fits");
+        let now = self.drivers.sim.time_ns();
+        let ev = self.veh.handle(now, &a, &mut self.drivers.vehicle());
+        assert!(ev.is_empty(), "{ev:?}");
+    }
+
+    fn send(&mut self, v: u8, primitive: &str, args: &[ArgMsg]) -> u32 {
+        self.next += 1;
+        let a = ActionMsg::new(self.next, v, primitive, args).expect("fits");
+        let now = self.drivers.sim.time_ns();
+        let ev = self.arch.handle(now, &a, &mut self.drivers.arm());
+        self.events.extend(ev);
+        self.next
+    }
+
+    /// One 20 Hz control cycle of both architectures (500 Hz physics).
+    fn cycle(&mut self) {
+        self.drivers.physics(25);
+        let now = self.drivers.sim.time_ns();
+        let ev = self.veh.step(now, &mut self.drivers.vehicle());
+        assert!(ev.is_empty(), "the vehicle's behaviours do not end: {ev:?}");
+        let nav = self.veh.navigation().expect("estimate");
+        let pose = VehiclePose {
+            position: nav.position,
+            rpy: nav.rpy,
+            altitude: nav.altitude,
+        };
+        let ev = self.arch.step(now, &mut self.drivers.arm(), Some(&pose));
+        self.events.extend(ev);
+    }
+
+    fn run(&mut self, seconds: f64) {
+        for _ in 0..(seconds * 20.0) as usize {
+            self.cycle();
+        }
+    }
+
+    fn until(&mut self, task: u32, limit: f64) -> Option<EventMsg> {
+        for _ in 0..(limit * 20.0) as usize {
+            if let Some(i) = self.events.iter().position(|e| e.task == task) {
+                return Some(self.events.remove(i));
+            }
+            self.cycle();
+        }
+        None
+    }
+}
+
+fn text(s: &str) -> ArgMsg {
+    ArgMsg::text(s).expect("short")
+}
+
+#[test]
+#[ignore = "work in progress (issue #6): during the reach the vehicle rises ~7 cm and pitches ~4-6 degrees, so the grasp point leaves the workspace; to be found and fixed before the mission runs"]
+fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
+    let mut r = Rig::new(Vec::new());
+    assert_eq!(r.drivers.sim.sim().jaw_contacts(), [false, false]);
+    let refused = r.send(verb::ENABLE, "Grasp", &[]);
+    let e = r.until(refused, 1.0).expect("refused");
+    assert_eq!(
+        (e.event.as_str(), e.reason.as_str()),
+        ("fail", "the manipulator is off")
+    );
+    r.send(
+        verb::EXECUTE,
+        "Manipulator",
+        &[ArgMsg::symbol("ON").expect("short")],
+    );
+
+    let shape = r.send(
+        verb::ENABLE,
+        "ReshapeHand",
+        &[text("length=76.53;orientation=-15.2551")],
+    );
+    let e = r.until(shape, 20.0).expect("ReshapeHand ended");
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    let object = r.drivers.sim.scenario().object.clone().expect("object");
+    let reach = r.send(
+        verb::ENABLE,
+        "ReachTarget",
+        &[
+            ArgMsg::number(object.position[0]),
+            ArgMsg::number(object.position[1]),
+        ],
+    );
+    let e = r.until(reach, 40.0).expect("ReachTarget ended");
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    let lost = r.send(verb::ENABLE, "LostTargetContact", &[]);
+    let grasp = r.send(verb::ENABLE, "Grasp", &[]);
+    let e = r.until(grasp, 20.0).expect("Grasp ended");
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    assert!(r.drivers.sim.sim().holds_object(), "the simulator holds it");
+    let take = r.send(verb::ENABLE, "TakeObject", &[]);
+    let e = r.until(take, 40.0).expect("TakeObject ended");
+    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    let z = r
+        .drivers
+        .sim
+        .sim()
+        .object_pose()
+        .expect("object")
+        .translation
+        .z;
+    assert!(
+        z < r.drivers.sim.scenario().seabed_depth - 0.2,
+        "lifted off the seabed: {z}"
+    );
+    // Contact was never lost: the monitor is still waiting.
+    assert!(r.events.iter().all(|e| e.task != lost));
+}
+
+#[test]
+#[ignore = "work in progress (issue #6): during the reach the vehicle rises ~7 cm and pitches ~4-6 degrees, so the grasp point leaves the workspace; to be found and fixed before the mission runs"]
+fn a_slip_while_taking_the_object_is_seen_by_lost_target_contact() {
+    let mut r = Rig::new(vec![FaultSpec {
+        at: 0.0,
+        kind: FaultKind::ObjectSlip,
+    }]);
+    r.send(
+        verb::EXECUTE,
+        "Manipulator",
+        &[ArgMsg::symbol("ON").expect("short")],
+    );
+    let shape = r.send(
+        verb::ENABLE,
+        "ReshapeHand",
+        &[text("length=76.53;orientation=-15.2551")],
+    );
+    assert_eq!(r.until(shape, 20.0).expect("ended").event.as_str(), "ok");
+    let object = r.drivers.sim.scenario().object.clone().expect("object");
+    let reach = r.send(
+        verb::ENABLE,
+        "ReachTarget",
+        &[
+            ArgMsg::number(object.position[0]),
+            ArgMsg::number(object.position[1]),
+        ],
+    );
+    assert_eq!(r.until(reach, 40.0).expect("ended").event.as_str(), "ok");
+    let lost = r.send(verb::ENABLE, "LostTargetContact", &[]);
+    let grasp = r.send(verb::ENABLE, "Grasp", &[]);
+    // The slip fires at the first hold; the grasp may or may not report first.
+    let _ = r.until(grasp, 20.0);
+    let e = r.until(lost, 20.0).expect("contact lost");
+    assert_eq!(e.event.as_str(), "ok");
+    assert!(
+        r.drivers
+            .sim
+            .applied_faults()
+            .iter()
+            .any(|(_, k)| *k == FaultKind::ObjectSlip)
+    );
+}

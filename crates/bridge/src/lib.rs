@@ -1,0 +1,156 @@
+//! The simulated drivers: what a vehicle's and an arm's hardware drivers would do, done over
+//! the simulator. The architectures see only these interfaces (`vehicle::VehicleIo`,
+//! `arm::ArmIo`), never the simulator's ground truth.
+
+#![deny(unsafe_code)]
+
+use sim::{Reading, Simulation, VehicleParams};
+use vehicle::{Allocator, CameraTarget, Measurement, ThrusterModel};
+
+/// A reading as the vehicle driver's measurement (`None` for what the vehicle does not read:
+/// the arm's sensors, a DVL without bottom lock).
+pub fn measurement(r: &Reading) -> Option<Measurement> {
+    Some(match *r {
+        Reading::Dvl {
+            stamp,
+            velocity,
+            valid: true,
+        } => Measurement::Dvl { stamp, velocity },
+        Reading::Depth { stamp, depth } => Measurement::Depth { stamp, depth },
+        Reading::Ahrs { stamp, rpy, rates } => Measurement::Ahrs { stamp, rpy, rates },
+        Reading::Usbl {
+            stamp, position, ..
+        } => Measurement::Usbl { stamp, position },
+        Reading::Altimeter { stamp, altitude } => Measurement::Altitude { stamp, altitude },
+        Reading::Safety {
+            stamp,
+            battery,
+            leak,
+            temperature,
+        } => Measurement::Safety {
+            stamp,
+            battery,
+            leak,
+            temperature,
+        },
+        Reading::Camera { stamp, detection } => Measurement::Camera {
+            stamp,
+            target: detection.map(|d| CameraTarget {
+                centroid: d.centroid,
+                size: d.size,
+                orientation: d.orientation,
+            }),
+        },
+        _ => return None,
+    })
+}
+
+/// A reading as the arm driver's (`None` for the vehicle's sensors).
+pub fn arm_reading(r: &Reading) -> Option<arm::ArmReading> {
+    match *r {
+        Reading::Arm {
+            stamp,
+            joints,
+            opening,
+            contact,
+            force,
+            ..
+        } => Some(arm::ArmReading {
+            stamp,
+            joints,
+            opening,
+            contact,
+            force,
+        }),
+        _ => None,
+    }
+}
+
+/// The allocator for the simulated vehicle's thrusters.
+pub fn allocator(p: &VehicleParams) -> Allocator {
+    Allocator::new(
+        p.thrusters
+            .iter()
+            .map(|t| ThrusterModel {
+                position: t.position,
+                direction: t.direction,
+                max_thrust: t.max_thrust(),
+            })
+            .collect(),
+    )
+}
+
+/// The simulation with both drivers: step the physics, then let each architecture read its
+/// sensors and command its actuators.
+pub struct SimDrivers {
+    /// The simulation.
+    pub sim: Simulation,
+    vehicle_inbox: Vec<Measurement>,
+    arm_inbox: Vec<arm::ArmReading>,
+}
+
+impl SimDrivers {
+    /// Drivers over `sim`.
+    pub fn new(sim: Simulation) -> Self {
+        Self {
+            sim,
+            vehicle_inbox: Vec::new(),
+            arm_inbox: Vec::new(),
+        }
+    }
+
+    /// Runs `steps` physics steps, collecting what each driver would receive.
+    pub fn physics(&mut self, steps: usize) {
+        for _ in 0..steps {
+            let readings = self.sim.step();
+            self.vehicle_inbox
+                .extend(readings.iter().filter_map(measurement));
+            self.arm_inbox
+                .extend(readings.iter().filter_map(arm_reading));
+        }
+    }
+
+    /// The vehicle's driver.
+    pub fn vehicle(&mut self) -> VehicleDriver<'_> {
+        VehicleDriver(self)
+    }
+
+    /// The arm's driver.
+    pub fn arm(&mut self) -> ArmDriver<'_> {
+        ArmDriver(self)
+    }
+}
+
+/// The vehicle's view of the simulation.
+pub struct VehicleDriver<'a>(&'a mut SimDrivers);
+
+impl vehicle::VehicleIo for VehicleDriver<'_> {
+    fn now(&self) -> u64 {
+        self.0.sim.time_ns()
+    }
+    fn measurements(&mut self, out: &mut Vec<Measurement>) {
+        out.append(&mut self.0.vehicle_inbox);
+    }
+    fn set_thrusters(&mut self, commands: &[f64]) {
+        // The architecture builds its allocator from the same thruster list.
+        let _ = self.0.sim.sim_mut().set_thrusters(commands);
+    }
+    fn set_lights(&mut self, on: bool) {
+        self.0.sim.set_lights(on);
+    }
+}
+
+/// The arm's view of the simulation.
+pub struct ArmDriver<'a>(&'a mut SimDrivers);
+
+impl arm::ArmIo for ArmDriver<'_> {
+    fn readings(&mut self, out: &mut Vec<arm::ArmReading>) {
+        out.append(&mut self.0.arm_inbox);
+    }
+    fn set_joint_velocities(&mut self, v: &[f64]) {
+        let _ = self.0.sim.sim_mut().set_arm_velocities(v);
+    }
+    fn set_jaw_velocity(&mut self, v: f64) {
+        let _ = self.0.sim.sim_mut().set_jaw_velocity(v);
+    }
+}
