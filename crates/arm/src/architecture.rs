@@ -47,6 +47,9 @@ pub trait ArmIo {
     fn set_jaw_velocity(&mut self, v: f64);
 }
 
+/// The fingers' mid-length beyond the tool point (m): where a grasp holds the object.
+pub const FINGER_MID: f64 = 0.06;
+
 /// The primitives this architecture provides.
 pub const PRIMITIVES: &[&str] = &[
     "Manipulator",
@@ -88,12 +91,12 @@ impl Default for ArmPrimitiveParams {
         Self {
             joint_gain: 1.5,
             max_speed: 0.25,
-            position_tolerance: 0.02,
+            position_tolerance: 0.01,
             pregrasp_height: 0.15,
             grasp_height: 0.09,
             pixel_size: 0.0025,
-            opening_margin: 0.3,
-            jaw: [0.01, 0.25, 0.05],
+            opening_margin: 0.5,
+            jaw: [0.01, 0.3, 0.05],
             stow: [0.0, 0.2, 0.2, 0.0],
             timeout: 60.0,
         }

@@ -109,6 +109,13 @@ impl ArmModel {
         )
     }
 
+    /// A point `along` metres out along the tool axis (the fingers' mid-length is 6 cm out),
+    /// in the body frame.
+    pub fn point(&self, q: &[f64], along: f64) -> Vector3<f64> {
+        let (p, r) = self.forward(q);
+        p + r.column(2) * along
+    }
+
     /// The longest reach from the first joint's origin (m).
     pub fn reach(&self) -> f64 {
         self.joints.iter().map(|j| j.a.abs() + j.d.abs()).sum()
@@ -118,6 +125,16 @@ impl ArmModel {
     /// damped least squares on the first three joints, within their limits; the last joint
     /// (the jaws' rotation) is kept. Fails early when the target is beyond the reach.
     pub fn inverse(&self, target: Vector3<f64>, q0: &[f64]) -> Result<Vec<f64>, IkError> {
+        self.inverse_point(target, q0, 0.0)
+    }
+
+    /// Joint angles that put the point `along` metres out on the tool axis at `target`.
+    pub fn inverse_point(
+        &self,
+        target: Vector3<f64>,
+        q0: &[f64],
+        along: f64,
+    ) -> Result<Vec<f64>, IkError> {
         let base = Vector3::from(self.mount);
         let distance = (target - base).norm();
         let reach = self.reach();
@@ -138,7 +155,7 @@ impl ArmModel {
                     *qk = mid(k, if k == 0 { 0.75 } else { f });
                 }
             }
-            match self.solve(target, &q0) {
+            match self.solve(target, &q0, along) {
                 Ok(q) => return Ok(q),
                 Err(IkError::Limits { residual }) => {
                     if let IkError::Limits { residual: r } = best
@@ -153,12 +170,12 @@ impl ArmModel {
         Err(best)
     }
 
-    fn solve(&self, target: Vector3<f64>, q0: &[f64]) -> Result<Vec<f64>, IkError> {
+    fn solve(&self, target: Vector3<f64>, q0: &[f64], along: f64) -> Result<Vec<f64>, IkError> {
         let mut q: Vec<f64> = q0.to_vec();
         let lambda = 0.05;
         let mut residual = f64::MAX;
         for _ in 0..200 {
-            let (p, _) = self.forward(&q);
+            let p = self.point(&q, along);
             let e = target - p;
             residual = e.norm();
             if residual < 1e-4 {
@@ -169,7 +186,7 @@ impl ArmModel {
             for k in 0..3 {
                 let mut dq = q.clone();
                 dq[k] += 1e-6;
-                let (pk, _) = self.forward(&dq);
+                let pk = self.point(&dq, along);
                 jac.set_column(k, &((pk - p) / 1e-6));
             }
             let jjt = jac * jac.transpose() + Matrix3::identity() * lambda * lambda;

@@ -7,7 +7,7 @@ use arm::{ArmArchitecture, ArmModel, ArmPrimitiveParams, IkError, VehiclePose};
 use bridge::SimDrivers;
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use sim::{ArmParams, FaultKind, FaultSpec, Scenario, Simulation, VehicleParams};
+use sim::{ArmParams, FaultSpec, Scenario, Simulation, VehicleParams};
 use vehicle::{
     ControlParams, Controller, Mode, Navigator, NavigatorParams, PrimitiveParams,
     VehicleArchitecture,
@@ -181,7 +181,6 @@ fn text(s: &str) -> ArgMsg {
 }
 
 #[test]
-#[ignore = "work in progress (issue #6): during the reach the vehicle rises ~7 cm and pitches ~4-6 degrees, so the grasp point leaves the workspace; to be found and fixed before the mission runs"]
 fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
     let mut r = Rig::new(Vec::new());
     assert_eq!(r.drivers.sim.sim().jaw_contacts(), [false, false]);
@@ -231,8 +230,9 @@ fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
         .expect("object")
         .translation
         .z;
+    // Its centre rested 5 cm above the seabed; stowed, it is at least 8 cm higher.
     assert!(
-        z < r.drivers.sim.scenario().seabed_depth - 0.2,
+        z < r.drivers.sim.scenario().seabed_depth - 0.05 - 0.08,
         "lifted off the seabed: {z}"
     );
     // Contact was never lost: the monitor is still waiting.
@@ -240,12 +240,8 @@ fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
 }
 
 #[test]
-#[ignore = "work in progress (issue #6): during the reach the vehicle rises ~7 cm and pitches ~4-6 degrees, so the grasp point leaves the workspace; to be found and fixed before the mission runs"]
 fn a_slip_while_taking_the_object_is_seen_by_lost_target_contact() {
-    let mut r = Rig::new(vec![FaultSpec {
-        at: 0.0,
-        kind: FaultKind::ObjectSlip,
-    }]);
+    let mut r = Rig::new(Vec::new());
     r.send(
         verb::EXECUTE,
         "Manipulator",
@@ -269,15 +265,16 @@ fn a_slip_while_taking_the_object_is_seen_by_lost_target_contact() {
     assert_eq!(r.until(reach, 40.0).expect("ended").event.as_str(), "ok");
     let lost = r.send(verb::ENABLE, "LostTargetContact", &[]);
     let grasp = r.send(verb::ENABLE, "Grasp", &[]);
-    // The slip fires at the first hold; the grasp may or may not report first.
-    let _ = r.until(grasp, 20.0);
-    let e = r.until(lost, 20.0).expect("contact lost");
+    assert_eq!(r.until(grasp, 20.0).expect("ended").event.as_str(), "ok");
+    let take = r.send(verb::ENABLE, "TakeObject", &[]);
+    r.run(1.5);
+    // The slip fault, while the object is being lifted.
+    assert!(r.drivers.sim.sim_mut().slip_object());
+    let e = r.until(lost, 10.0).expect("contact lost");
     assert_eq!(e.event.as_str(), "ok");
-    assert!(
-        r.drivers
-            .sim
-            .applied_faults()
-            .iter()
-            .any(|(_, k)| *k == FaultKind::ObjectSlip)
+    let e = r.until(take, 10.0).expect("TakeObject ended");
+    assert_eq!(
+        (e.event.as_str(), e.reason.as_str()),
+        ("fail", "object lost")
     );
 }

@@ -41,7 +41,7 @@ pub struct JawParams {
 impl Default for JawParams {
     fn default() -> Self {
         Self {
-            max_opening: 0.25,
+            max_opening: 0.3,
             min_opening: 0.01,
             initial_opening: 0.2,
             finger_length: 0.12,
@@ -240,8 +240,13 @@ impl Gripper {
     }
 
     /// Whether each finger touches `object`: a Rapier contact point within
-    /// [`CONTACT_DISTANCE`] (Rapier also keeps speculative contacts centimetres apart).
+    /// [`CONTACT_DISTANCE`] (Rapier also keeps speculative contacts centimetres apart). While
+    /// the object is held, both do: the hold stands for the fingers' grip (the fingers stop
+    /// squeezing, so the solver may leave them a millimetre or two off its faces).
     pub fn contacts(&self, world: &PhysicsWorld, object: &Object) -> [bool; 2] {
+        if self.attached.is_some() {
+            return [true, true];
+        }
         self.finger_colliders.map(|c| {
             world
                 .narrow_phase

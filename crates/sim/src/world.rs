@@ -424,6 +424,50 @@ impl Sim {
             .map(|(_, toi)| toi)
     }
 
+    /// Arm links and fingers touching the world (seabed, obstacles, the object): (which
+    /// part, how far in, m — negative is penetration). A diagnostic, and what a collision
+    /// monitor would watch.
+    pub fn arm_contacts(&self) -> Vec<(String, f64)> {
+        let mut parts: Vec<(String, RigidBodyHandle)> = Vec::new();
+        if let Some(a) = &self.arm {
+            for (i, &l) in a.links.iter().enumerate() {
+                parts.push((format!("link {i}"), l));
+            }
+        }
+        if let Some(g) = &self.gripper {
+            for (i, &f) in g.fingers.iter().enumerate() {
+                parts.push((format!("finger {i}"), f));
+            }
+        }
+        let mut out = Vec::new();
+        for (name, body) in parts {
+            for &c in self.world.bodies[body].colliders() {
+                for pair in self.world.narrow_phase.contact_pairs_with(c) {
+                    let other = if pair.collider1 == c {
+                        pair.collider2
+                    } else {
+                        pair.collider1
+                    };
+                    let d = pair
+                        .manifolds()
+                        .iter()
+                        .flat_map(|m| &m.points)
+                        .map(|p| p.dist)
+                        .fold(f64::INFINITY, f64::min);
+                    if d <= crate::grasp::CONTACT_DISTANCE {
+                        let what = if self.object.as_ref().is_some_and(|o| o.collider == other) {
+                            "object"
+                        } else {
+                            "world"
+                        };
+                        out.push((format!("{name} on {what}"), d));
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Jaw opening speed (m/s, negative closes).
     pub fn set_jaw_velocity(&mut self, v: f64) -> Result<(), Error> {
         match &mut self.gripper {
