@@ -251,6 +251,28 @@ impl ArchitectureLink {
         }
     }
 
+    /// Every queued action, and how many receive errors were met (a periodic architecture
+    /// calls this once per cycle).
+    pub fn drain(&mut self) -> (Vec<ActionMsg>, u64) {
+        let mut actions = Vec::new();
+        loop {
+            match self.try_recv() {
+                Ok(Some(a)) => actions.push(a),
+                Ok(None) => return (actions, 0),
+                Err(_) => return (actions, 1),
+            }
+        }
+    }
+
+    /// Sends a cycle's events, then a heartbeat; returns how many sends failed.
+    pub fn finish_cycle(&mut self, events: Vec<EventMsg>) -> u64 {
+        let mut errors = 0;
+        for e in events {
+            errors += u64::from(self.send(e).is_err());
+        }
+        errors + u64::from(self.heartbeat().is_err())
+    }
+
     /// Blocks until an action arrives or `timeout` passes; `true` if woken by the executive.
     pub fn wait(&self, timeout: Duration) -> Result<bool, Error> {
         let mut woken = false;

@@ -11,9 +11,11 @@
 
 pub mod architecture;
 pub mod kinematics;
+pub mod task;
 
 pub use architecture::{
     ArmArchitecture, ArmIo, ArmPrimitiveParams, ArmReading, PRIMITIVES, VehiclePose,
     hand_characterization,
 };
 pub use kinematics::{ArmModel, Dh, IkError};
+pub use task::ArmTask;

@@ -23,6 +23,7 @@
 #![deny(unsafe_code)]
 
 mod domain;
+pub mod schema;
 
 use std::marker::PhantomData;
 use std::sync::Arc;

@@ -154,3 +154,72 @@ impl arm::ArmIo for ArmDriver<'_> {
         let _ = self.0.sim.sim_mut().set_jaw_velocity(v);
     }
 }
+
+/// The simulation shared by the tasks of one lockstep run (the simulator's task steps it;
+/// the architectures' drivers read and command it).
+pub type SharedSim = std::sync::Arc<std::sync::Mutex<SimDrivers>>;
+
+fn lock(sim: &SharedSim) -> std::sync::MutexGuard<'_, SimDrivers> {
+    // A panicking task poisons the lock; the simulation itself is still consistent.
+    sim.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The simulator as a periodic task: one physics step per release.
+pub struct SimTask {
+    sim: SharedSim,
+    period: u64,
+}
+
+impl SimTask {
+    /// The task for `sim`, at its physics rate.
+    pub fn new(sim: SharedSim) -> Self {
+        let period = (lock(&sim).sim.sim().dt() * 1e9).round() as u64;
+        Self { sim, period }
+    }
+}
+
+impl runtime::Periodic for SimTask {
+    fn name(&self) -> &str {
+        "sim"
+    }
+    fn period(&self) -> u64 {
+        self.period
+    }
+    fn step(&mut self, _: &runtime::Release) -> runtime::Step {
+        lock(&self.sim).physics(1);
+        runtime::Step::Continue
+    }
+}
+
+/// The vehicle's driver over a shared simulation.
+pub struct SharedVehicleIo(pub SharedSim);
+
+impl vehicle::VehicleIo for SharedVehicleIo {
+    fn now(&self) -> u64 {
+        lock(&self.0).sim.time_ns()
+    }
+    fn measurements(&mut self, out: &mut Vec<Measurement>) {
+        lock(&self.0).vehicle().measurements(out);
+    }
+    fn set_thrusters(&mut self, commands: &[f64]) {
+        lock(&self.0).vehicle().set_thrusters(commands);
+    }
+    fn set_lights(&mut self, on: bool) {
+        lock(&self.0).vehicle().set_lights(on);
+    }
+}
+
+/// The arm's driver over a shared simulation.
+pub struct SharedArmIo(pub SharedSim);
+
+impl arm::ArmIo for SharedArmIo {
+    fn readings(&mut self, out: &mut Vec<arm::ArmReading>) {
+        lock(&self.0).arm().readings(out);
+    }
+    fn set_joint_velocities(&mut self, v: &[f64]) {
+        lock(&self.0).arm().set_joint_velocities(v);
+    }
+    fn set_jaw_velocity(&mut self, v: f64) {
+        lock(&self.0).arm().set_jaw_velocity(v);
+    }
+}

@@ -19,8 +19,10 @@ pub mod architecture;
 pub mod control;
 pub mod io;
 pub mod navigator;
+pub mod task;
 
 pub use architecture::{Characterization, PRIMITIVES, PrimitiveParams, VehicleArchitecture};
 pub use control::{Allocator, ControlParams, Controller, Goal, Setpoint, ThrusterModel};
 pub use io::{CameraTarget, Measurement, Nanos, VehicleIo};
 pub use navigator::{Mode, NavState, Navigator, NavigatorParams};
+pub use task::{NAV, NavRecord, VehicleTask};

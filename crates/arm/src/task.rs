@@ -1,0 +1,81 @@
+//! The arm architecture as a periodic task: actions in and events out over the AAL's
+//! iceoryx2 link; the vehicle's pose from the vehicle's navigation on the blackboard.
+
+use aal::ArchitectureLink;
+use blackboard::BoardReader;
+use blackboard::schema::NavRecord;
+use runtime::{Nanos, Periodic, Release, Step};
+
+use crate::architecture::{ArmArchitecture, ArmIo, PRIMITIVES, VehiclePose};
+
+/// The arm architecture's periodic task.
+pub struct ArmTask<Io: ArmIo + Send> {
+    arch: ArmArchitecture,
+    link: ArchitectureLink,
+    io: Io,
+    nav: BoardReader<NavRecord>,
+    period: Nanos,
+    /// Transport errors seen (the task goes on; the executive sees silence).
+    pub errors: u64,
+}
+
+impl<Io: ArmIo + Send> ArmTask<Io> {
+    /// The task: `arch` behind `link`, driving `io` every `period` ns, reading the vehicle's
+    /// navigation from `nav`.
+    pub fn new(
+        arch: ArmArchitecture,
+        link: ArchitectureLink,
+        io: Io,
+        nav: BoardReader<NavRecord>,
+        period: Nanos,
+    ) -> Self {
+        Self {
+            arch,
+            link,
+            io,
+            nav,
+            period,
+            errors: 0,
+        }
+    }
+
+    /// The primitives it announces.
+    pub fn primitives() -> &'static [&'static str] {
+        PRIMITIVES
+    }
+}
+
+impl<Io: ArmIo + Send> Periodic for ArmTask<Io> {
+    fn name(&self) -> &str {
+        "arm"
+    }
+
+    fn period(&self) -> Nanos {
+        self.period
+    }
+
+    fn step(&mut self, release: &Release) -> Step {
+        let now = release.at;
+        let (actions, errors) = self.link.drain();
+        self.errors += errors;
+        let mut events = Vec::new();
+        for action in actions {
+            events.extend(self.arch.handle(now, &action, &mut self.io));
+        }
+        // A stale or never-written estimate is no pose: the reach primitives then fail with
+        // their reason rather than aim with an old one.
+        let r = self.nav.read(now);
+        let pose =
+            (r.freshness() == blackboard::Freshness::Fresh && r.value().valid == 1).then(|| {
+                let n = r.value();
+                VehiclePose {
+                    position: n.position,
+                    rpy: n.rpy,
+                    altitude: (!n.altitude.is_nan()).then_some(n.altitude),
+                }
+            });
+        events.extend(self.arch.step(now, &mut self.io, pose.as_ref()));
+        self.errors += self.link.finish_cycle(events);
+        Step::Continue
+    }
+}
