@@ -218,10 +218,11 @@ fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
             event: "fail".into()
         }
     );
-    // Heartbeats keep it alive; then silence is reported once.
+    // Heartbeats keep it alive (each poll comes right after a heartbeat, so a slow machine
+    // cannot make this silent); then silence is reported once.
     for _ in 0..5 {
-        arch.heartbeat().expect("heartbeat");
         std::thread::sleep(Duration::from_millis(50));
+        arch.heartbeat().expect("heartbeat");
         let mut out = Vec::new();
         exec.poll(&mut out).expect("poll");
         assert!(

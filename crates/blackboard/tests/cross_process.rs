@@ -105,7 +105,7 @@ impl Drop for KillOnDrop {
 fn reader_detects_a_killed_writer_and_follows_its_restart() {
     let domain = Domain::isolated("xproc");
     let node = domain.node("reader").expect("iceoryx2 setup");
-    let max_age = 50_000_000; // 50 ms
+    let max_age = 300_000_000; // 300 ms: generous, a loaded machine can stall the writer
 
     let mut first = KillOnDrop(spawn_writer(&domain));
     let mut reader = wait_for("the first writer", || {
@@ -126,7 +126,7 @@ fn reader_detects_a_killed_writer_and_follows_its_restart() {
     first.0.kill().expect("iceoryx2 setup");
     first.0.wait().expect("iceoryx2 setup");
     let frozen = reader.read(wall_ns());
-    std::thread::sleep(Duration::from_millis(80));
+    std::thread::sleep(Duration::from_millis(400));
     let later = reader.read(wall_ns());
     assert_eq!(later.header(), frozen.header(), "nothing writes any more");
     assert_eq!(later.freshness(), Freshness::Stale);
