@@ -3,14 +3,14 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
 use aal::{
     ActionMsg, ArchitectureLink, BindError, EventMsg, ExecutiveLink, Fault, Incoming, Provider,
     Route, bind, fault_events, verb,
 };
-use blackboard::{Domain, PREFIX_ENV};
+use blackboard::Domain;
 use mcl::Catalog;
 use petri::net::{Action, Arg, TaskId, Verb};
 use petri::player::{Input, Player};
@@ -237,12 +237,10 @@ fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
     );
 }
 
-const ROLE: &str = "RAUVI_AAL_ROLE";
-
 /// The architecture process: announces `Goto`, answers every enable with `ok`.
 #[test]
 fn child_architecture() {
-    if std::env::var(ROLE).as_deref() != Ok("vehicle") {
+    if Domain::child_role().as_deref() != Some("vehicle") {
         return;
     }
     let domain = Domain::from_env().expect("domain");
@@ -262,17 +260,9 @@ fn child_architecture() {
 }
 
 fn spawn_child(domain: &Domain) -> Child {
-    Command::new(std::env::current_exe().expect("exe"))
-        .args([
-            "--exact",
-            "child_architecture",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(ROLE, "vehicle")
-        .env(PREFIX_ENV, domain.prefix())
-        .stdout(Stdio::null())
-        .spawn()
+    domain
+        .child_test("child_architecture", "vehicle")
+        .and_then(|mut c| c.spawn())
         .expect("spawn")
 }
 

@@ -3,7 +3,6 @@
 //! mission that needs what nobody provides never starts.
 
 use std::collections::BTreeMap;
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -12,7 +11,7 @@ use aal::{
     ActionMsg, ArchitectureLink, EventMsg, ExecError, Executive, ExecutiveLink, Fault, FaultPolicy,
     Notice, OperatorLink, verb,
 };
-use blackboard::{Domain, PREFIX_ENV};
+use blackboard::Domain;
 use mcl::Catalog;
 use petri::CertifiedNet;
 use petri::net::TaskId;
@@ -193,12 +192,10 @@ fn a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts() 
     assert!(seen.lock().expect("seen").is_empty(), "no action was sent");
 }
 
-const ROLE: &str = "RAUVI_EXEC_ROLE";
-
 /// A vehicle process that starts its primitives and never ends them (it will be killed).
 #[test]
 fn child_vehicle() {
-    if std::env::var(ROLE).as_deref() != Ok("vehicle") {
+    if Domain::child_role().as_deref() != Some("vehicle") {
         return;
     }
     let domain = Domain::from_env().expect("domain");
@@ -217,17 +214,9 @@ fn child_vehicle() {
 fn a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told() {
     let domain = Domain::isolated("exec4");
     let net = compile(MISSION);
-    let mut child = Command::new(std::env::current_exe().expect("exe"))
-        .args([
-            "--exact",
-            "child_vehicle",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(ROLE, "vehicle")
-        .env(PREFIX_ENV, domain.prefix())
-        .stdout(Stdio::null())
-        .spawn()
+    let mut child = domain
+        .child_test("child_vehicle", "vehicle")
+        .and_then(|mut c| c.spawn())
         .expect("spawn");
     let mut exec = executive(&domain, &net).expect("binds");
     let clock = Monotonic;

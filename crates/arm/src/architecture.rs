@@ -133,14 +133,6 @@ pub struct ArmArchitecture {
     object_heading: Option<f64>,
 }
 
-fn number(a: &ActionMsg, i: usize) -> Option<f64> {
-    a.number_arg(i)
-}
-
-fn text(a: &ActionMsg, i: usize) -> Option<String> {
-    a.text_arg(i)
-}
-
 /// Parses `length=76.53;orientation=-15.2551` (pixels, degrees).
 pub fn hand_characterization(s: &str) -> Option<(f64, f64)> {
     let mut length = None;
@@ -197,7 +189,7 @@ impl ArmArchitecture {
             }
             verb::EXECUTE => {
                 if name == "Manipulator" {
-                    match text(a, 0).as_deref() {
+                    match a.text_arg(0).as_deref() {
                         Some("ON") => self.on = true,
                         Some("OFF") => {
                             self.on = false;
@@ -215,7 +207,8 @@ impl ArmArchitecture {
                 }
                 let p = &self.params;
                 let kind = match name {
-                    "ReshapeHand" => match text(a, 0).as_deref().and_then(hand_characterization) {
+                    "ReshapeHand" => match a.text_arg(0).as_deref().and_then(hand_characterization)
+                    {
                         Some((length, orientation)) => {
                             let opening = length * p.pixel_size * (1.0 + p.opening_margin);
                             if opening > p.jaw[1] {
@@ -233,7 +226,7 @@ impl ArmArchitecture {
                             return fail("bad arguments: ReshapeHand(\"length=…;orientation=…\")");
                         }
                     },
-                    "ReachTarget" => match (number(a, 0), number(a, 1)) {
+                    "ReachTarget" => match (a.number_arg(0), a.number_arg(1)) {
                         (Some(x), Some(y)) => Kind::Reach {
                             target: [x, y],
                             pregrasp: true,

@@ -7,7 +7,7 @@ use arm::{ArmArchitecture, ArmModel, ArmPrimitiveParams, IkError, VehiclePose};
 use bridge::SimDrivers;
 use nalgebra::Vector3;
 use proptest::prelude::*;
-use sim::{ArmParams, FaultSpec, Scenario, Simulation, VehicleParams};
+use sim::{ArmParams, Scenario, Simulation, VehicleParams};
 use vehicle::{
     ControlParams, Controller, Mode, Navigator, NavigatorParams, PrimitiveParams,
     VehicleArchitecture,
@@ -82,7 +82,7 @@ struct Rig {
 }
 
 impl Rig {
-    fn new(faults: Vec<FaultSpec>) -> Self {
+    fn new() -> Self {
         let mut s = Scenario::default_scenario().expect("default");
         s.current = [0.05, 0.0, 0.0];
         let object = s.object.clone().expect("object");
@@ -95,7 +95,6 @@ impl Rig {
             object.position[1],
             s.seabed_depth - altitude,
         ];
-        s.faults = faults;
         let start = s.start;
         let p = VehicleParams::girona500();
         let alloc = bridge::allocator(&p);
@@ -165,6 +164,39 @@ impl Rig {
         }
     }
 
+    /// Enables `primitive` and waits up to `limit` s for its ok; returns the task.
+    fn expect_ok(&mut self, primitive: &str, args: &[ArgMsg], limit: f64) -> u32 {
+        let task = self.send(verb::ENABLE, primitive, args);
+        let e = self
+            .until(task, limit)
+            .unwrap_or_else(|| panic!("{primitive} did not end"));
+        assert_eq!(e.event.as_str(), "ok", "{primitive}: {e:?}");
+        task
+    }
+
+    /// `Manipulator(ON)`, `ReshapeHand` for the object, `ReachTarget` over it: both ok.
+    fn reach_the_object(&mut self) {
+        self.send(
+            verb::EXECUTE,
+            "Manipulator",
+            &[ArgMsg::symbol("ON").expect("short")],
+        );
+        self.expect_ok(
+            "ReshapeHand",
+            &[text("length=76.53;orientation=-15.2551")],
+            20.0,
+        );
+        let object = self.drivers.sim.scenario().object.clone().expect("object");
+        self.expect_ok(
+            "ReachTarget",
+            &[
+                ArgMsg::number(object.position[0]),
+                ArgMsg::number(object.position[1]),
+            ],
+            40.0,
+        );
+    }
+
     fn until(&mut self, task: u32, limit: f64) -> Option<EventMsg> {
         for _ in 0..(limit * 20.0) as usize {
             if let Some(i) = self.events.iter().position(|e| e.task == task) {
@@ -182,7 +214,7 @@ fn text(s: &str) -> ArgMsg {
 
 #[test]
 fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
-    let mut r = Rig::new(Vec::new());
+    let mut r = Rig::new();
     assert_eq!(r.drivers.sim.sim().jaw_contacts(), [false, false]);
     let refused = r.send(verb::ENABLE, "Grasp", &[]);
     let e = r.until(refused, 1.0).expect("refused");
@@ -190,38 +222,11 @@ fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
         (e.event.as_str(), e.reason.as_str()),
         ("fail", "the manipulator is off")
     );
-    r.send(
-        verb::EXECUTE,
-        "Manipulator",
-        &[ArgMsg::symbol("ON").expect("short")],
-    );
-
-    let shape = r.send(
-        verb::ENABLE,
-        "ReshapeHand",
-        &[text("length=76.53;orientation=-15.2551")],
-    );
-    let e = r.until(shape, 20.0).expect("ReshapeHand ended");
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
-    let object = r.drivers.sim.scenario().object.clone().expect("object");
-    let reach = r.send(
-        verb::ENABLE,
-        "ReachTarget",
-        &[
-            ArgMsg::number(object.position[0]),
-            ArgMsg::number(object.position[1]),
-        ],
-    );
-    let e = r.until(reach, 40.0).expect("ReachTarget ended");
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    r.reach_the_object();
     let lost = r.send(verb::ENABLE, "LostTargetContact", &[]);
-    let grasp = r.send(verb::ENABLE, "Grasp", &[]);
-    let e = r.until(grasp, 20.0).expect("Grasp ended");
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    r.expect_ok("Grasp", &[], 20.0);
     assert!(r.drivers.sim.sim().holds_object(), "the simulator holds it");
-    let take = r.send(verb::ENABLE, "TakeObject", &[]);
-    let e = r.until(take, 40.0).expect("TakeObject ended");
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    r.expect_ok("TakeObject", &[], 40.0);
     let z = r
         .drivers
         .sim
@@ -241,31 +246,10 @@ fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
 
 #[test]
 fn a_slip_while_taking_the_object_is_seen_by_lost_target_contact() {
-    let mut r = Rig::new(Vec::new());
-    r.send(
-        verb::EXECUTE,
-        "Manipulator",
-        &[ArgMsg::symbol("ON").expect("short")],
-    );
-    let shape = r.send(
-        verb::ENABLE,
-        "ReshapeHand",
-        &[text("length=76.53;orientation=-15.2551")],
-    );
-    assert_eq!(r.until(shape, 20.0).expect("ended").event.as_str(), "ok");
-    let object = r.drivers.sim.scenario().object.clone().expect("object");
-    let reach = r.send(
-        verb::ENABLE,
-        "ReachTarget",
-        &[
-            ArgMsg::number(object.position[0]),
-            ArgMsg::number(object.position[1]),
-        ],
-    );
-    assert_eq!(r.until(reach, 40.0).expect("ended").event.as_str(), "ok");
+    let mut r = Rig::new();
+    r.reach_the_object();
     let lost = r.send(verb::ENABLE, "LostTargetContact", &[]);
-    let grasp = r.send(verb::ENABLE, "Grasp", &[]);
-    assert_eq!(r.until(grasp, 20.0).expect("ended").event.as_str(), "ok");
+    r.expect_ok("Grasp", &[], 20.0);
     let take = r.send(verb::ENABLE, "TakeObject", &[]);
     r.run(1.5);
     // The slip fault, while the object is being lifted.

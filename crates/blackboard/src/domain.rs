@@ -12,6 +12,10 @@ use crate::{Error, Ipc};
 /// The environment variable that carries a domain's prefix to a child process.
 pub const PREFIX_ENV: &str = "RAUVI_IOX2_PREFIX";
 
+/// The environment variable that tells a test binary re-run by [`Domain::child_test`] which
+/// role to play.
+pub const ROLE_ENV: &str = "RAUVI_TEST_ROLE";
+
 /// The prefix of the default domain (`rauvi-cli run` and the nodes it starts).
 pub const DEFAULT_PREFIX: &str = "rauvi_";
 
@@ -66,6 +70,24 @@ impl Domain {
         let domain = Self::with_prefix(&prefix)
             .unwrap_or_else(|_| Self::with_prefix(DEFAULT_PREFIX).expect("the default is valid"));
         Isolated { domain }
+    }
+
+    /// A command that runs test `test` of the current test binary again, as a child process
+    /// in this domain, playing `role` (see [`Domain::child_role`]): how the cross-process
+    /// tests start writers and architectures that they can then kill. Its standard output is
+    /// discarded.
+    pub fn child_test(&self, test: &str, role: &str) -> std::io::Result<std::process::Command> {
+        let mut cmd = std::process::Command::new(std::env::current_exe()?);
+        cmd.args(["--exact", test, "--nocapture", "--test-threads=1"])
+            .env(ROLE_ENV, role)
+            .env(PREFIX_ENV, &self.prefix)
+            .stdout(std::process::Stdio::null());
+        Ok(cmd)
+    }
+
+    /// The role this process was given by [`Domain::child_test`], if it is such a child.
+    pub fn child_role() -> Option<String> {
+        std::env::var(ROLE_ENV).ok()
     }
 
     /// The prefix.

@@ -36,7 +36,7 @@ use iceoryx2::service::builder::blackboard::{BlackboardCreateError, BlackboardOp
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::blackboard::PortFactory;
 
-pub use domain::{DEFAULT_PREFIX, Domain, Isolated, PREFIX_ENV};
+pub use domain::{DEFAULT_PREFIX, Domain, Isolated, PREFIX_ENV, ROLE_ENV};
 pub use iceoryx2::prelude::ZeroCopySend;
 
 /// The iceoryx2 service variant rauvi uses: inter-process, with ports that may move between

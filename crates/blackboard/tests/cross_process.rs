@@ -1,15 +1,14 @@
 //! A writer and a reader in separate processes: the reader sees the writer killed
 //! (SIGKILL, no cleanup) and follows a restarted writer (around iceoryx2#2008).
 //!
-//! The writer is this test binary run again with `RAUVI_BB_ROLE=writer`: the `child_writer`
-//! test does nothing unless that variable is set.
+//! The writer is this test binary run again by `Domain::child_test` as role `writer`: the
+//! `child_writer` test does nothing in a process without that role.
 
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use blackboard::{
-    BoardReader, Domain, Error, Freshness, Key, PREFIX_ENV, ProducerBuilder, WriterState,
-    ZeroCopySend,
+    BoardReader, Domain, Error, Freshness, Key, ProducerBuilder, WriterState, ZeroCopySend,
 };
 
 #[repr(C)]
@@ -21,7 +20,6 @@ struct Counter {
 }
 
 const COUNTER: Key<Counter> = Key::new(7, "counter");
-const ROLE: &str = "RAUVI_BB_ROLE";
 
 fn wall_ns() -> u64 {
     SystemTime::now()
@@ -32,7 +30,7 @@ fn wall_ns() -> u64 {
 /// The writer process: publishes a counter every millisecond until killed (or 60 s).
 #[test]
 fn child_writer() {
-    if std::env::var(ROLE).as_deref() != Ok("writer") {
+    if Domain::child_role().as_deref() != Some("writer") {
         return;
     }
     let domain = Domain::from_env().expect("iceoryx2 setup");
@@ -73,13 +71,10 @@ fn child_writer() {
 }
 
 fn spawn_writer(domain: &Domain) -> Child {
-    Command::new(std::env::current_exe().expect("iceoryx2 setup"))
-        .args(["--exact", "child_writer", "--nocapture", "--test-threads=1"])
-        .env(ROLE, "writer")
-        .env(PREFIX_ENV, domain.prefix())
-        .stdout(Stdio::null())
-        .spawn()
-        .expect("iceoryx2 setup")
+    domain
+        .child_test("child_writer", "writer")
+        .and_then(|mut c| c.spawn())
+        .expect("spawn the writer")
 }
 
 fn wait_for<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {

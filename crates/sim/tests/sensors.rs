@@ -21,6 +21,16 @@ fn run(s: Scenario, seconds: f64, mut each: impl FnMut(&mut Simulation)) -> Vec<
     out
 }
 
+/// The echo sounder's altitudes (the ones in range).
+fn altitudes(r: &[Reading]) -> Vec<f64> {
+    r.iter()
+        .filter_map(|x| match x {
+            Reading::Altimeter { altitude, .. } => *altitude,
+            _ => None,
+        })
+        .collect()
+}
+
 fn count(r: &[Reading], f: impl Fn(&Reading) -> bool) -> usize {
     r.iter().filter(|x| f(x)).count()
 }
@@ -120,13 +130,7 @@ fn the_dvl_needs_bottom_lock_and_the_altimeter_its_range() {
         r.iter()
             .all(|x| !matches!(x, Reading::Dvl { valid: false, .. }))
     );
-    let alt: Vec<f64> = r
-        .iter()
-        .filter_map(|x| match x {
-            Reading::Altimeter { altitude, .. } => *altitude,
-            _ => None,
-        })
-        .collect();
+    let alt = altitudes(&r);
     assert!(alt.iter().all(|a| (a - 4.0).abs() < 0.1), "{alt:?}");
 }
 
@@ -354,13 +358,7 @@ fn the_echo_sounder_sees_obstacles_and_the_world_is_solid() {
         yaw: 0.3,
     }];
     let r = run(s.clone(), 2.0, |_| {});
-    let alt: Vec<f64> = r
-        .iter()
-        .filter_map(|x| match x {
-            Reading::Altimeter { altitude, .. } => *altitude,
-            _ => None,
-        })
-        .collect();
+    let alt = altitudes(&r);
     assert!(
         !alt.is_empty() && alt.iter().all(|a| (a - 2.0).abs() < 0.1),
         "{alt:?}"

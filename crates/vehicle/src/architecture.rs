@@ -200,14 +200,6 @@ pub struct VehicleArchitecture {
     last_nav: Option<NavState>,
 }
 
-fn number(a: &ActionMsg, i: usize) -> Option<f64> {
-    a.number_arg(i)
-}
-
-fn text(a: &ActionMsg, i: usize) -> Option<String> {
-    a.text_arg(i)
-}
-
 fn secs(s: f64) -> Nanos {
     (s.max(0.0) * 1e9) as Nanos
 }
@@ -253,7 +245,7 @@ impl VehicleArchitecture {
                 Vec::new()
             }
             verb::EXECUTE => {
-                match (name, text(a, 0).as_deref()) {
+                match (name, a.text_arg(0).as_deref()) {
                     ("Vehicle", Some("ON")) => self.on = true,
                     ("Vehicle", Some("OFF")) => {
                         self.on = false;
@@ -275,18 +267,18 @@ impl VehicleArchitecture {
                 let p = &self.params;
                 let nav = self.last_nav;
                 let kind = match name {
-                    "AchieveAltitude" => match number(a, 0) {
+                    "AchieveAltitude" => match a.number_arg(0) {
                         Some(t) if t > 0.0 => Kind::AchieveAltitude {
                             target: t,
                             since: None,
                         },
                         _ => return fail("bad arguments: AchieveAltitude(altitude > 0)"),
                     },
-                    "KeepAltitude" => match number(a, 0) {
+                    "KeepAltitude" => match a.number_arg(0) {
                         Some(t) if t > 0.0 => Kind::KeepAltitude { target: t },
                         _ => return fail("bad arguments: KeepAltitude(altitude > 0)"),
                     },
-                    "Goto" => match (number(a, 0), number(a, 1)) {
+                    "Goto" => match (a.number_arg(0), a.number_arg(1)) {
                         (Some(x), Some(y)) => {
                             let d = nav.map_or(0.0, |n| {
                                 ((x - n.position[0]).powi(2) + (y - n.position[1]).powi(2)).sqrt()
@@ -298,29 +290,30 @@ impl VehicleArchitecture {
                         }
                         _ => return fail("bad arguments: Goto(x, y)"),
                     },
-                    "SearchObject" => match text(a, 0).as_deref().and_then(Characterization::parse)
-                    {
-                        Some(what) => Kind::SearchObject {
-                            what,
-                            centre: nav.map_or([0.0; 2], |n| [n.position[0], n.position[1]]),
-                            seen: 0,
-                            deadline: now + secs(p.search_time),
-                        },
-                        None => {
-                            return fail(
-                                "bad arguments: SearchObject(\"width=…;height=…;orientation=…\")",
-                            );
+                    "SearchObject" => {
+                        match a.text_arg(0).as_deref().and_then(Characterization::parse) {
+                            Some(what) => Kind::SearchObject {
+                                what,
+                                centre: nav.map_or([0.0; 2], |n| [n.position[0], n.position[1]]),
+                                seen: 0,
+                                deadline: now + secs(p.search_time),
+                            },
+                            None => {
+                                return fail(
+                                    "bad arguments: SearchObject(\"width=…;height=…;orientation=…\")",
+                                );
+                            }
                         }
-                    },
+                    }
                     "StationKeeping" => Kind::StationKeeping { hold: None },
                     "Surface" | "AbortMission" => Kind::Surface { hold: None },
-                    "HeartBeat" => match number(a, 0) {
+                    "HeartBeat" => match a.number_arg(0) {
                         Some(t) if t >= 0.0 => Kind::HeartBeat {
                             deadline: now + secs(t),
                         },
                         _ => return fail("bad arguments: HeartBeat(timeout ≥ 0)"),
                     },
-                    "LowBattery" => match number(a, 0) {
+                    "LowBattery" => match a.number_arg(0) {
                         Some(l) => Kind::LowBattery { level: l / 100.0 },
                         None => return fail("bad arguments: LowBattery(level %)"),
                     },

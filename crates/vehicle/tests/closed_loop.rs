@@ -2,19 +2,16 @@
 //! ground truth): navigation error with and without USBL over ten minutes, station keeping in
 //! a 0.2 m/s current.
 
-use bridge::allocator;
-use sim::{Reading, Scenario, Simulation, VehicleParams};
+use bridge::{SimDrivers, allocator};
+use sim::{Scenario, Simulation, VehicleParams};
 use vehicle::{
     Allocator, ControlParams, Controller, Goal, Measurement, Mode, NavState, Navigator,
-    NavigatorParams, Setpoint,
+    NavigatorParams, Setpoint, VehicleIo,
 };
 
-fn measurements(readings: &[Reading], out: &mut Vec<Measurement>) {
-    out.extend(readings.iter().filter_map(bridge::measurement));
-}
-
 struct Run {
-    sim: Simulation,
+    /// The simulator behind the vehicle's driver interface.
+    drivers: SimDrivers,
     nav: Navigator,
     ctl: Controller,
     alloc: Allocator,
@@ -27,7 +24,7 @@ impl Run {
         let p = VehicleParams::girona500();
         let alloc = allocator(&p);
         Self {
-            sim: Simulation::new(scenario, p, None).expect("valid"),
+            drivers: SimDrivers::new(Simulation::new(scenario, p, None).expect("valid")),
             nav: Navigator::new(NavigatorParams::default(), mode, start, 0.5),
             ctl: Controller::new(ControlParams::default()),
             alloc,
@@ -43,25 +40,25 @@ impl Run {
         mut goal: impl FnMut(f64, &NavState) -> Goal,
         mut each: impl FnMut(f64, &NavState, &sim::VehicleTruth),
     ) {
-        let rate = self.sim.scenario().physics_rate;
+        let rate = self.drivers.sim.scenario().physics_rate;
         let per_control = (rate / 10.0) as usize;
         let steps = (seconds * rate) as usize;
         for k in 0..steps {
-            let readings = self.sim.step().to_vec();
-            measurements(&readings, &mut self.inbox);
+            self.drivers.physics(1);
             if k.is_multiple_of(per_control) {
+                self.drivers.vehicle().measurements(&mut self.inbox);
                 for m in self.inbox.drain(..) {
                     self.nav.measure(m);
                 }
-                let now = self.sim.time_ns();
+                let now = self.drivers.sim.time_ns();
                 let est = self.nav.estimate(now);
                 let t = now as f64 * 1e-9;
                 let g = goal(t, &est);
                 let wrench = self.ctl.wrench(&g, &est, 0.1);
                 let thrusts = self.alloc.thrusts(wrench);
                 let cmds = self.alloc.commands(&thrusts);
-                self.sim.sim_mut().set_thrusters(&cmds).expect("5");
-                each(t, &est, &self.sim.sim().vehicle());
+                self.drivers.sim.sim_mut().set_thrusters(&cmds).expect("5");
+                each(t, &est, &self.drivers.sim.sim().vehicle());
             }
         }
     }

@@ -3,48 +3,16 @@
 //! when it cannot; it stops when disabled.
 
 use aal::{ActionMsg, ArgMsg, EventMsg, verb};
+use bridge::SimDrivers;
 use sim::{Scenario, Simulation, VehicleParams};
 use vehicle::{
-    ControlParams, Controller, Measurement, Mode, Navigator, NavigatorParams, PrimitiveParams,
-    VehicleArchitecture, VehicleIo,
+    ControlParams, Controller, Mode, Navigator, NavigatorParams, PrimitiveParams,
+    VehicleArchitecture,
 };
 
-/// The simulator as a vehicle driver: readings in, thruster and light commands out.
-struct SimIo {
-    sim: Simulation,
-    pending: Vec<Measurement>,
-}
-
-impl SimIo {
-    fn physics(&mut self, steps: usize) {
-        for _ in 0..steps {
-            let readings = self.sim.step().to_vec();
-            self.pending
-                .extend(readings.iter().filter_map(bridge::measurement));
-        }
-    }
-}
-
-impl VehicleIo for SimIo {
-    fn now(&self) -> u64 {
-        self.sim.time_ns()
-    }
-    fn measurements(&mut self, out: &mut Vec<Measurement>) {
-        out.append(&mut self.pending);
-    }
-    fn set_thrusters(&mut self, commands: &[f64]) {
-        self.sim
-            .sim_mut()
-            .set_thrusters(commands)
-            .expect("5 thrusters");
-    }
-    fn set_lights(&mut self, on: bool) {
-        self.sim.set_lights(on);
-    }
-}
-
 struct Rig {
-    io: SimIo,
+    /// The simulator behind the vehicle's driver interface.
+    io: SimDrivers,
     arch: VehicleArchitecture,
     next_task: u32,
     /// Events of other tasks seen while waiting for one.
@@ -56,10 +24,7 @@ fn rig(scenario: Scenario, params: PrimitiveParams) -> Rig {
     let alloc = bridge::allocator(&p);
     let nav = Navigator::new(NavigatorParams::default(), Mode::Usbl, scenario.start, 0.5);
     Rig {
-        io: SimIo {
-            sim: Simulation::new(scenario, p, None).expect("valid"),
-            pending: Vec::new(),
-        },
+        io: SimDrivers::new(Simulation::new(scenario, p, None).expect("valid")),
         arch: VehicleArchitecture::new(
             nav,
             Controller::new(ControlParams::default()),
@@ -96,9 +61,9 @@ impl Rig {
     }
 
     fn send_to(&mut self, task: u32, v: u8, primitive: &str, args: &[ArgMsg]) {
-        let now = self.io.now();
+        let now = self.io.sim.time_ns();
         let a = action(task, v, primitive, args);
-        let ev = self.arch.handle(now, &a, &mut self.io);
+        let ev = self.arch.handle(now, &a, &mut self.io.vehicle());
         assert!(ev.is_empty(), "{primitive} refused: {ev:?}");
     }
 
@@ -109,8 +74,8 @@ impl Rig {
                 return Some(self.events.remove(i));
             }
             self.io.physics(50);
-            let now = self.io.now();
-            let events = self.arch.step(now, &mut self.io);
+            let now = self.io.sim.time_ns();
+            let events = self.arch.step(now, &mut self.io.vehicle());
             self.events.extend(events);
         }
         None
@@ -229,8 +194,8 @@ fn primitives_fail_with_their_reason_and_stop_when_disabled() {
 
     // Bad arguments are refused at once, with the signature.
     let a = action(99, verb::ENABLE, "Goto", &[num(1.0)]);
-    let now = r.io.now();
-    let ev = r.arch.handle(now, &a, &mut r.io);
+    let now = r.io.sim.time_ns();
+    let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
     assert_eq!(ev.len(), 1);
     assert!(ev[0].reason.as_str().contains("Goto(x, y)"), "{ev:?}");
 

@@ -1,5 +1,6 @@
-//! Step cost of the simulator in a few configurations (a diagnostic for the bench).
-//! `cargo run --release -p rauvi-sim --example step_cost`
+//! Step cost of the simulator in a few configurations: what each part of the world adds to a
+//! physics step (vehicle, seabed, arm, jaws, object), 20,000 steps each, release build.
+//! `cargo bench -p rauvi-sim --bench step_cost`
 
 use std::time::Instant;
 
@@ -17,7 +18,7 @@ fn cost(name: &str, config: WorldConfig, move_arm: bool) {
         s.step();
     }
     println!(
-        "{name:<40} {:>7.2} µs/step",
+        "{name:<48} {:>7.2} µs/step",
         t0.elapsed().as_secs_f64() * 1e6 / n as f64
     );
 }
@@ -40,14 +41,17 @@ fn main() {
         },
         false,
     );
-    cost(
-        "vehicle + arm (moving)",
-        WorldConfig {
-            arm: Some(ArmParams::arm5e()),
-            ..WorldConfig::default()
-        },
-        true,
-    );
+    for iterations in [1, 2, 4] {
+        cost(
+            &format!("vehicle + arm (moving), {iterations} solver it."),
+            WorldConfig {
+                arm: Some(ArmParams::arm5e()),
+                solver_iterations: iterations,
+                ..WorldConfig::default()
+            },
+            true,
+        );
+    }
     let full = WorldConfig {
         arm: Some(ArmParams::arm5e()),
         jaws: Some(JawParams::default()),
