@@ -286,6 +286,18 @@ impl EventMsg {
         })
     }
 
+    /// Event `event` about `task` when the caller knows the name fits (`ok`, `fail`): never
+    /// fails; a longer name or reason is cut to its field.
+    pub fn outcome(task: TaskId, event: &str, reason: &str, stamp: u64) -> Self {
+        Self {
+            stamp,
+            task: task.0,
+            event: Name::truncated(event),
+            reason: Text::truncated(reason),
+            ..Self::default()
+        }
+    }
+
     /// The player's input for this event.
     pub fn to_input(&self) -> Input {
         let event = match self.event.as_str() {

@@ -149,10 +149,6 @@ pub fn hand_characterization(s: &str) -> Option<(f64, f64)> {
     length.filter(|l| *l > 0.0).map(|l| (l, orientation))
 }
 
-fn event(task: u32, e: &str, why: &str, now: Nanos) -> EventMsg {
-    EventMsg::new(TaskId(task), e, why, now).unwrap_or_default()
-}
-
 /// Body to NED rotation for roll, pitch, yaw (ZYX: `Rz(ψ)·Ry(θ)·Rx(φ)`).
 fn rotation(rpy: [f64; 3]) -> Matrix3<f64> {
     nalgebra::Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).into_inner()
@@ -180,7 +176,7 @@ impl ArmArchitecture {
 
     /// Applies an action; returns the events it causes at once.
     pub fn handle(&mut self, now: Nanos, a: &ActionMsg, io: &mut dyn ArmIo) -> Vec<EventMsg> {
-        let fail = |why: &str| vec![event(a.task, "fail", why, now)];
+        let fail = |why: &str| vec![EventMsg::outcome(TaskId(a.task), "fail", why, now)];
         let name = a.primitive.as_str();
         match a.verb {
             verb::DISABLE => {
@@ -377,7 +373,7 @@ impl ArmArchitecture {
                 }
             };
             if let Some((e, why)) = outcome {
-                events.push(event(inst.task, e, &why, now));
+                events.push(EventMsg::outcome(TaskId(inst.task), e, &why, now));
                 // Conditions end too; actions end and stop driving.
                 ended.push(inst.task);
             }

@@ -237,7 +237,7 @@ impl VehicleArchitecture {
     /// Applies an action from the executive. Returns the events it causes at once (a
     /// primitive that cannot start fails with the reason).
     pub fn handle(&mut self, now: Nanos, a: &ActionMsg, io: &mut dyn VehicleIo) -> Vec<EventMsg> {
-        let fail = |why: &str| vec![event(a.task, "fail", why, now)];
+        let fail = |why: &str| vec![EventMsg::outcome(TaskId(a.task), "fail", why, now)];
         let name = a.primitive.as_str();
         match a.verb {
             verb::DISABLE => {
@@ -479,7 +479,7 @@ impl VehicleArchitecture {
                 Kind::WaterLeakage => senses.leak.then(|| ("ok", String::new())),
             };
             if let Some((e, why)) = outcome {
-                events.push(event(inst.task, e, &why, now));
+                events.push(EventMsg::outcome(TaskId(inst.task), e, &why, now));
                 ended.push(inst.task);
             }
         }
@@ -545,8 +545,4 @@ pub fn expanding_square(centre: [f64; 2], spacing: f64, t: f64, speed: f64) -> [
         left -= len;
     }
     pos
-}
-
-fn event(task: u32, e: &str, why: &str, now: Nanos) -> EventMsg {
-    EventMsg::new(TaskId(task), e, why, now).unwrap_or_default()
 }

@@ -86,6 +86,16 @@ impl Rig {
     }
 }
 
+/// Prints when a phase ended (the figures in docs/vehicle.md) and checks it ended ok.
+fn expect_ok(phase: &str, e: &EventMsg) {
+    eprintln!(
+        "{phase}: {} at t = {:.1} s",
+        e.event.as_str(),
+        e.stamp as f64 * 1e-9
+    );
+    assert_eq!(e.event.as_str(), "ok", "{phase}: {e:?}");
+}
+
 fn scenario() -> Scenario {
     let mut s = Scenario::default_scenario().expect("default");
     s.current = [0.1, 0.05, 0.0];
@@ -99,12 +109,7 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
     r.send(verb::EXECUTE, "Mode", &[sym("USBL")]);
     let alt = r.send(verb::ENABLE, "AchieveAltitude", &[num(3.0)]);
     let e = r.until(alt, 180.0).expect("AchieveAltitude ended");
-    eprintln!(
-        "AchieveAltitude: {} at t = {:.1} s",
-        e.event.as_str(),
-        e.stamp as f64 * 1e-9
-    );
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    expect_ok("AchieveAltitude", &e);
     let depth = r.truth().position[2];
     assert!(
         (12.0 - depth - 3.0).abs() < 0.35,
@@ -116,12 +121,7 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
     let keep = r.send(verb::ENABLE, "KeepAltitude", &[num(3.0)]);
     let goto = r.send(verb::ENABLE, "Goto", &[num(10.0), num(-4.0)]);
     let e = r.until(goto, 240.0).expect("Goto ended");
-    eprintln!(
-        "Goto: {} at t = {:.1} s",
-        e.event.as_str(),
-        e.stamp as f64 * 1e-9
-    );
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    expect_ok("Goto", &e);
     let p = r.truth().position;
     assert!(
         ((p[0] - 10.0).powi(2) + (p[1] + 4.0).powi(2)).sqrt() < 0.8,
@@ -141,12 +141,7 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
         &[txt("width=103;height=161;orientation=-15.2551")],
     );
     let e = r.until(search, 300.0).expect("SearchObject ended");
-    eprintln!(
-        "SearchObject: {} at t = {:.1} s",
-        e.event.as_str(),
-        e.stamp as f64 * 1e-9
-    );
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    expect_ok("SearchObject", &e);
     // The object (12, −4) is under the camera.
     let p = r.truth().position;
     let d = ((p[0] + 0.3 - 12.0).powi(2) + (p[1] + 4.0).powi(2)).sqrt();
@@ -162,12 +157,7 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
 
     let surface = r.send(verb::ENABLE, "Surface", &[]);
     let e = r.until(surface, 180.0).expect("Surface ended");
-    eprintln!(
-        "Surface: {} at t = {:.1} s",
-        e.event.as_str(),
-        e.stamp as f64 * 1e-9
-    );
-    assert_eq!(e.event.as_str(), "ok", "{e:?}");
+    expect_ok("Surface", &e);
     assert!(r.truth().position[2] < 0.6);
 }
 
