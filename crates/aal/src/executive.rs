@@ -51,6 +51,16 @@ pub enum Notice {
         /// Who sent it.
         who: String,
     },
+    /// An architecture's event that came with a reason (a failure's `timeout`, `lost
+    /// navigation`, ...).
+    Event {
+        /// The task.
+        task: TaskId,
+        /// The event (`fail`, ...).
+        event: String,
+        /// Why.
+        reason: String,
+    },
     /// A command the executive runs itself (`Logs(ON)`).
     Command {
         /// The task.
@@ -185,6 +195,13 @@ impl<'n> Executive<'n> {
         for incoming in inbox.drain(..) {
             match incoming {
                 Incoming::Event { event, .. } => {
+                    if !event.reason.as_str().is_empty() {
+                        self.notices.push(Notice::Event {
+                            task: TaskId(event.task),
+                            event: event.event.as_str().to_string(),
+                            reason: event.reason.as_str().to_string(),
+                        });
+                    }
                     let actions = self.player.input(now, event.to_input())?;
                     self.dispatch(now, actions)?;
                 }

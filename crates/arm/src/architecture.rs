@@ -80,8 +80,12 @@ pub struct ArmPrimitiveParams {
     pub opening_margin: f64,
     /// Jaw limits (m) and speed (m/s).
     pub jaw: [f64; 3],
-    /// The stowed pose `TakeObject` lifts to (rad).
+    /// The stowed pose `TakeObject` lifts to, the object under the bow (rad).
     pub stow: [f64; 4],
+    /// The folded pose `Manipulator(ON)` parks the arm in until a primitive moves it (rad;
+    /// the wrist is left as it is): the tool well above the seabed while the vehicle
+    /// searches at grasp altitude.
+    pub park: [f64; 3],
     /// Time limit of each action (s).
     pub timeout: f64,
 }
@@ -98,6 +102,7 @@ impl Default for ArmPrimitiveParams {
             opening_margin: 0.5,
             jaw: [0.01, 0.3, 0.05],
             stow: [0.0, 0.2, 0.2, 0.0],
+            park: [0.0, 1.5, 2.0],
             timeout: 60.0,
         }
     }
@@ -128,6 +133,8 @@ pub struct ArmArchitecture {
     last: Option<ArmReading>,
     inbox: Vec<ArmReading>,
     hold_jaws: bool,
+    /// Parked: hold the park pose until a primitive moves the arm.
+    parked: bool,
     /// The object's long-axis heading (mission frame) from `ReshapeHand`: the jaws keep the
     /// fingers across it while reaching.
     object_heading: Option<f64>,
@@ -165,6 +172,7 @@ impl ArmArchitecture {
             last: None,
             inbox: Vec::new(),
             hold_jaws: false,
+            parked: false,
             object_heading: None,
         }
     }
@@ -186,7 +194,10 @@ impl ArmArchitecture {
             verb::EXECUTE => {
                 if name == "Manipulator" {
                     match a.text_arg(0).as_deref() {
-                        Some("ON") => self.on = true,
+                        Some("ON") => {
+                            self.parked = !self.on;
+                            self.on = true;
+                        }
                         Some("OFF") => {
                             self.on = false;
                             io.set_joint_velocities(&[0.0; 4]);
@@ -386,6 +397,11 @@ impl ArmArchitecture {
             io.set_joint_velocities(&[0.0; 4]);
             io.set_jaw_velocity(0.0);
             return events;
+        }
+        if joint_target.is_some() {
+            self.parked = false;
+        } else if self.parked {
+            joint_target = Some([p.park[0], p.park[1], p.park[2], q[3]]);
         }
         let v: Vec<f64> = match joint_target {
             Some(t) => q

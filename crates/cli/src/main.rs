@@ -1,4 +1,4 @@
-//! `rauvi-cli`: compile, verify (and later run) MCL missions. Thin glue over the library
+//! `rauvi-cli`: compile, verify and run MCL missions. Thin glue over the library
 //! crates; turns their typed errors into messages and exit codes (0 ok / proved, 1 a property
 //! fails, 2 bad input or usage).
 
@@ -11,6 +11,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use mcl::{Catalog, Compiled, Diagnostic};
 use petri::verify::{InputMarking, VerifyOptions};
 use serde_json::json;
+
+mod run;
 
 #[derive(Parser)]
 #[command(name = "rauvi-cli", version, about = "Mission executive for intervention AUVs: compile, verify and run MCL missions", long_about = None)]
@@ -119,6 +121,12 @@ enum Command {
         #[arg(short = 'o', long = "output", value_name = "FILE")]
         output: Option<PathBuf>,
     },
+    /// Run a mission against the built-in simulator (lockstep simulated time): the
+    /// executive, the vehicle and arm architectures, the blackboard and the physics together.
+    #[command(
+        after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 1 it failed, 3 it was aborted, 4 still running at --limit, 2 bad input."
+    )]
+    Run(run::RunArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
     #[command(after_help = "Example:\n  rauvi-cli catalog --catalog my_primitives.toml")]
     Catalog {
@@ -347,6 +355,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             );
             Ok(0)
         }
+        Command::Run(args) => run::run(args),
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;
             if json {

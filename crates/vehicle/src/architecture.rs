@@ -4,8 +4,10 @@
 //! Each enabled primitive instance claims axes: *vertical* (`AchieveAltitude`,
 //! `KeepAltitude`, `Surface`, `AbortMission`) and/or *horizontal* (position and heading:
 //! `Goto`, `StationKeeping`, `SearchObject`, `Surface` and `AbortMission` hold position).
-//! The most recently enabled claimant of an axis drives it; an axis nobody claims gets no
-//! force. Monitors (`HeartBeat`, `LowBattery`, `WaterLeakage`) claim nothing. Commands
+//! The most recently enabled claimant of an axis drives it. While a horizontal primitive
+//! runs and none holds the vertical, the depth the vertical axis was left at is held (a
+//! vehicle carrying an object would sink otherwise); an axis nobody claims otherwise gets
+//! no force. Monitors (`HeartBeat`, `LowBattery`, `WaterLeakage`) claim nothing. Commands
 //! (`Vehicle`, `Mode`, `Lights`) act at once.
 
 use aal::{ActionMsg, EventMsg, verb};
@@ -60,6 +62,51 @@ pub struct PrimitiveParams {
     pub max_position_sigma: f64,
     /// Camera detections in a row that confirm a target.
     pub confirmations: u32,
+    /// Where `SearchObject` leaves a confirmed target, in the body frame (m forward,
+    /// starboard): the arm's workspace. `None`: report ok at confirmation, wherever the
+    /// target is in the image.
+    pub work_point: Option<[f64; 2]>,
+    /// Within this horizontal distance (m) of the place that puts the target at the work
+    /// point, `SearchObject` reports ok.
+    pub work_tolerance: f64,
+    /// The downward camera, to place a detection on the seabed.
+    pub camera: CameraModel,
+}
+
+/// A downward-looking pinhole camera, as mounted on the vehicle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CameraModel {
+    /// Its position in the body frame (m); its optical axis is the body's z (down), the
+    /// image's u starboard, v aft.
+    pub position: [f64; 3],
+    /// Image size (px).
+    pub resolution: [f64; 2],
+    /// Horizontal field of view (rad).
+    pub hfov: f64,
+}
+
+impl Default for CameraModel {
+    /// The Girona 500's camera as the simulator mounts it.
+    fn default() -> Self {
+        Self {
+            position: [0.3, 0.0, 0.5],
+            resolution: [640.0, 480.0],
+            hfov: 70f64.to_radians(),
+        }
+    }
+}
+
+impl CameraModel {
+    /// Where a detection at `centroid` (px) lies on the seabed, in the body frame (m
+    /// forward, starboard), with the vehicle level `altitude` m above it.
+    pub fn on_seabed(&self, centroid: [f64; 2], altitude: f64) -> [f64; 2] {
+        let [w, h] = self.resolution;
+        let f = (w / 2.0) / (self.hfov / 2.0).tan();
+        let range = altitude - self.position[2];
+        let x = (centroid[0] - w / 2.0) / f * range;
+        let y = (centroid[1] - h / 2.0) / f * range;
+        [self.position[0] - y, self.position[1] + x]
+    }
 }
 
 impl Default for PrimitiveParams {
@@ -76,6 +123,9 @@ impl Default for PrimitiveParams {
             match_tolerance: [0.3, 12f64.to_radians()],
             max_position_sigma: 5.0,
             confirmations: 3,
+            work_point: Some([0.8, 0.0]),
+            work_tolerance: 0.1,
+            camera: CameraModel::default(),
         }
     }
 }
@@ -149,6 +199,10 @@ enum Kind {
         what: Characterization,
         centre: [f64; 2],
         seen: u32,
+        /// The matching detections in a row, placed in the mission frame (summed).
+        fixes: [f64; 2],
+        /// Confirmed: the target's position and the heading to hold.
+        found: Option<([f64; 2], f64)>,
         deadline: Nanos,
     },
     StationKeeping {
@@ -198,6 +252,8 @@ pub struct VehicleArchitecture {
     inbox: Vec<Measurement>,
     last_step: Option<Nanos>,
     last_nav: Option<NavState>,
+    /// The depth an unclaimed vertical axis holds while a horizontal primitive runs.
+    depth_hold: Option<f64>,
 }
 
 fn secs(s: f64) -> Nanos {
@@ -221,6 +277,7 @@ impl VehicleArchitecture {
             inbox: Vec::new(),
             last_step: None,
             last_nav: None,
+            depth_hold: None,
         }
     }
 
@@ -296,6 +353,8 @@ impl VehicleArchitecture {
                                 what,
                                 centre: nav.map_or([0.0; 2], |n| [n.position[0], n.position[1]]),
                                 seen: 0,
+                                fixes: [0.0; 2],
+                                found: None,
                                 deadline: now + secs(p.search_time),
                             },
                             None => {
@@ -432,17 +491,51 @@ impl VehicleArchitecture {
                     what,
                     centre,
                     seen,
+                    fixes,
+                    found,
                     deadline,
                 } => {
-                    let t = now.saturating_sub(inst.started) as f64 * 1e-9;
-                    let wp = expanding_square(*centre, p.search_spacing, t, 0.3);
-                    let heading = nav.rpy[2];
-                    horizontal = claim_h(horizontal, order, wp, Setpoint::Position(heading));
-                    let matched = senses
-                        .target
-                        .is_some_and(|tg| what.matches(&tg, nav.rpy[2], p.match_tolerance));
-                    *seen = if matched { *seen + 1 } else { 0 };
-                    if *seen >= p.confirmations {
+                    let yaw = nav.rpy[2];
+                    let (c, s) = (yaw.cos(), yaw.sin());
+                    let to_world = |b: [f64; 2]| [c * b[0] - s * b[1], s * b[0] + c * b[1]];
+                    if found.is_none() {
+                        let t = now.saturating_sub(inst.started) as f64 * 1e-9;
+                        let wp = expanding_square(*centre, p.search_spacing, t, 0.3);
+                        horizontal = claim_h(horizontal, order, wp, Setpoint::Position(yaw));
+                        let fix = senses.target.zip(nav.altitude).and_then(|(tg, alt)| {
+                            what.matches(&tg, yaw, p.match_tolerance).then(|| {
+                                let b = to_world(p.camera.on_seabed(tg.centroid, alt));
+                                [here[0] + b[0], here[1] + b[1]]
+                            })
+                        });
+                        match fix {
+                            Some(f) => {
+                                *seen += 1;
+                                fixes[0] += f[0];
+                                fixes[1] += f[1];
+                            }
+                            None => {
+                                *seen = 0;
+                                *fixes = [0.0; 2];
+                            }
+                        }
+                        if *seen >= p.confirmations {
+                            let n = f64::from(*seen);
+                            *found = Some(([fixes[0] / n, fixes[1] / n], yaw));
+                        }
+                    }
+                    // Confirmed: put the target at the work point, holding the heading.
+                    let placed = found.map(|(target, heading)| {
+                        let offset = p.work_point.map_or([0.0; 2], |w| {
+                            let (c, s) = (heading.cos(), heading.sin());
+                            [c * w[0] - s * w[1], s * w[0] + c * w[1]]
+                        });
+                        let goal = [target[0] - offset[0], target[1] - offset[1]];
+                        horizontal = claim_h(horizontal, order, goal, Setpoint::Position(heading));
+                        let d = ((goal[0] - here[0]).powi(2) + (goal[1] - here[1]).powi(2)).sqrt();
+                        p.work_point.is_none() || d < p.work_tolerance
+                    });
+                    if placed == Some(true) {
                         Some(("ok", String::new()))
                     } else if now > *deadline {
                         Some(("fail", "timeout: no matching target".into()))
@@ -487,6 +580,16 @@ impl VehicleArchitecture {
         self.active.retain(|i| !ended.contains(&i.task));
         self.senses.target = None;
 
+        // A primitive moving in the plane with none holding the vertical holds the depth the
+        // vertical axis was left at (carrying an object, the vehicle would otherwise sink).
+        match (vertical, horizontal) {
+            (Some(_), _) => self.depth_hold = Some(nav.position[2]),
+            (None, Some(_)) => {
+                let d = *self.depth_hold.get_or_insert(nav.position[2]);
+                vertical = Some((0, Setpoint::Position(d)));
+            }
+            (None, None) => {}
+        }
         let goal = Goal {
             north_east: horizontal.map(|(_, ne, _)| ne),
             horizontal_velocity: [0.0; 2],

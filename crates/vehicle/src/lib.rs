@@ -21,7 +21,9 @@ pub mod io;
 pub mod navigator;
 pub mod task;
 
-pub use architecture::{Characterization, PRIMITIVES, PrimitiveParams, VehicleArchitecture};
+pub use architecture::{
+    CameraModel, Characterization, PRIMITIVES, PrimitiveParams, VehicleArchitecture,
+};
 pub use control::{Allocator, ControlParams, Controller, Goal, Setpoint, ThrusterModel};
 pub use io::{CameraTarget, Measurement, Nanos, VehicleIo};
 pub use navigator::{Mode, NavState, Navigator, NavigatorParams};

@@ -1,0 +1,473 @@
+//! One mission run: the executive (the Petri-net player behind the AAL), the vehicle and arm
+//! architectures as periodic tasks, the vehicle's navigation on the iceoryx2 blackboard, and
+//! the simulator, together in lockstep simulated time.
+//!
+//! [`run`] builds everything from a verified net and a scenario, runs the mission to its end
+//! (or to a simulated time limit), tells an [`Observer`] what happens (samples of the world
+//! and the estimate, mission records), and returns a [`Report`]. The observer is where the
+//! command line's progress bar and the MCAP logger plug in; the run itself never blocks on
+//! them beyond the call.
+
+#![deny(unsafe_code)]
+
+mod report;
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use aal::{ArchitectureLink, ExecError, Executive, ExecutiveLink, FaultPolicy, Notice};
+use arm::{ArmArchitecture, ArmModel, ArmPrimitiveParams, ArmTask};
+use blackboard::{BoardReader, Domain, ProducerBuilder};
+use bridge::{SharedArmIo, SharedSim, SharedVehicleIo, SimDrivers, SimTask};
+use mcl::Catalog;
+use petri::CertifiedNet;
+use petri::net::{Net, TaskId, Verb};
+use petri::player::{Input, Outcome};
+use runtime::{Lockstep, Nanos};
+use sim::{FaultKind, Scenario, Simulation, VehicleDescription};
+use vehicle::{
+    ControlParams, Controller, Mode, NAV, NavRecord, Navigator, NavigatorParams, PrimitiveParams,
+    VehicleArchitecture, VehicleTask,
+};
+
+pub use report::{Report, RunOutcome, Span, SpanEnd, TaskTime};
+
+/// How a run is set up.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    /// The world, its sensors and its faults.
+    pub scenario: Scenario,
+    /// The vehicle (and arm) description.
+    pub vehicle: VehicleDescription,
+    /// Simulated-time limit (s): a mission still running then is reported as such.
+    pub limit: f64,
+    /// How often the observer gets a [`Sample`] (ns of simulated time).
+    pub sample_period: Nanos,
+    /// The executive's period in lockstep (ns): events are handled and timers expire at
+    /// this resolution.
+    pub executive_period: Nanos,
+    /// The vehicle architecture's control period (ns).
+    pub vehicle_period: Nanos,
+    /// The arm architecture's control period (ns).
+    pub arm_period: Nanos,
+    /// The vehicle's primitive parameters.
+    pub vehicle_primitives: PrimitiveParams,
+    /// The arm's primitive parameters.
+    pub arm_primitives: ArmPrimitiveParams,
+}
+
+impl RunConfig {
+    /// The defaults around `scenario` and `vehicle`: 10 Hz vehicle control, 20 Hz arm
+    /// control, a 10 ms executive, samples at 10 Hz, one simulated hour at most.
+    pub fn new(scenario: Scenario, vehicle: VehicleDescription) -> Self {
+        Self {
+            scenario,
+            vehicle,
+            limit: 3600.0,
+            sample_period: 100_000_000,
+            executive_period: 10_000_000,
+            vehicle_period: 100_000_000,
+            arm_period: 50_000_000,
+            vehicle_primitives: PrimitiveParams::default(),
+            arm_primitives: ArmPrimitiveParams::default(),
+        }
+    }
+}
+
+/// Why a run could not start or stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scenario or the vehicle description is invalid.
+    #[error("the simulation cannot be built: {0}")]
+    Sim(#[from] sim::Error),
+    /// The mission needs what the architectures do not provide, has unbound parameters, or
+    /// the executive failed.
+    #[error(transparent)]
+    Executive(#[from] ExecError),
+    /// The AAL could not be set up.
+    #[error(transparent)]
+    Aal(#[from] aal::Error),
+    /// The blackboard could not be set up.
+    #[error(transparent)]
+    Blackboard(#[from] blackboard::Error),
+    /// A task could not be scheduled.
+    #[error(transparent)]
+    Runtime(#[from] runtime::Error),
+    /// The vehicle has no arm but the run needs one.
+    #[error("the vehicle description has no arm")]
+    NoArm,
+}
+
+/// The object's state.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ObjectState {
+    /// Its centre (NED, m).
+    pub position: [f64; 3],
+    /// Its orientation (w, x, y, z).
+    pub quaternion: [f64; 4],
+    /// Held by the jaws.
+    pub held: bool,
+}
+
+/// What the world and the estimate look like at one instant.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    /// Simulated time (ns).
+    pub t: Nanos,
+    /// The vehicle's true state.
+    pub truth: sim::VehicleTruth,
+    /// The vehicle's estimate as published on the blackboard (`None` before the first
+    /// record, or stale).
+    pub nav: Option<NavRecord>,
+    /// Arm joint angles (rad).
+    pub joints: Vec<f64>,
+    /// Jaw opening (m).
+    pub opening: Option<f64>,
+    /// The tool frame in the world: position (NED, m) and orientation (w, x, y, z).
+    pub tool: Option<([f64; 3], [f64; 4])>,
+    /// The object.
+    pub object: Option<ObjectState>,
+    /// State of charge (0..1).
+    pub battery: f64,
+    /// Lights on.
+    pub lights: bool,
+    /// Thruster commands (−1..1).
+    pub thrusters: Vec<f64>,
+    /// The running primitives (`Goto(12, -4)`).
+    pub active: Vec<String>,
+}
+
+/// What kind of mission record.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RecordKind {
+    /// The executive dispatched an action.
+    Action {
+        /// The task instance.
+        task: u32,
+        /// `enable`, `disable` or `execute`.
+        verb: &'static str,
+        /// `Goto(12, -4)`.
+        call: String,
+    },
+    /// An architecture reported an event (or an executive timer expired: `expired`).
+    Event {
+        /// The task instance.
+        task: u32,
+        /// `Goto(12, -4)`.
+        call: String,
+        /// `ok`, `fail`, ...
+        event: String,
+        /// Why, if the architecture said.
+        reason: String,
+    },
+    /// A transition fired.
+    Fired {
+        /// Its name (`seq#3/t_ok`).
+        transition: String,
+    },
+    /// The executive's notice (faults, operator commands, its own commands).
+    Notice {
+        /// What.
+        text: String,
+    },
+    /// A scenario fault was injected into the simulation.
+    Fault {
+        /// Which (`leak`, ...).
+        fault: String,
+    },
+    /// The mission ended.
+    End {
+        /// How.
+        outcome: RunOutcome,
+    },
+}
+
+/// One mission record, at simulated time `t`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Record {
+    /// Simulated time (ns).
+    pub t: Nanos,
+    /// What.
+    #[serde(flatten)]
+    pub kind: RecordKind,
+}
+
+impl Record {
+    /// One line for a person: `Goto(12, -4) ok`.
+    pub fn line(&self) -> Option<String> {
+        match &self.kind {
+            RecordKind::Action { verb, call, .. } => Some(match *verb {
+                "enable" => format!("start {call}"),
+                "disable" => format!("stop  {call}"),
+                _ => format!("run   {call}"),
+            }),
+            RecordKind::Event {
+                call,
+                event,
+                reason,
+                ..
+            } => Some(if reason.is_empty() {
+                format!("{event:5} {call}")
+            } else {
+                format!("{event:5} {call}: {reason}")
+            }),
+            RecordKind::Fired { .. } => None,
+            RecordKind::Notice { text } => Some(format!("note  {text}")),
+            RecordKind::Fault { fault } => Some(format!("FAULT {fault} injected")),
+            RecordKind::End { outcome } => Some(format!("mission {outcome}")),
+        }
+    }
+}
+
+/// Told what happens during a run.
+pub trait Observer {
+    /// A sample, every [`RunConfig::sample_period`].
+    fn sample(&mut self, _sample: &Sample) {}
+    /// A mission record, in order.
+    fn record(&mut self, _record: &Record) {}
+}
+
+/// An observer that ignores everything.
+impl Observer for () {}
+
+/// `Goto(12, -4)`.
+pub fn call(net: &Net, task: TaskId) -> String {
+    let t = net.task(task);
+    let args: Vec<String> = t.args.iter().map(ToString::to_string).collect();
+    format!("{}({})", t.primitive, args.join(", "))
+}
+
+fn fault_name(kind: &FaultKind) -> String {
+    match kind {
+        FaultKind::Leak => "leak".into(),
+        FaultKind::BatteryDrain { factor } => format!("battery_drain ×{factor}"),
+        FaultKind::UsblOutage { duration } => format!("usbl_outage {duration} s"),
+        FaultKind::DvlLoss { duration } => format!("dvl_loss {duration} s"),
+        FaultKind::ThrusterFailure { thruster } => format!("thruster_failure {thruster}"),
+        FaultKind::Current { velocity } => format!("current {velocity:?} m/s"),
+        FaultKind::ObjectSlip => "object_slip".into(),
+    }
+}
+
+fn lock(sim: &SharedSim) -> std::sync::MutexGuard<'_, SimDrivers> {
+    sim.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Runs `net` against the simulator of `config`, in lockstep simulated time, on the iceoryx2
+/// services of `domain`. The mission must bind: every primitive provided by the vehicle or
+/// the arm architecture (or the executive), every parameter bound.
+pub fn run(
+    net: &CertifiedNet,
+    catalog: &Catalog,
+    domain: &Domain,
+    config: &RunConfig,
+    observer: &mut dyn Observer,
+) -> Result<Report, RunError> {
+    let wall = Instant::now();
+    let arm_params = config.vehicle.arm.clone().ok_or(RunError::NoArm)?;
+    let start = config.scenario.start;
+    let alloc = bridge::allocator(&config.vehicle.vehicle);
+    let simulation = Simulation::new(
+        config.scenario.clone(),
+        config.vehicle.vehicle.clone(),
+        Some(arm_params),
+    )?;
+    let shared: SharedSim = Arc::new(Mutex::new(SimDrivers::new(simulation)));
+
+    // The vehicle architecture: its AAL link, its navigation on the blackboard.
+    let vnode = domain.node("vehicle")?;
+    let vlink = ArchitectureLink::connect(
+        vnode.clone(),
+        "vehicle",
+        VehicleTask::<SharedVehicleIo>::primitives(),
+    )?;
+    let mut producer = ProducerBuilder::new(vnode, "vehicle").entry(NAV).create()?;
+    let nav_writer = producer.writer(NAV)?;
+    let varch = VehicleArchitecture::new(
+        // The launch position is known (GPS at the surface).
+        Navigator::new(NavigatorParams::default(), Mode::Usbl, start, 0.1),
+        Controller::new(ControlParams::default()),
+        alloc,
+        config.vehicle_primitives.clone(),
+    );
+    let vtask = VehicleTask::new(
+        varch,
+        vlink,
+        SharedVehicleIo(shared.clone()),
+        config.vehicle_period,
+        Some(nav_writer),
+    );
+
+    // The arm architecture, aiming with the vehicle's navigation from the blackboard.
+    let anode = domain.node("arm")?;
+    let alink =
+        ArchitectureLink::connect(anode.clone(), "arm", ArmTask::<SharedArmIo>::primitives())?;
+    let nav = BoardReader::open(anode, "vehicle", NAV, 300_000_000)?;
+    let atask = ArmTask::new(
+        ArmArchitecture::new(ArmModel::arm5e(), config.arm_primitives.clone()),
+        alink,
+        SharedArmIo(shared.clone()),
+        nav,
+        config.arm_period,
+    );
+
+    let mut lockstep = Lockstep::new(0);
+    lockstep.add(SimTask::new(shared.clone()))?;
+    lockstep.add(vtask)?;
+    lockstep.add(atask)?;
+
+    // The executive: the hellos come with the tasks' first heartbeats.
+    let enode = domain.node("mcs")?;
+    let nav_reader = BoardReader::open(enode.clone(), "vehicle", NAV, 300_000_000)?;
+    let elink = ExecutiveLink::new(enode, &["vehicle", "arm"], None)?;
+    lockstep.run_until(config.executive_period.max(config.vehicle_period) * 2);
+    let mut exec = Executive::new(
+        net,
+        catalog,
+        elink,
+        Duration::from_secs(5),
+        FaultPolicy::default(),
+    )?;
+
+    let mut state = report::Builder::new(&net.net, lockstep.now());
+    let t0 = lockstep.now();
+    exec.start(t0)?;
+    let mut seen = 0;
+    let mut faults_seen = 0;
+    let mut next_sample = t0;
+    let limit = t0 + (config.limit * 1e9) as Nanos;
+    let outcome = loop {
+        let now = lockstep.now();
+        let finished = exec.step(now)?;
+        // The executive's notices and trace since the last round, as records (the notices
+        // first: they carry the reasons of the events in the trace).
+        for notice in exec.take_notices() {
+            if let Some(r) = state.notice(now, notice) {
+                observer.record(&r);
+            }
+        }
+        let trace = exec.player().trace();
+        for entry in &trace[seen..] {
+            for r in state.trace(&net.net, entry) {
+                observer.record(&r);
+            }
+        }
+        seen = trace.len();
+        {
+            let drivers = lock(&shared);
+            for (at, kind) in &drivers.sim.applied_faults()[faults_seen..] {
+                observer.record(&Record {
+                    t: *at,
+                    kind: RecordKind::Fault {
+                        fault: fault_name(kind),
+                    },
+                });
+            }
+            faults_seen = drivers.sim.applied_faults().len();
+        }
+        if now >= next_sample || finished.is_some() {
+            let active = exec
+                .player()
+                .active_tasks()
+                .into_iter()
+                .map(|t| call(&net.net, t))
+                .collect();
+            let nav = nav_reader.read(now);
+            let nav = (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value());
+            let s = sample(&lock(&shared), now, nav, active);
+            state.sample(&s);
+            observer.sample(&s);
+            next_sample = now + config.sample_period;
+        }
+        if let Some(o) = finished {
+            break match o {
+                Outcome::Ok => RunOutcome::Ok,
+                Outcome::Fail => RunOutcome::Fail,
+                Outcome::Aborted => RunOutcome::Aborted,
+            };
+        }
+        if now >= limit {
+            break RunOutcome::TimeLimit;
+        }
+        lockstep.run_until(now + config.executive_period);
+    };
+    let end = lockstep.now();
+    observer.record(&Record {
+        t: end,
+        kind: RecordKind::End { outcome },
+    });
+    let stats = exec.player().stats().clone();
+    let final_sample = {
+        let nav = nav_reader.read(end);
+        let nav = (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value());
+        sample(&lock(&shared), end, nav, Vec::new())
+    };
+    let faults = lock(&shared)
+        .sim
+        .applied_faults()
+        .iter()
+        .map(|(t, k)| (*t, fault_name(k)))
+        .collect();
+    let lockstep_report = lockstep.finish();
+    drop(producer);
+    Ok(state.finish(report::Finish {
+        outcome,
+        end,
+        wall: wall.elapsed(),
+        final_sample,
+        recovery: config.scenario.recovery,
+        faults,
+        player: stats,
+        tasks: lockstep_report.tasks,
+    }))
+}
+
+fn sample(d: &SimDrivers, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Sample {
+    let s = d.sim.sim();
+    Sample {
+        t,
+        truth: s.vehicle(),
+        nav,
+        joints: s.arm_angles(),
+        opening: s.jaw_opening(),
+        tool: s.tool_pose().map(|p| {
+            let q = p.rotation;
+            (p.translation.to_array(), [q.w, q.x, q.y, q.z])
+        }),
+        object: s.object_pose().map(|p| ObjectState {
+            position: p.translation.to_array(),
+            quaternion: [p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z],
+            held: s.holds_object(),
+        }),
+        battery: d.sim.battery(),
+        lights: d.sim.lights(),
+        thrusters: s.thrusters().iter().map(|t| t.command).collect(),
+        active,
+    }
+}
+
+/// How an input or a verb reads in a record.
+fn verb_name(v: Verb) -> &'static str {
+    match v {
+        Verb::Enable => "enable",
+        Verb::Disable => "disable",
+        Verb::Execute => "execute",
+    }
+}
+
+fn event_of(input: &Input) -> Option<(TaskId, &str)> {
+    match input {
+        Input::Event { task, event } => Some((*task, event)),
+        Input::Operator { .. } => None,
+    }
+}
+
+fn notice_text(notice: &Notice) -> Option<String> {
+    match notice {
+        Notice::Fault { fault, failed } => Some(format!("{fault} ({failed} primitives failed)")),
+        Notice::Operator { command, who } => Some(format!("operator {who}: {command:?}")),
+        // The trace has these as actions already.
+        Notice::Command { .. } | Notice::Event { .. } => None,
+    }
+}

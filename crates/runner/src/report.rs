@@ -1,0 +1,446 @@
+//! What a run reports at its end, and the bookkeeping that builds it from the executive's
+//! trace and the samples.
+
+use std::collections::BTreeMap;
+use std::fmt::{self, Write as _};
+use std::time::Duration;
+
+use aal::Notice;
+use petri::net::{Net, TaskId};
+use petri::player::{PlayerStats, TraceEntry};
+use runtime::{Nanos, TaskStats};
+use serde::Serialize;
+
+use crate::{Record, RecordKind, Sample, call, event_of, notice_text, verb_name};
+
+/// How a run ended.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunOutcome {
+    /// The mission's root block ended ok.
+    Ok,
+    /// It ended with a failure (a catch block that ran ends the mission so).
+    Fail,
+    /// The operator aborted it.
+    Aborted,
+    /// It was still running at the simulated-time limit.
+    TimeLimit,
+}
+
+impl fmt::Display for RunOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            RunOutcome::Ok => "ok",
+            RunOutcome::Fail => "failed",
+            RunOutcome::Aborted => "aborted",
+            RunOutcome::TimeLimit => "still running at the time limit",
+        })
+    }
+}
+
+/// How a primitive's run ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "by", rename_all = "snake_case")]
+pub enum SpanEnd {
+    /// It reported an event (`ok`, `fail`, ...), with a reason if it gave one.
+    Event {
+        /// The event.
+        event: String,
+        /// Why.
+        reason: String,
+    },
+    /// The executive's timer expired.
+    Expired,
+    /// The executive disabled it (a parallel-or's other branch ended, an abort).
+    Disabled,
+    /// An instantaneous command.
+    Executed,
+    /// Still running when the run ended.
+    Running,
+}
+
+/// One primitive's run: the primitive timeline is a list of these.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Span {
+    /// The task instance.
+    pub task: u32,
+    /// `Goto(12, -4)`.
+    pub call: String,
+    /// The task's template (`action`, `behaviour`, `monitor`, `command`, `timer`, ...).
+    pub template: String,
+    /// Start (s of simulated time).
+    pub start: f64,
+    /// End (s).
+    pub end: f64,
+    /// How it ended.
+    pub ended: SpanEnd,
+}
+
+/// A task's step count and cost.
+pub type TaskTime = TaskStats;
+
+/// Statistics of a distance (m).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ErrorStats {
+    /// Mean.
+    pub mean: f64,
+    /// Maximum.
+    pub max: f64,
+    /// At the end.
+    pub last: f64,
+    /// Samples.
+    pub samples: u64,
+}
+
+impl ErrorStats {
+    fn add(&mut self, e: f64) {
+        self.mean += (e - self.mean) / (self.samples + 1) as f64;
+        self.max = self.max.max(e);
+        self.last = e;
+        self.samples += 1;
+    }
+}
+
+/// Where things ended up.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+pub struct FinalState {
+    /// The vehicle's position (NED, m).
+    pub vehicle: [f64; 3],
+    /// Its horizontal distance from the recovery point (m).
+    pub from_recovery: f64,
+    /// The object's position (NED, m), if there is one.
+    pub object: Option<[f64; 3]>,
+    /// The jaws hold it.
+    pub object_held: bool,
+    /// State of charge (0..1).
+    pub battery: f64,
+}
+
+/// The end report of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// How the mission ended.
+    pub outcome: RunOutcome,
+    /// Simulated duration of the mission (s).
+    pub duration: f64,
+    /// Wall time of the whole run, set-up included (s).
+    pub wall: f64,
+    /// Simulated over wall time.
+    pub realtime_factor: f64,
+    /// The primitive timeline, by start.
+    pub timeline: Vec<Span>,
+    /// Distance travelled by the vehicle (m, 3-D, from 10 Hz samples).
+    pub distance: f64,
+    /// The navigation estimate's distance from the truth (m, 3-D).
+    pub navigation_error: ErrorStats,
+    /// Where things ended up.
+    pub final_state: FinalState,
+    /// Faults injected: (s, which).
+    pub faults: Vec<(f64, String)>,
+    /// The player's counters.
+    pub player: PlayerStats,
+    /// Per periodic task: steps, CPU time per step.
+    pub tasks: Vec<TaskTime>,
+}
+
+fn secs(t: Nanos) -> f64 {
+    t as f64 * 1e-9
+}
+
+impl Report {
+    /// The report for a person.
+    pub fn text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "mission {} after {:.1} s simulated ({:.2} s wall, {:.0}x real time)",
+            self.outcome, self.duration, self.wall, self.realtime_factor
+        );
+        let _ = writeln!(s, "\nphases (actions, in order):");
+        for span in self.timeline.iter().filter(|s| s.template == "action") {
+            let how = match &span.ended {
+                SpanEnd::Event { event, reason } if reason.is_empty() => event.clone(),
+                SpanEnd::Event { event, reason } => format!("{event}: {reason}"),
+                SpanEnd::Expired => "expired".into(),
+                SpanEnd::Disabled => "stopped".into(),
+                SpanEnd::Executed => "done".into(),
+                SpanEnd::Running => "running".into(),
+            };
+            let _ = writeln!(
+                s,
+                "  {:>7.1} s  {:>6.1} s  {:<40} {how}",
+                span.start,
+                span.end - span.start,
+                span.call
+            );
+        }
+        let n = &self.navigation_error;
+        let _ = writeln!(s, "\ndistance travelled {:.1} m", self.distance);
+        let _ = writeln!(
+            s,
+            "navigation error   mean {:.3} m, max {:.3} m, at the end {:.3} m",
+            n.mean, n.max, n.last
+        );
+        let f = &self.final_state;
+        let _ = writeln!(
+            s,
+            "vehicle at the end ({:.2}, {:.2}, {:.2}) m, {:.2} m from the recovery point, battery {:.0} %",
+            f.vehicle[0],
+            f.vehicle[1],
+            f.vehicle[2],
+            f.from_recovery,
+            f.battery * 100.0
+        );
+        if let Some(o) = f.object {
+            let _ = writeln!(
+                s,
+                "object at the end ({:.2}, {:.2}, {:.2}) m, {}",
+                o[0],
+                o[1],
+                o[2],
+                if f.object_held {
+                    "held by the jaws"
+                } else {
+                    "not held"
+                }
+            );
+        }
+        for (t, fault) in &self.faults {
+            let _ = writeln!(s, "fault at {t:.1} s: {fault}");
+        }
+        let _ = writeln!(
+            s,
+            "\nexecutive: {} firings, {} actions, {} dropped inputs",
+            self.player.firings, self.player.actions, self.player.dropped
+        );
+        for t in &self.tasks {
+            let _ = writeln!(
+                s,
+                "task {:<8} {:>4} ms period {:>8} steps, CPU per step p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
+                t.name,
+                t.period / 1_000_000,
+                t.steps,
+                t.step_time.p50 as f64 * 1e-3,
+                t.step_time.p99 as f64 * 1e-3,
+                t.step_time.max as f64 * 1e-3
+            );
+        }
+        s
+    }
+
+    /// The spans of a primitive, in order.
+    pub fn spans_of<'a>(&'a self, primitive: &'a str) -> impl Iterator<Item = &'a Span> + 'a {
+        self.timeline.iter().filter(move |s| {
+            s.call
+                .strip_prefix(primitive)
+                .is_some_and(|r| r.starts_with('('))
+        })
+    }
+}
+
+/// Builds the report while the run goes on.
+pub(crate) struct Builder {
+    start: Nanos,
+    open: BTreeMap<u32, usize>,
+    timeline: Vec<Span>,
+    reasons: BTreeMap<u32, String>,
+    last_position: Option<[f64; 3]>,
+    distance: f64,
+    nav: ErrorStats,
+}
+
+pub(crate) struct Finish {
+    pub outcome: RunOutcome,
+    pub end: Nanos,
+    pub wall: Duration,
+    pub final_sample: Sample,
+    pub recovery: [f64; 2],
+    pub faults: Vec<(Nanos, String)>,
+    pub player: PlayerStats,
+    pub tasks: Vec<TaskStats>,
+}
+
+impl Builder {
+    pub(crate) fn new(_net: &Net, start: Nanos) -> Self {
+        Self {
+            start,
+            open: BTreeMap::new(),
+            timeline: Vec::new(),
+            reasons: BTreeMap::new(),
+            last_position: None,
+            distance: 0.0,
+            nav: ErrorStats::default(),
+        }
+    }
+
+    fn rel(&self, t: Nanos) -> f64 {
+        secs(t.saturating_sub(self.start))
+    }
+
+    fn close(&mut self, task: TaskId, at: Nanos, ended: SpanEnd) {
+        if let Some(i) = self.open.remove(&task.0) {
+            self.timeline[i].end = self.rel(at);
+            self.timeline[i].ended = ended;
+        }
+    }
+
+    /// The records of one trace entry; keeps the timeline.
+    pub(crate) fn trace(&mut self, net: &Net, entry: &TraceEntry) -> Vec<Record> {
+        match entry {
+            TraceEntry::Input { at, input } => match event_of(input) {
+                Some((task, event)) => {
+                    let reason = self.reasons.remove(&task.0).unwrap_or_default();
+                    self.close(
+                        task,
+                        *at,
+                        SpanEnd::Event {
+                            event: event.to_string(),
+                            reason: reason.clone(),
+                        },
+                    );
+                    vec![Record {
+                        t: *at,
+                        kind: RecordKind::Event {
+                            task: task.0,
+                            call: call(net, task),
+                            event: event.to_string(),
+                            reason,
+                        },
+                    }]
+                }
+                None => Vec::new(),
+            },
+            TraceEntry::TimerExpired { at, task } => {
+                self.close(*task, *at, SpanEnd::Expired);
+                vec![Record {
+                    t: *at,
+                    kind: RecordKind::Event {
+                        task: task.0,
+                        call: call(net, *task),
+                        event: "expired".into(),
+                        reason: String::new(),
+                    },
+                }]
+            }
+            TraceEntry::Fired { at, transition } => vec![Record {
+                t: *at,
+                kind: RecordKind::Fired {
+                    transition: net.transition_name(*transition),
+                },
+            }],
+            TraceEntry::Action { at, action } => {
+                let task = action.task;
+                let verb = verb_name(action.verb);
+                match verb {
+                    "enable" | "execute" => {
+                        self.close(task, *at, SpanEnd::Disabled);
+                        let t = self.rel(*at);
+                        self.timeline.push(Span {
+                            task: task.0,
+                            call: call(net, task),
+                            template: net.task(task).template.to_string(),
+                            start: t,
+                            end: t,
+                            ended: if verb == "execute" {
+                                SpanEnd::Executed
+                            } else {
+                                SpanEnd::Running
+                            },
+                        });
+                        if verb == "enable" {
+                            self.open.insert(task.0, self.timeline.len() - 1);
+                        }
+                    }
+                    _ => self.close(task, *at, SpanEnd::Disabled),
+                }
+                vec![Record {
+                    t: *at,
+                    kind: RecordKind::Action {
+                        task: task.0,
+                        verb,
+                        call: call(net, task),
+                    },
+                }]
+            }
+            TraceEntry::Dropped { at, input } => match event_of(input) {
+                Some((task, event)) => vec![Record {
+                    t: *at,
+                    kind: RecordKind::Notice {
+                        text: format!(
+                            "dropped {event} of {} (nothing waited for it)",
+                            call(net, task)
+                        ),
+                    },
+                }],
+                None => Vec::new(),
+            },
+        }
+    }
+
+    /// A notice as a record (event reasons are kept for the event's record instead).
+    pub(crate) fn notice(&mut self, now: Nanos, notice: Notice) -> Option<Record> {
+        if let Notice::Event { task, reason, .. } = &notice {
+            self.reasons.insert(task.0, reason.clone());
+            return None;
+        }
+        notice_text(&notice).map(|text| Record {
+            t: now,
+            kind: RecordKind::Notice { text },
+        })
+    }
+
+    pub(crate) fn sample(&mut self, s: &Sample) {
+        let p = s.truth.position;
+        if let Some(q) = self.last_position {
+            self.distance += dist(&p, &q);
+        }
+        self.last_position = Some(p);
+        if let Some(n) = &s.nav
+            && n.valid == 1
+        {
+            self.nav.add(dist(&n.position, &p));
+        }
+    }
+
+    pub(crate) fn finish(mut self, f: Finish) -> Report {
+        let end = self.rel(f.end);
+        for i in std::mem::take(&mut self.open).into_values() {
+            self.timeline[i].end = end;
+        }
+        let duration = end;
+        let wall = f.wall.as_secs_f64();
+        let v = f.final_sample.truth.position;
+        Report {
+            outcome: f.outcome,
+            duration,
+            wall,
+            realtime_factor: if wall > 0.0 { duration / wall } else { 0.0 },
+            timeline: self.timeline,
+            distance: self.distance,
+            navigation_error: self.nav,
+            final_state: FinalState {
+                vehicle: v,
+                from_recovery: ((v[0] - f.recovery[0]).powi(2) + (v[1] - f.recovery[1]).powi(2))
+                    .sqrt(),
+                object: f.final_sample.object.map(|o| o.position),
+                object_held: f.final_sample.object.is_some_and(|o| o.held),
+                battery: f.final_sample.battery,
+            },
+            faults: f
+                .faults
+                .into_iter()
+                .map(|(t, k)| (secs(t.saturating_sub(self.start)), k))
+                .collect(),
+            player: f.player,
+            tasks: f.tasks,
+        }
+    }
+}
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
