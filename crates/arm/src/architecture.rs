@@ -88,6 +88,8 @@ pub struct ArmPrimitiveParams {
     pub park: [f64; 3],
     /// Time limit of each action (s).
     pub timeout: f64,
+    /// `ReachTarget` fails when the target stays out of reach this long (s).
+    pub reach_patience: f64,
 }
 
 impl Default for ArmPrimitiveParams {
@@ -101,20 +103,33 @@ impl Default for ArmPrimitiveParams {
             pixel_size: 0.0025,
             opening_margin: 0.5,
             jaw: [0.01, 0.3, 0.05],
-            stow: [0.0, 0.2, 0.2, 0.0],
+            stow: [0.0, 0.9, 1.6, 0.0],
             park: [0.0, 1.5, 2.0],
             timeout: 60.0,
+            reach_patience: 3.0,
         }
     }
 }
 
 #[derive(Clone, Debug, PartialEq)]
 enum Kind {
-    Reshape { opening: f64, rotation: f64 },
-    Reach { target: [f64; 2], pregrasp: bool },
-    Grasp { firm_since: Option<Nanos> },
+    Reshape {
+        opening: f64,
+        rotation: f64,
+    },
+    Reach {
+        target: [f64; 2],
+        pregrasp: bool,
+        /// Since when the target has been out of reach.
+        unreachable: Option<Nanos>,
+    },
+    Grasp {
+        firm_since: Option<Nanos>,
+    },
     Take,
-    LostContact { had: bool },
+    LostContact {
+        had: bool,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -135,6 +150,8 @@ pub struct ArmArchitecture {
     hold_jaws: bool,
     /// Parked: hold the park pose until a primitive moves the arm.
     parked: bool,
+    /// The jaw opening from `ReshapeHand`, which `ReachTarget` restores.
+    hand_opening: Option<f64>,
     /// The object's long-axis heading (mission frame) from `ReshapeHand`: the jaws keep the
     /// fingers across it while reaching.
     object_heading: Option<f64>,
@@ -173,6 +190,7 @@ impl ArmArchitecture {
             inbox: Vec::new(),
             hold_jaws: false,
             parked: false,
+            hand_opening: None,
             object_heading: None,
         }
     }
@@ -237,6 +255,7 @@ impl ArmArchitecture {
                         (Some(x), Some(y)) => Kind::Reach {
                             target: [x, y],
                             pregrasp: true,
+                            unreachable: None,
                         },
                         _ => return fail("bad arguments: ReachTarget(x, y)"),
                     },
@@ -290,6 +309,7 @@ impl ArmArchitecture {
                     t[3] = jaw_angle(*rotation, yaw, q[0]);
                     joint_target = Some(t);
                     self.object_heading = Some(*rotation);
+                    self.hand_opening = Some(*opening);
                     let e = *opening - r.opening;
                     jaw_speed = Some((2.0 * e).clamp(-p.jaw[2], p.jaw[2]));
                     if e.abs() < 0.005 && (q[3] - t[3]).abs() < 0.02 {
@@ -300,7 +320,16 @@ impl ArmArchitecture {
                         None
                     }
                 }
-                Kind::Reach { target, pregrasp } => {
+                Kind::Reach {
+                    target,
+                    pregrasp,
+                    unreachable,
+                } => {
+                    // The jaws open to the hand's shape again (after a lost grasp they are
+                    // closed).
+                    if let Some(o) = self.hand_opening {
+                        jaw_speed = Some((2.0 * (o - r.opening)).clamp(-p.jaw[2], p.jaw[2]));
+                    }
                     match vehicle.and_then(|v| v.altitude.map(|a| (v, a))) {
                         None => Some(("fail", "no navigation or altitude for the target".into())),
                         Some((v, altitude)) => {
@@ -315,8 +344,16 @@ impl ArmArchitecture {
                             // The fingers' mid-length is the grasp point: aim the tool 6 cm above.
                             let tool = body - Vector3::new(0.0, 0.0, 0.06);
                             match self.model.inverse(tool, &q) {
-                                Err(e) => Some(("fail", e.to_string())),
+                                // Out of reach: the arm holds still; the vehicle may bring
+                                // the target back (it moves under the arm while holding
+                                // station), else the primitive fails with the reason.
+                                Err(e) => {
+                                    let since = *unreachable.get_or_insert(now);
+                                    (now.saturating_sub(since) >= (p.reach_patience * 1e9) as u64)
+                                        .then(|| ("fail", e.to_string()))
+                                }
                                 Ok(sol) => {
+                                    *unreachable = None;
                                     let jaw = self
                                         .object_heading
                                         .map_or(q[3], |h| jaw_angle(h, v.rpy[2], sol[0]));

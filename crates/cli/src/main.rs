@@ -12,6 +12,7 @@ use mcl::{Catalog, Compiled, Diagnostic};
 use petri::verify::{InputMarking, VerifyOptions};
 use serde_json::json;
 
+mod inspect;
 mod run;
 
 #[derive(Parser)]
@@ -124,9 +125,12 @@ enum Command {
     /// Run a mission against the built-in simulator (lockstep simulated time): the
     /// executive, the vehicle and arm architectures, the blackboard and the physics together.
     #[command(
-        after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 1 it failed, 3 it was aborted, 4 still running at --limit, 2 bad input."
+        after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 5 it ended ok through its safety measures (a catch block ran),\n1 it failed, 3 the operator aborted it, 4 still running at --limit, 130 interrupted (Ctrl-C), 2 bad input."
     )]
     Run(run::RunArgs),
+    /// Summarise a run from its MCAP log: channels, message counts, the outcome.
+    #[command(after_help = "Example:\n  rauvi-cli inspect object_recovery.mcap --lines")]
+    Inspect(inspect::InspectArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
     #[command(after_help = "Example:\n  rauvi-cli catalog --catalog my_primitives.toml")]
     Catalog {
@@ -356,6 +360,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             Ok(0)
         }
         Command::Run(args) => run::run(args),
+        Command::Inspect(args) => inspect::inspect(&args),
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;
             if json {

@@ -2,10 +2,12 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use runner::{Observer, Record, RunConfig, RunOutcome, Sample};
+use runner::{Observer, Record, RunConfig, RunOutcome, Sample, ScenarioFile};
 use sim::{Scenario, VehicleDescription};
 
 use crate::{Fail, MissionArgs, compile};
@@ -27,6 +29,13 @@ pub struct RunArgs {
     /// Simulated-time limit (s): a mission still running then ends the run with exit code 4.
     #[arg(long, default_value_t = 3600.0, value_name = "SECONDS")]
     pub limit: f64,
+    /// The MCAP log (opens in Foxglove); MISSION's name with `.mcap` in the current
+    /// directory if absent.
+    #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_log")]
+    pub log: Option<PathBuf>,
+    /// Write no log.
+    #[arg(long)]
+    pub no_log: bool,
     /// Only the end report's first line.
     #[arg(long, short = 'q', conflicts_with = "json")]
     pub quiet: bool,
@@ -91,7 +100,8 @@ fn default_params(mission: &Path) -> Option<PathBuf> {
 }
 
 /// Runs `rauvi-cli run`. Exit codes: 0 ok, 1 the mission failed, 3 aborted, 4 still
-/// running at the limit, 2 bad input.
+/// running at the limit, 5 ended ok through its safety measures (a catch block ran), 130
+/// interrupted, 2 bad input.
 pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
     if !(a.limit > 0.0 && a.limit.is_finite()) {
         return Err(Fail(
@@ -107,6 +117,23 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
         }
         a.m.params_file = Some(p);
     }
+    let file = match &a.scenario {
+        Some(p) => ScenarioFile::parse(&read(p, "scenario")?, &p.display().to_string())
+            .map_err(|e| Fail(2, e.to_string()))?,
+        None => ScenarioFile {
+            scenario: Scenario::default_scenario()?,
+            params: Default::default(),
+        },
+    };
+    let mut scenario = file.scenario;
+    // The scenario's parameters, under the command line's.
+    let given: Vec<String> = std::mem::take(&mut a.m.params);
+    a.m.params = file
+        .params
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .chain(given)
+        .collect();
     let (_, compiled) = compile(&a.m)?;
     let unbound = compiled.unbound();
     if !unbound.is_empty() {
@@ -129,11 +156,6 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
         ));
     }
     let catalog = crate::load_catalog(&a.m.catalogs)?;
-    let mut scenario = match &a.scenario {
-        Some(p) => Scenario::from_toml(&read(p, "scenario")?)
-            .map_err(|e| Fail(2, format!("scenario {}: {e}", p.display())))?,
-        None => Scenario::default_scenario()?,
-    };
     if let Some(seed) = a.seed {
         scenario.seed = seed;
     }
@@ -142,8 +164,40 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
             .map_err(|e| Fail(2, format!("vehicle description {}: {e}", p.display())))?,
         None => VehicleDescription::girona500_arm5e(),
     };
+    let log_path = (!a.no_log).then(|| {
+        a.log.clone().unwrap_or_else(|| {
+            let stem = a.m.mission.file_stem().unwrap_or_default();
+            PathBuf::from(stem).with_extension("mcap")
+        })
+    });
+    let log = match &log_path {
+        Some(p) => Some(
+            runner::log::McapLog::create(
+                p,
+                vehicle.vehicle.hull_half_extents,
+                scenario.object.as_ref().map(|o| o.size),
+                scenario.recovery,
+                scenario.seabed_depth,
+            )
+            .map_err(|e| Fail(2, e.to_string()))?,
+        ),
+        None => None,
+    };
     let mut config = RunConfig::new(scenario, vehicle);
     config.limit = a.limit;
+    // Ctrl-C stops the run at the next executive round: the report and the log still end
+    // properly. A second Ctrl-C is the default action (the log is readable up to its last
+    // flush).
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::Relaxed) {
+                std::process::exit(130);
+            }
+        });
+    }
+    config.stop = Some(stop);
 
     let show = !a.quiet && !a.json;
     let bar = if show && std::io::stderr().is_terminal() {
@@ -166,9 +220,23 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
         next_draw: 0,
     };
     let domain = blackboard::Domain::isolated("run");
-    let report = runner::run(&compiled.net, &catalog, &domain, &config, &mut console)
-        .map_err(|e| Fail(2, e.to_string()))?;
-    console.bar.finish_and_clear();
+    let (report, stats) = match log {
+        Some(log) => {
+            let mut both = (console, log);
+            let report = runner::run(&compiled.net, &catalog, &domain, &config, &mut both)
+                .map_err(|e| Fail(2, e.to_string()))?;
+            let (console, log) = both;
+            console.bar.finish_and_clear();
+            let stats = log.finish(&report).map_err(|e| Fail(2, e.to_string()))?;
+            (report, Some(stats))
+        }
+        None => {
+            let report = runner::run(&compiled.net, &catalog, &domain, &config, &mut console)
+                .map_err(|e| Fail(2, e.to_string()))?;
+            console.bar.finish_and_clear();
+            (report, None)
+        }
+    };
     if a.json {
         println!(
             "{}",
@@ -179,10 +247,25 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
     } else {
         println!("{}", report.text());
     }
+    if let (Some(p), Some(s)) = (&log_path, stats)
+        && !a.json
+    {
+        let size = std::fs::metadata(p).map_or(0, |m| m.len());
+        eprintln!(
+            "log {}: {} messages on {} channels, {:.1} kB (open it in Foxglove; `rauvi-cli inspect {}`)",
+            p.display(),
+            s.message_count,
+            s.channel_count,
+            size as f64 / 1e3,
+            p.display()
+        );
+    }
     Ok(match report.outcome {
+        RunOutcome::Ok if report.safety_measures.is_some() => 5,
         RunOutcome::Ok => 0,
         RunOutcome::Fail => 1,
         RunOutcome::Aborted => 3,
         RunOutcome::TimeLimit => 4,
+        RunOutcome::Interrupted => 130,
     })
 }

@@ -55,6 +55,14 @@ pub fn params_from_toml(text: &str, origin: &str) -> Result<BTreeMap<String, Str
     let table: toml::Table = text
         .parse()
         .map_err(|e| format!("parameters {origin}: {e}"))?;
+    params_from_table(table, origin)
+}
+
+/// Parameter bindings from a parsed TOML table (`NAME = value`), as [`params_from_toml`].
+pub fn params_from_table(
+    table: toml::Table,
+    origin: &str,
+) -> Result<BTreeMap<String, String>, String> {
     let mut out = BTreeMap::new();
     for (k, v) in table {
         let s = match v {

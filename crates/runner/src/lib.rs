@@ -10,8 +10,10 @@
 
 #![deny(unsafe_code)]
 
+pub mod log;
 mod report;
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -22,7 +24,7 @@ use bridge::{SharedArmIo, SharedSim, SharedVehicleIo, SimDrivers, SimTask};
 use mcl::Catalog;
 use petri::CertifiedNet;
 use petri::net::{Net, TaskId, Verb};
-use petri::player::{Input, Outcome};
+use petri::player::{Input, Outcome, TraceEntry};
 use runtime::{Lockstep, Nanos};
 use sim::{FaultKind, Scenario, Simulation, VehicleDescription};
 use vehicle::{
@@ -54,6 +56,9 @@ pub struct RunConfig {
     pub vehicle_primitives: PrimitiveParams,
     /// The arm's primitive parameters.
     pub arm_primitives: ArmPrimitiveParams,
+    /// Set from elsewhere (a Ctrl-C handler) to stop the run: it ends as
+    /// [`RunOutcome::Interrupted`], with its report.
+    pub stop: Option<Arc<AtomicBool>>,
 }
 
 impl RunConfig {
@@ -70,6 +75,7 @@ impl RunConfig {
             arm_period: 50_000_000,
             vehicle_primitives: PrimitiveParams::default(),
             arm_primitives: ArmPrimitiveParams::default(),
+            stop: None,
         }
     }
 }
@@ -96,6 +102,84 @@ pub enum RunError {
     /// The vehicle has no arm but the run needs one.
     #[error("the vehicle description has no arm")]
     NoArm,
+}
+
+/// A scenario file: the simulator's [`Scenario`] and, in an optional `[mission.params]`
+/// table, mission parameters the scenario needs (a shorter `MISSION_TIMEOUT`, the object
+/// where the scenario puts it). They bind over a parameters file, under `--param`.
+#[derive(Clone, Debug)]
+pub struct ScenarioFile {
+    /// The world.
+    pub scenario: Scenario,
+    /// Parameters it binds.
+    pub params: std::collections::BTreeMap<String, String>,
+}
+
+/// Why a scenario file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// Not TOML, or a bad `[mission]` table.
+    #[error("scenario {origin}: {why}")]
+    File {
+        /// The file.
+        origin: String,
+        /// Why.
+        why: String,
+    },
+    /// The simulator refused it.
+    #[error("scenario {origin}{}: {source}", if *.rewritten { " (without its [mission] table)" } else { "" })]
+    Sim {
+        /// The file.
+        origin: String,
+        /// The positions in the error refer to the file without `[mission]`.
+        rewritten: bool,
+        /// Why.
+        source: sim::Error,
+    },
+}
+
+impl ScenarioFile {
+    /// Reads a scenario file; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let file = |why: String| ScenarioError::File {
+            origin: origin.to_owned(),
+            why,
+        };
+        let mut table: toml::Table = text.parse().map_err(|e| file(format!("{e}")))?;
+        let Some(mission) = table.remove("mission") else {
+            let scenario = Scenario::from_toml(text).map_err(|source| ScenarioError::Sim {
+                origin: origin.to_owned(),
+                rewritten: false,
+                source,
+            })?;
+            return Ok(Self {
+                scenario,
+                params: Default::default(),
+            });
+        };
+        let toml::Value::Table(mut mission) = mission else {
+            return Err(file("`mission` must be a table".into()));
+        };
+        let params = match mission.remove("params") {
+            None => toml::Table::new(),
+            Some(toml::Value::Table(t)) => t,
+            Some(_) => return Err(file("`mission.params` must be a table".into())),
+        };
+        if let Some(k) = mission.keys().next() {
+            return Err(file(format!(
+                "unknown key `mission.{k}` (the [mission] table holds `params`)"
+            )));
+        }
+        let params = mcl::compile::params_from_table(params, &format!("{origin} [mission.params]"))
+            .map_err(file)?;
+        let rest = toml::to_string(&table).map_err(|e| file(e.to_string()))?;
+        let scenario = Scenario::from_toml(&rest).map_err(|source| ScenarioError::Sim {
+            origin: origin.to_owned(),
+            rewritten: true,
+            source,
+        })?;
+        Ok(Self { scenario, params })
+    }
 }
 
 /// The object's state.
@@ -176,6 +260,11 @@ pub enum RecordKind {
         /// Which (`leak`, ...).
         fault: String,
     },
+    /// The marked places after the firings of one executive round.
+    Marking {
+        /// Their names.
+        places: Vec<String>,
+    },
     /// The mission ended.
     End {
         /// How.
@@ -212,7 +301,7 @@ impl Record {
             } else {
                 format!("{event:5} {call}: {reason}")
             }),
-            RecordKind::Fired { .. } => None,
+            RecordKind::Fired { .. } | RecordKind::Marking { .. } => None,
             RecordKind::Notice { text } => Some(format!("note  {text}")),
             RecordKind::Fault { fault } => Some(format!("FAULT {fault} injected")),
             RecordKind::End { outcome } => Some(format!("mission {outcome}")),
@@ -230,6 +319,18 @@ pub trait Observer {
 
 /// An observer that ignores everything.
 impl Observer for () {}
+
+/// Two observers, told in order.
+impl<A: Observer, B: Observer> Observer for (A, B) {
+    fn sample(&mut self, s: &Sample) {
+        self.0.sample(s);
+        self.1.sample(s);
+    }
+    fn record(&mut self, r: &Record) {
+        self.0.record(r);
+        self.1.record(r);
+    }
+}
 
 /// `Goto(12, -4)`.
 pub fn call(net: &Net, task: TaskId) -> String {
@@ -348,12 +449,26 @@ pub fn run(
             }
         }
         let trace = exec.player().trace();
+        let mut fired = false;
         for entry in &trace[seen..] {
+            fired |= matches!(entry, TraceEntry::Fired { .. });
             for r in state.trace(&net.net, entry) {
                 observer.record(&r);
             }
         }
         seen = trace.len();
+        if fired {
+            let places = exec
+                .player()
+                .marking()
+                .iter()
+                .map(|p| net.net.place_name(p))
+                .collect();
+            observer.record(&Record {
+                t: now,
+                kind: RecordKind::Marking { places },
+            });
+        }
         {
             let drivers = lock(&shared);
             for (at, kind) in &drivers.sim.applied_faults()[faults_seen..] {
@@ -389,6 +504,13 @@ pub fn run(
         }
         if now >= limit {
             break RunOutcome::TimeLimit;
+        }
+        if config
+            .stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::Relaxed))
+        {
+            break RunOutcome::Interrupted;
         }
         lockstep.run_until(now + config.executive_period);
     };

@@ -25,6 +25,8 @@ pub enum RunOutcome {
     Aborted,
     /// It was still running at the simulated-time limit.
     TimeLimit,
+    /// The run was stopped (Ctrl-C) before the mission ended.
+    Interrupted,
 }
 
 impl fmt::Display for RunOutcome {
@@ -34,6 +36,7 @@ impl fmt::Display for RunOutcome {
             RunOutcome::Fail => "failed",
             RunOutcome::Aborted => "aborted",
             RunOutcome::TimeLimit => "still running at the time limit",
+            RunOutcome::Interrupted => "interrupted",
         })
     }
 }
@@ -116,13 +119,30 @@ pub struct FinalState {
     pub battery: f64,
 }
 
+/// A catch block that ended first: the mission's safety measures ran.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SafetyMeasures {
+    /// When (s of simulated time from the mission's start).
+    pub at: f64,
+    /// The event that ended the catch block (`WaterLeakage()`, `Timeout(1800)`).
+    pub trigger: String,
+    /// The `try-catch-do` structure, with where it is in the source (byte offsets).
+    pub structure: String,
+}
+
 /// The end report of a run.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
     /// How the mission ended.
     pub outcome: RunOutcome,
+    /// Set when a catch block ended first and its do block ran (the outcome is then the do
+    /// block's).
+    pub safety_measures: Option<SafetyMeasures>,
     /// Simulated duration of the mission (s).
     pub duration: f64,
+    /// Simulated time at the end (ns from the simulation's start; the mission starts
+    /// after the architectures' hellos).
+    pub end_ns: Nanos,
     /// Wall time of the whole run, set-up included (s).
     pub wall: f64,
     /// Simulated over wall time.
@@ -151,9 +171,15 @@ impl Report {
     /// The report for a person.
     pub fn text(&self) -> String {
         let mut s = String::new();
+        let how = self.safety_measures.as_ref().map_or_else(String::new, |m| {
+            format!(
+                " through its safety measures ({} at {:.1} s)",
+                m.trigger, m.at
+            )
+        });
         let _ = writeln!(
             s,
-            "mission {} after {:.1} s simulated ({:.2} s wall, {:.0}x real time)",
+            "mission {}{how} after {:.1} s simulated ({:.2} s wall, {:.0}x real time)",
             self.outcome, self.duration, self.wall, self.realtime_factor
         );
         let _ = writeln!(s, "\nphases (actions, in order):");
@@ -247,6 +273,8 @@ pub(crate) struct Builder {
     last_position: Option<[f64; 3]>,
     distance: f64,
     nav: ErrorStats,
+    last_event: String,
+    safety: Option<SafetyMeasures>,
 }
 
 pub(crate) struct Finish {
@@ -270,6 +298,8 @@ impl Builder {
             last_position: None,
             distance: 0.0,
             nav: ErrorStats::default(),
+            last_event: String::new(),
+            safety: None,
         }
     }
 
@@ -290,6 +320,7 @@ impl Builder {
             TraceEntry::Input { at, input } => match event_of(input) {
                 Some((task, event)) => {
                     let reason = self.reasons.remove(&task.0).unwrap_or_default();
+                    self.last_event = call(net, task);
                     self.close(
                         task,
                         *at,
@@ -312,6 +343,7 @@ impl Builder {
             },
             TraceEntry::TimerExpired { at, task } => {
                 self.close(*task, *at, SpanEnd::Expired);
+                self.last_event = call(net, *task);
                 vec![Record {
                     t: *at,
                     kind: RecordKind::Event {
@@ -322,12 +354,40 @@ impl Builder {
                     },
                 }]
             }
-            TraceEntry::Fired { at, transition } => vec![Record {
-                t: *at,
-                kind: RecordKind::Fired {
-                    transition: net.transition_name(*transition),
-                },
-            }],
+            TraceEntry::Fired { at, transition } => {
+                let mut out = vec![Record {
+                    t: *at,
+                    kind: RecordKind::Fired {
+                        transition: net.transition_name(*transition),
+                    },
+                }];
+                let tr = net.transition(*transition);
+                let origin = net.origin(tr.origin);
+                let role = tr.name.role.as_ref();
+                if origin.label == "try-catch-do" && (role == "catch_ok" || role == "catch_fail") {
+                    let structure = match &origin.span {
+                        Some(sp) => format!("try-catch-do at bytes {}..{}", sp.start, sp.end),
+                        None => "try-catch-do".to_string(),
+                    };
+                    out.push(Record {
+                        t: *at,
+                        kind: RecordKind::Notice {
+                            text: format!(
+                                "safety measures: {} ended the catch block of the {structure}; its try block is aborted and its do block runs",
+                                self.last_event
+                            ),
+                        },
+                    });
+                    if self.safety.is_none() {
+                        self.safety = Some(SafetyMeasures {
+                            at: self.rel(*at),
+                            trigger: self.last_event.clone(),
+                            structure,
+                        });
+                    }
+                }
+                out
+            }
             TraceEntry::Action { at, action } => {
                 let task = action.task;
                 let verb = verb_name(action.verb);
@@ -412,7 +472,9 @@ impl Builder {
         let v = f.final_sample.truth.position;
         Report {
             outcome: f.outcome,
+            safety_measures: self.safety,
             duration,
+            end_ns: f.end,
             wall,
             realtime_factor: if wall > 0.0 { duration / wall } else { 0.0 },
             timeline: self.timeline,

@@ -51,6 +51,10 @@ fn a_detection_is_placed_where_the_object_is() {
     assert!(placed.len() > 5, "{} detections", placed.len());
     for p in &placed {
         let e = (p[0] - object.position[0]).hypot(p[1] - object.position[1]);
-        assert!(e < 0.05, "placed at {p:?}, the object is at {:?}: {e:.3} m", object.position);
+        assert!(
+            e < 0.05,
+            "placed at {p:?}, the object is at {:?}: {e:.3} m",
+            object.position
+        );
     }
 }

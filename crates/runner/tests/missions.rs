@@ -1,52 +1,130 @@
-//! The shipped mission end to end against the shipped scenarios, in lockstep.
+//! The shipped mission end to end against the shipped scenarios (`missions/scenarios/`), in
+//! lockstep: what each scenario says should happen, happens.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use blackboard::Domain;
-use runner::{Observer, Record, RunConfig, RunOutcome};
-use sim::{Scenario, VehicleDescription};
+use runner::{Observer, Record, RecordKind, Report, RunConfig, RunOutcome, ScenarioFile, SpanEnd};
+use sim::VehicleDescription;
 
-const MISSION: &str = include_str!("../../../missions/object_recovery.mcl");
 const PARAMS: &str = include_str!("../../../missions/object_recovery.params.toml");
 
-struct Lines(Vec<String>);
+#[derive(Default)]
+struct Lines {
+    lines: Vec<String>,
+    records: Vec<Record>,
+}
 
 impl Observer for Lines {
     fn record(&mut self, r: &Record) {
         if let Some(l) = r.line() {
-            self.0.push(format!("{:8.2} {l}", r.t as f64 * 1e-9));
+            self.lines.push(format!("{:8.2} {l}", r.t as f64 * 1e-9));
+        }
+        if !matches!(
+            r.kind,
+            RecordKind::Fired { .. } | RecordKind::Marking { .. }
+        ) {
+            self.records.push(r.clone());
         }
     }
 }
 
-fn run(scenario: Scenario, params: &[(&str, &str)]) -> (runner::Report, Vec<String>) {
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+/// Runs `mission` (a path from the repository's root) against `scenario`
+/// (`missions/scenarios/NAME.toml`), with the shipped parameters, the scenario's, then
+/// `params`.
+fn run_with(mission: &str, scenario: &str, params: &[(&str, &str)]) -> (Report, Lines) {
     let catalog = mcl::Catalog::builtin().expect("catalog");
+    let path = root().join(format!("missions/scenarios/{scenario}.toml"));
+    let text = std::fs::read_to_string(&path).expect("scenario file");
+    let file = ScenarioFile::parse(&text, scenario).expect("scenario");
     let mut binds: BTreeMap<String, String> =
         mcl::compile::params_from_toml(PARAMS, "params").expect("params");
+    binds.extend(file.params);
     for (k, v) in params {
         binds.insert((*k).into(), (*v).into());
     }
-    let compiled = mcl::compile_source(MISSION, &catalog, &binds).expect("compiles");
-    let domain = Domain::isolated("mission");
-    let config = RunConfig::new(scenario, VehicleDescription::girona500_arm5e());
-    let mut lines = Lines(Vec::new());
+    let src = std::fs::read_to_string(root().join(mission)).expect("mission");
+    let compiled = mcl::compile_source(&src, &catalog, &binds).expect("compiles");
+    let domain = Domain::isolated(scenario);
+    let config = RunConfig::new(file.scenario, VehicleDescription::girona500_arm5e());
+    let mut lines = Lines::default();
     let report = runner::run(&compiled.net, &catalog, &domain, &config, &mut lines).expect("runs");
-    (report, lines.0)
+    for l in &lines.lines {
+        println!("{l}");
+    }
+    println!("{}", report.text());
+    (report, lines)
+}
+
+fn run(scenario: &str) -> (Report, Lines) {
+    run_with("missions/object_recovery.mcl", scenario, &[])
+}
+
+fn ended_with(report: &Report, primitive: &str, event: &str) -> bool {
+    report
+        .spans_of(primitive)
+        .any(|s| matches!(&s.ended, SpanEnd::Event { event: e, .. } if e == event))
+}
+
+/// The catch block's reaction: the alarm ended its monitor ok, every primitive running then
+/// was disabled at that instant, AbortMission surfaced the vehicle; the report says so.
+fn aborted_by(report: &Report, alarm: &str, alarm_ended: &SpanEnd) {
+    // try-catch-do ends with its do block's outcome: AbortMission() ends ok.
+    assert_eq!(report.outcome, RunOutcome::Ok);
+    let a = report.spans_of(alarm).next().expect("the alarm ran");
+    let m = report
+        .safety_measures
+        .as_ref()
+        .expect("the safety measures ran");
+    assert_eq!(m.trigger, a.call);
+    assert!((m.at - a.end).abs() < 1e-9, "{m:?} {a:?}");
+    assert_eq!(&a.ended, alarm_ended, "{a:?}");
+    let t = a.end;
+    for s in &report.timeline {
+        let running_then = s.start < t && s.end >= t && s.ended != SpanEnd::Executed;
+        if running_then && s.task != a.task {
+            assert_eq!(s.ended, SpanEnd::Disabled, "{s:?} at the alarm {t}");
+            assert!(s.end - t < 0.05, "{s:?} disabled {} s late", s.end - t);
+        }
+    }
+    let abort = report
+        .spans_of("AbortMission")
+        .next()
+        .expect("AbortMission ran");
+    assert!(abort.start - t < 0.05, "{abort:?}");
+    assert!(
+        matches!(&abort.ended, SpanEnd::Event { event, .. } if event == "ok"),
+        "{abort:?}"
+    );
+    assert!(
+        report.final_state.vehicle[2] < 0.6,
+        "surfaced: {:?}",
+        report.final_state
+    );
+    // Nothing of the mission's own finalisation ran after the alarm.
+    for s in &report.timeline {
+        assert!(
+            s.start <= t || s.call == abort.call,
+            "{s:?} started after the alarm at {t}"
+        );
+    }
 }
 
 #[test]
 fn nominal() {
-    let scenario = Scenario::default_scenario().expect("default");
-    let (report, lines) = run(scenario, &[]);
-    for l in &lines {
-        println!("{l}");
-    }
-    println!("{}", report.text());
+    let (report, lines) = run("nominal");
     assert_eq!(report.outcome, RunOutcome::Ok);
     // The object held by the vehicle at the recovery point on the surface.
     let f = &report.final_state;
     assert!(f.object_held, "{f:?}");
-    assert!(f.vehicle[2] < 0.6, "not at the surface: {f:?}");
+    // At the surface: Goto holds the depth Surface() left (0.5 m) and sags a little under
+    // the object's weight; within half the hull's height.
+    assert!(f.vehicle[2] < 1.0, "not at the surface: {f:?}");
     assert!(f.from_recovery < 1.5, "not at the recovery point: {f:?}");
     let o = f.object.expect("object");
     assert!(
@@ -64,15 +142,118 @@ fn nominal() {
     ] {
         let spans: Vec<_> = report.spans_of(p).collect();
         assert_eq!(spans.len(), 1, "{p}: {spans:?}");
-        assert!(
-            matches!(&spans[0].ended, runner::SpanEnd::Event { event, .. } if event == "ok"),
-            "{p}: {spans:?}"
-        );
+        assert!(ended_with(&report, p, "ok"), "{p}: {spans:?}");
     }
     assert!(
         report.navigation_error.max < 0.5,
         "{:?}",
         report.navigation_error
     );
-    assert!(lines.iter().any(|l| l.contains("mission ok")));
+    assert!(lines.lines.iter().any(|l| l.contains("mission ok")));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run() {
+    let (a, la) = run("nominal");
+    let (b, lb) = run("nominal");
+    assert_eq!(la.records, lb.records);
+    assert_eq!(a.timeline, b.timeline);
+    assert_eq!(a.final_state, b.final_state);
+}
+
+#[test]
+fn a_water_leak_aborts_the_mission_and_surfaces() {
+    let (report, lines) = run("water_leak");
+    aborted_by(
+        &report,
+        "WaterLeakage",
+        &SpanEnd::Event {
+            event: "ok".into(),
+            reason: String::new(),
+        },
+    );
+    let leak = report.spans_of("WaterLeakage").next().expect("ran");
+    // The leak is injected at 120 s of simulated time; the mission started 0.2 s in, and the
+    // safety monitor samples at 1 Hz.
+    assert!((leak.end - 120.0).abs() < 1.5, "{leak:?}");
+    assert!(
+        lines
+            .lines
+            .iter()
+            .any(|l| l.contains("FAULT leak injected"))
+    );
+}
+
+#[test]
+fn a_low_battery_aborts_the_mission_and_surfaces() {
+    let (report, _) = run("low_battery");
+    aborted_by(
+        &report,
+        "LowBattery",
+        &SpanEnd::Event {
+            event: "ok".into(),
+            reason: String::new(),
+        },
+    );
+}
+
+#[test]
+fn the_mission_timeout_aborts_the_mission_and_surfaces() {
+    let (report, _) = run("mission_timeout");
+    aborted_by(&report, "Timeout", &SpanEnd::Expired);
+    let t = report.spans_of("Timeout").next().expect("ran");
+    assert!((t.end - 100.0).abs() < 0.05, "{t:?}");
+}
+
+#[test]
+fn the_navigation_mode_follows_the_usbl_heartbeat() {
+    let (report, lines) = run("usbl_intermittent");
+    assert_eq!(report.outcome, RunOutcome::Ok);
+    // Mode changes, in order, with their times.
+    let modes: Vec<(f64, String)> = lines
+        .records
+        .iter()
+        .filter_map(|r| match &r.kind {
+            RecordKind::Action {
+                verb: "execute",
+                call,
+                ..
+            } if call.starts_with("Mode(") => Some((r.t as f64 * 1e-9, call.clone())),
+            _ => None,
+        })
+        .collect();
+    let dr = |from: f64, to: f64| {
+        modes
+            .iter()
+            .any(|(t, c)| *t > from && *t < to && c == "Mode(DEAD_RECKONING)")
+    };
+    let usbl_after = |from: f64, to: f64| {
+        modes
+            .iter()
+            .any(|(t, c)| *t > from && *t < to && c == "Mode(USBL)")
+    };
+    // Outages 15–35 s and 45–60 s; TIMEOUT = 5 s; fixes every 1.5 s.
+    assert!(dr(15.0, 22.0), "{modes:?}");
+    assert!(!usbl_after(22.0, 35.0), "{modes:?}");
+    assert!(usbl_after(35.0, 40.0), "{modes:?}");
+    assert!(dr(45.0, 52.0), "{modes:?}");
+    assert!(!usbl_after(52.0, 60.0), "{modes:?}");
+    assert!(usbl_after(60.0, 65.0), "{modes:?}");
+    // Between the outages, fixes keep the mode USBL.
+    assert!(!dr(40.0, 45.0), "{modes:?}");
+}
+
+#[test]
+fn without_an_object_the_search_times_out_and_the_mission_fails() {
+    let (report, _) = run("no_object");
+    assert_eq!(report.outcome, RunOutcome::Fail);
+    let s = report.spans_of("SearchObject").next().expect("searched");
+    assert_eq!(
+        s.ended,
+        SpanEnd::Event {
+            event: "fail".into(),
+            reason: "timeout: no matching target".into()
+        }
+    );
+    assert!(report.spans_of("ReachTarget").next().is_none());
 }

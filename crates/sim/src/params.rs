@@ -113,7 +113,7 @@ impl VehicleParams {
             added_mass: [49.0, 49.0, 49.0, 0.0, 0.0, 0.0],
             linear_damping: [0.0, 0.0, 0.0, 130.0, 130.0, 130.0],
             quadratic_damping: [148.0, 148.0, 148.0, 180.0, 180.0, 180.0],
-            centre_of_buoyancy: [0.0, 0.0, -0.05],
+            centre_of_buoyancy: [0.0, 0.0, -0.15],
             buoyancy: Buoyancy::Neutral,
             hull_half_extents: [0.75, 0.5, 0.5],
             surface_radius: 0.3,

@@ -94,6 +94,7 @@ fn roll_free_decay_follows_the_linearised_restoring_model() {
 fn a_buoyant_vehicle_surfaces_and_floats_without_blowing_up() {
     let mut p = VehicleParams::girona500();
     p.buoyancy = Buoyancy::Net(20.0);
+    let cb = p.centre_of_buoyancy[2];
     let mut s = sim(
         p,
         WorldConfig {
@@ -106,7 +107,9 @@ fn a_buoyant_vehicle_surfaces_and_floats_without_blowing_up() {
     assert!(v.position.iter().all(|x| x.is_finite()));
     // Floating: partly out of the water, at rest.
     assert!(v.submerged > 0.5 && v.submerged < 1.0, "{v:?}");
-    assert!(v.position[2] < 0.3 && v.position[2] > -0.3, "{v:?}");
+    // The buoyancy sphere (r = 0.3 m, at the centre of buoyancy) floats at the surface.
+    let depth_cb = v.position[2] + cb;
+    assert!(depth_cb < 0.3 && depth_cb > -0.3, "{v:?}");
     assert!(v.world_velocity.iter().all(|x| x.abs() < 0.01), "{v:?}");
 }
 

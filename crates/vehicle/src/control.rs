@@ -46,18 +46,49 @@ impl Allocator {
         Self { thrusters, pinv }
     }
 
-    /// Thrusts (N) for the wrench; roll and pitch moments asked are zero. When a thruster
-    /// would saturate, all thrusts are scaled down together (the wrench keeps its direction).
+    /// Thrusts (N) for the wrench; roll and pitch moments asked are zero. The vertical part
+    /// (heave, with zero roll and pitch) comes first: the horizontal part (surge, sway,
+    /// yaw) is scaled down until no thruster saturates, so a hard turn never costs depth
+    /// (a vehicle carrying an object sank while turning when everything was scaled
+    /// together). A vertical demand beyond the thrusters is itself scaled, keeping its
+    /// direction.
     pub fn thrusts(&self, wrench: [f64; 6]) -> Vec<f64> {
-        let w = nalgebra::DVector::from_column_slice(&wrench);
-        let t = &self.pinv * w;
+        let part = |keep: [bool; 6]| {
+            let mut w = wrench;
+            for (x, k) in w.iter_mut().zip(keep) {
+                if !k {
+                    *x = 0.0;
+                }
+            }
+            &self.pinv * nalgebra::DVector::from_column_slice(&w)
+        };
+        let mut vertical = part([false, false, true, true, true, false]);
+        let horizontal = part([true, true, false, false, false, true]);
+        // The vertical part alone within the limits.
         let mut scale: f64 = 1.0;
-        for (ti, m) in t.iter().zip(&self.thrusters) {
+        for (ti, m) in vertical.iter().zip(&self.thrusters) {
             if ti.abs() > m.max_thrust {
                 scale = scale.min(m.max_thrust / ti.abs());
             }
         }
-        t.iter().map(|x| x * scale).collect()
+        vertical *= scale;
+        // The largest share s ∈ [0, 1] of the horizontal part that fits beside it.
+        let mut s: f64 = 1.0;
+        for ((v, h), m) in vertical.iter().zip(horizontal.iter()).zip(&self.thrusters) {
+            let room = if *h > 0.0 {
+                m.max_thrust - v
+            } else {
+                -m.max_thrust - v
+            };
+            if (v + h).abs() > m.max_thrust && h.abs() > 0.0 {
+                s = s.min((room / h).max(0.0));
+            }
+        }
+        vertical
+            .iter()
+            .zip(horizontal.iter())
+            .map(|(v, h)| v + s * h)
+            .collect()
     }
 
     /// Number of thrusters.

@@ -1,0 +1,306 @@
+//! `rauvi-cli run` and `inspect` end to end: the nominal mission, its MCAP log read back by
+//! independent readers (the `mcap` crate's, and the official Python package when installed),
+//! Ctrl-C and a killed run, bad input.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn cli() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_rauvi-cli"));
+    c.current_dir(root());
+    c
+}
+
+fn out(args: &[&str]) -> Output {
+    cli().args(args).output().expect("runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rauvi-cli-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+const TOPICS: [(&str, &str); 14] = [
+    ("/tf", "foxglove.FrameTransform"),
+    ("/vehicle/path", "foxglove.PosesInFrame"),
+    ("/vehicle/estimate_path", "foxglove.PosesInFrame"),
+    ("/scene", "foxglove.SceneUpdate"),
+    ("/mission/log", "foxglove.Log"),
+    ("/mission/records", "rauvi.Record"),
+    ("/mission/marking", "rauvi.Marking"),
+    ("/mission/primitives", "rauvi.Primitives"),
+    ("/vehicle/state", "rauvi.VehicleState"),
+    ("/vehicle/navigation", "rauvi.Navigation"),
+    ("/arm/state", "rauvi.ArmState"),
+    ("/object/state", "rauvi.ObjectState"),
+    ("/runtime/tasks", "rauvi.TaskStats"),
+    ("/mission/report", "rauvi.Report"),
+];
+
+#[test]
+fn the_nominal_mission_runs_ok_and_its_log_reads_back() {
+    let log = tmp("nominal.mcap");
+    let o = out(&[
+        "run",
+        "missions/object_recovery.mcl",
+        "--json",
+        "--log",
+        log.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
+    assert_eq!(report["outcome"], "ok");
+    assert_eq!(report["final_state"]["object_held"], true);
+    let duration = report["duration"].as_f64().expect("duration");
+
+    // The mcap crate's reader: summary, channels, schemas, every message JSON.
+    let bytes = std::fs::read(&log).expect("log");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("summary readable")
+        .expect("a summary");
+    let stats = summary.stats.as_ref().expect("statistics");
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut schemas: BTreeMap<String, String> = BTreeMap::new();
+    let mut lines = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("stream") {
+        let m = m.expect("message");
+        *counts.entry(m.channel.topic.clone()).or_default() += 1;
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .expect("every channel has a schema");
+        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(m.channel.message_encoding, "json");
+        let _: serde_json::Value = serde_json::from_slice(&schema.data).expect("schema JSON");
+        schemas.insert(m.channel.topic.clone(), schema.name.clone());
+        let v: serde_json::Value = serde_json::from_slice(&m.data).expect("message JSON");
+        match m.channel.topic.as_str() {
+            "/tf" => {
+                for k in [
+                    "parent_frame_id",
+                    "child_frame_id",
+                    "translation",
+                    "rotation",
+                ] {
+                    assert!(v.get(k).is_some(), "{k} in {v}");
+                }
+                let q = &v["rotation"];
+                let n: f64 = ["x", "y", "z", "w"]
+                    .iter()
+                    .map(|k| q[k].as_f64().expect("number").powi(2))
+                    .sum();
+                assert!((n - 1.0).abs() < 1e-6, "unit quaternion: {v}");
+            }
+            "/mission/log" => lines.push(v["message"].as_str().expect("message").to_string()),
+            _ => {}
+        }
+    }
+    assert_eq!(counts.values().sum::<u64>(), stats.message_count);
+    for (topic, schema) in TOPICS {
+        assert_eq!(
+            schemas.get(topic).map(String::as_str),
+            Some(schema),
+            "{topic}"
+        );
+    }
+    assert_eq!(counts.len(), TOPICS.len(), "{counts:?}");
+    // 10 Hz samples over the mission (and the set-up before it).
+    let samples = counts["/vehicle/state"] as f64;
+    assert!(
+        (samples - duration * 10.0).abs() < 10.0,
+        "{samples} samples for {duration} s"
+    );
+    assert_eq!(counts["/mission/report"], 1);
+    assert_eq!(counts["/runtime/tasks"], 3);
+    assert!(
+        lines.iter().any(|l| l.contains("ok    TakeObject()")),
+        "{lines:?}"
+    );
+    assert_eq!(lines.last().map(String::as_str), Some("mission ok"));
+
+    // The official Python reader, when installed (.ci/run installs it and requires it).
+    let python = Command::new("python3")
+        .args(["-c", "import mcap.reader"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if python {
+        let o = Command::new("python3")
+            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/read_mcap.py"))
+            .arg(&log)
+            .output()
+            .expect("python runs");
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let py: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+        for (topic, n) in &counts {
+            let t = &py["topics"][topic];
+            assert_eq!(t["count"].as_u64(), Some(*n), "{topic}: {t}");
+            assert_eq!(t["schema"], schemas[topic].as_str());
+            assert_eq!(t["message_encoding"], "json");
+            assert_eq!(t["json"], true);
+        }
+        assert_eq!(
+            py["statistics_message_count"].as_u64(),
+            Some(stats.message_count)
+        );
+    } else if std::env::var_os("RAUVI_REQUIRE_PYTHON_MCAP").is_some() {
+        panic!("the Python mcap package is required here (pip install mcap) but missing");
+    } else {
+        eprintln!(
+            "NOTE: python3 with the mcap package is missing: only the mcap crate read the log"
+        );
+    }
+
+    // inspect summarises it.
+    let o = out(&["inspect", log.to_str().expect("utf-8")]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    assert!(s.contains("mission ok after"), "{s}");
+    assert!(s.contains("/mission/log"), "{s}");
+}
+
+/// Starts a long run and waits until its log has grown past `bytes` (a few flushes).
+fn start_long_run(log: &Path, bytes: u64) -> std::process::Child {
+    let child = cli()
+        .args(["run", "missions/object_recovery.mcl", "--limit", "3600"])
+        .arg("--log")
+        .arg(log)
+        // A mission that does not end: no object to find, so SearchObject searches on.
+        .args(["--scenario", "missions/scenarios/no_object.toml"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    let t0 = Instant::now();
+    while std::fs::metadata(log).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the log does not grow"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child
+}
+
+fn signal(child: &std::process::Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(ok.success());
+}
+
+#[test]
+fn ctrl_c_ends_the_run_with_its_report_and_a_complete_log() {
+    let log = tmp("interrupted.mcap");
+    let child = start_long_run(&log, 100_000);
+    signal(&child, "-INT");
+    let o = child.wait_with_output().expect("ends");
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("mission interrupted"),
+        "{}",
+        text(&o.stdout)
+    );
+    let i = out(&["inspect", log.to_str().expect("utf-8")]);
+    assert_eq!(i.status.code(), Some(0), "{}", text(&i.stdout));
+    assert!(text(&i.stdout).contains("mission interrupted after"));
+}
+
+#[test]
+fn a_killed_run_leaves_a_log_readable_up_to_its_last_flush() {
+    let log = tmp("killed.mcap");
+    let mut child = start_long_run(&log, 100_000);
+    child.kill().expect("SIGKILL");
+    child.wait().expect("reaped");
+    let bytes = std::fs::read(&log).expect("log");
+    let mut n = 0;
+    let mut last = 0;
+    for m in mcap::MessageStream::new(&bytes).expect("the header is there") {
+        match m {
+            Ok(m) => {
+                n += 1;
+                last = last.max(m.log_time);
+            }
+            Err(_) => break,
+        }
+    }
+    assert!(n > 100, "{n} messages readable");
+    assert!(last > 1_000_000_000, "up to {last} ns");
+    let i = out(&["inspect", log.to_str().expect("utf-8")]);
+    assert_eq!(i.status.code(), Some(1), "{}", text(&i.stdout));
+    let s = text(&i.stdout);
+    assert!(
+        s.contains("the file ends early") && s.contains("no end report"),
+        "{s}"
+    );
+}
+
+#[test]
+fn bad_input_to_run_exits_2_with_the_reason() {
+    let empty = tmp("empty.params.toml");
+    std::fs::write(&empty, "").expect("write");
+    let o = out(&[
+        "run",
+        "missions/object_recovery.mcl",
+        "--no-log",
+        "--params",
+        empty.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("unbound parameters") && e.contains("SAFE_ALTITUDE"),
+        "{e}"
+    );
+
+    let o = out(&[
+        "run",
+        "missions/object_recovery.mcl",
+        "--no-log",
+        "--scenario",
+        "nope.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("cannot read scenario nope.toml"));
+
+    let bad = tmp("bad.toml");
+    std::fs::write(&bad, "seed = 1\nseabed_depth = -3.0\n").expect("write");
+    let o = out(&[
+        "run",
+        "missions/object_recovery.mcl",
+        "--no-log",
+        "--scenario",
+        bad.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("scenario"), "{}", text(&o.stderr));
+
+    let o = out(&[
+        "run",
+        "missions/object_recovery.mcl",
+        "--no-log",
+        "--limit",
+        "-1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+
+    let o = out(&["inspect", "missions/object_recovery.mcl"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("not an MCAP file"),
+        "{}",
+        text(&o.stderr)
+    );
+}
