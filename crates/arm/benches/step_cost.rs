@@ -53,6 +53,7 @@ fn bench(c: &mut Criterion) {
         position: [11.15, -4.0, 10.67],
         rpy: [0.0, 0.0, 0.0],
         altitude: Some(1.33),
+        target: None,
     };
     let mut task = 2;
     c.bench_function("arm_step_reach_target_ik", |b| {

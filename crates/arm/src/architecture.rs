@@ -35,6 +35,8 @@ pub struct VehiclePose {
     pub rpy: [f64; 3],
     /// Altitude above the seabed (m).
     pub altitude: Option<f64>,
+    /// The vehicle camera's latest detection on the seabed (north, east; m), if fresh.
+    pub target: Option<[f64; 2]>,
 }
 
 /// What an arm driver provides.
@@ -90,6 +92,10 @@ pub struct ArmPrimitiveParams {
     pub timeout: f64,
     /// `ReachTarget` fails when the target stays out of reach this long (s).
     pub reach_patience: f64,
+    /// `ReachTarget` aims at the camera's detection instead of its (x, y) when the
+    /// detection is within this distance of them (m): the object moved (it slipped), or
+    /// the mission's coordinates are off.
+    pub refine_radius: f64,
 }
 
 impl Default for ArmPrimitiveParams {
@@ -107,6 +113,7 @@ impl Default for ArmPrimitiveParams {
             park: [0.0, 1.5, 2.0],
             timeout: 60.0,
             reach_patience: 3.0,
+            refine_radius: 0.5,
         }
     }
 }
@@ -119,6 +126,8 @@ enum Kind {
     },
     Reach {
         target: [f64; 2],
+        /// The camera's refinement of `target`, once seen.
+        aim: Option<[f64; 2]>,
         pregrasp: bool,
         /// Since when the target has been out of reach.
         unreachable: Option<Nanos>,
@@ -254,6 +263,7 @@ impl ArmArchitecture {
                     "ReachTarget" => match (a.number_arg(0), a.number_arg(1)) {
                         (Some(x), Some(y)) => Kind::Reach {
                             target: [x, y],
+                            aim: None,
                             pregrasp: true,
                             unreachable: None,
                         },
@@ -322,6 +332,7 @@ impl ArmArchitecture {
                 }
                 Kind::Reach {
                     target,
+                    aim,
                     pregrasp,
                     unreachable,
                 } => {
@@ -338,7 +349,15 @@ impl ArmArchitecture {
                             let seabed = v.position[2] + altitude;
                             let height =
                                 p.grasp_height + if *pregrasp { p.pregrasp_height } else { 0.0 };
-                            let world = Vector3::new(target[0], target[1], seabed - height);
+                            // The camera's detection, when it is near the given target.
+                            if let Some(seen) = v.target {
+                                let d = (seen[0] - target[0]).hypot(seen[1] - target[1]);
+                                if d < p.refine_radius {
+                                    *aim = Some(seen);
+                                }
+                            }
+                            let [ax, ay] = aim.unwrap_or(*target);
+                            let world = Vector3::new(ax, ay, seabed - height);
                             let r_wb = rotation(v.rpy);
                             let body = r_wb.transpose() * (world - Vector3::from(v.position));
                             // The fingers' mid-length is the grasp point: aim the tool 6 cm above.

@@ -3,7 +3,7 @@
 
 use aal::ArchitectureLink;
 use blackboard::BoardReader;
-use blackboard::schema::NavRecord;
+use blackboard::schema::{NavRecord, TargetRecord};
 use runtime::{Nanos, Periodic, Release, Step};
 
 use crate::architecture::{ArmArchitecture, ArmIo, PRIMITIVES, VehiclePose};
@@ -14,6 +14,7 @@ pub struct ArmTask<Io: ArmIo + Send> {
     link: ArchitectureLink,
     io: Io,
     nav: BoardReader<NavRecord>,
+    target: Option<BoardReader<TargetRecord>>,
     period: Nanos,
     /// Transport errors seen (the task goes on; the executive sees silence).
     pub errors: u64,
@@ -34,9 +35,17 @@ impl<Io: ArmIo + Send> ArmTask<Io> {
             link,
             io,
             nav,
+            target: None,
             period,
             errors: 0,
         }
+    }
+
+    /// Also refines `ReachTarget`'s target with the vehicle camera's detections from
+    /// `target` (fresh ones only: the reader's age limit).
+    pub fn with_target(mut self, target: BoardReader<TargetRecord>) -> Self {
+        self.target = Some(target);
+        self
     }
 
     /// The primitives it announces.
@@ -64,6 +73,10 @@ impl<Io: ArmIo + Send> Periodic for ArmTask<Io> {
         }
         // A stale or never-written estimate is no pose: the reach primitives then fail with
         // their reason rather than aim with an old one.
+        let seen = self.target.as_ref().and_then(|t| {
+            let r = t.read(now);
+            (r.freshness() == blackboard::Freshness::Fresh).then(|| r.value().position)
+        });
         let r = self.nav.read(now);
         let pose =
             (r.freshness() == blackboard::Freshness::Fresh && r.value().valid == 1).then(|| {
@@ -72,6 +85,7 @@ impl<Io: ArmIo + Send> Periodic for ArmTask<Io> {
                     position: n.position,
                     rpy: n.rpy,
                     altitude: (!n.altitude.is_nan()).then_some(n.altitude),
+                    target: seen,
                 }
             });
         events.extend(self.arch.step(now, &mut self.io, pose.as_ref()));

@@ -153,6 +153,7 @@ impl Rig {
             position: nav.position,
             rpy: nav.rpy,
             altitude: nav.altitude,
+            target: None,
         };
         let ev = self.arch.step(now, &mut self.drivers.arm(), Some(&pose));
         self.events.extend(ev);

@@ -28,3 +28,19 @@ pub struct NavRecord {
 
 /// The vehicle's navigation estimate (producer [`VEHICLE`]).
 pub const NAV: Key<NavRecord> = Key::new(1, "nav");
+
+/// The latest camera detection, placed on the seabed.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct TargetRecord {
+    /// Where it is (north, east in the mission frame, m): the image centroid projected on
+    /// the seabed with the navigation estimate and the altitude.
+    pub position: [f64; 2],
+    /// Its long axis' heading in the mission frame (rad).
+    pub orientation: f64,
+    /// Its length and width in the image (px).
+    pub size: [f64; 2],
+}
+
+/// The vehicle camera's latest detection (producer [`VEHICLE`]); its stamp is the frame's.
+pub const TARGET: Key<TargetRecord> = Key::new(2, "target");

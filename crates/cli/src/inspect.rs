@@ -28,6 +28,15 @@ struct Channel {
 pub fn inspect(a: &InspectArgs) -> Result<u8, Fail> {
     let bytes = std::fs::read(&a.log)
         .map_err(|e| Fail(2, format!("cannot read {}: {e}", a.log.display())))?;
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(Fail(
+            2,
+            format!(
+                "{} is not an MCAP file (no MCAP magic at its start)",
+                a.log.display()
+            ),
+        ));
+    }
     let mut channels: BTreeMap<u16, Channel> = BTreeMap::new();
     let mut report: Option<serde_json::Value> = None;
     let mut lines = Vec::new();

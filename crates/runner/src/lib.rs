@@ -29,7 +29,7 @@ use runtime::{Lockstep, Nanos};
 use sim::{FaultKind, Scenario, Simulation, VehicleDescription};
 use vehicle::{
     ControlParams, Controller, Mode, NAV, NavRecord, Navigator, NavigatorParams, PrimitiveParams,
-    VehicleArchitecture, VehicleTask,
+    TARGET, VehicleArchitecture, VehicleTask,
 };
 
 pub use report::{Report, RunOutcome, Span, SpanEnd, TaskTime};
@@ -347,7 +347,7 @@ fn fault_name(kind: &FaultKind) -> String {
         FaultKind::DvlLoss { duration } => format!("dvl_loss {duration} s"),
         FaultKind::ThrusterFailure { thruster } => format!("thruster_failure {thruster}"),
         FaultKind::Current { velocity } => format!("current {velocity:?} m/s"),
-        FaultKind::ObjectSlip => "object_slip".into(),
+        FaultKind::ObjectSlip { lifted } => format!("object_slip (lifted {lifted} m)"),
     }
 }
 
@@ -383,8 +383,12 @@ pub fn run(
         "vehicle",
         VehicleTask::<SharedVehicleIo>::primitives(),
     )?;
-    let mut producer = ProducerBuilder::new(vnode, "vehicle").entry(NAV).create()?;
+    let mut producer = ProducerBuilder::new(vnode, "vehicle")
+        .entry(NAV)
+        .entry(TARGET)
+        .create()?;
     let nav_writer = producer.writer(NAV)?;
+    let target_writer = producer.writer(TARGET)?;
     let varch = VehicleArchitecture::new(
         // The launch position is known (GPS at the surface).
         Navigator::new(NavigatorParams::default(), Mode::Usbl, start, 0.1),
@@ -398,20 +402,27 @@ pub fn run(
         SharedVehicleIo(shared.clone()),
         config.vehicle_period,
         Some(nav_writer),
-    );
+    )
+    .with_target(target_writer);
 
     // The arm architecture, aiming with the vehicle's navigation from the blackboard.
     let anode = domain.node("arm")?;
     let alink =
         ArchitectureLink::connect(anode.clone(), "arm", ArmTask::<SharedArmIo>::primitives())?;
-    let nav = BoardReader::open(anode, "vehicle", NAV, 300_000_000)?;
+    let nav = BoardReader::open(anode.clone(), "vehicle", NAV, 300_000_000)?;
+    // The last detection, for 20 s: at the work point the object is out of the camera's
+    // view (it sees 0.64 m ahead at 1.25 m altitude), so the arm aims with what the camera
+    // saw while the vehicle placed it there; a slipped object that falls back into view
+    // is seen again.
+    let seen = BoardReader::open(anode, "vehicle", TARGET, 20_000_000_000)?;
     let atask = ArmTask::new(
         ArmArchitecture::new(ArmModel::arm5e(), config.arm_primitives.clone()),
         alink,
         SharedArmIo(shared.clone()),
         nav,
         config.arm_period,
-    );
+    )
+    .with_target(seen);
 
     let mut lockstep = Lockstep::new(0);
     lockstep.add(SimTask::new(shared.clone()))?;

@@ -18,32 +18,36 @@ fn a_detection_is_placed_where_the_object_is() {
     let mut scenario = Scenario::default_scenario().expect("default");
     let object = scenario.object.clone().expect("object");
     let altitude = 1.3;
-    // The object 0.3 m forward and 0.2 m to starboard of the camera's axis.
+    // The vehicle tilted (roll 0.08, pitch 0.1, yaw 0.4 rad), the object 0.3 m forward of
+    // the camera and 0.2 m to starboard: a model that ignored roll and pitch was 0.17 m off
+    // (seen).
     let camera = CameraModel::default().position;
-    scenario.start = [
-        object.position[0] - camera[0] - 0.3,
-        object.position[1] - 0.2,
+    let rpy: [f64; 3] = [0.08, 0.1, 0.4];
+    let (fwd, stb) = (camera[0] + 0.3, 0.2);
+    let (c, s) = (rpy[2].cos(), rpy[2].sin());
+    let start = [
+        object.position[0] - (c * fwd - s * stb),
+        object.position[1] - (s * fwd + c * stb),
         scenario.seabed_depth - altitude,
     ];
+    scenario.start = start;
     scenario.current = [0.0; 3];
     let mut sim = Simulation::new(scenario, VehicleParams::girona500(), None).expect("sim");
+    sim.sim_mut().set_vehicle(start, rpy, [0.0; 3], [0.0; 3]);
     sim.set_lights(true);
+    let seabed = sim.scenario().seabed_depth;
     let mut placed = Vec::new();
     for _ in 0..500 {
         let truth = sim.sim().vehicle();
-        let alt = sim.scenario().seabed_depth - truth.position[2];
         let readings = sim.step().to_vec();
         for r in &readings {
             if let Reading::Camera {
                 detection: Some(d), ..
             } = r
             {
-                let b = CameraModel::default().on_seabed(d.centroid, alt);
-                let yaw = truth.rpy[2];
-                let world = [
-                    truth.position[0] + yaw.cos() * b[0] - yaw.sin() * b[1],
-                    truth.position[1] + yaw.sin() * b[0] + yaw.cos() * b[1],
-                ];
+                let world = CameraModel::default()
+                    .on_seabed(d.centroid, truth.position, truth.rpy, seabed)
+                    .expect("the ray meets the seabed");
                 placed.push(world);
             }
         }

@@ -244,6 +244,32 @@ fn the_navigation_mode_follows_the_usbl_heartbeat() {
 }
 
 #[test]
+fn an_object_slipping_during_take_object_is_grasped_again() {
+    let (report, _) = run("object_slip");
+    let slip = report.faults.first().expect("the slip was injected").0;
+    let takes: Vec<_> = report.spans_of("TakeObject").collect();
+    // The slip came while the first TakeObject() lifted the object; LostTargetContact()
+    // ended the loop's condition, which disabled it.
+    assert!(
+        takes[0].start < slip && slip <= takes[0].end,
+        "{takes:?} slip at {slip}"
+    );
+    assert_eq!(takes[0].ended, SpanEnd::Disabled, "{takes:?}");
+    assert!(ended_with(&report, "LostTargetContact", "ok"));
+    // Reached and grasped again, and taken in the end.
+    assert!(takes.len() >= 2, "{takes:?}");
+    assert!(
+        matches!(&takes[takes.len() - 1].ended, SpanEnd::Event { event, .. } if event == "ok"),
+        "{takes:?}"
+    );
+    assert!(report.spans_of("ReachTarget").count() >= 2);
+    assert!(report.spans_of("Grasp").count() >= 2);
+    assert_eq!(report.outcome, RunOutcome::Ok);
+    assert!(report.final_state.object_held);
+    assert!(report.final_state.vehicle[2] < 1.0);
+}
+
+#[test]
 fn without_an_object_the_search_times_out_and_the_mission_fails() {
     let (report, _) = run("no_object");
     assert_eq!(report.outcome, RunOutcome::Fail);
@@ -256,4 +282,68 @@ fn without_an_object_the_search_times_out_and_the_mission_fails() {
         }
     );
     assert!(report.spans_of("ReachTarget").next().is_none());
+}
+
+#[test]
+fn the_paper_loop_as_printed_takes_the_object_again_and_again() {
+    // Fig. 5 with only its braces fixed: the grasp loop's condition is ok after a successful
+    // TakeObject(), so the loop body ReachTarget() runs again, and again; the mission never
+    // gets to its finalisation (the mission timeout is shortened here).
+    let (report, _) = run_with(
+        "missions/paper/fig5_brace_fixed.mcl",
+        "nominal",
+        &[("MISSION_TIMEOUT", "240.0")],
+    );
+    let takes = report
+        .spans_of("TakeObject")
+        .filter(|s| matches!(&s.ended, SpanEnd::Event { event, .. } if event == "ok"))
+        .count();
+    assert!(takes >= 2, "TakeObject() ok {takes} times");
+    assert!(report.spans_of("ReachTarget").count() > takes);
+    assert!(report.spans_of("Surface").next().is_none());
+    // Here the loop ends when the object, dropped on one of the lifts, lies where the arm
+    // cannot reach it from where the vehicle holds station (or by the timeout): never ok.
+    assert!(
+        report.outcome != RunOutcome::Ok || report.safety_measures.is_some(),
+        "{}",
+        report.text()
+    );
+}
+
+#[test]
+fn the_arm_aims_at_what_the_camera_sees() {
+    // The object 0.16 m from where the mission says it is (more than the jaws' 3 cm of
+    // clearance on each side): the arm refines its target with
+    // the vehicle camera's detection on the blackboard and the mission ends ok. Without the
+    // refinement (refine_radius 0) the jaws close on nothing.
+    let text =
+        std::fs::read_to_string(root().join("missions/scenarios/nominal.toml")).expect("scenario");
+    let mut file = ScenarioFile::parse(&text, "nominal").expect("scenario");
+    if let Some(o) = file.scenario.object.as_mut() {
+        o.position = [12.12, -4.1];
+    }
+    let outcome = |refine: f64| {
+        let catalog = mcl::Catalog::builtin().expect("catalog");
+        let binds = mcl::compile::params_from_toml(PARAMS, "params").expect("params");
+        let src =
+            std::fs::read_to_string(root().join("missions/object_recovery.mcl")).expect("mission");
+        let compiled = mcl::compile_source(&src, &catalog, &binds).expect("compiles");
+        let domain = Domain::isolated("refine");
+        let mut config =
+            RunConfig::new(file.scenario.clone(), VehicleDescription::girona500_arm5e());
+        config.arm_primitives.refine_radius = refine;
+        config.limit = 200.0;
+        runner::run(&compiled.net, &catalog, &domain, &config, &mut ()).expect("runs")
+    };
+    let refined = outcome(0.5);
+    assert_eq!(refined.outcome, RunOutcome::Ok, "{}", refined.text());
+    assert!(refined.final_state.object_held);
+    let blind = outcome(0.0);
+    assert!(!blind.final_state.object_held, "{}", blind.text());
+    assert!(
+        blind.spans_of("Grasp").any(|s| matches!(&s.ended,
+            SpanEnd::Event { event, reason } if event == "fail" && reason == "nothing between the jaws")),
+        "{}",
+        blind.text()
+    );
 }

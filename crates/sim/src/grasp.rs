@@ -358,12 +358,12 @@ impl Gripper {
     }
 
     /// A slip: the hold goes and the fingers lose their friction for half a second.
-    pub(crate) fn slip(&mut self, world: &mut PhysicsWorld) -> bool {
+    pub(crate) fn slip(&mut self, world: &mut PhysicsWorld, pinched: bool) -> bool {
         let held = self.release(world);
-        if held {
+        if held || pinched {
             self.slipping = 0.5;
         }
-        held
+        held || pinched
     }
 
     /// Lets go of the object (the jaws opening, or a slip).

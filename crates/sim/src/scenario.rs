@@ -79,9 +79,13 @@ pub enum FaultKind {
         /// New current (world, m/s).
         velocity: [f64; 3],
     },
-    /// The object slips out of the jaws: at `at` if it is held then, else the next time it is
-    /// held (once).
-    ObjectSlip,
+    /// The object slips out of the jaws (once): from `at` on, as soon as it is held and
+    /// lifted at least `lifted` m off the seabed (0: as soon as it is held).
+    ObjectSlip {
+        /// Height above its resting place (m).
+        #[serde(default)]
+        lifted: f64,
+    },
 }
 
 /// A scenario file.
@@ -209,8 +213,8 @@ pub struct Simulation {
     applied: Vec<(u64, FaultKind)>,
     readings: Vec<Reading>,
     lights: bool,
-    /// A slip waits for the object to be held.
-    slip_armed: bool,
+    /// A slip waiting for the object to be held and lifted this high (m).
+    slip_armed: Option<f64>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -274,7 +278,7 @@ impl Simulation {
             applied: Vec::new(),
             readings: Vec::new(),
             lights: false,
-            slip_armed: false,
+            slip_armed: None,
             pending,
             scenario,
             sim,
@@ -355,10 +359,13 @@ impl Simulation {
         // Internal temperature: first order towards water + 0.02 K/W, 10 min time constant.
         let target = WATER_TEMPERATURE + 0.02 * power + if self.leak { 5.0 } else { 0.0 };
         self.temperature += (target - self.temperature) * (dt / 600.0).min(1.0);
-        if self.slip_armed && self.sim.holds_object() {
-            self.slip_armed = false;
+        if let Some(lifted) = self.slip_armed
+            && self.sim.grips_object()
+            && self.object_lift() >= lifted
+        {
+            self.slip_armed = None;
             self.sim.slip_object();
-            self.applied.push((now, FaultKind::ObjectSlip));
+            self.applied.push((now, FaultKind::ObjectSlip { lifted }));
         }
         let env = Environment {
             altitude: if self.sensors.altitude_due(now) {
@@ -427,12 +434,21 @@ impl Simulation {
         })
     }
 
+    /// How far the object's centre is above where it rests on the seabed (m).
+    fn object_lift(&self) -> f64 {
+        match (self.sim.object_pose(), self.sim.object_params()) {
+            (Some(p), Some(o)) => self.scenario.seabed_depth - o.size[2] / 2.0 - p.translation.z,
+            _ => 0.0,
+        }
+    }
+
     fn apply(&mut self, now: u64, kind: FaultKind) {
-        if kind == FaultKind::ObjectSlip {
-            if self.sim.slip_object() {
+        if let FaultKind::ObjectSlip { lifted } = kind {
+            if self.sim.grips_object() && self.object_lift() >= lifted {
+                self.sim.slip_object();
                 self.applied.push((now, kind));
             } else {
-                self.slip_armed = true;
+                self.slip_armed = Some(lifted);
             }
             return;
         }
@@ -456,7 +472,7 @@ impl Simulation {
                 }
             }
             FaultKind::Current { velocity } => self.sim.set_current(*velocity),
-            FaultKind::ObjectSlip => {}
+            FaultKind::ObjectSlip { .. } => {}
         }
         self.applied.push((now, kind));
     }

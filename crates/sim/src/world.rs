@@ -504,10 +504,17 @@ impl Sim {
     /// slippery for half a second, so the object slides out under its own weight and the
     /// contact is lost for real. Returns whether it was held.
     pub fn slip_object(&mut self) -> bool {
+        let pinched = self.jaw_contacts() == [true, true];
         match &mut self.gripper {
-            Some(g) => g.slip(&mut self.world),
+            Some(g) => g.slip(&mut self.world, pinched),
             None => false,
         }
+    }
+
+    /// Whether the jaws grip the object: held by the attach rule, or pinched between both
+    /// fingers (carried by friction while the arm moves).
+    pub fn grips_object(&self) -> bool {
+        self.holds_object() || self.jaw_contacts() == [true, true]
     }
 
     /// The object's pose, if there is one.

@@ -170,7 +170,7 @@ fn a_scenario_slip_waits_for_the_hold_and_the_arm_sensors_see_it() {
     scenario.object = Some(object);
     scenario.faults = vec![FaultSpec {
         at: 0.0,
-        kind: FaultKind::ObjectSlip,
+        kind: FaultKind::ObjectSlip { lifted: 0.0 },
     }];
     let mut s = Simulation::new(scenario, VehicleParams::girona500(), Some(arm)).expect("valid");
     s.sim_mut().set_jaw_velocity(-0.05).expect("jaws");
@@ -190,7 +190,7 @@ fn a_scenario_slip_waits_for_the_hold_and_the_arm_sensors_see_it() {
     }
     assert!(contact_seen, "the arm's sensors saw both fingers touch");
     let (t, kind) = s.applied_faults()[0].clone();
-    assert_eq!(kind, FaultKind::ObjectSlip);
+    assert_eq!(kind, FaultKind::ObjectSlip { lifted: 0.0 });
     assert!(t > 500_000_000, "the slip waited for the hold (at {t} ns)");
     assert_eq!(s.applied_faults().len(), 1, "once");
     // The jaws are still closing on it where it lies: after the slip they hold it again.

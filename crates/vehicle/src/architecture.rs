@@ -97,15 +97,33 @@ impl Default for CameraModel {
 }
 
 impl CameraModel {
-    /// Where a detection at `centroid` (px) lies on the seabed, in the body frame (m
-    /// forward, starboard), with the vehicle level `altitude` m above it.
-    pub fn on_seabed(&self, centroid: [f64; 2], altitude: f64) -> [f64; 2] {
+    /// Where a detection at `centroid` (px) lies on a flat seabed at depth `seabed` (m),
+    /// seen from a vehicle at `position` (NED, m) with attitude `rpy` (rad): the pixel's
+    /// ray through the camera, turned into the mission frame, meets the seabed plane.
+    /// `None` when the ray does not point down to it.
+    pub fn on_seabed(
+        &self,
+        centroid: [f64; 2],
+        position: [f64; 3],
+        rpy: [f64; 3],
+        seabed: f64,
+    ) -> Option<[f64; 2]> {
         let [w, h] = self.resolution;
         let f = (w / 2.0) / (self.hfov / 2.0).tan();
-        let range = altitude - self.position[2];
-        let x = (centroid[0] - w / 2.0) / f * range;
-        let y = (centroid[1] - h / 2.0) / f * range;
-        [self.position[0] - y, self.position[1] + x]
+        // Image u is starboard (body y), v is aft (−body x), the optical axis body z.
+        let ray_body = nalgebra::Vector3::new(
+            -(centroid[1] - h / 2.0) / f,
+            (centroid[0] - w / 2.0) / f,
+            1.0,
+        );
+        let r = nalgebra::Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
+        let ray = r * ray_body;
+        let camera = nalgebra::Vector3::from(position) + r * nalgebra::Vector3::from(self.position);
+        let t = (seabed - camera.z) / ray.z;
+        (ray.z > 1e-6 && t > 0.0).then(|| {
+            let p = camera + ray * t;
+            [p.x, p.y]
+        })
     }
 }
 
@@ -123,8 +141,8 @@ impl Default for PrimitiveParams {
             match_tolerance: [0.3, 12f64.to_radians()],
             max_position_sigma: 5.0,
             confirmations: 3,
-            work_point: Some([0.8, 0.0]),
-            work_tolerance: 0.1,
+            work_point: Some([0.7, 0.0]),
+            work_tolerance: 0.03,
             camera: CameraModel::default(),
         }
     }
@@ -254,6 +272,21 @@ pub struct VehicleArchitecture {
     last_nav: Option<NavState>,
     /// The depth an unclaimed vertical axis holds while a horizontal primitive runs.
     depth_hold: Option<f64>,
+    /// The last cycle's camera detection.
+    detection: Option<Detection>,
+}
+
+/// A camera detection placed on the seabed.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Detection {
+    /// When (the control cycle that read it).
+    pub stamp: Nanos,
+    /// North, east (m, mission frame).
+    pub position: [f64; 2],
+    /// The long axis' heading in the mission frame (rad).
+    pub orientation: f64,
+    /// Length and width in the image (px).
+    pub size: [f64; 2],
 }
 
 fn secs(s: f64) -> Nanos {
@@ -278,12 +311,19 @@ impl VehicleArchitecture {
             last_step: None,
             last_nav: None,
             depth_hold: None,
+            detection: None,
         }
     }
 
     /// The last navigation estimate.
     pub fn navigation(&self) -> Option<NavState> {
         self.last_nav
+    }
+
+    /// The camera's detection of the last control cycle, placed on the seabed (`None` when
+    /// the camera saw nothing then, or the altitude is unknown).
+    pub fn detection(&self) -> Option<Detection> {
+        self.detection
     }
 
     /// Tasks running now.
@@ -418,6 +458,22 @@ impl VehicleArchitecture {
         }
         let nav = self.nav.estimate(now);
         self.last_nav = Some(nav);
+        // This cycle's camera detection, placed on the seabed (the arm refines its target
+        // with it).
+        self.detection = self.senses.target.zip(nav.altitude).and_then(|(t, alt)| {
+            // The echo sounder measures along the body's z.
+            let seabed = nav.position[2] + alt * nav.rpy[0].cos() * nav.rpy[1].cos();
+            let position =
+                self.params
+                    .camera
+                    .on_seabed(t.centroid, nav.position, nav.rpy, seabed)?;
+            Some(Detection {
+                stamp: now,
+                position,
+                orientation: t.orientation + nav.rpy[2],
+                size: t.size,
+            })
+        });
         let dt = self.last_step.map_or(0.1, |t| {
             (now.saturating_sub(t) as f64 * 1e-9).clamp(1e-3, 1.0)
         });
@@ -429,6 +485,7 @@ impl VehicleArchitecture {
         let p = self.params.clone();
         let lost = nav.position_sigma[0].max(nav.position_sigma[1]) > p.max_position_sigma;
         let senses = self.senses;
+        let detection = self.detection;
         let mut ended = Vec::new();
         for inst in &mut self.active {
             let order = inst.order;
@@ -496,18 +553,14 @@ impl VehicleArchitecture {
                     deadline,
                 } => {
                     let yaw = nav.rpy[2];
-                    let (c, s) = (yaw.cos(), yaw.sin());
-                    let to_world = |b: [f64; 2]| [c * b[0] - s * b[1], s * b[0] + c * b[1]];
                     if found.is_none() {
                         let t = now.saturating_sub(inst.started) as f64 * 1e-9;
                         let wp = expanding_square(*centre, p.search_spacing, t, 0.3);
                         horizontal = claim_h(horizontal, order, wp, Setpoint::Position(yaw));
-                        let fix = senses.target.zip(nav.altitude).and_then(|(tg, alt)| {
-                            what.matches(&tg, yaw, p.match_tolerance).then(|| {
-                                let b = to_world(p.camera.on_seabed(tg.centroid, alt));
-                                [here[0] + b[0], here[1] + b[1]]
-                            })
-                        });
+                        let fix = senses
+                            .target
+                            .filter(|tg| what.matches(tg, yaw, p.match_tolerance))
+                            .and(detection.map(|d| d.position));
                         match fix {
                             Some(f) => {
                                 *seen += 1;

@@ -22,9 +22,9 @@ pub mod navigator;
 pub mod task;
 
 pub use architecture::{
-    CameraModel, Characterization, PRIMITIVES, PrimitiveParams, VehicleArchitecture,
+    CameraModel, Characterization, Detection, PRIMITIVES, PrimitiveParams, VehicleArchitecture,
 };
 pub use control::{Allocator, ControlParams, Controller, Goal, Setpoint, ThrusterModel};
 pub use io::{CameraTarget, Measurement, Nanos, VehicleIo};
 pub use navigator::{Mode, NavState, Navigator, NavigatorParams};
-pub use task::{NAV, NavRecord, VehicleTask};
+pub use task::{NAV, NavRecord, TARGET, TargetRecord, VehicleTask};

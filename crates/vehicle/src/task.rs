@@ -3,7 +3,7 @@
 
 use aal::ArchitectureLink;
 use blackboard::BoardWriter;
-pub use blackboard::schema::{NAV, NavRecord};
+pub use blackboard::schema::{NAV, NavRecord, TARGET, TargetRecord};
 use runtime::{Nanos, Periodic, Release, Step};
 
 use crate::architecture::{PRIMITIVES, VehicleArchitecture};
@@ -31,6 +31,7 @@ pub struct VehicleTask<Io: VehicleIo + Send> {
     io: Io,
     period: Nanos,
     nav: Option<BoardWriter<NavRecord>>,
+    target: Option<BoardWriter<TargetRecord>>,
     /// Transport errors seen (the task goes on; the executive sees silence).
     pub errors: u64,
 }
@@ -51,8 +52,15 @@ impl<Io: VehicleIo + Send> VehicleTask<Io> {
             io,
             period,
             nav,
+            target: None,
             errors: 0,
         }
+    }
+
+    /// Also publishes the camera's detections, placed on the seabed, on `target`.
+    pub fn with_target(mut self, target: BoardWriter<TargetRecord>) -> Self {
+        self.target = Some(target);
+        self
     }
 
     /// The primitives it announces.
@@ -87,6 +95,16 @@ impl<Io: VehicleIo + Send> Periodic for VehicleTask<Io> {
         self.errors += self.link.finish_cycle(events);
         if let (Some(w), Some(n)) = (&mut self.nav, self.arch.navigation()) {
             w.publish(now, NavRecord::from(&n));
+        }
+        if let (Some(w), Some(d)) = (&mut self.target, self.arch.detection()) {
+            w.publish(
+                d.stamp,
+                TargetRecord {
+                    position: d.position,
+                    orientation: d.orientation,
+                    size: d.size,
+                },
+            );
         }
         Step::Continue
     }
