@@ -125,7 +125,7 @@ enum Command {
     /// Run a mission against the built-in simulator (lockstep simulated time): the
     /// executive, the vehicle and arm architectures, the blackboard and the physics together.
     #[command(
-        after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 5 it ended ok through its safety measures (a catch block ran),\n1 it failed, 3 the operator aborted it, 4 still running at --limit, 130 interrupted (Ctrl-C), 2 bad input."
+        after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n  rauvi-cli run missions/object_recovery.mcl --realtime\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 5 it ended ok through its safety measures (a catch block ran),\n1 it failed, 3 the operator aborted it, 4 still running at --limit, 130 interrupted (Ctrl-C), 2 bad input."
     )]
     Run(run::RunArgs),
     /// Summarise a run from its MCAP log: channels, message counts, the outcome.

@@ -36,6 +36,11 @@ pub struct RunArgs {
     /// Write no log.
     #[arg(long)]
     pub no_log: bool,
+    /// Run the periodic tasks on wall-clock deadlines (a thread each, SCHED_FIFO and locked
+    /// memory when granted) instead of lockstep simulated time; the report gives each
+    /// task's lateness. The mission then takes its real duration.
+    #[arg(long)]
+    pub realtime: bool,
     /// Only the end report's first line.
     #[arg(long, short = 'q', conflicts_with = "json")]
     pub quiet: bool,
@@ -185,6 +190,9 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
     };
     let mut config = RunConfig::new(scenario, vehicle);
     config.limit = a.limit;
+    if a.realtime {
+        config.timing = runner::Timing::RealTime;
+    }
     // Ctrl-C stops the run at the next executive round: the report and the log still end
     // properly. A second Ctrl-C is the default action (the log is readable up to its last
     // flush).
@@ -206,8 +214,12 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
             ProgressDrawTarget::stderr_with_hz(10),
         );
         bar.set_style(
-            ProgressStyle::with_template("{spinner} {pos:>5} s simulated  {wide_msg}")
-                .map_err(|e| Fail(2, e.to_string()))?,
+            ProgressStyle::with_template(if a.realtime {
+                "{spinner} {pos:>5} s  {wide_msg}"
+            } else {
+                "{spinner} {pos:>5} s simulated  {wide_msg}"
+            })
+            .map_err(|e| Fail(2, e.to_string()))?,
         );
         bar.enable_steady_tick(Duration::from_millis(100));
         bar

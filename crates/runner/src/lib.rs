@@ -25,7 +25,7 @@ use mcl::Catalog;
 use petri::CertifiedNet;
 use petri::net::{Net, TaskId, Verb};
 use petri::player::{Input, Outcome, TraceEntry};
-use runtime::{Lockstep, Nanos};
+use runtime::{Lockstep, Nanos, Periodic, RealTime, RealTimeOptions, RealTimeReport};
 use sim::{FaultKind, Scenario, Simulation, VehicleDescription};
 use vehicle::{
     ControlParams, Controller, Mode, NAV, NavRecord, Navigator, NavigatorParams, PrimitiveParams,
@@ -56,6 +56,8 @@ pub struct RunConfig {
     pub vehicle_primitives: PrimitiveParams,
     /// The arm's primitive parameters.
     pub arm_primitives: ArmPrimitiveParams,
+    /// Lockstep simulated time (the default) or wall-clock deadlines.
+    pub timing: Timing,
     /// Set from elsewhere (a Ctrl-C handler) to stop the run: it ends as
     /// [`RunOutcome::Interrupted`], with its report.
     pub stop: Option<Arc<AtomicBool>>,
@@ -76,6 +78,7 @@ impl RunConfig {
             vehicle_primitives: PrimitiveParams::default(),
             arm_primitives: ArmPrimitiveParams::default(),
             stop: None,
+            timing: Timing::Lockstep,
         }
     }
 }
@@ -102,6 +105,18 @@ pub enum RunError {
     /// The vehicle has no arm but the run needs one.
     #[error("the vehicle description has no arm")]
     NoArm,
+}
+
+/// How a run schedules its tasks.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum Timing {
+    /// Simulated time, as fast as the CPU allows, deterministic.
+    #[default]
+    Lockstep,
+    /// Wall-clock deadlines (`runtime::RealTime`: a thread per task, SCHED_FIFO and
+    /// mlockall when granted); the executive waits for events on the AAL. The report has
+    /// each task's lateness.
+    RealTime,
 }
 
 /// A scenario file: the simulator's [`Scenario`] and, in an optional `[mission.params]`
@@ -355,17 +370,16 @@ fn lock(sim: &SharedSim) -> std::sync::MutexGuard<'_, SimDrivers> {
     sim.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// Runs `net` against the simulator of `config`, in lockstep simulated time, on the iceoryx2
-/// services of `domain`. The mission must bind: every primitive provided by the vehicle or
-/// the arm architecture (or the executive), every parameter bound.
-pub fn run(
-    net: &CertifiedNet,
-    catalog: &Catalog,
-    domain: &Domain,
-    config: &RunConfig,
-    observer: &mut dyn Observer,
-) -> Result<Report, RunError> {
-    let wall = Instant::now();
+/// The parts of a run before they are scheduled.
+struct Parts {
+    shared: SharedSim,
+    tasks: Vec<Box<dyn Periodic>>,
+    /// Owns the blackboard the vehicle writes; it lives as long as the run.
+    _producer: blackboard::Producer,
+    nav_reader: BoardReader<NavRecord>,
+}
+
+fn build(domain: &Domain, config: &RunConfig) -> Result<(Parts, ExecutiveLink), RunError> {
     let arm_params = config.vehicle.arm.clone().ok_or(RunError::NoArm)?;
     let start = config.scenario.start;
     let alloc = bridge::allocator(&config.vehicle.vehicle);
@@ -376,7 +390,8 @@ pub fn run(
     )?;
     let shared: SharedSim = Arc::new(Mutex::new(SimDrivers::new(simulation)));
 
-    // The vehicle architecture: its AAL link, its navigation on the blackboard.
+    // The vehicle architecture: its AAL link, its navigation and detections on the
+    // blackboard.
     let vnode = domain.node("vehicle")?;
     let vlink = ArchitectureLink::connect(
         vnode.clone(),
@@ -424,56 +439,66 @@ pub fn run(
     )
     .with_target(seen);
 
-    let mut lockstep = Lockstep::new(0);
-    lockstep.add(SimTask::new(shared.clone()))?;
-    lockstep.add(vtask)?;
-    lockstep.add(atask)?;
-
-    // The executive: the hellos come with the tasks' first heartbeats.
     let enode = domain.node("mcs")?;
     let nav_reader = BoardReader::open(enode.clone(), "vehicle", NAV, 300_000_000)?;
     let elink = ExecutiveLink::new(enode, &["vehicle", "arm"], None)?;
-    lockstep.run_until(config.executive_period.max(config.vehicle_period) * 2);
-    let mut exec = Executive::new(
-        net,
-        catalog,
+    Ok((
+        Parts {
+            tasks: vec![
+                Box::new(SimTask::new(shared.clone())),
+                Box::new(vtask),
+                Box::new(atask),
+            ],
+            shared,
+            _producer: producer,
+            nav_reader,
+        },
         elink,
-        Duration::from_secs(5),
-        FaultPolicy::default(),
-    )?;
+    ))
+}
 
-    let mut state = report::Builder::new(&net.net, lockstep.now());
-    let t0 = lockstep.now();
-    exec.start(t0)?;
-    let mut seen = 0;
-    let mut faults_seen = 0;
-    let mut next_sample = t0;
-    let limit = t0 + (config.limit * 1e9) as Nanos;
-    let outcome = loop {
-        let now = lockstep.now();
-        let finished = exec.step(now)?;
+/// What the run loop tells the observer each round.
+struct Rounds<'a> {
+    net: &'a Net,
+    state: report::Builder,
+    seen: usize,
+    faults_seen: usize,
+    next_sample: Nanos,
+    sample_period: Nanos,
+}
+
+impl Rounds<'_> {
+    fn observe(
+        &mut self,
+        exec: &mut Executive<'_>,
+        parts: &Parts,
+        now: Nanos,
+        finished: bool,
+        observer: &mut dyn Observer,
+    ) {
+        let net = self.net;
         // The executive's notices and trace since the last round, as records (the notices
         // first: they carry the reasons of the events in the trace).
         for notice in exec.take_notices() {
-            if let Some(r) = state.notice(now, notice) {
+            if let Some(r) = self.state.notice(now, notice) {
                 observer.record(&r);
             }
         }
         let trace = exec.player().trace();
         let mut fired = false;
-        for entry in &trace[seen..] {
+        for entry in &trace[self.seen..] {
             fired |= matches!(entry, TraceEntry::Fired { .. });
-            for r in state.trace(&net.net, entry) {
+            for r in self.state.trace(net, entry) {
                 observer.record(&r);
             }
         }
-        seen = trace.len();
+        self.seen = trace.len();
         if fired {
             let places = exec
                 .player()
                 .marking()
                 .iter()
-                .map(|p| net.net.place_name(p))
+                .map(|p| net.place_name(p))
                 .collect();
             observer.record(&Record {
                 t: now,
@@ -481,8 +506,8 @@ pub fn run(
             });
         }
         {
-            let drivers = lock(&shared);
-            for (at, kind) in &drivers.sim.applied_faults()[faults_seen..] {
+            let drivers = lock(&parts.shared);
+            for (at, kind) in &drivers.sim.applied_faults()[self.faults_seen..] {
                 observer.record(&Record {
                     t: *at,
                     kind: RecordKind::Fault {
@@ -490,22 +515,171 @@ pub fn run(
                     },
                 });
             }
-            faults_seen = drivers.sim.applied_faults().len();
+            self.faults_seen = drivers.sim.applied_faults().len();
         }
-        if now >= next_sample || finished.is_some() {
+        if now >= self.next_sample || finished {
             let active = exec
                 .player()
                 .active_tasks()
                 .into_iter()
-                .map(|t| call(&net.net, t))
+                .map(|t| call(net, t))
                 .collect();
-            let nav = nav_reader.read(now);
-            let nav = (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value());
-            let s = sample(&lock(&shared), now, nav, active);
-            state.sample(&s);
+            let s = sample(&parts.shared, &parts.nav_reader, now, active);
+            self.state.sample(&s);
             observer.sample(&s);
-            next_sample = now + config.sample_period;
+            self.next_sample = now + self.sample_period;
         }
+    }
+}
+
+/// How the tasks are scheduled.
+enum Driver {
+    /// Simulated time, as fast as the CPU allows.
+    Lockstep(Lockstep),
+    /// Wall-clock deadlines, one thread per task.
+    RealTime {
+        clock: Arc<runtime::Elapsed>,
+        stop: runtime::StopHandle,
+        thread: std::thread::JoinHandle<RealTimeRun>,
+    },
+}
+
+type RealTimeRun = Result<(RealTimeReport, Vec<Box<dyn Periodic>>), runtime::Error>;
+
+/// Runs `net` against the simulator of `config` on the iceoryx2 services of `domain`, in
+/// lockstep simulated time or, with [`Timing::RealTime`], on wall-clock deadlines. The
+/// mission must bind: every primitive provided by the vehicle or the arm architecture (or
+/// the executive), every parameter bound.
+pub fn run(
+    net: &CertifiedNet,
+    catalog: &Catalog,
+    domain: &Domain,
+    config: &RunConfig,
+    observer: &mut dyn Observer,
+) -> Result<Report, RunError> {
+    let wall = Instant::now();
+    let (mut parts, elink) = build(domain, config)?;
+    let tasks = std::mem::take(&mut parts.tasks);
+    let mut driver = match config.timing {
+        Timing::Lockstep => {
+            let mut lockstep = Lockstep::new(0);
+            for t in tasks {
+                lockstep.add_boxed(t)?;
+            }
+            // The hellos come with the tasks' first heartbeats.
+            lockstep.run_until(config.executive_period.max(config.vehicle_period) * 2);
+            Driver::Lockstep(lockstep)
+        }
+        Timing::RealTime => {
+            let clock = Arc::new(runtime::Elapsed::new());
+            let rt = RealTime::new(clock.clone(), RealTimeOptions::default());
+            let stop = rt.stop_handle();
+            let thread = std::thread::Builder::new()
+                .name("rauvi-rt".into())
+                .spawn(move || rt.run(tasks, None))
+                .map_err(|e| runtime::Error::Thread {
+                    task: "scheduler".into(),
+                    why: e.to_string(),
+                })?;
+            Driver::RealTime {
+                clock,
+                stop,
+                thread,
+            }
+        }
+    };
+    let result = drive(net, catalog, config, &parts, elink, &mut driver, observer);
+    // The tasks stop whatever happened.
+    let tasks = match driver {
+        Driver::Lockstep(l) => Ok((l.finish().tasks, Vec::new())),
+        Driver::RealTime { stop, thread, .. } => {
+            stop.stop();
+            match thread.join() {
+                Ok(Ok((r, _))) => Ok((r.tasks, r.privileges.notes())),
+                Ok(Err(e)) => Err(RunError::Runtime(e)),
+                Err(_) => Err(RunError::Runtime(runtime::Error::Panicked(
+                    "scheduler".into(),
+                ))),
+            }
+        }
+    };
+    let (outcome, end, state, stats) = result?;
+    let (tasks, notes) = tasks?;
+    let final_sample = sample(&parts.shared, &parts.nav_reader, end, Vec::new());
+    let faults = lock(&parts.shared)
+        .sim
+        .applied_faults()
+        .iter()
+        .map(|(t, k)| (*t, fault_name(k)))
+        .collect();
+    drop(parts);
+    Ok(state.finish(report::Finish {
+        outcome,
+        end,
+        wall: wall.elapsed(),
+        final_sample,
+        recovery: config.scenario.recovery,
+        faults,
+        player: stats,
+        tasks,
+        notes,
+        realtime: config.timing == Timing::RealTime,
+    }))
+}
+
+type Driven = (
+    RunOutcome,
+    Nanos,
+    report::Builder,
+    petri::player::PlayerStats,
+);
+
+/// The executive's loop over the scheduled tasks.
+fn drive(
+    net: &CertifiedNet,
+    catalog: &Catalog,
+    config: &RunConfig,
+    parts: &Parts,
+    elink: ExecutiveLink,
+    driver: &mut Driver,
+    observer: &mut dyn Observer,
+) -> Result<Driven, RunError> {
+    let now_of = |d: &Driver| match d {
+        Driver::Lockstep(l) => l.now(),
+        Driver::RealTime { clock, .. } => runtime::Clock::now(&**clock),
+    };
+    let mut exec = Executive::new(
+        net,
+        catalog,
+        elink,
+        Duration::from_secs(5),
+        FaultPolicy::default(),
+    )?;
+    let t0 = now_of(driver);
+    let mut rounds = Rounds {
+        net: &net.net,
+        state: report::Builder::new(&net.net, t0),
+        seen: 0,
+        faults_seen: 0,
+        next_sample: t0,
+        sample_period: config.sample_period,
+    };
+    exec.start(t0)?;
+    let limit = t0 + (config.limit * 1e9) as Nanos;
+    let outcome = loop {
+        let (now, finished) = match driver {
+            Driver::Lockstep(l) => {
+                let now = l.now();
+                (now, exec.step(now)?)
+            }
+            Driver::RealTime { clock, .. } => {
+                // Event-driven for one executive period, then observed.
+                let until = runtime::Clock::now(&**clock) + config.executive_period;
+                let f = exec.run(&**clock, Some(until))?;
+                (runtime::Clock::now(&**clock), f)
+            }
+        };
+        rounds.observe(&mut exec, parts, now, finished.is_some(), observer);
         if let Some(o) = finished {
             break match o {
                 Outcome::Ok => RunOutcome::Ok,
@@ -523,40 +697,28 @@ pub fn run(
         {
             break RunOutcome::Interrupted;
         }
-        lockstep.run_until(now + config.executive_period);
+        if let Driver::Lockstep(l) = driver {
+            l.run_until(now + config.executive_period);
+        }
     };
-    let end = lockstep.now();
+    let end = now_of(driver);
     observer.record(&Record {
         t: end,
         kind: RecordKind::End { outcome },
     });
     let stats = exec.player().stats().clone();
-    let final_sample = {
-        let nav = nav_reader.read(end);
-        let nav = (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value());
-        sample(&lock(&shared), end, nav, Vec::new())
-    };
-    let faults = lock(&shared)
-        .sim
-        .applied_faults()
-        .iter()
-        .map(|(t, k)| (*t, fault_name(k)))
-        .collect();
-    let lockstep_report = lockstep.finish();
-    drop(producer);
-    Ok(state.finish(report::Finish {
-        outcome,
-        end,
-        wall: wall.elapsed(),
-        final_sample,
-        recovery: config.scenario.recovery,
-        faults,
-        player: stats,
-        tasks: lockstep_report.tasks,
-    }))
+    Ok((outcome, end, rounds.state, stats))
 }
 
-fn sample(d: &SimDrivers, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Sample {
+fn sample(
+    shared: &SharedSim,
+    nav_reader: &BoardReader<NavRecord>,
+    t: Nanos,
+    active: Vec<String>,
+) -> Sample {
+    let nav = nav_reader.read(t);
+    let nav = (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value());
+    let d = lock(shared);
     let s = d.sim.sim();
     Sample {
         t,

@@ -159,8 +159,13 @@ pub struct Report {
     pub faults: Vec<(f64, String)>,
     /// The player's counters.
     pub player: PlayerStats,
-    /// Per periodic task: steps, CPU time per step.
+    /// Per periodic task: steps, CPU time per step; in real time also lateness, overruns
+    /// and skipped releases.
     pub tasks: Vec<TaskTime>,
+    /// Ran on wall-clock deadlines.
+    pub realtime: bool,
+    /// What the scheduler could not get (real-time priorities, locked memory) and what to do.
+    pub notes: Vec<String>,
 }
 
 fn secs(t: Nanos) -> f64 {
@@ -177,11 +182,19 @@ impl Report {
                 m.trigger, m.at
             )
         });
-        let _ = writeln!(
-            s,
-            "mission {}{how} after {:.1} s simulated ({:.2} s wall, {:.0}x real time)",
-            self.outcome, self.duration, self.wall, self.realtime_factor
-        );
+        if self.realtime {
+            let _ = writeln!(
+                s,
+                "mission {}{how} after {:.1} s on wall-clock deadlines ({:.2} s with set-up)",
+                self.outcome, self.duration, self.wall
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "mission {}{how} after {:.1} s simulated ({:.2} s wall, {:.0}x real time)",
+                self.outcome, self.duration, self.wall, self.realtime_factor
+            );
+        }
         let _ = writeln!(s, "\nphases (actions, in order):");
         for span in self.timeline.iter().filter(|s| s.template == "action") {
             let how = match &span.ended {
@@ -239,17 +252,34 @@ impl Report {
             "\nexecutive: {} firings, {} actions, {} dropped inputs",
             self.player.firings, self.player.actions, self.player.dropped
         );
+        let us = |ns: u64| ns as f64 * 1e-3;
         for t in &self.tasks {
-            let _ = writeln!(
+            let _ = write!(
                 s,
-                "task {:<8} {:>4} ms period {:>8} steps, CPU per step p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
+                "task {:<8} {:>4} ms period {:>8} steps, {} per step p50 {:.1} µs p99 {:.1} µs max {:.1} µs",
                 t.name,
                 t.period / 1_000_000,
                 t.steps,
-                t.step_time.p50 as f64 * 1e-3,
-                t.step_time.p99 as f64 * 1e-3,
-                t.step_time.max as f64 * 1e-3
+                if self.realtime { "time" } else { "CPU" },
+                us(t.step_time.p50),
+                us(t.step_time.p99),
+                us(t.step_time.max)
             );
+            if self.realtime {
+                let _ = write!(
+                    s,
+                    "; lateness p50 {:.1} µs p99 {:.1} µs max {:.1} µs; {} overruns, {} skipped",
+                    us(t.lateness.p50),
+                    us(t.lateness.p99),
+                    us(t.lateness.max),
+                    t.overruns,
+                    t.skipped
+                );
+            }
+            s.push('\n');
+        }
+        for n in &self.notes {
+            let _ = writeln!(s, "note: {n}");
         }
         s
     }
@@ -286,6 +316,8 @@ pub(crate) struct Finish {
     pub faults: Vec<(Nanos, String)>,
     pub player: PlayerStats,
     pub tasks: Vec<TaskStats>,
+    pub notes: Vec<String>,
+    pub realtime: bool,
 }
 
 impl Builder {
@@ -495,6 +527,8 @@ impl Builder {
                 .collect(),
             player: f.player,
             tasks: f.tasks,
+            realtime: f.realtime,
+            notes: f.notes,
         }
     }
 }

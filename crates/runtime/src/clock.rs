@@ -37,6 +37,38 @@ impl Clock for Monotonic {
     }
 }
 
+/// The monotonic clock counted from when it was made: a run's time starts near zero, like
+/// a simulation's.
+#[derive(Copy, Clone, Debug)]
+pub struct Elapsed {
+    origin: Nanos,
+}
+
+impl Elapsed {
+    /// A clock whose zero is now.
+    pub fn new() -> Self {
+        Self {
+            origin: Monotonic.now(),
+        }
+    }
+}
+
+impl Default for Elapsed {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Clock for Elapsed {
+    fn now(&self) -> Nanos {
+        Monotonic.now().saturating_sub(self.origin)
+    }
+
+    fn sleep_until(&self, deadline: Nanos) {
+        Monotonic.sleep_until(deadline + self.origin);
+    }
+}
+
 /// How late a wake-up from `sleep_until(deadline)` comes.
 type WakeDelay = Box<dyn FnMut(Nanos) -> Nanos + Send>;
 

@@ -24,7 +24,7 @@ mod lockstep;
 mod realtime;
 mod stats;
 
-pub use clock::{Clock, Monotonic, Simulated};
+pub use clock::{Clock, Elapsed, Monotonic, Simulated};
 pub use lockstep::{Lockstep, LockstepReport};
 pub use realtime::{Privileges, RealTime, RealTimeOptions, RealTimeReport, StopHandle};
 pub use stats::{Percentiles, TaskStats};

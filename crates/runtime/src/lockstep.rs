@@ -53,6 +53,11 @@ impl Lockstep {
 
     /// Adds a task; its first release is at `start + offset`.
     pub fn add(&mut self, task: impl Periodic + 'static) -> Result<(), Error> {
+        self.add_boxed(Box::new(task))
+    }
+
+    /// Adds a boxed task (the form [`crate::RealTime::run`] takes too).
+    pub fn add_boxed(&mut self, task: Box<dyn Periodic>) -> Result<(), Error> {
         let period = task.period();
         if period == 0 {
             return Err(Error::ZeroPeriod(task.name().to_owned()));
@@ -60,7 +65,7 @@ impl Lockstep {
         let offset = task.offset();
         let recorder = Recorder::new(task.name(), period);
         self.slots.push(Slot {
-            task: Box::new(task),
+            task,
             period,
             offset,
             tick: 0,
