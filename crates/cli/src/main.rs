@@ -128,6 +128,15 @@ enum Command {
         after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n  rauvi-cli run missions/object_recovery.mcl --realtime\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 5 it ended ok through its safety measures (a catch block ran),\n1 it failed, 3 the operator aborted it, 4 still running at --limit, 130 interrupted (Ctrl-C), 2 bad input."
     )]
     Run(run::RunArgs),
+    /// Run one part of a distributed mission over iceoryx2: the architectures' computer, or
+    /// the Mission Control System.
+    #[command(
+        after_help = "Example (two terminals):\n  rauvi-cli node architectures --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_\n\nBoth run on wall-clock time. `node mcs` takes the options of `run`; its exit codes are run's."
+    )]
+    Node {
+        #[command(subcommand)]
+        part: run::NodeCmd,
+    },
     /// Summarise a run from its MCAP log: channels, message counts, the outcome.
     #[command(after_help = "Example:\n  rauvi-cli inspect object_recovery.mcap --lines")]
     Inspect(inspect::InspectArgs),
@@ -360,6 +369,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             Ok(0)
         }
         Command::Run(args) => run::run(args),
+        Command::Node { part } => run::node(part),
         Command::Inspect(args) => inspect::inspect(&args),
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;

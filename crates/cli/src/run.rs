@@ -79,8 +79,12 @@ impl Observer for Console {
             return;
         }
         if let Some(line) = r.line() {
-            self.bar
-                .println(format!("{:8.2} s  {line}", r.t as f64 * 1e-9));
+            // On standard output, the progress bar (standard error) set aside meanwhile; a
+            // closed standard output (`| head`) ends the lines, not the run.
+            let text = format!("{:8.2} s  {line}\n", r.t as f64 * 1e-9);
+            if self.bar.suspend(|| out(&text)).is_err() {
+                self.lines = false;
+            }
         }
     }
 }
@@ -90,6 +94,14 @@ fn is_plumbing(call: &str) -> bool {
     ["True(", "False(", "Timeout(", "HeartBeat("]
         .iter()
         .any(|p| call.starts_with(p))
+}
+
+/// Writes to standard output; an error (a closed pipe) is the caller's to ignore.
+fn out(text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    o.write_all(text.as_bytes())?;
+    o.flush()
 }
 
 fn read(path: &Path, what: &str) -> Result<String, Fail> {
@@ -107,7 +119,56 @@ fn default_params(mission: &Path) -> Option<PathBuf> {
 /// Runs `rauvi-cli run`. Exit codes: 0 ok, 1 the mission failed, 3 aborted, 4 still
 /// running at the limit, 5 ended ok through its safety measures (a catch block ran), 130
 /// interrupted, 2 bad input.
-pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
+pub fn run(a: RunArgs) -> Result<u8, Fail> {
+    run_as(a, Side::InProcess)
+}
+
+/// Where the architectures run.
+enum Side {
+    /// In this process, with the executive (lockstep or real time).
+    InProcess,
+    /// In another process on this domain (`rauvi-cli node architectures`); wait this long.
+    Elsewhere(Box<blackboard::Domain>, Duration),
+}
+
+/// The scenario file (or the built-in one), with the seed given.
+fn scenario_file(path: Option<&Path>, seed: Option<u64>) -> Result<ScenarioFile, Fail> {
+    let mut file = match path {
+        Some(p) => ScenarioFile::parse(&read(p, "scenario")?, &p.display().to_string())
+            .map_err(|e| Fail(2, e.to_string()))?,
+        None => ScenarioFile {
+            scenario: Scenario::default_scenario()?,
+            params: Default::default(),
+        },
+    };
+    if let Some(seed) = seed {
+        file.scenario.seed = seed;
+    }
+    Ok(file)
+}
+
+/// The vehicle description file (or the built-in one).
+fn vehicle_file(path: Option<&Path>) -> Result<VehicleDescription, Fail> {
+    match path {
+        Some(p) => VehicleDescription::from_toml(&read(p, "vehicle description")?)
+            .map_err(|e| Fail(2, format!("vehicle description {}: {e}", p.display()))),
+        None => Ok(VehicleDescription::girona500_arm5e()),
+    }
+}
+
+/// Ctrl-C (and SIGTERM) set the flag; a second one exits at once with 130.
+fn stop_on_signal() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if s.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
+    stop
+}
+
+fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
     if !(a.limit > 0.0 && a.limit.is_finite()) {
         return Err(Fail(
             2,
@@ -122,15 +183,8 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
         }
         a.m.params_file = Some(p);
     }
-    let file = match &a.scenario {
-        Some(p) => ScenarioFile::parse(&read(p, "scenario")?, &p.display().to_string())
-            .map_err(|e| Fail(2, e.to_string()))?,
-        None => ScenarioFile {
-            scenario: Scenario::default_scenario()?,
-            params: Default::default(),
-        },
-    };
-    let mut scenario = file.scenario;
+    let file = scenario_file(a.scenario.as_deref(), a.seed)?;
+    let scenario = file.scenario;
     // The scenario's parameters, under the command line's.
     let given: Vec<String> = std::mem::take(&mut a.m.params);
     a.m.params = file
@@ -161,14 +215,7 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
         ));
     }
     let catalog = crate::load_catalog(&a.m.catalogs)?;
-    if let Some(seed) = a.seed {
-        scenario.seed = seed;
-    }
-    let vehicle = match &a.vehicle {
-        Some(p) => VehicleDescription::from_toml(&read(p, "vehicle description")?)
-            .map_err(|e| Fail(2, format!("vehicle description {}: {e}", p.display())))?,
-        None => VehicleDescription::girona500_arm5e(),
-    };
+    let vehicle = vehicle_file(a.vehicle.as_deref())?;
     let log_path = (!a.no_log).then(|| {
         a.log.clone().unwrap_or_else(|| {
             let stem = a.m.mission.file_stem().unwrap_or_default();
@@ -190,22 +237,16 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
     };
     let mut config = RunConfig::new(scenario, vehicle);
     config.limit = a.limit;
-    if a.realtime {
+    let realtime = a.realtime || matches!(side, Side::Elsewhere(..));
+    if realtime {
         config.timing = runner::Timing::RealTime;
     }
-    // Ctrl-C stops the run at the next executive round: the report and the log still end
-    // properly. A second Ctrl-C is the default action (the log is readable up to its last
-    // flush).
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::Relaxed) {
-                std::process::exit(130);
-            }
-        });
+    if let Side::Elsewhere(_, wait) = &side {
+        config.hello_timeout = *wait;
     }
-    config.stop = Some(stop);
+    // Ctrl-C stops the run at the next executive round: the report and the log still end
+    // properly. A second Ctrl-C exits at once (the log is readable up to its last flush).
+    config.stop = Some(stop_on_signal());
 
     let show = !a.quiet && !a.json;
     let bar = if show && std::io::stderr().is_terminal() {
@@ -214,7 +255,7 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
             ProgressDrawTarget::stderr_with_hz(10),
         );
         bar.set_style(
-            ProgressStyle::with_template(if a.realtime {
+            ProgressStyle::with_template(if realtime {
                 "{spinner} {pos:>5} s  {wide_msg}"
             } else {
                 "{spinner} {pos:>5} s simulated  {wide_msg}"
@@ -231,34 +272,39 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
         lines: show,
         next_draw: 0,
     };
-    let domain = blackboard::Domain::isolated("run");
+    let go = |observer: &mut dyn Observer| match &side {
+        Side::InProcess => {
+            let domain = blackboard::Domain::isolated("run");
+            runner::run(&compiled.net, &catalog, &domain, &config, observer)
+        }
+        Side::Elsewhere(domain, _) => {
+            runner::run_executive(&compiled.net, &catalog, domain, &config, observer)
+        }
+    };
     let (report, stats) = match log {
         Some(log) => {
             let mut both = (console, log);
-            let report = runner::run(&compiled.net, &catalog, &domain, &config, &mut both)
-                .map_err(|e| Fail(2, e.to_string()))?;
+            let report = go(&mut both).map_err(|e| Fail(2, e.to_string()))?;
             let (console, log) = both;
             console.bar.finish_and_clear();
             let stats = log.finish(&report).map_err(|e| Fail(2, e.to_string()))?;
             (report, Some(stats))
         }
         None => {
-            let report = runner::run(&compiled.net, &catalog, &domain, &config, &mut console)
-                .map_err(|e| Fail(2, e.to_string()))?;
+            let report = go(&mut console).map_err(|e| Fail(2, e.to_string()))?;
             console.bar.finish_and_clear();
             (report, None)
         }
     };
-    if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| Fail(2, e.to_string()))?
-        );
+    let text = if a.json {
+        serde_json::to_string_pretty(&report).map_err(|e| Fail(2, e.to_string()))? + "\n"
     } else if a.quiet {
-        println!("{}", report.text().lines().next().unwrap_or_default());
+        format!("{}\n", report.text().lines().next().unwrap_or_default())
     } else {
-        println!("{}", report.text());
-    }
+        format!("\n{}", report.text())
+    };
+    // The exit code still says how the mission ended if nobody reads the report.
+    let _ = out(&text);
     if let (Some(p), Some(s)) = (&log_path, stats)
         && !a.json
     {
@@ -280,4 +326,100 @@ pub fn run(mut a: RunArgs) -> Result<u8, Fail> {
         RunOutcome::TimeLimit => 4,
         RunOutcome::Interrupted => 130,
     })
+}
+
+/// `rauvi-cli node`: one part of a distributed run.
+#[derive(clap::Subcommand)]
+pub enum NodeCmd {
+    /// The architectures' computer: the simulator, the vehicle and the arm architectures on
+    /// wall-clock deadlines, publishing on the domain's iceoryx2 services, until Ctrl-C.
+    Architectures {
+        /// The scenario (TOML); the built-in nominal scenario if absent.
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
+        /// The vehicle description (TOML); the built-in Girona 500 with the ARM 5E if absent.
+        #[arg(long, value_name = "FILE")]
+        vehicle: Option<PathBuf>,
+        /// Seed of the sensors' noise (overrides the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The iceoryx2 domain (file prefix) the parts share; RAUVI_IOX2_PREFIX or `rauvi_`
+        /// if absent.
+        #[arg(long, value_name = "PREFIX")]
+        domain: Option<String>,
+    },
+    /// The Mission Control System: runs MISSION against the architectures of the same
+    /// domain (`rauvi-cli node architectures` in another process), on wall-clock time.
+    Mcs {
+        #[command(flatten)]
+        run: RunArgs,
+        /// The iceoryx2 domain (file prefix) the parts share.
+        #[arg(long, value_name = "PREFIX")]
+        domain: Option<String>,
+        /// How long to wait for the architectures (s).
+        #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
+        wait: f64,
+    },
+}
+
+fn domain(prefix: Option<&str>) -> Result<blackboard::Domain, Fail> {
+    match prefix {
+        Some(p) => blackboard::Domain::with_prefix(p),
+        None => blackboard::Domain::from_env(),
+    }
+    .map_err(|e| Fail(2, e.to_string()))
+}
+
+/// Runs `rauvi-cli node`.
+pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
+    match cmd {
+        NodeCmd::Architectures {
+            scenario,
+            vehicle,
+            seed,
+            domain: prefix,
+        } => {
+            let d = domain(prefix.as_deref())?;
+            let file = scenario_file(scenario.as_deref(), seed)?;
+            let config = RunConfig::new(file.scenario, vehicle_file(vehicle.as_deref())?);
+            let stop = stop_on_signal();
+            let prefix = d.prefix().to_owned();
+            let report = runner::run_architectures(&d, &config, &stop, || {
+                println!(
+                    "architectures up on domain {prefix}: sim 500 Hz, arm 20 Hz, vehicle 10 Hz, truth 10 Hz (Ctrl-C stops)"
+                );
+            })
+            .map_err(|e| Fail(2, e.to_string()))?;
+            for t in &report.tasks {
+                println!(
+                    "task {:<8} {:>8} steps; lateness p50 {:.1} µs p99 {:.1} µs max {:.1} µs; {} overruns, {} skipped",
+                    t.name,
+                    t.steps,
+                    t.lateness.p50 as f64 * 1e-3,
+                    t.lateness.p99 as f64 * 1e-3,
+                    t.lateness.max as f64 * 1e-3,
+                    t.overruns,
+                    t.skipped
+                );
+            }
+            for n in &report.notes {
+                println!("note: {n}");
+            }
+            Ok(0)
+        }
+        NodeCmd::Mcs {
+            run,
+            domain: prefix,
+            wait,
+        } => {
+            if !(wait > 0.0 && wait.is_finite()) {
+                return Err(Fail(
+                    2,
+                    format!("--wait {wait}: must be a positive number of seconds"),
+                ));
+            }
+            let d = domain(prefix.as_deref())?;
+            run_as(run, Side::Elsewhere(Box::new(d), Duration::from_secs_f64(wait)))
+        }
+    }
 }

@@ -304,3 +304,97 @@ fn bad_input_to_run_exits_2_with_the_reason() {
         text(&o.stderr)
     );
 }
+
+const SHORT: &str = "mission {
+  Vehicle(ON);
+  Manipulator(ON);
+  parallel { StationKeeping() } or { Timeout(TIME) };
+  Vehicle(OFF)
+}
+";
+
+/// `rauvi-cli node architectures` on `prefix`, once it says it is up.
+fn architectures(prefix: &str) -> std::process::Child {
+    use std::io::BufRead;
+    let mut child = cli()
+        .args(["node", "architectures", "--domain", prefix])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    let stdout = child.stdout.take().expect("stdout");
+    let mut lines = std::io::BufReader::new(stdout).lines();
+    let first = lines.next().expect("a line").expect("utf-8");
+    assert!(first.contains("architectures up"), "{first}");
+    // Keep draining its output so that it never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    child
+}
+
+#[test]
+fn a_mission_runs_with_the_architectures_in_another_process() {
+    let prefix = format!("rvd{}_", std::process::id());
+    let mission = tmp("short.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    let mut arch = architectures(&prefix);
+    let log = tmp("distributed.mcap");
+    let o = out(&[
+        "node",
+        "mcs",
+        mission.to_str().expect("utf-8"),
+        "--param",
+        "TIME=2",
+        "--domain",
+        &prefix,
+        "--json",
+        "--log",
+        log.to_str().expect("utf-8"),
+    ]);
+    signal(&arch, "-INT");
+    let status = arch.wait().expect("ends");
+    blackboard::Domain::with_prefix(&prefix)
+        .expect("prefix")
+        .remove_files();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
+    assert_eq!(report["outcome"], "ok");
+    assert_eq!(report["realtime"], true);
+    assert!(report["duration"].as_f64().expect("duration") >= 2.0);
+    // The ground truth came over the simulator's blackboard: samples with the vehicle.
+    assert!(report["navigation_error"]["samples"].as_u64().expect("n") > 10);
+    assert_eq!(status.code(), Some(0), "the architectures stop on Ctrl-C");
+    let bytes = std::fs::read(&log).expect("log");
+    let n = mcap::MessageStream::new(&bytes)
+        .expect("stream")
+        .filter_map(Result::ok)
+        .filter(|m| m.channel.topic == "/vehicle/state")
+        .count();
+    assert!(n > 10, "{n} vehicle states in the log");
+}
+
+#[test]
+fn the_mission_fails_when_the_architectures_process_dies() {
+    let prefix = format!("rvk{}_", std::process::id());
+    let mission = tmp("long.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    let mut arch = architectures(&prefix);
+    let mcs = cli()
+        .args(["node", "mcs"])
+        .arg(&mission)
+        .args(["--param", "TIME=60", "--domain", &prefix, "--no-log"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    std::thread::sleep(Duration::from_secs(2));
+    arch.kill().expect("SIGKILL");
+    arch.wait().expect("reaped");
+    let o = mcs.wait_with_output().expect("ends");
+    blackboard::Domain::with_prefix(&prefix)
+        .expect("prefix")
+        .remove_files();
+    let s = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
+    assert!(s.contains("dead"), "the fault is told: {s}");
+    assert!(s.contains("fail  StationKeeping()"), "{s}");
+}

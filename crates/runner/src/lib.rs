@@ -10,8 +10,11 @@
 
 #![deny(unsafe_code)]
 
+mod distributed;
 pub mod log;
 mod report;
+
+pub use distributed::{ArchitecturesReport, TruthTask, run_architectures, run_executive};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -58,6 +61,8 @@ pub struct RunConfig {
     pub arm_primitives: ArmPrimitiveParams,
     /// Lockstep simulated time (the default) or wall-clock deadlines.
     pub timing: Timing,
+    /// How long the executive waits for the architectures' hellos (wall clock).
+    pub hello_timeout: Duration,
     /// Set from elsewhere (a Ctrl-C handler) to stop the run: it ends as
     /// [`RunOutcome::Interrupted`], with its report.
     pub stop: Option<Arc<AtomicBool>>,
@@ -79,6 +84,7 @@ impl RunConfig {
             arm_primitives: ArmPrimitiveParams::default(),
             stop: None,
             timing: Timing::Lockstep,
+            hello_timeout: Duration::from_secs(5),
         }
     }
 }
@@ -105,6 +111,10 @@ pub enum RunError {
     /// The vehicle has no arm but the run needs one.
     #[error("the vehicle description has no arm")]
     NoArm,
+    /// No ground truth from the simulator (a distributed run whose simulator node is not
+    /// there).
+    #[error("no ground truth from the simulator: {0}")]
+    NoTruth(String),
 }
 
 /// How a run schedules its tasks.
@@ -370,16 +380,25 @@ fn lock(sim: &SharedSim) -> std::sync::MutexGuard<'_, SimDrivers> {
     sim.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// The parts of a run before they are scheduled.
-struct Parts {
-    shared: SharedSim,
-    tasks: Vec<Box<dyn Periodic>>,
+/// The architectures' side of a run before it is scheduled: the simulation and the tasks.
+pub(crate) struct Parts {
+    pub(crate) shared: SharedSim,
+    pub(crate) tasks: Vec<Box<dyn Periodic>>,
     /// Owns the blackboard the vehicle writes; it lives as long as the run.
     _producer: blackboard::Producer,
-    nav_reader: BoardReader<NavRecord>,
 }
 
-fn build(domain: &Domain, config: &RunConfig) -> Result<(Parts, ExecutiveLink), RunError> {
+/// The executive's side: its link to the architectures and its view of the navigation.
+pub(crate) fn executive_side(
+    domain: &Domain,
+) -> Result<(BoardReader<NavRecord>, ExecutiveLink), RunError> {
+    let enode = domain.node("mcs")?;
+    let nav_reader = BoardReader::open(enode.clone(), "vehicle", NAV, 300_000_000)?;
+    let elink = ExecutiveLink::new(enode, &["vehicle", "arm"], None)?;
+    Ok((nav_reader, elink))
+}
+
+pub(crate) fn build(domain: &Domain, config: &RunConfig) -> Result<Parts, RunError> {
     let arm_params = config.vehicle.arm.clone().ok_or(RunError::NoArm)?;
     let start = config.scenario.start;
     let alloc = bridge::allocator(&config.vehicle.vehicle);
@@ -439,22 +458,15 @@ fn build(domain: &Domain, config: &RunConfig) -> Result<(Parts, ExecutiveLink), 
     )
     .with_target(seen);
 
-    let enode = domain.node("mcs")?;
-    let nav_reader = BoardReader::open(enode.clone(), "vehicle", NAV, 300_000_000)?;
-    let elink = ExecutiveLink::new(enode, &["vehicle", "arm"], None)?;
-    Ok((
-        Parts {
-            tasks: vec![
-                Box::new(SimTask::new(shared.clone())),
-                Box::new(vtask),
-                Box::new(atask),
-            ],
-            shared,
-            _producer: producer,
-            nav_reader,
-        },
-        elink,
-    ))
+    Ok(Parts {
+        tasks: vec![
+            Box::new(SimTask::new(shared.clone())),
+            Box::new(vtask),
+            Box::new(atask),
+        ],
+        shared,
+        _producer: producer,
+    })
 }
 
 /// What the run loop tells the observer each round.
@@ -471,7 +483,8 @@ impl Rounds<'_> {
     fn observe(
         &mut self,
         exec: &mut Executive<'_>,
-        parts: &Parts,
+        view: &dyn WorldView,
+        nav_reader: &BoardReader<NavRecord>,
         now: Nanos,
         finished: bool,
         observer: &mut dyn Observer,
@@ -505,18 +518,16 @@ impl Rounds<'_> {
                 kind: RecordKind::Marking { places },
             });
         }
-        {
-            let drivers = lock(&parts.shared);
-            for (at, kind) in &drivers.sim.applied_faults()[self.faults_seen..] {
-                observer.record(&Record {
-                    t: *at,
-                    kind: RecordKind::Fault {
-                        fault: fault_name(kind),
-                    },
-                });
-            }
-            self.faults_seen = drivers.sim.applied_faults().len();
+        let faults = view.faults();
+        for (at, fault) in faults.iter().skip(self.faults_seen) {
+            observer.record(&Record {
+                t: *at,
+                kind: RecordKind::Fault {
+                    fault: fault.clone(),
+                },
+            });
         }
+        self.faults_seen = self.faults_seen.max(faults.len());
         if now >= self.next_sample || finished {
             let active = exec
                 .player()
@@ -524,27 +535,60 @@ impl Rounds<'_> {
                 .into_iter()
                 .map(|t| call(net, t))
                 .collect();
-            let s = sample(&parts.shared, &parts.nav_reader, now, active);
-            self.state.sample(&s);
-            observer.sample(&s);
+            if let Some(s) = view.sample(now, fresh_nav(nav_reader, now), active) {
+                self.state.sample(&s);
+                observer.sample(&s);
+            }
             self.next_sample = now + self.sample_period;
         }
     }
 }
 
-/// How the tasks are scheduled.
+/// How the executive's time goes.
 enum Driver {
-    /// Simulated time, as fast as the CPU allows.
+    /// Simulated time: the executive steps the lockstep scheduler.
     Lockstep(Lockstep),
-    /// Wall-clock deadlines, one thread per task.
-    RealTime {
-        clock: Arc<runtime::Elapsed>,
-        stop: runtime::StopHandle,
-        thread: std::thread::JoinHandle<RealTimeRun>,
-    },
+    /// Wall-clock time (the tasks run on their own threads, here or in another process).
+    Wall(Arc<runtime::Elapsed>),
 }
 
 type RealTimeRun = Result<(RealTimeReport, Vec<Box<dyn Periodic>>), runtime::Error>;
+
+/// The tasks on wall-clock deadlines, on their own threads.
+pub(crate) struct Scheduled {
+    stop: runtime::StopHandle,
+    thread: std::thread::JoinHandle<RealTimeRun>,
+}
+
+impl Scheduled {
+    pub(crate) fn start(
+        clock: Arc<runtime::Elapsed>,
+        tasks: Vec<Box<dyn Periodic>>,
+    ) -> Result<Self, RunError> {
+        let rt = RealTime::new(clock, RealTimeOptions::default());
+        let stop = rt.stop_handle();
+        let thread = std::thread::Builder::new()
+            .name("rauvi-rt".into())
+            .spawn(move || rt.run(tasks, None))
+            .map_err(|e| runtime::Error::Thread {
+                task: "scheduler".into(),
+                why: e.to_string(),
+            })?;
+        Ok(Self { stop, thread })
+    }
+
+    /// Stops the tasks; their statistics and the scheduler's notes.
+    pub(crate) fn stop(self) -> Result<(Vec<runtime::TaskStats>, Vec<String>), RunError> {
+        self.stop.stop();
+        match self.thread.join() {
+            Ok(Ok((r, _))) => Ok((r.tasks, r.privileges.notes())),
+            Ok(Err(e)) => Err(RunError::Runtime(e)),
+            Err(_) => Err(RunError::Runtime(runtime::Error::Panicked(
+                "scheduler".into(),
+            ))),
+        }
+    }
+}
 
 /// Runs `net` against the simulator of `config` on the iceoryx2 services of `domain`, in
 /// lockstep simulated time or, with [`Timing::RealTime`], on wall-clock deadlines. The
@@ -558,9 +602,10 @@ pub fn run(
     observer: &mut dyn Observer,
 ) -> Result<Report, RunError> {
     let wall = Instant::now();
-    let (mut parts, elink) = build(domain, config)?;
+    let mut parts = build(domain, config)?;
+    let (nav_reader, elink) = executive_side(domain)?;
     let tasks = std::mem::take(&mut parts.tasks);
-    let mut driver = match config.timing {
+    let (mut driver, scheduled) = match config.timing {
         Timing::Lockstep => {
             let mut lockstep = Lockstep::new(0);
             for t in tasks {
@@ -568,50 +613,37 @@ pub fn run(
             }
             // The hellos come with the tasks' first heartbeats.
             lockstep.run_until(config.executive_period.max(config.vehicle_period) * 2);
-            Driver::Lockstep(lockstep)
+            (Driver::Lockstep(lockstep), None)
         }
         Timing::RealTime => {
             let clock = Arc::new(runtime::Elapsed::new());
-            let rt = RealTime::new(clock.clone(), RealTimeOptions::default());
-            let stop = rt.stop_handle();
-            let thread = std::thread::Builder::new()
-                .name("rauvi-rt".into())
-                .spawn(move || rt.run(tasks, None))
-                .map_err(|e| runtime::Error::Thread {
-                    task: "scheduler".into(),
-                    why: e.to_string(),
-                })?;
-            Driver::RealTime {
-                clock,
-                stop,
-                thread,
-            }
+            let scheduled = Scheduled::start(clock.clone(), tasks)?;
+            (Driver::Wall(clock), Some(scheduled))
         }
     };
-    let result = drive(net, catalog, config, &parts, elink, &mut driver, observer);
+    let result = drive(
+        net,
+        catalog,
+        config,
+        &parts.shared,
+        &nav_reader,
+        elink,
+        &mut driver,
+        observer,
+    );
     // The tasks stop whatever happened.
-    let tasks = match driver {
-        Driver::Lockstep(l) => Ok((l.finish().tasks, Vec::new())),
-        Driver::RealTime { stop, thread, .. } => {
-            stop.stop();
-            match thread.join() {
-                Ok(Ok((r, _))) => Ok((r.tasks, r.privileges.notes())),
-                Ok(Err(e)) => Err(RunError::Runtime(e)),
-                Err(_) => Err(RunError::Runtime(runtime::Error::Panicked(
-                    "scheduler".into(),
-                ))),
-            }
-        }
+    let tasks = match (driver, scheduled) {
+        (_, Some(s)) => s.stop(),
+        (Driver::Lockstep(l), None) => Ok((l.finish().tasks, Vec::new())),
+        (Driver::Wall(_), None) => Ok((Vec::new(), Vec::new())),
     };
     let (outcome, end, state, stats) = result?;
     let (tasks, notes) = tasks?;
-    let final_sample = sample(&parts.shared, &parts.nav_reader, end, Vec::new());
-    let faults = lock(&parts.shared)
-        .sim
-        .applied_faults()
-        .iter()
-        .map(|(t, k)| (*t, fault_name(k)))
-        .collect();
+    let final_sample = parts
+        .shared
+        .sample(end, fresh_nav(&nav_reader, end), Vec::new())
+        .ok_or_else(|| RunError::NoTruth("the simulation gave none".into()))?;
+    let faults = parts.shared.faults();
     drop(parts);
     Ok(state.finish(report::Finish {
         outcome,
@@ -635,24 +667,26 @@ type Driven = (
 );
 
 /// The executive's loop over the scheduled tasks.
-fn drive(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn drive(
     net: &CertifiedNet,
     catalog: &Catalog,
     config: &RunConfig,
-    parts: &Parts,
+    view: &dyn WorldView,
+    nav_reader: &BoardReader<NavRecord>,
     elink: ExecutiveLink,
     driver: &mut Driver,
     observer: &mut dyn Observer,
 ) -> Result<Driven, RunError> {
     let now_of = |d: &Driver| match d {
         Driver::Lockstep(l) => l.now(),
-        Driver::RealTime { clock, .. } => runtime::Clock::now(&**clock),
+        Driver::Wall(clock) => runtime::Clock::now(&**clock),
     };
     let mut exec = Executive::new(
         net,
         catalog,
         elink,
-        Duration::from_secs(5),
+        config.hello_timeout,
         FaultPolicy::default(),
     )?;
     let t0 = now_of(driver);
@@ -672,14 +706,21 @@ fn drive(
                 let now = l.now();
                 (now, exec.step(now)?)
             }
-            Driver::RealTime { clock, .. } => {
+            Driver::Wall(clock) => {
                 // Event-driven for one executive period, then observed.
                 let until = runtime::Clock::now(&**clock) + config.executive_period;
                 let f = exec.run(&**clock, Some(until))?;
                 (runtime::Clock::now(&**clock), f)
             }
         };
-        rounds.observe(&mut exec, parts, now, finished.is_some(), observer);
+        rounds.observe(
+            &mut exec,
+            view,
+            nav_reader,
+            now,
+            finished.is_some(),
+            observer,
+        );
         if let Some(o) = finished {
             break match o {
                 Outcome::Ok => RunOutcome::Ok,
@@ -710,36 +751,56 @@ fn drive(
     Ok((outcome, end, rounds.state, stats))
 }
 
-fn sample(
-    shared: &SharedSim,
-    nav_reader: &BoardReader<NavRecord>,
-    t: Nanos,
-    active: Vec<String>,
-) -> Sample {
-    let nav = nav_reader.read(t);
-    let nav = (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value());
-    let d = lock(shared);
-    let s = d.sim.sim();
-    Sample {
-        t,
-        truth: s.vehicle(),
-        nav,
-        joints: s.arm_angles(),
-        opening: s.jaw_opening(),
-        tool: s.tool_pose().map(|p| {
-            let q = p.rotation;
-            (p.translation.to_array(), [q.w, q.x, q.y, q.z])
-        }),
-        object: s.object_pose().map(|p| ObjectState {
-            position: p.translation.to_array(),
-            quaternion: [p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z],
-            held: s.holds_object(),
-        }),
-        battery: d.sim.battery(),
-        lights: d.sim.lights(),
-        thrusters: s.thrusters().iter().map(|t| t.command).collect(),
-        active,
+/// Where the observer's ground truth comes from: the simulation in this process, or the
+/// simulator's `TRUTH` record on the blackboard (a distributed run).
+pub(crate) trait WorldView {
+    /// The world at `t`, with the estimate and the running primitives; `None` before the
+    /// first truth.
+    fn sample(&self, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Option<Sample>;
+    /// The faults injected so far: (when, which).
+    fn faults(&self) -> Vec<(Nanos, String)>;
+}
+
+impl WorldView for SharedSim {
+    fn sample(&self, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Option<Sample> {
+        let d = lock(self);
+        let s = d.sim.sim();
+        Some(Sample {
+            t,
+            truth: s.vehicle(),
+            nav,
+            joints: s.arm_angles(),
+            opening: s.jaw_opening(),
+            tool: s.tool_pose().map(|p| {
+                let q = p.rotation;
+                (p.translation.to_array(), [q.w, q.x, q.y, q.z])
+            }),
+            object: s.object_pose().map(|p| ObjectState {
+                position: p.translation.to_array(),
+                quaternion: [p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z],
+                held: s.holds_object(),
+            }),
+            battery: d.sim.battery(),
+            lights: d.sim.lights(),
+            thrusters: s.thrusters().iter().map(|t| t.command).collect(),
+            active,
+        })
     }
+
+    fn faults(&self) -> Vec<(Nanos, String)> {
+        lock(self)
+            .sim
+            .applied_faults()
+            .iter()
+            .map(|(t, k)| (*t, fault_name(k)))
+            .collect()
+    }
+}
+
+/// The navigation record on the blackboard, if fresh.
+fn fresh_nav(reader: &BoardReader<NavRecord>, t: Nanos) -> Option<NavRecord> {
+    let nav = reader.read(t);
+    (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value())
 }
 
 /// How an input or a verb reads in a record.

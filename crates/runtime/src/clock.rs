@@ -51,6 +51,16 @@ impl Elapsed {
             origin: Monotonic.now(),
         }
     }
+
+    /// A clock whose zero is `origin` on [`Monotonic`] (another process's `Elapsed`).
+    pub fn from_origin(origin: Nanos) -> Self {
+        Self { origin }
+    }
+
+    /// Its zero on [`Monotonic`].
+    pub fn origin(&self) -> Nanos {
+        self.origin
+    }
 }
 
 impl Default for Elapsed {

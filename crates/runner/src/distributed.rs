@@ -1,0 +1,299 @@
+//! One mission over two processes: the architectures' computer (the simulator, the vehicle
+//! and the arm architectures as periodic tasks on wall-clock deadlines) and the Mission
+//! Control System (the executive, the observer, the report), joined only by iceoryx2 — the
+//! AAL's links, the vehicle's blackboard, and the simulator's ground truth on its own
+//! blackboard (`blackboard::schema::TRUTH`, read by observers only).
+//!
+//! Both processes count time from the simulation's zero: the architectures' process
+//! publishes its `CLOCK_MONOTONIC` epoch in every truth record, and the executive's process
+//! takes its clock from it, so stamps and freshness agree across the processes.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use blackboard::schema::{SIM, TRUTH, TruthRecord};
+use blackboard::{BoardReader, BoardWriter, Domain, Freshness, ProducerBuilder};
+use bridge::SharedSim;
+use mcl::Catalog;
+use petri::CertifiedNet;
+use runtime::{Nanos, Periodic, Release, Step, TaskStats};
+
+use crate::{
+    Driver, NavRecord, ObjectState, Observer, Report, RunConfig, RunError, Sample, Scheduled,
+    WorldView, drive, executive_side, fault_name, fresh_nav, lock, report,
+};
+
+/// Publishes the simulation's ground truth on the `sim` blackboard (10 Hz).
+pub struct TruthTask {
+    shared: SharedSim,
+    writer: BoardWriter<TruthRecord>,
+    epoch: Nanos,
+    period: Nanos,
+}
+
+impl TruthTask {
+    /// The task for `shared`, writing with `writer`; `epoch` is the `CLOCK_MONOTONIC` time of
+    /// the run's zero.
+    pub fn new(shared: SharedSim, writer: BoardWriter<TruthRecord>, epoch: Nanos) -> Self {
+        Self {
+            shared,
+            writer,
+            epoch,
+            period: 100_000_000,
+        }
+    }
+}
+
+fn record(shared: &SharedSim, epoch: Nanos) -> TruthRecord {
+    let d = lock(shared);
+    let s = d.sim.sim();
+    let v = s.vehicle();
+    let nan7 = [f64::NAN; 7];
+    let pose7 = |p: Option<[f64; 7]>| p.unwrap_or(nan7);
+    let mut joints = [0.0; 4];
+    for (j, q) in joints.iter_mut().zip(s.arm_angles()) {
+        *j = q;
+    }
+    let mut thrusters = [0.0; 8];
+    let mut count = 0;
+    for (t, th) in thrusters.iter_mut().zip(s.thrusters()) {
+        *t = th.command;
+        count += 1;
+    }
+    let faults = d.sim.applied_faults();
+    let mut last_fault = [0u8; 32];
+    if let Some((_, k)) = faults.last() {
+        let name = fault_name(k);
+        let mut n = name.len().min(32);
+        while !name.is_char_boundary(n) {
+            n -= 1;
+        }
+        last_fault[..n].copy_from_slice(&name.as_bytes()[..n]);
+    }
+    TruthRecord {
+        epoch,
+        position: v.position,
+        quaternion: v.quaternion,
+        rpy: v.rpy,
+        body_velocity: v.body_velocity,
+        world_velocity: v.world_velocity,
+        body_rates: v.body_rates,
+        submerged: v.submerged,
+        battery: d.sim.battery(),
+        joints,
+        opening: s.jaw_opening().unwrap_or(f64::NAN),
+        tool: pose7(s.tool_pose().map(|p| {
+            let (t, q) = (p.translation, p.rotation);
+            [t.x, t.y, t.z, q.w, q.x, q.y, q.z]
+        })),
+        object: pose7(s.object_pose().map(|p| {
+            let (t, q) = (p.translation, p.rotation);
+            [t.x, t.y, t.z, q.w, q.x, q.y, q.z]
+        })),
+        thrusters,
+        thruster_count: count,
+        lights: u32::from(d.sim.lights()),
+        held: u32::from(s.holds_object()),
+        faults: faults.len() as u32,
+        last_fault,
+    }
+}
+
+impl Periodic for TruthTask {
+    fn name(&self) -> &str {
+        "truth"
+    }
+    fn period(&self) -> Nanos {
+        self.period
+    }
+    fn step(&mut self, release: &Release) -> Step {
+        let r = record(&self.shared, self.epoch);
+        self.writer.publish(release.at, r);
+        Step::Continue
+    }
+}
+
+/// What the architectures' process did.
+#[derive(Clone, Debug)]
+pub struct ArchitecturesReport {
+    /// Per task: steps, step time, lateness, overruns, skips.
+    pub tasks: Vec<TaskStats>,
+    /// What the scheduler could not get.
+    pub notes: Vec<String>,
+}
+
+/// Runs the architectures' side of `config` on the services of `domain` on wall-clock
+/// deadlines — the simulator, the vehicle and the arm tasks, the ground truth — until `stop`
+/// is set. `up` is called once everything is scheduled.
+pub fn run_architectures(
+    domain: &Domain,
+    config: &RunConfig,
+    stop: &AtomicBool,
+    up: impl FnOnce(),
+) -> Result<ArchitecturesReport, RunError> {
+    let mut parts = crate::build(domain, config)?;
+    let snode = domain.node("sim")?;
+    let mut producer = ProducerBuilder::new(snode, SIM).entry(TRUTH).create()?;
+    let writer = producer.writer(TRUTH)?;
+    let clock = std::sync::Arc::new(runtime::Elapsed::new());
+    let mut tasks = std::mem::take(&mut parts.tasks);
+    tasks.push(Box::new(TruthTask::new(
+        parts.shared.clone(),
+        writer,
+        clock.origin(),
+    )));
+    let scheduled = Scheduled::start(clock, tasks)?;
+    up();
+    while !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (tasks, notes) = scheduled.stop()?;
+    drop(producer);
+    Ok(ArchitecturesReport { tasks, notes })
+}
+
+/// The ground truth from the simulator's blackboard.
+struct TruthView {
+    reader: BoardReader<TruthRecord>,
+    faults: Mutex<Vec<(Nanos, String)>>,
+}
+
+impl TruthView {
+    fn latest(&self, t: Nanos) -> Option<(Nanos, TruthRecord)> {
+        let r = self.reader.read(t);
+        (r.freshness() == Freshness::Fresh).then(|| (r.header().stamp, *r.value()))
+    }
+}
+
+fn pose(p: [f64; 7]) -> Option<([f64; 3], [f64; 4])> {
+    p[0].is_finite()
+        .then_some(([p[0], p[1], p[2]], [p[3], p[4], p[5], p[6]]))
+}
+
+impl WorldView for TruthView {
+    fn sample(&self, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Option<Sample> {
+        let (_, r) = self.latest(t)?;
+        Some(Sample {
+            t,
+            truth: sim::VehicleTruth {
+                position: r.position,
+                quaternion: r.quaternion,
+                rpy: r.rpy,
+                body_velocity: r.body_velocity,
+                body_rates: r.body_rates,
+                world_velocity: r.world_velocity,
+                submerged: r.submerged,
+            },
+            nav,
+            joints: r.joints.to_vec(),
+            opening: r.opening.is_finite().then_some(r.opening),
+            tool: pose(r.tool),
+            object: pose(r.object).map(|(position, quaternion)| ObjectState {
+                position,
+                quaternion,
+                held: r.held == 1,
+            }),
+            battery: r.battery,
+            lights: r.lights == 1,
+            thrusters: r.thrusters[..(r.thruster_count as usize).min(8)].to_vec(),
+            active,
+        })
+    }
+
+    fn faults(&self) -> Vec<(Nanos, String)> {
+        let mut known = self.faults.lock().unwrap_or_else(|e| e.into_inner());
+        let r = self.reader.read(0);
+        if r.freshness() != Freshness::NeverWritten {
+            let v = r.value();
+            let n = v.faults as usize;
+            while known.len() < n {
+                let name = if known.len() + 1 == n {
+                    let end = v.last_fault.iter().position(|&b| b == 0).unwrap_or(32);
+                    String::from_utf8_lossy(&v.last_fault[..end]).into_owned()
+                } else {
+                    "a fault (its name came between two truth records)".into()
+                };
+                known.push((r.header().stamp, name));
+            }
+        }
+        known.clone()
+    }
+}
+
+/// Runs `net` from the Mission Control System's side: the architectures run in another
+/// process on the services of `domain` ([`run_architectures`]). Waits up to
+/// `config.hello_timeout` for the simulator's first truth and the architectures' hellos; the
+/// mission then runs on wall-clock time shared with them.
+pub fn run_executive(
+    net: &CertifiedNet,
+    catalog: &Catalog,
+    domain: &Domain,
+    config: &RunConfig,
+    observer: &mut dyn Observer,
+) -> Result<Report, RunError> {
+    let wall = Instant::now();
+    let onode = domain.node("observer")?;
+    let deadline = Instant::now() + config.hello_timeout;
+    // The simulator's blackboard, once its process has made it.
+    let reader = loop {
+        match BoardReader::open(onode.clone(), SIM, TRUTH, 1_000_000_000) {
+            Ok(r) => break r,
+            Err(e) if Instant::now() >= deadline => {
+                return Err(RunError::NoTruth(format!(
+                    "no simulator on domain `{}` within {:?} ({e}); is `rauvi-cli node architectures` running there?",
+                    domain.prefix(),
+                    config.hello_timeout
+                )));
+            }
+            Err(_) => std::thread::sleep(Duration::from_millis(50)),
+        }
+    };
+    let epoch = loop {
+        let r = reader.read(0);
+        if r.freshness() != Freshness::NeverWritten {
+            break r.value().epoch;
+        }
+        if Instant::now() >= deadline {
+            return Err(RunError::NoTruth(
+                "the simulator's blackboard exists but holds no truth yet".into(),
+            ));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let (nav_reader, elink) = executive_side(domain)?;
+    let view = TruthView {
+        reader,
+        faults: Mutex::new(Vec::new()),
+    };
+    let clock = std::sync::Arc::new(runtime::Elapsed::from_origin(epoch));
+    let mut driver = Driver::Wall(clock);
+    let (outcome, end, state, stats) = drive(
+        net,
+        catalog,
+        config,
+        &view,
+        &nav_reader,
+        elink,
+        &mut driver,
+        observer,
+    )?;
+    let final_sample = view
+        .sample(end, fresh_nav(&nav_reader, end), Vec::new())
+        .ok_or_else(|| RunError::NoTruth("the simulator's truth went stale".into()))?;
+    Ok(state.finish(report::Finish {
+        outcome,
+        end,
+        wall: wall.elapsed(),
+        final_sample,
+        recovery: config.scenario.recovery,
+        faults: view.faults(),
+        player: stats,
+        tasks: Vec::new(),
+        notes: vec![
+            "the architectures ran in another process: their tasks' statistics are in its output"
+                .into(),
+        ],
+        realtime: true,
+    }))
+}
