@@ -60,6 +60,7 @@ pub const PRIMITIVES: &[&str] = &[
     "Grasp",
     "TakeObject",
     "LostTargetContact",
+    "ForceAbove",
 ];
 
 /// Tolerances and figures of the primitives.
@@ -136,6 +137,11 @@ enum Kind {
         firm_since: Option<Nanos>,
     },
     Take,
+    ForceAbove {
+        limit: f64,
+        /// Readings in a row above the limit.
+        above: u32,
+    },
     LostContact {
         had: bool,
     },
@@ -236,7 +242,7 @@ impl ArmArchitecture {
                 Vec::new()
             }
             verb::ENABLE => {
-                if !self.on && name != "LostTargetContact" {
+                if !self.on && name != "LostTargetContact" && name != "ForceAbove" {
                     return fail("the manipulator is off");
                 }
                 let p = &self.params;
@@ -271,6 +277,10 @@ impl ArmArchitecture {
                     },
                     "Grasp" => Kind::Grasp { firm_since: None },
                     "TakeObject" => Kind::Take,
+                    "ForceAbove" => match a.number_arg(0) {
+                        Some(limit) if limit >= 0.0 => Kind::ForceAbove { limit, above: 0 },
+                        _ => return fail("bad arguments: ForceAbove(limit in N, ≥ 0)"),
+                    },
                     "LostTargetContact" => Kind::LostContact {
                         had: self.last.is_some_and(|r| r.contact == [true, true]),
                     },
@@ -426,6 +436,11 @@ impl ArmArchitecture {
                     } else {
                         None
                     }
+                }
+                Kind::ForceAbove { limit, above } => {
+                    let f = r.force.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    *above = if f > *limit { *above + 1 } else { 0 };
+                    (*above >= 3).then(|| ("ok", format!("wrist force {f:.1} N")))
                 }
                 Kind::LostContact { had } => {
                     let both = r.contact == [true, true];

@@ -263,3 +263,33 @@ fn a_slip_while_taking_the_object_is_seen_by_lost_target_contact() {
         ("fail", "object lost")
     );
 }
+
+#[test]
+fn force_above_sees_the_object_s_weight_and_not_the_noise() {
+    let mut r = Rig::new();
+    r.send(
+        verb::EXECUTE,
+        "Manipulator",
+        &[ArgMsg::symbol("ON").expect("short")],
+    );
+    // Reaching moves the arm through the water: drag and noise (σ 0.25 N) stay under 8 N.
+    let early = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(8.0)]);
+    r.reach_the_object();
+    assert!(r.events.iter().all(|e| e.task != early), "{:?}", r.events);
+    let stop = ActionMsg::new(early, verb::DISABLE, "ForceAbove", &[]).expect("fits");
+    let now = r.drivers.sim.time_ns();
+    r.arch.handle(now, &stop, &mut r.drivers.arm());
+    r.expect_ok("Grasp", &[], 20.0);
+    let low = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(8.0)]);
+    let high = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(40.0)]);
+    r.expect_ok("TakeObject", &[], 40.0);
+    r.run(1.0);
+    // Lifted, the wrist carries the object's 12.7 N wet weight.
+    let e = r.until(low, 1.0).expect("the weight is seen");
+    assert_eq!(e.event.as_str(), "ok");
+    assert!(e.reason.as_str().starts_with("wrist force"), "{e:?}");
+    assert!(r.events.iter().all(|e| e.task != high), "{:?}", r.events);
+    let bad = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(-1.0)]);
+    let e = r.until(bad, 1.0).expect("refused");
+    assert_eq!(e.event.as_str(), "fail");
+}

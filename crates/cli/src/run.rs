@@ -419,7 +419,10 @@ pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
                 ));
             }
             let d = domain(prefix.as_deref())?;
-            run_as(run, Side::Elsewhere(Box::new(d), Duration::from_secs_f64(wait)))
+            run_as(
+                run,
+                Side::Elsewhere(Box::new(d), Duration::from_secs_f64(wait)),
+            )
         }
     }
 }
