@@ -87,6 +87,8 @@ pub struct SimDrivers {
     pub sim: Simulation,
     vehicle_inbox: Vec<Measurement>,
     arm_inbox: Vec<arm::ArmReading>,
+    /// Every reading, kept for an observer (a log) when tapped.
+    tapped: Option<Vec<Reading>>,
 }
 
 impl SimDrivers {
@@ -96,7 +98,18 @@ impl SimDrivers {
             sim,
             vehicle_inbox: Vec::new(),
             arm_inbox: Vec::new(),
+            tapped: None,
         }
+    }
+
+    /// From now on, keeps a copy of every reading for [`SimDrivers::take_tapped`].
+    pub fn tap(&mut self) {
+        self.tapped.get_or_insert_with(Vec::new);
+    }
+
+    /// The readings kept since the last call (none unless tapped).
+    pub fn take_tapped(&mut self) -> Vec<Reading> {
+        self.tapped.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
     /// Runs `steps` physics steps, collecting what each driver would receive.
@@ -107,6 +120,9 @@ impl SimDrivers {
                 .extend(readings.iter().filter_map(measurement));
             self.arm_inbox
                 .extend(readings.iter().filter_map(arm_reading));
+            if let Some(t) = &mut self.tapped {
+                t.extend_from_slice(readings);
+            }
         }
     }
 

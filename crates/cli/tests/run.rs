@@ -31,7 +31,7 @@ fn tmp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-const TOPICS: [(&str, &str); 14] = [
+const TOPICS: [(&str, &str); 22] = [
     ("/tf", "foxglove.FrameTransform"),
     ("/vehicle/path", "foxglove.PosesInFrame"),
     ("/vehicle/estimate_path", "foxglove.PosesInFrame"),
@@ -46,6 +46,14 @@ const TOPICS: [(&str, &str); 14] = [
     ("/object/state", "rauvi.ObjectState"),
     ("/runtime/tasks", "rauvi.TaskStats"),
     ("/mission/report", "rauvi.Report"),
+    ("/sensors/dvl", "rauvi.Dvl"),
+    ("/sensors/depth", "rauvi.Depth"),
+    ("/sensors/ahrs", "rauvi.Ahrs"),
+    ("/sensors/usbl", "rauvi.Usbl"),
+    ("/sensors/altimeter", "rauvi.Altimeter"),
+    ("/sensors/camera", "rauvi.Camera"),
+    ("/sensors/arm", "rauvi.ArmSensors"),
+    ("/sensors/safety", "rauvi.Safety"),
 ];
 
 #[test]
@@ -123,6 +131,12 @@ fn the_nominal_mission_runs_ok_and_its_log_reads_back() {
         "{samples} samples for {duration} s"
     );
     assert_eq!(counts["/mission/report"], 1);
+    // Every sensor reading, at the sensors' rates (arm 100 Hz, AHRS 50 Hz, camera 10 Hz).
+    assert!((counts["/sensors/arm"] as f64 - duration * 100.0).abs() < duration * 5.0);
+    assert!(
+        counts["/sensors/usbl"] > (duration / 2.0) as u64,
+        "{counts:?}"
+    );
     assert_eq!(counts["/runtime/tasks"], 3);
     assert!(
         lines.iter().any(|l| l.contains("ok    TakeObject()")),

@@ -340,6 +340,12 @@ pub trait Observer {
     fn sample(&mut self, _sample: &Sample) {}
     /// A mission record, in order.
     fn record(&mut self, _record: &Record) {}
+    /// Whether it wants every sensor reading (in-process runs only).
+    fn wants_readings(&self) -> bool {
+        false
+    }
+    /// A sensor reading, as the simulator produced it (only if it wants them).
+    fn reading(&mut self, _reading: &sim::Reading) {}
 }
 
 /// An observer that ignores everything.
@@ -354,6 +360,17 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     fn record(&mut self, r: &Record) {
         self.0.record(r);
         self.1.record(r);
+    }
+    fn wants_readings(&self) -> bool {
+        self.0.wants_readings() || self.1.wants_readings()
+    }
+    fn reading(&mut self, r: &sim::Reading) {
+        if self.0.wants_readings() {
+            self.0.reading(r);
+        }
+        if self.1.wants_readings() {
+            self.1.reading(r);
+        }
     }
 }
 
@@ -518,6 +535,9 @@ impl Rounds<'_> {
                 kind: RecordKind::Marking { places },
             });
         }
+        for r in view.take_readings() {
+            observer.reading(&r);
+        }
         let faults = view.faults();
         for (at, fault) in faults.iter().skip(self.faults_seen) {
             observer.record(&Record {
@@ -603,6 +623,9 @@ pub fn run(
 ) -> Result<Report, RunError> {
     let wall = Instant::now();
     let mut parts = build(domain, config)?;
+    if observer.wants_readings() {
+        lock(&parts.shared).tap();
+    }
     let (nav_reader, elink) = executive_side(domain)?;
     let tasks = std::mem::take(&mut parts.tasks);
     let (mut driver, scheduled) = match config.timing {
@@ -759,6 +782,10 @@ pub(crate) trait WorldView {
     fn sample(&self, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Option<Sample>;
     /// The faults injected so far: (when, which).
     fn faults(&self) -> Vec<(Nanos, String)>;
+    /// The sensor readings since the last call, if the world keeps them.
+    fn take_readings(&self) -> Vec<sim::Reading> {
+        Vec::new()
+    }
 }
 
 impl WorldView for SharedSim {
@@ -794,6 +821,10 @@ impl WorldView for SharedSim {
             .iter()
             .map(|(t, k)| (*t, fault_name(k)))
             .collect()
+    }
+
+    fn take_readings(&self) -> Vec<sim::Reading> {
+        lock(self).take_tapped()
     }
 }
 

@@ -68,9 +68,22 @@ enum Topic {
     Object,
     Tasks,
     Report,
+    Sensor(u8),
 }
 
-const TOPICS: [(Topic, &str, &str); 14] = [
+/// The simulator's sensors, by the `sensor` tag of their readings, in `Topic::Sensor` order.
+const SENSORS: [&str; 8] = [
+    "dvl",
+    "depth",
+    "ahrs",
+    "usbl",
+    "altimeter",
+    "camera",
+    "arm",
+    "safety",
+];
+
+const TOPICS: [(Topic, &str, &str); 22] = [
     (Topic::Tf, "/tf", "foxglove.FrameTransform"),
     (Topic::TruthPath, "/vehicle/path", "foxglove.PosesInFrame"),
     (
@@ -89,6 +102,14 @@ const TOPICS: [(Topic, &str, &str); 14] = [
     (Topic::Object, "/object/state", "rauvi.ObjectState"),
     (Topic::Tasks, "/runtime/tasks", "rauvi.TaskStats"),
     (Topic::Report, "/mission/report", "rauvi.Report"),
+    (Topic::Sensor(0), "/sensors/dvl", "rauvi.Dvl"),
+    (Topic::Sensor(1), "/sensors/depth", "rauvi.Depth"),
+    (Topic::Sensor(2), "/sensors/ahrs", "rauvi.Ahrs"),
+    (Topic::Sensor(3), "/sensors/usbl", "rauvi.Usbl"),
+    (Topic::Sensor(4), "/sensors/altimeter", "rauvi.Altimeter"),
+    (Topic::Sensor(5), "/sensors/camera", "rauvi.Camera"),
+    (Topic::Sensor(6), "/sensors/arm", "rauvi.ArmSensors"),
+    (Topic::Sensor(7), "/sensors/safety", "rauvi.Safety"),
 ];
 
 enum Msg {
@@ -480,6 +501,26 @@ impl Observer for McapLog {
             }
             self.next_flush = t + FLUSH_EVERY;
         }
+    }
+
+    fn wants_readings(&self) -> bool {
+        true
+    }
+
+    fn reading(&mut self, r: &sim::Reading) {
+        let Ok(v) = serde_json::to_value(r) else {
+            return;
+        };
+        let Some(k) = SENSORS.iter().position(|s| v["sensor"] == *s) else {
+            return;
+        };
+        // A USBL fix is logged when it arrives (its `stamp` says when it was true).
+        let t = v
+            .get("arrival")
+            .or_else(|| v.get("stamp"))
+            .and_then(Value::as_u64)
+            .unwrap_or(0);
+        self.send(Topic::Sensor(k as u8), t, &v);
     }
 
     fn record(&mut self, r: &Record) {
