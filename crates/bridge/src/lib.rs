@@ -4,6 +4,8 @@
 
 #![deny(unsafe_code)]
 
+pub mod ipc;
+
 use sim::{Reading, Simulation, VehicleParams};
 use vehicle::{Allocator, CameraTarget, Measurement, ThrusterModel};
 
@@ -105,6 +107,13 @@ impl SimDrivers {
     /// From now on, keeps a copy of every reading for [`SimDrivers::take_tapped`].
     pub fn tap(&mut self) {
         self.tapped.get_or_insert_with(Vec::new);
+    }
+
+    /// Drops what the drivers of this process would have received (a simulator whose
+    /// drivers are in other processes).
+    pub fn clear_inboxes(&mut self) {
+        self.vehicle_inbox.clear();
+        self.arm_inbox.clear();
     }
 
     /// The readings kept since the last call (none unless tapped).

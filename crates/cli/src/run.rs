@@ -328,28 +328,42 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
     })
 }
 
+/// The world of a node: scenario, vehicle, seed, and the domain it shares.
+#[derive(clap::Args)]
+pub struct WorldArgs {
+    /// The scenario (TOML); the built-in nominal scenario if absent.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// The vehicle description (TOML); the built-in Girona 500 with the ARM 5E if absent.
+    #[arg(long, value_name = "FILE")]
+    vehicle: Option<PathBuf>,
+    /// Seed of the sensors' noise (overrides the scenario's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// The iceoryx2 domain (file prefix) the parts share; RAUVI_IOX2_PREFIX or `rauvi_` if
+    /// absent.
+    #[arg(long, value_name = "PREFIX")]
+    domain: Option<String>,
+    /// How long a vehicle or arm node waits for the simulator (s).
+    #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
+    wait: f64,
+}
+
 /// `rauvi-cli node`: one part of a distributed run.
 #[derive(clap::Subcommand)]
 pub enum NodeCmd {
-    /// The architectures' computer: the simulator, the vehicle and the arm architectures on
-    /// wall-clock deadlines, publishing on the domain's iceoryx2 services, until Ctrl-C.
-    Architectures {
-        /// The scenario (TOML); the built-in nominal scenario if absent.
-        #[arg(long, value_name = "FILE")]
-        scenario: Option<PathBuf>,
-        /// The vehicle description (TOML); the built-in Girona 500 with the ARM 5E if absent.
-        #[arg(long, value_name = "FILE")]
-        vehicle: Option<PathBuf>,
-        /// Seed of the sensors' noise (overrides the scenario's).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// The iceoryx2 domain (file prefix) the parts share; RAUVI_IOX2_PREFIX or `rauvi_`
-        /// if absent.
-        #[arg(long, value_name = "PREFIX")]
-        domain: Option<String>,
-    },
+    /// The architectures' computer in one process: the simulator, the vehicle and the arm
+    /// architectures on wall-clock deadlines, until Ctrl-C.
+    Architectures(WorldArgs),
+    /// The simulator alone: physics, sensors, faults; readings and commands over iceoryx2.
+    Sim(WorldArgs),
+    /// The vehicle architecture alone, its drivers over iceoryx2 to `node sim`.
+    Vehicle(WorldArgs),
+    /// The arm architecture alone, its drivers over iceoryx2 to `node sim`.
+    Arm(WorldArgs),
     /// The Mission Control System: runs MISSION against the architectures of the same
-    /// domain (`rauvi-cli node architectures` in another process), on wall-clock time.
+    /// domain (`node architectures`, or `node sim`, `node vehicle` and `node arm`), on
+    /// wall-clock time.
     Mcs {
         #[command(flatten)]
         run: RunArgs,
@@ -372,41 +386,7 @@ fn domain(prefix: Option<&str>) -> Result<blackboard::Domain, Fail> {
 
 /// Runs `rauvi-cli node`.
 pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
-    match cmd {
-        NodeCmd::Architectures {
-            scenario,
-            vehicle,
-            seed,
-            domain: prefix,
-        } => {
-            let d = domain(prefix.as_deref())?;
-            let file = scenario_file(scenario.as_deref(), seed)?;
-            let config = RunConfig::new(file.scenario, vehicle_file(vehicle.as_deref())?);
-            let stop = stop_on_signal();
-            let prefix = d.prefix().to_owned();
-            let report = runner::run_architectures(&d, &config, &stop, || {
-                println!(
-                    "architectures up on domain {prefix}: sim 500 Hz, arm 20 Hz, vehicle 10 Hz, truth 10 Hz (Ctrl-C stops)"
-                );
-            })
-            .map_err(|e| Fail(2, e.to_string()))?;
-            for t in &report.tasks {
-                println!(
-                    "task {:<8} {:>8} steps; lateness p50 {:.1} µs p99 {:.1} µs max {:.1} µs; {} overruns, {} skipped",
-                    t.name,
-                    t.steps,
-                    t.lateness.p50 as f64 * 1e-3,
-                    t.lateness.p99 as f64 * 1e-3,
-                    t.lateness.max as f64 * 1e-3,
-                    t.overruns,
-                    t.skipped
-                );
-            }
-            for n in &report.notes {
-                println!("note: {n}");
-            }
-            Ok(0)
-        }
+    let (w, part) = match cmd {
         NodeCmd::Mcs {
             run,
             domain: prefix,
@@ -419,10 +399,58 @@ pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
                 ));
             }
             let d = domain(prefix.as_deref())?;
-            run_as(
+            return run_as(
                 run,
                 Side::Elsewhere(Box::new(d), Duration::from_secs_f64(wait)),
-            )
+            );
         }
+        NodeCmd::Architectures(w) => (w, None),
+        NodeCmd::Sim(w) => (w, Some(runner::Part::Sim)),
+        NodeCmd::Vehicle(w) => (w, Some(runner::Part::Vehicle)),
+        NodeCmd::Arm(w) => (w, Some(runner::Part::Arm)),
+    };
+    if !(w.wait > 0.0 && w.wait.is_finite()) {
+        return Err(Fail(
+            2,
+            format!("--wait {}: must be a positive number of seconds", w.wait),
+        ));
     }
+    let d = domain(w.domain.as_deref())?;
+    let file = scenario_file(w.scenario.as_deref(), w.seed)?;
+    let mut config = RunConfig::new(file.scenario, vehicle_file(w.vehicle.as_deref())?);
+    config.hello_timeout = Duration::from_secs_f64(w.wait);
+    let stop = stop_on_signal();
+    let prefix = d.prefix().to_owned();
+    let what = match part {
+        None => "architectures (sim 500 Hz, arm 20 Hz, vehicle 10 Hz, truth 10 Hz)",
+        Some(runner::Part::Sim) => "sim (500 Hz, truth 10 Hz)",
+        Some(runner::Part::Vehicle) => "vehicle (10 Hz)",
+        Some(runner::Part::Arm) => "arm (20 Hz)",
+    };
+    let up = || {
+        let _ = out(&format!("{what} up on domain {prefix} (Ctrl-C stops)\n"));
+    };
+    let report = match part {
+        None => runner::run_architectures(&d, &config, &stop, up),
+        Some(p) => runner::run_part(p, &d, &config, &stop, up),
+    }
+    .map_err(|e| Fail(2, e.to_string()))?;
+    let mut text = String::new();
+    for t in &report.tasks {
+        text += &format!(
+            "task {:<8} {:>8} steps; lateness p50 {:.1} µs p99 {:.1} µs max {:.1} µs; {} overruns, {} skipped\n",
+            t.name,
+            t.steps,
+            t.lateness.p50 as f64 * 1e-3,
+            t.lateness.p99 as f64 * 1e-3,
+            t.lateness.max as f64 * 1e-3,
+            t.overruns,
+            t.skipped
+        );
+    }
+    for n in &report.notes {
+        text += &format!("note: {n}\n");
+    }
+    let _ = out(&text);
+    Ok(0)
 }

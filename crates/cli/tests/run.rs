@@ -329,9 +329,14 @@ const SHORT: &str = "mission {
 
 /// `rauvi-cli node architectures` on `prefix`, once it says it is up.
 fn architectures(prefix: &str) -> std::process::Child {
+    node("architectures", prefix)
+}
+
+/// `rauvi-cli node PART` on `prefix`, once it says it is up.
+fn node(part: &str, prefix: &str) -> std::process::Child {
     use std::io::BufRead;
     let mut child = cli()
-        .args(["node", "architectures", "--domain", prefix])
+        .args(["node", part, "--domain", prefix])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -339,7 +344,7 @@ fn architectures(prefix: &str) -> std::process::Child {
     let stdout = child.stdout.take().expect("stdout");
     let mut lines = std::io::BufReader::new(stdout).lines();
     let first = lines.next().expect("a line").expect("utf-8");
-    assert!(first.contains("architectures up"), "{first}");
+    assert!(first.contains(" up on domain"), "{first}");
     // Keep draining its output so that it never blocks on a full pipe.
     std::thread::spawn(move || for _ in lines {});
     child
@@ -411,4 +416,45 @@ fn the_mission_fails_when_the_architectures_process_dies() {
     assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
     assert!(s.contains("dead"), "the fault is told: {s}");
     assert!(s.contains("fail  StationKeeping()"), "{s}");
+}
+
+#[test]
+fn a_mission_runs_with_the_simulator_and_each_architecture_in_its_own_process() {
+    let prefix = format!("rv4{}_", std::process::id());
+    let mission = tmp("short4.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    // The simulator first: the architectures take their time base from it.
+    let mut parts = vec![node("sim", &prefix)];
+    parts.push(node("vehicle", &prefix));
+    parts.push(node("arm", &prefix));
+    let o = out(&[
+        "node",
+        "mcs",
+        mission.to_str().expect("utf-8"),
+        "--param",
+        "TIME=2",
+        "--domain",
+        &prefix,
+        "--json",
+        "--no-log",
+    ]);
+    for p in &parts {
+        signal(p, "-INT");
+    }
+    let codes: Vec<Option<i32>> = parts
+        .iter_mut()
+        .map(|p| p.wait().expect("ends").code())
+        .collect();
+    blackboard::Domain::with_prefix(&prefix)
+        .expect("prefix")
+        .remove_files();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
+    assert_eq!(report["outcome"], "ok");
+    // The vehicle held station against the current through drivers on the wire: its
+    // thrusters answered, the navigation followed the readings.
+    let from = report["final_state"]["from_recovery"].as_f64().expect("m");
+    assert!(from < 0.1, "{from} m from where it started holding");
+    assert!(report["navigation_error"]["max"].as_f64().expect("m") < 0.1);
+    assert_eq!(codes, [Some(0); 3]);
 }

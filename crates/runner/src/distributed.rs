@@ -297,3 +297,96 @@ pub fn run_executive(
         realtime: true,
     }))
 }
+
+/// One part of a run with every part in its own process.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Part {
+    /// The simulator: physics, sensors and faults, the readings and commands over iceoryx2
+    /// (`bridge::ipc`), the ground truth on the `sim` blackboard.
+    Sim,
+    /// The vehicle architecture, its drivers over the wire to the simulator.
+    Vehicle,
+    /// The arm architecture, its drivers over the wire to the simulator.
+    Arm,
+}
+
+/// Waits for the simulator's first truth record on `domain` and returns its epoch.
+fn simulator_epoch(domain: &Domain, wait: Duration) -> Result<Nanos, RunError> {
+    let node = domain.node("epoch")?;
+    let deadline = Instant::now() + wait;
+    loop {
+        if let Ok(r) = BoardReader::open(node.clone(), SIM, TRUTH, 1_000_000_000) {
+            let read = r.read(0);
+            if read.freshness() != Freshness::NeverWritten {
+                return Ok(read.value().epoch);
+            }
+        }
+        if Instant::now() >= deadline {
+            return Err(RunError::NoTruth(format!(
+                "no simulator on domain `{}` within {wait:?}; is `rauvi-cli node sim` running there?",
+                domain.prefix()
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn bridge_err(e: bridge::ipc::IpcError) -> RunError {
+    RunError::Transport(e.to_string())
+}
+
+/// Runs one `part` of `config` in this process on the services of `domain`, on wall-clock
+/// deadlines, until `stop` is set. The vehicle and the arm wait up to
+/// `config.hello_timeout` for the simulator (its epoch is their time base). `up` is called
+/// once the part's tasks are scheduled.
+pub fn run_part(
+    part: Part,
+    domain: &Domain,
+    config: &RunConfig,
+    stop: &AtomicBool,
+    up: impl FnOnce(),
+) -> Result<ArchitecturesReport, RunError> {
+    let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
+    let (clock, tasks): (_, Vec<Box<dyn Periodic>>) = match part {
+        Part::Sim => {
+            let shared = crate::simulation(config)?;
+            let node = domain.node("sim")?;
+            let sim =
+                bridge::ipc::SimNodeTask::new(shared.clone(), node.clone()).map_err(bridge_err)?;
+            let mut producer = ProducerBuilder::new(node, SIM).entry(TRUTH).create()?;
+            let writer = producer.writer(TRUTH)?;
+            let clock = std::sync::Arc::new(runtime::Elapsed::new());
+            let truth = TruthTask::new(shared, writer, clock.origin());
+            keep.push(Box::new(producer));
+            (
+                clock,
+                vec![Box::new(sim) as Box<dyn Periodic>, Box::new(truth)],
+            )
+        }
+        Part::Vehicle => {
+            let epoch = simulator_epoch(domain, config.hello_timeout)?;
+            let clock = std::sync::Arc::new(runtime::Elapsed::from_origin(epoch));
+            let io = bridge::ipc::WireVehicleIo::new(domain.node("vehicle_io")?, clock.clone())
+                .map_err(bridge_err)?;
+            let (task, producer) = crate::vehicle_task(domain, config, io)?;
+            keep.push(Box::new(producer));
+            (clock, vec![Box::new(task) as Box<dyn Periodic>])
+        }
+        Part::Arm => {
+            let epoch = simulator_epoch(domain, config.hello_timeout)?;
+            let clock = std::sync::Arc::new(runtime::Elapsed::from_origin(epoch));
+            let io = bridge::ipc::WireArmIo::new(domain.node("arm_io")?, clock.clone())
+                .map_err(bridge_err)?;
+            let task = crate::arm_task(domain, config, io)?;
+            (clock, vec![Box::new(task) as Box<dyn Periodic>])
+        }
+    };
+    let scheduled = Scheduled::start(clock, tasks)?;
+    up();
+    while !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (tasks, notes) = scheduled.stop()?;
+    drop(keep);
+    Ok(ArchitecturesReport { tasks, notes })
+}

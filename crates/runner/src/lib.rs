@@ -14,7 +14,9 @@ mod distributed;
 pub mod log;
 mod report;
 
-pub use distributed::{ArchitecturesReport, TruthTask, run_architectures, run_executive};
+pub use distributed::{
+    ArchitecturesReport, Part, TruthTask, run_architectures, run_executive, run_part,
+};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -111,6 +113,9 @@ pub enum RunError {
     /// The vehicle has no arm but the run needs one.
     #[error("the vehicle description has no arm")]
     NoArm,
+    /// The simulator's wire (sensor readings, actuator commands) failed.
+    #[error("the simulator's wire: {0}")]
+    Transport(String),
     /// No ground truth from the simulator (a distributed run whose simulator node is not
     /// there).
     #[error("no ground truth from the simulator: {0}")]
@@ -415,25 +420,27 @@ pub(crate) fn executive_side(
     Ok((nav_reader, elink))
 }
 
-pub(crate) fn build(domain: &Domain, config: &RunConfig) -> Result<Parts, RunError> {
+/// The simulation of `config`.
+pub(crate) fn simulation(config: &RunConfig) -> Result<SharedSim, RunError> {
     let arm_params = config.vehicle.arm.clone().ok_or(RunError::NoArm)?;
-    let start = config.scenario.start;
-    let alloc = bridge::allocator(&config.vehicle.vehicle);
     let simulation = Simulation::new(
         config.scenario.clone(),
         config.vehicle.vehicle.clone(),
         Some(arm_params),
     )?;
-    let shared: SharedSim = Arc::new(Mutex::new(SimDrivers::new(simulation)));
+    Ok(Arc::new(Mutex::new(SimDrivers::new(simulation))))
+}
 
-    // The vehicle architecture: its AAL link, its navigation and detections on the
-    // blackboard.
+/// The vehicle architecture over `io`: its AAL link, its navigation and detections on the
+/// blackboard (the producer must live as long as the task writes).
+pub(crate) fn vehicle_task<Io: vehicle::VehicleIo + Send + 'static>(
+    domain: &Domain,
+    config: &RunConfig,
+    io: Io,
+) -> Result<(VehicleTask<Io>, blackboard::Producer), RunError> {
     let vnode = domain.node("vehicle")?;
-    let vlink = ArchitectureLink::connect(
-        vnode.clone(),
-        "vehicle",
-        VehicleTask::<SharedVehicleIo>::primitives(),
-    )?;
+    let vlink =
+        ArchitectureLink::connect(vnode.clone(), "vehicle", VehicleTask::<Io>::primitives())?;
     let mut producer = ProducerBuilder::new(vnode, "vehicle")
         .entry(NAV)
         .entry(TARGET)
@@ -442,39 +449,50 @@ pub(crate) fn build(domain: &Domain, config: &RunConfig) -> Result<Parts, RunErr
     let target_writer = producer.writer(TARGET)?;
     let varch = VehicleArchitecture::new(
         // The launch position is known (GPS at the surface).
-        Navigator::new(NavigatorParams::default(), Mode::Usbl, start, 0.1),
+        Navigator::new(
+            NavigatorParams::default(),
+            Mode::Usbl,
+            config.scenario.start,
+            0.1,
+        ),
         Controller::new(ControlParams::default()),
-        alloc,
+        bridge::allocator(&config.vehicle.vehicle),
         config.vehicle_primitives.clone(),
     );
-    let vtask = VehicleTask::new(
-        varch,
-        vlink,
-        SharedVehicleIo(shared.clone()),
-        config.vehicle_period,
-        Some(nav_writer),
-    )
-    .with_target(target_writer);
+    let task = VehicleTask::new(varch, vlink, io, config.vehicle_period, Some(nav_writer))
+        .with_target(target_writer);
+    Ok((task, producer))
+}
 
-    // The arm architecture, aiming with the vehicle's navigation from the blackboard.
+/// The arm architecture over `io`, aiming with the vehicle's navigation and detections from
+/// the blackboard.
+pub(crate) fn arm_task<Io: arm::ArmIo + Send + 'static>(
+    domain: &Domain,
+    config: &RunConfig,
+    io: Io,
+) -> Result<ArmTask<Io>, RunError> {
     let anode = domain.node("arm")?;
-    let alink =
-        ArchitectureLink::connect(anode.clone(), "arm", ArmTask::<SharedArmIo>::primitives())?;
+    let alink = ArchitectureLink::connect(anode.clone(), "arm", ArmTask::<Io>::primitives())?;
     let nav = BoardReader::open(anode.clone(), "vehicle", NAV, 300_000_000)?;
     // The last detection, for 20 s: at the work point the object is out of the camera's
     // view (it sees 0.64 m ahead at 1.25 m altitude), so the arm aims with what the camera
     // saw while the vehicle placed it there; a slipped object that falls back into view
     // is seen again.
     let seen = BoardReader::open(anode, "vehicle", TARGET, 20_000_000_000)?;
-    let atask = ArmTask::new(
+    Ok(ArmTask::new(
         ArmArchitecture::new(ArmModel::arm5e(), config.arm_primitives.clone()),
         alink,
-        SharedArmIo(shared.clone()),
+        io,
         nav,
         config.arm_period,
     )
-    .with_target(seen);
+    .with_target(seen))
+}
 
+pub(crate) fn build(domain: &Domain, config: &RunConfig) -> Result<Parts, RunError> {
+    let shared = simulation(config)?;
+    let (vtask, producer) = vehicle_task(domain, config, SharedVehicleIo(shared.clone()))?;
+    let atask = arm_task(domain, config, SharedArmIo(shared.clone()))?;
     Ok(Parts {
         tasks: vec![
             Box::new(SimTask::new(shared.clone())),

@@ -1,0 +1,496 @@
+//! The simulated drivers over iceoryx2, for a simulator in its own process: the simulator
+//! publishes every sensor reading on `rauvi/sim/readings` and takes the actuator commands
+//! from `rauvi/sim/commands`; the vehicle's and the arm's drivers subscribe to the readings
+//! and publish the commands — what the drivers of a real vehicle would do over its bus.
+
+use std::sync::Arc;
+
+use blackboard::Ipc;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubService;
+use sim::sensors::Detection;
+use sim::{Reading, Simulation};
+use vehicle::Measurement;
+
+use crate::{SharedSim, arm_reading, lock, measurement};
+
+/// Why the transport failed.
+#[derive(Debug, thiserror::Error)]
+#[error("iceoryx2: {what}: {detail}")]
+pub struct IpcError {
+    what: &'static str,
+    detail: String,
+}
+
+fn err(what: &'static str) -> impl Fn(&dyn std::fmt::Debug) -> IpcError {
+    move |e| IpcError {
+        what,
+        detail: format!("{e:?}"),
+    }
+}
+
+/// A reading on the wire.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct ReadingMsg {
+    /// 1 DVL, 2 depth, 3 AHRS, 4 USBL, 5 altimeter, 6 camera, 7 arm, 8 safety.
+    pub kind: u32,
+    /// Flags: bit 0 DVL valid / altitude present / detection present / leak; bits 1–2 the
+    /// jaws' contacts.
+    pub flags: u32,
+    /// When it is true (ns).
+    pub stamp: u64,
+    /// When a USBL fix becomes available (ns).
+    pub arrival: u64,
+    /// The values, by kind.
+    pub values: [f64; 13],
+}
+
+impl From<&Reading> for ReadingMsg {
+    fn from(r: &Reading) -> Self {
+        let mut m = Self::default();
+        let mut put = |vals: &[f64]| m.values[..vals.len()].copy_from_slice(vals);
+        let (kind, flags, stamp, arrival) = match *r {
+            Reading::Dvl {
+                stamp,
+                velocity,
+                valid,
+            } => {
+                put(&velocity);
+                (1, u32::from(valid), stamp, 0)
+            }
+            Reading::Depth { stamp, depth } => {
+                put(&[depth]);
+                (2, 0, stamp, 0)
+            }
+            Reading::Ahrs { stamp, rpy, rates } => {
+                put(&[rpy[0], rpy[1], rpy[2], rates[0], rates[1], rates[2]]);
+                (3, 0, stamp, 0)
+            }
+            Reading::Usbl {
+                stamp,
+                arrival,
+                position,
+            } => {
+                put(&position);
+                (4, 0, stamp, arrival)
+            }
+            Reading::Altimeter { stamp, altitude } => {
+                put(&[altitude.unwrap_or(0.0)]);
+                (5, u32::from(altitude.is_some()), stamp, 0)
+            }
+            Reading::Camera { stamp, detection } => {
+                if let Some(d) = detection {
+                    put(&[
+                        d.centroid[0],
+                        d.centroid[1],
+                        d.size[0],
+                        d.size[1],
+                        d.orientation,
+                    ]);
+                }
+                (6, u32::from(detection.is_some()), stamp, 0)
+            }
+            Reading::Arm {
+                stamp,
+                joints,
+                opening,
+                contact,
+                force,
+                torque,
+            } => {
+                put(&[
+                    joints[0], joints[1], joints[2], joints[3], opening, force[0], force[1],
+                    force[2], torque[0], torque[1], torque[2],
+                ]);
+                let c = u32::from(contact[0]) << 1 | u32::from(contact[1]) << 2;
+                (7, c, stamp, 0)
+            }
+            Reading::Safety {
+                stamp,
+                battery,
+                leak,
+                temperature,
+            } => {
+                put(&[battery, temperature]);
+                (8, u32::from(leak), stamp, 0)
+            }
+        };
+        m.kind = kind;
+        m.flags = flags;
+        m.stamp = stamp;
+        m.arrival = arrival;
+        m
+    }
+}
+
+impl ReadingMsg {
+    /// The reading it carries (`None` for an unknown kind).
+    pub fn reading(&self) -> Option<Reading> {
+        let v = &self.values;
+        let bit = |b: u32| self.flags & (1 << b) != 0;
+        let stamp = self.stamp;
+        Some(match self.kind {
+            1 => Reading::Dvl {
+                stamp,
+                velocity: [v[0], v[1], v[2]],
+                valid: bit(0),
+            },
+            2 => Reading::Depth { stamp, depth: v[0] },
+            3 => Reading::Ahrs {
+                stamp,
+                rpy: [v[0], v[1], v[2]],
+                rates: [v[3], v[4], v[5]],
+            },
+            4 => Reading::Usbl {
+                stamp,
+                arrival: self.arrival,
+                position: [v[0], v[1], v[2]],
+            },
+            5 => Reading::Altimeter {
+                stamp,
+                altitude: bit(0).then_some(v[0]),
+            },
+            6 => Reading::Camera {
+                stamp,
+                detection: bit(0).then_some(Detection {
+                    centroid: [v[0], v[1]],
+                    size: [v[2], v[3]],
+                    orientation: v[4],
+                }),
+            },
+            7 => Reading::Arm {
+                stamp,
+                joints: [v[0], v[1], v[2], v[3]],
+                opening: v[4],
+                contact: [bit(1), bit(2)],
+                force: [v[5], v[6], v[7]],
+                torque: [v[8], v[9], v[10]],
+            },
+            8 => Reading::Safety {
+                stamp,
+                battery: v[0],
+                leak: bit(0),
+                temperature: v[1],
+            },
+            _ => return None,
+        })
+    }
+}
+
+/// An actuator command on the wire.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct CommandMsg {
+    /// 1 thrusters, 2 arm joint velocities, 3 jaw velocity, 4 lights.
+    pub kind: u32,
+    /// How many values.
+    pub count: u32,
+    /// The values.
+    pub values: [f64; 8],
+}
+
+impl CommandMsg {
+    fn new(kind: u32, vals: &[f64]) -> Self {
+        let mut values = [0.0; 8];
+        let n = vals.len().min(8);
+        values[..n].copy_from_slice(&vals[..n]);
+        Self {
+            kind,
+            count: n as u32,
+            values,
+        }
+    }
+}
+
+struct Services {
+    readings: PubSubService<Ipc, ReadingMsg, ()>,
+    commands: PubSubService<Ipc, CommandMsg, ()>,
+}
+
+fn services(node: &Node<Ipc>) -> Result<Services, IpcError> {
+    let name = |n: &str| ServiceName::new(n).map_err(|e| err("service name")(&e));
+    Ok(Services {
+        readings: node
+            .service_builder(&name("rauvi/sim/readings")?)
+            .publish_subscribe::<ReadingMsg>()
+            .subscriber_max_buffer_size(512)
+            .history_size(0)
+            .max_subscribers(8)
+            .max_publishers(2)
+            .open_or_create()
+            .map_err(|e| err("opening rauvi/sim/readings")(&e))?,
+        commands: node
+            .service_builder(&name("rauvi/sim/commands")?)
+            .publish_subscribe::<CommandMsg>()
+            .subscriber_max_buffer_size(64)
+            .history_size(0)
+            .max_subscribers(2)
+            .max_publishers(8)
+            .open_or_create()
+            .map_err(|e| err("opening rauvi/sim/commands")(&e))?,
+    })
+}
+
+/// The simulator in its own process: one physics step per release, the commands that
+/// arrived applied first, every reading published after.
+pub struct SimNodeTask {
+    sim: SharedSim,
+    period: u64,
+    readings: Publisher<Ipc, ReadingMsg, ()>,
+    commands: Subscriber<Ipc, CommandMsg, ()>,
+    steps: u64,
+    /// Transport errors (the simulator goes on).
+    pub errors: u64,
+    _services: Services,
+    _node: Arc<Node<Ipc>>,
+}
+
+impl SimNodeTask {
+    /// The task for `sim` (its readings tapped here) on `node`.
+    pub fn new(sim: SharedSim, node: Arc<Node<Ipc>>) -> Result<Self, IpcError> {
+        let s = services(&node)?;
+        let period = {
+            let mut d = lock(&sim);
+            d.tap();
+            (d.sim.sim().dt() * 1e9).round() as u64
+        };
+        Ok(Self {
+            readings: s
+                .readings
+                .publisher_builder()
+                .create()
+                .map_err(|e| err("a readings publisher")(&e))?,
+            commands: s
+                .commands
+                .subscriber_builder()
+                .create()
+                .map_err(|e| err("a commands subscriber")(&e))?,
+            sim,
+            period,
+            steps: 0,
+            errors: 0,
+            _services: s,
+            _node: node,
+        })
+    }
+}
+
+fn apply(sim: &mut Simulation, c: &CommandMsg) {
+    let v = &c.values[..(c.count as usize).min(8)];
+    // Commands of the wrong size are the sender's bug: the simulator ignores them.
+    let _ = match c.kind {
+        1 => sim.sim_mut().set_thrusters(v).map(|_| ()),
+        2 => sim.sim_mut().set_arm_velocities(v).map(|_| ()),
+        3 => sim
+            .sim_mut()
+            .set_jaw_velocity(v.first().copied().unwrap_or(0.0))
+            .map(|_| ()),
+        4 => {
+            sim.set_lights(v.first().is_some_and(|x| *x > 0.5));
+            Ok(())
+        }
+        _ => Ok(()),
+    };
+}
+
+impl runtime::Periodic for SimNodeTask {
+    fn name(&self) -> &str {
+        "sim"
+    }
+    fn period(&self) -> u64 {
+        self.period
+    }
+    fn step(&mut self, _: &runtime::Release) -> runtime::Step {
+        let mut d = lock(&self.sim);
+        loop {
+            match self.commands.receive() {
+                Ok(Some(c)) => apply(&mut d.sim, &c),
+                Ok(None) => break,
+                Err(_) => {
+                    self.errors += 1;
+                    break;
+                }
+            }
+        }
+        d.physics(1);
+        // The drivers in this process get nothing: everything goes on the wire.
+        d.clear_inboxes();
+        for r in d.take_tapped() {
+            if self.readings.send_copy(ReadingMsg::from(&r)).is_err() {
+                self.errors += 1;
+            }
+        }
+        drop(d);
+        self.steps += 1;
+        if self.steps.is_multiple_of(100) {
+            let _ = self.readings.update_connections();
+        }
+        runtime::Step::Continue
+    }
+}
+
+/// A driver's end of the wire: readings in, commands out.
+struct Wire {
+    readings: Subscriber<Ipc, ReadingMsg, ()>,
+    commands: Publisher<Ipc, CommandMsg, ()>,
+    clock: Arc<dyn runtime::Clock>,
+    _services: Services,
+    _node: Arc<Node<Ipc>>,
+}
+
+impl Wire {
+    fn new(node: Arc<Node<Ipc>>, clock: Arc<dyn runtime::Clock>) -> Result<Self, IpcError> {
+        let s = services(&node)?;
+        Ok(Self {
+            readings: s
+                .readings
+                .subscriber_builder()
+                .create()
+                .map_err(|e| err("a readings subscriber")(&e))?,
+            commands: s
+                .commands
+                .publisher_builder()
+                .create()
+                .map_err(|e| err("a commands publisher")(&e))?,
+            clock,
+            _services: s,
+            _node: node,
+        })
+    }
+
+    fn drain(&self, mut each: impl FnMut(&Reading)) {
+        while let Ok(Some(m)) = self.readings.receive() {
+            if let Some(r) = m.reading() {
+                each(&r);
+            }
+        }
+    }
+
+    fn send(&self, kind: u32, values: &[f64]) {
+        // A lost command is superseded by the next cycle's.
+        let _ = self.commands.send_copy(CommandMsg::new(kind, values));
+    }
+}
+
+/// The vehicle's drivers over the wire to a simulator process.
+pub struct WireVehicleIo(Wire);
+
+impl WireVehicleIo {
+    /// Drivers on `node`; `clock` is the run's time base (the simulator's zero).
+    pub fn new(node: Arc<Node<Ipc>>, clock: Arc<dyn runtime::Clock>) -> Result<Self, IpcError> {
+        Wire::new(node, clock).map(Self)
+    }
+}
+
+impl vehicle::VehicleIo for WireVehicleIo {
+    fn now(&self) -> u64 {
+        self.0.clock.now()
+    }
+    fn measurements(&mut self, out: &mut Vec<Measurement>) {
+        self.0.drain(|r| out.extend(measurement(r)));
+    }
+    fn set_thrusters(&mut self, commands: &[f64]) {
+        self.0.send(1, commands);
+    }
+    fn set_lights(&mut self, on: bool) {
+        self.0.send(4, &[if on { 1.0 } else { 0.0 }]);
+    }
+}
+
+/// The arm's drivers over the wire to a simulator process.
+pub struct WireArmIo(Wire);
+
+impl WireArmIo {
+    /// Drivers on `node`; `clock` is the run's time base.
+    pub fn new(node: Arc<Node<Ipc>>, clock: Arc<dyn runtime::Clock>) -> Result<Self, IpcError> {
+        Wire::new(node, clock).map(Self)
+    }
+}
+
+impl arm::ArmIo for WireArmIo {
+    fn readings(&mut self, out: &mut Vec<arm::ArmReading>) {
+        self.0.drain(|r| out.extend(arm_reading(r)));
+    }
+    fn set_joint_velocities(&mut self, v: &[f64]) {
+        self.0.send(2, v);
+    }
+    fn set_jaw_velocity(&mut self, v: f64) {
+        self.0.send(3, &[v]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_reading_survives_the_wire() {
+        let readings = [
+            Reading::Dvl {
+                stamp: 1,
+                velocity: [0.1, -0.2, 0.3],
+                valid: true,
+            },
+            Reading::Depth {
+                stamp: 2,
+                depth: 10.5,
+            },
+            Reading::Ahrs {
+                stamp: 3,
+                rpy: [0.01, -0.02, 1.5],
+                rates: [0.1, 0.2, 0.3],
+            },
+            Reading::Usbl {
+                stamp: 4,
+                arrival: 5,
+                position: [1.0, 2.0, 3.0],
+            },
+            Reading::Altimeter {
+                stamp: 6,
+                altitude: None,
+            },
+            Reading::Altimeter {
+                stamp: 7,
+                altitude: Some(1.25),
+            },
+            Reading::Camera {
+                stamp: 8,
+                detection: Some(Detection {
+                    centroid: [320.0, 100.0],
+                    size: [150.0, 95.0],
+                    orientation: -0.2,
+                }),
+            },
+            Reading::Camera {
+                stamp: 9,
+                detection: None,
+            },
+            Reading::Arm {
+                stamp: 10,
+                joints: [0.1, 0.2, 0.3, 0.4],
+                opening: 0.2,
+                contact: [true, false],
+                force: [1.0, 2.0, 3.0],
+                torque: [0.1, 0.2, 0.3],
+            },
+            Reading::Safety {
+                stamp: 11,
+                battery: 0.9,
+                leak: true,
+                temperature: 14.0,
+            },
+        ];
+        for r in &readings {
+            assert_eq!(ReadingMsg::from(r).reading().as_ref(), Some(r));
+        }
+        let bad = ReadingMsg {
+            kind: 99,
+            ..ReadingMsg::default()
+        };
+        assert_eq!(bad.reading(), None);
+    }
+}
