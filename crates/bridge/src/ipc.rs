@@ -304,7 +304,7 @@ impl runtime::Periodic for SimNodeTask {
     fn period(&self) -> u64 {
         self.period
     }
-    fn step(&mut self, _: &runtime::Release) -> runtime::Step {
+    fn step(&mut self, release: &runtime::Release) -> runtime::Step {
         let mut d = lock(&self.sim);
         loop {
             match self.commands.receive() {
@@ -316,7 +316,7 @@ impl runtime::Periodic for SimNodeTask {
                 }
             }
         }
-        d.physics(1);
+        d.catch_up(release.at);
         // The drivers in this process get nothing: everything goes on the wire.
         d.clear_inboxes();
         for r in d.take_tapped() {

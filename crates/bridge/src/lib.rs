@@ -82,6 +82,10 @@ pub fn allocator(p: &VehicleParams) -> Allocator {
     )
 }
 
+/// The most physics steps one release runs to catch up with the wall clock (50 ms at
+/// 500 Hz); beyond it simulated time falls behind.
+pub const MAX_CATCH_UP: usize = 25;
+
 /// The simulation with both drivers: step the physics, then let each architecture read its
 /// sensors and command its actuators.
 pub struct SimDrivers {
@@ -107,6 +111,20 @@ impl SimDrivers {
     /// From now on, keeps a copy of every reading for [`SimDrivers::take_tapped`].
     pub fn tap(&mut self) {
         self.tapped.get_or_insert_with(Vec::new);
+    }
+
+    /// Steps the physics until simulated time is past `at` (at least one step, at most
+    /// [`MAX_CATCH_UP`]): in lockstep one step per release; on wall-clock deadlines, after
+    /// an overrun skipped releases, the steps they missed, so that simulated time stays the
+    /// run's time (the sensors' stamps and the architectures' clocks agree). Returns the
+    /// steps run.
+    pub fn catch_up(&mut self, at: u64) -> usize {
+        let mut n = 0;
+        while n == 0 || (self.sim.time_ns() <= at && n < MAX_CATCH_UP) {
+            self.physics(1);
+            n += 1;
+        }
+        n
     }
 
     /// Drops what the drivers of this process would have received (a simulator whose
@@ -210,8 +228,8 @@ impl runtime::Periodic for SimTask {
     fn period(&self) -> u64 {
         self.period
     }
-    fn step(&mut self, _: &runtime::Release) -> runtime::Step {
-        lock(&self.sim).physics(1);
+    fn step(&mut self, release: &runtime::Release) -> runtime::Step {
+        lock(&self.sim).catch_up(release.at);
         runtime::Step::Continue
     }
 }

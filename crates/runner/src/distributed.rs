@@ -331,6 +331,19 @@ fn simulator_epoch(domain: &Domain, wait: Duration) -> Result<Nanos, RunError> {
     }
 }
 
+/// Waits for the vehicle's blackboard on `domain` (the arm reads it).
+fn vehicle_board(domain: &Domain, wait: Duration) -> Result<(), RunError> {
+    let node = domain.node("probe")?;
+    let deadline = Instant::now() + wait;
+    loop {
+        match BoardReader::open(node.clone(), "vehicle", crate::NAV, 1_000_000_000) {
+            Ok(_) => return Ok(()),
+            Err(e) if Instant::now() >= deadline => return Err(e.into()),
+            Err(_) => std::thread::sleep(Duration::from_millis(20)),
+        }
+    }
+}
+
 fn bridge_err(e: bridge::ipc::IpcError) -> RunError {
     RunError::Transport(e.to_string())
 }
@@ -374,6 +387,7 @@ pub fn run_part(
         }
         Part::Arm => {
             let epoch = simulator_epoch(domain, config.hello_timeout)?;
+            vehicle_board(domain, config.hello_timeout)?;
             let clock = std::sync::Arc::new(runtime::Elapsed::from_origin(epoch));
             let io = bridge::ipc::WireArmIo::new(domain.node("arm_io")?, clock.clone())
                 .map_err(bridge_err)?;
