@@ -310,6 +310,28 @@ fn bad_input_to_run_exits_2_with_the_reason() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 
+    // A Mission Control System with no simulator on its domain says so.
+    let lonely = format!("rvn{}_", std::process::id());
+    let o = out(&[
+        "node",
+        "mcs",
+        "missions/object_recovery.mcl",
+        "--domain",
+        &lonely,
+        "--wait",
+        "0.5",
+        "--no-log",
+    ]);
+    blackboard::Domain::with_prefix(&lonely)
+        .expect("prefix")
+        .remove_files();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("no simulator on domain"),
+        "{}",
+        text(&o.stderr)
+    );
+
     let o = out(&["inspect", "missions/object_recovery.mcl"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

@@ -233,34 +233,9 @@ pub fn run_executive(
     observer: &mut dyn Observer,
 ) -> Result<Report, RunError> {
     let wall = Instant::now();
-    let onode = domain.node("observer")?;
-    let deadline = Instant::now() + config.hello_timeout;
-    // The simulator's blackboard, once its process has made it.
-    let reader = loop {
-        match BoardReader::open(onode.clone(), SIM, TRUTH, 1_000_000_000) {
-            Ok(r) => break r,
-            Err(e) if Instant::now() >= deadline => {
-                return Err(RunError::NoTruth(format!(
-                    "no simulator on domain `{}` within {:?} ({e}); is `rauvi-cli node architectures` running there?",
-                    domain.prefix(),
-                    config.hello_timeout
-                )));
-            }
-            Err(_) => std::thread::sleep(Duration::from_millis(50)),
-        }
-    };
-    let epoch = loop {
-        let r = reader.read(0);
-        if r.freshness() != Freshness::NeverWritten {
-            break r.value().epoch;
-        }
-        if Instant::now() >= deadline {
-            return Err(RunError::NoTruth(
-                "the simulator's blackboard exists but holds no truth yet".into(),
-            ));
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    // The simulator's epoch (its blackboard exists from then on).
+    let epoch = simulator_epoch(domain, config.hello_timeout)?;
+    let reader = BoardReader::open(domain.node("observer")?, SIM, TRUTH, 1_000_000_000)?;
     let (nav_reader, elink) = executive_side(domain)?;
     let view = TruthView {
         reader,
@@ -323,7 +298,7 @@ fn simulator_epoch(domain: &Domain, wait: Duration) -> Result<Nanos, RunError> {
         }
         if Instant::now() >= deadline {
             return Err(RunError::NoTruth(format!(
-                "no simulator on domain `{}` within {wait:?}; is `rauvi-cli node sim` running there?",
+                "no simulator on domain `{}` within {wait:?}; is `rauvi-cli node sim` (or `node architectures`) running there?",
                 domain.prefix()
             )));
         }
