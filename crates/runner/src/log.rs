@@ -224,7 +224,7 @@ impl McapLog {
             .name("rauvi-log".into())
             .spawn(move || write_loop(w, &ids, &rx, &owned))
             .map_err(io)?;
-        let mut log = Self {
+        Ok(Self {
             path: path.to_owned(),
             tx: Some(tx),
             thread: Some(thread),
@@ -237,15 +237,7 @@ impl McapLog {
             object,
             recovery,
             seabed,
-        };
-        // map (z up) → ned: x_map = east, y_map = north, z_map = up.
-        let h = std::f64::consts::FRAC_1_SQRT_2;
-        log.send(
-            Topic::Tf,
-            0,
-            &transform(0, "map", "ned", [0.0; 3], [0.0, h, h, 0.0]),
-        );
-        Ok(log)
+        })
     }
 
     fn send(&mut self, topic: Topic, t: Nanos, v: &Value) {
@@ -259,6 +251,14 @@ impl McapLog {
     }
 
     fn scene(&mut self, t: Nanos) {
+        // map (z up) → ned: x_map = east, y_map = north, z_map = up; with every scene, so a
+        // player that starts mid-log has it.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        self.send(
+            Topic::Tf,
+            t,
+            &transform(t, "map", "ned", [0.0; 3], [0.0, h, h, 0.0]),
+        );
         let cube = |id: &str, frame: &str, size: [f64; 3], color: [f64; 4], at: [f64; 3]| {
             json!({
                 "timestamp": time(t),
