@@ -73,21 +73,17 @@ impl<Io: ArmIo + Send> Periodic for ArmTask<Io> {
         }
         // A stale or never-written estimate is no pose: the reach primitives then fail with
         // their reason rather than aim with an old one.
-        let seen = self.target.as_ref().and_then(|t| {
-            let r = t.read(now);
-            (r.freshness() == blackboard::Freshness::Fresh).then(|| r.value().position)
-        });
+        let seen = self
+            .target
+            .as_ref()
+            .and_then(|t| t.read(now).fresh().map(|v| v.position));
         let r = self.nav.read(now);
-        let pose =
-            (r.freshness() == blackboard::Freshness::Fresh && r.value().valid == 1).then(|| {
-                let n = r.value();
-                VehiclePose {
-                    position: n.position,
-                    rpy: n.rpy,
-                    altitude: (!n.altitude.is_nan()).then_some(n.altitude),
-                    target: seen,
-                }
-            });
+        let pose = r.fresh().filter(|n| n.valid == 1).map(|n| VehiclePose {
+            position: n.position,
+            rpy: n.rpy,
+            altitude: (!n.altitude.is_nan()).then_some(n.altitude),
+            target: seen,
+        });
         events.extend(self.arch.step(now, &mut self.io, pose.as_ref()));
         self.errors += self.link.finish_cycle(events);
         Step::Continue

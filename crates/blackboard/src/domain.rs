@@ -61,15 +61,21 @@ impl Domain {
     /// `/dev/shm`). `tag` makes leftovers recognisable; the guard removes them on drop.
     pub fn isolated(tag: &str) -> Isolated {
         let n = ISOLATED.fetch_add(1, Ordering::Relaxed);
+        let prefix = Self::isolated_prefix(tag, std::process::id(), n);
+        let domain = Self::with_prefix(&prefix)
+            .unwrap_or_else(|_| Self::with_prefix(DEFAULT_PREFIX).expect("the default is valid"));
+        Isolated { domain }
+    }
+
+    /// The prefix [`Domain::isolated`] gives the `n`th domain tagged `tag` of process `pid`
+    /// (to remove the files of a process that was killed).
+    pub fn isolated_prefix(tag: &str, pid: u32, n: u64) -> String {
         let tag: String = tag
             .chars()
             .filter(char::is_ascii_alphanumeric)
             .take(8)
             .collect();
-        let prefix = format!("rv{}_{}_{n}_", tag, std::process::id());
-        let domain = Self::with_prefix(&prefix)
-            .unwrap_or_else(|_| Self::with_prefix(DEFAULT_PREFIX).expect("the default is valid"));
-        Isolated { domain }
+        format!("rv{tag}_{pid}_{n}_")
     }
 
     /// A command that runs test `test` of the current test binary again, as a child process

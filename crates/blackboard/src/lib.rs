@@ -492,6 +492,10 @@ impl<T: State> Read<T> {
     pub fn freshness(&self) -> Freshness {
         self.freshness
     }
+    /// The value if it is fresh (`None` if never written or stale).
+    pub fn fresh(&self) -> Option<&T> {
+        (self.freshness == Freshness::Fresh).then(|| self.value())
+    }
     /// The writer, as of the last check.
     pub fn writer(&self) -> WriterState {
         self.writer

@@ -202,7 +202,8 @@ impl arm::ArmIo for ArmDriver<'_> {
 /// the architectures' drivers read and command it).
 pub type SharedSim = std::sync::Arc<std::sync::Mutex<SimDrivers>>;
 
-fn lock(sim: &SharedSim) -> std::sync::MutexGuard<'_, SimDrivers> {
+/// The shared simulation, locked (a panicked task leaves a consistent simulation).
+pub fn lock(sim: &SharedSim) -> std::sync::MutexGuard<'_, SimDrivers> {
     // A panicking task poisons the lock; the simulation itself is still consistent.
     sim.lock().unwrap_or_else(|e| e.into_inner())
 }

@@ -96,6 +96,18 @@ fn is_plumbing(call: &str) -> bool {
         .any(|p| call.starts_with(p))
 }
 
+/// A positive, finite number of seconds given to `flag`.
+fn seconds(flag: &str, s: f64) -> Result<Duration, Fail> {
+    if s > 0.0 && s.is_finite() {
+        Ok(Duration::from_secs_f64(s))
+    } else {
+        Err(Fail(
+            2,
+            format!("{flag} {s}: must be a positive number of seconds"),
+        ))
+    }
+}
+
 /// Writes to standard output; an error (a closed pipe) is the caller's to ignore.
 fn out(text: &str) -> std::io::Result<()> {
     use std::io::Write;
@@ -169,12 +181,7 @@ fn stop_on_signal() -> Arc<AtomicBool> {
 }
 
 fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
-    if !(a.limit > 0.0 && a.limit.is_finite()) {
-        return Err(Fail(
-            2,
-            format!("--limit {}: must be a positive number of seconds", a.limit),
-        ));
-    }
+    seconds("--limit", a.limit)?;
     if a.m.params_file.is_none()
         && let Some(p) = default_params(&a.m.mission)
     {
@@ -392,49 +399,35 @@ pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
             domain: prefix,
             wait,
         } => {
-            if !(wait > 0.0 && wait.is_finite()) {
-                return Err(Fail(
-                    2,
-                    format!("--wait {wait}: must be a positive number of seconds"),
-                ));
-            }
+            let wait = seconds("--wait", wait)?;
             let d = domain(prefix.as_deref())?;
-            return run_as(
-                run,
-                Side::Elsewhere(Box::new(d), Duration::from_secs_f64(wait)),
-            );
+            return run_as(run, Side::Elsewhere(Box::new(d), wait));
         }
-        NodeCmd::Architectures(w) => (w, None),
-        NodeCmd::Sim(w) => (w, Some(runner::Part::Sim)),
-        NodeCmd::Vehicle(w) => (w, Some(runner::Part::Vehicle)),
-        NodeCmd::Arm(w) => (w, Some(runner::Part::Arm)),
+        NodeCmd::Architectures(w) => (w, runner::Part::Architectures),
+        NodeCmd::Sim(w) => (w, runner::Part::Sim),
+        NodeCmd::Vehicle(w) => (w, runner::Part::Vehicle),
+        NodeCmd::Arm(w) => (w, runner::Part::Arm),
     };
-    if !(w.wait > 0.0 && w.wait.is_finite()) {
-        return Err(Fail(
-            2,
-            format!("--wait {}: must be a positive number of seconds", w.wait),
-        ));
-    }
+    let wait = seconds("--wait", w.wait)?;
     let d = domain(w.domain.as_deref())?;
     let file = scenario_file(w.scenario.as_deref(), w.seed)?;
     let mut config = RunConfig::new(file.scenario, vehicle_file(w.vehicle.as_deref())?);
-    config.hello_timeout = Duration::from_secs_f64(w.wait);
+    config.hello_timeout = wait;
     let stop = stop_on_signal();
     let prefix = d.prefix().to_owned();
     let what = match part {
-        None => "architectures (sim 500 Hz, arm 20 Hz, vehicle 10 Hz, truth 10 Hz)",
-        Some(runner::Part::Sim) => "sim (500 Hz, truth 10 Hz)",
-        Some(runner::Part::Vehicle) => "vehicle (10 Hz)",
-        Some(runner::Part::Arm) => "arm (20 Hz)",
+        runner::Part::Architectures => {
+            "architectures (sim 500 Hz, arm 20 Hz, vehicle 10 Hz, truth 10 Hz)"
+        }
+        runner::Part::Sim => "sim (500 Hz, truth 10 Hz)",
+        runner::Part::Vehicle => "vehicle (10 Hz)",
+        runner::Part::Arm => "arm (20 Hz)",
     };
     let up = || {
         let _ = out(&format!("{what} up on domain {prefix} (Ctrl-C stops)\n"));
     };
-    let report = match part {
-        None => runner::run_architectures(&d, &config, &stop, up),
-        Some(p) => runner::run_part(p, &d, &config, &stop, up),
-    }
-    .map_err(|e| Fail(2, e.to_string()))?;
+    let report =
+        runner::run_part(part, &d, &config, &stop, up).map_err(|e| Fail(2, e.to_string()))?;
     let mut text = String::new();
     for t in &report.tasks {
         text += &format!(

@@ -238,9 +238,9 @@ fn a_killed_run_leaves_a_log_readable_up_to_its_last_flush() {
     let mut child = start_long_run(&log, 100_000);
     child.kill().expect("SIGKILL");
     child.wait().expect("reaped");
-    // A killed process cannot remove its iceoryx2 files: its domain's prefix is
-    // `Domain::isolated("run")`'s, with its pid.
-    blackboard::Domain::with_prefix(&format!("rvrun_{}_0_", child.id()))
+    // A killed process cannot remove its iceoryx2 files: its domain is the first
+    // `Domain::isolated("run")` of its pid.
+    blackboard::Domain::with_prefix(&blackboard::Domain::isolated_prefix("run", child.id(), 0))
         .expect("prefix")
         .remove_files();
     let bytes = std::fs::read(&log).expect("log");

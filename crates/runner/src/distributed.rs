@@ -21,7 +21,7 @@ use runtime::{Nanos, Periodic, Release, Step, TaskStats};
 
 use crate::{
     Driver, NavRecord, ObjectState, Observer, Report, RunConfig, RunError, Sample, Scheduled,
-    WorldView, drive, executive_side, fault_name, fresh_nav, lock, report,
+    WorldView, drive, executive_side, fresh_nav, lock, report,
 };
 
 /// Publishes the simulation's ground truth on the `sim` blackboard (10 Hz).
@@ -64,7 +64,7 @@ fn record(shared: &SharedSim, epoch: Nanos) -> TruthRecord {
     let faults = d.sim.applied_faults();
     let mut last_fault = [0u8; 32];
     if let Some((_, k)) = faults.last() {
-        let name = fault_name(k);
+        let name = k.to_string();
         let mut n = name.len().min(32);
         while !name.is_char_boundary(n) {
             n -= 1;
@@ -123,47 +123,24 @@ pub struct ArchitecturesReport {
     pub notes: Vec<String>,
 }
 
-/// Runs the architectures' side of `config` on the services of `domain` on wall-clock
-/// deadlines — the simulator, the vehicle and the arm tasks, the ground truth — until `stop`
-/// is set. `up` is called once everything is scheduled.
-pub fn run_architectures(
+/// The ground truth's task for `shared`, writing on the `sim` blackboard of `domain`, stamped
+/// with `clock`'s epoch (the producer must live as long as the task writes).
+fn truth_task(
     domain: &Domain,
-    config: &RunConfig,
-    stop: &AtomicBool,
-    up: impl FnOnce(),
-) -> Result<ArchitecturesReport, RunError> {
-    let mut parts = crate::build(domain, config)?;
-    let snode = domain.node("sim")?;
-    let mut producer = ProducerBuilder::new(snode, SIM).entry(TRUTH).create()?;
+    shared: SharedSim,
+    clock: &runtime::Elapsed,
+) -> Result<(TruthTask, blackboard::Producer), RunError> {
+    let mut producer = ProducerBuilder::new(domain.node("truth")?, SIM)
+        .entry(TRUTH)
+        .create()?;
     let writer = producer.writer(TRUTH)?;
-    let clock = std::sync::Arc::new(runtime::Elapsed::new());
-    let mut tasks = std::mem::take(&mut parts.tasks);
-    tasks.push(Box::new(TruthTask::new(
-        parts.shared.clone(),
-        writer,
-        clock.origin(),
-    )));
-    let scheduled = Scheduled::start(clock, tasks)?;
-    up();
-    while !stop.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let (tasks, notes) = scheduled.stop()?;
-    drop(producer);
-    Ok(ArchitecturesReport { tasks, notes })
+    Ok((TruthTask::new(shared, writer, clock.origin()), producer))
 }
 
 /// The ground truth from the simulator's blackboard.
 struct TruthView {
     reader: BoardReader<TruthRecord>,
     faults: Mutex<Vec<(Nanos, String)>>,
-}
-
-impl TruthView {
-    fn latest(&self, t: Nanos) -> Option<(Nanos, TruthRecord)> {
-        let r = self.reader.read(t);
-        (r.freshness() == Freshness::Fresh).then(|| (r.header().stamp, *r.value()))
-    }
 }
 
 fn pose(p: [f64; 7]) -> Option<([f64; 3], [f64; 4])> {
@@ -173,7 +150,7 @@ fn pose(p: [f64; 7]) -> Option<([f64; 3], [f64; 4])> {
 
 impl WorldView for TruthView {
     fn sample(&self, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Option<Sample> {
-        let (_, r) = self.latest(t)?;
+        let r = *self.reader.read(t).fresh()?;
         Some(Sample {
             t,
             truth: sim::VehicleTruth {
@@ -222,7 +199,7 @@ impl WorldView for TruthView {
 }
 
 /// Runs `net` from the Mission Control System's side: the architectures run in another
-/// process on the services of `domain` ([`run_architectures`]). Waits up to
+/// process on the services of `domain` ([`run_part`]). Waits up to
 /// `config.hello_timeout` for the simulator's first truth and the architectures' hellos; the
 /// mission then runs on wall-clock time shared with them.
 pub fn run_executive(
@@ -273,9 +250,12 @@ pub fn run_executive(
     }))
 }
 
-/// One part of a run with every part in its own process.
+/// One part of a distributed run.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Part {
+    /// The architectures' computer: the simulator, the vehicle and the arm tasks in this
+    /// process (the drivers share the simulator in memory), the ground truth published.
+    Architectures,
     /// The simulator: physics, sensors and faults, the readings and commands over iceoryx2
     /// (`bridge::ipc`), the ground truth on the `sim` blackboard.
     Sim,
@@ -336,15 +316,23 @@ pub fn run_part(
 ) -> Result<ArchitecturesReport, RunError> {
     let mut keep: Vec<Box<dyn std::any::Any>> = Vec::new();
     let (clock, tasks): (_, Vec<Box<dyn Periodic>>) = match part {
+        Part::Architectures => {
+            let mut parts = crate::build(domain, config)?;
+            let clock = std::sync::Arc::new(runtime::Elapsed::new());
+            let (truth, producer) = truth_task(domain, parts.shared.clone(), &clock)?;
+            let mut tasks = std::mem::take(&mut parts.tasks);
+            tasks.push(Box::new(truth));
+            keep.push(Box::new(producer));
+            keep.push(Box::new(parts));
+            (clock, tasks)
+        }
         Part::Sim => {
             let shared = crate::simulation(config)?;
             let node = domain.node("sim")?;
             let sim =
                 bridge::ipc::SimNodeTask::new(shared.clone(), node.clone()).map_err(bridge_err)?;
-            let mut producer = ProducerBuilder::new(node, SIM).entry(TRUTH).create()?;
-            let writer = producer.writer(TRUTH)?;
             let clock = std::sync::Arc::new(runtime::Elapsed::new());
-            let truth = TruthTask::new(shared, writer, clock.origin());
+            let (truth, producer) = truth_task(domain, shared, &clock)?;
             keep.push(Box::new(producer));
             (
                 clock,

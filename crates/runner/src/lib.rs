@@ -14,9 +14,7 @@ mod distributed;
 pub mod log;
 mod report;
 
-pub use distributed::{
-    ArchitecturesReport, Part, TruthTask, run_architectures, run_executive, run_part,
-};
+pub use distributed::{ArchitecturesReport, Part, TruthTask, run_executive, run_part};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -31,13 +29,13 @@ use petri::CertifiedNet;
 use petri::net::{Net, TaskId, Verb};
 use petri::player::{Input, Outcome, TraceEntry};
 use runtime::{Lockstep, Nanos, Periodic, RealTime, RealTimeOptions, RealTimeReport};
-use sim::{FaultKind, Scenario, Simulation, VehicleDescription};
+use sim::{Scenario, Simulation, VehicleDescription};
 use vehicle::{
     ControlParams, Controller, Mode, NAV, NavRecord, Navigator, NavigatorParams, PrimitiveParams,
     TARGET, VehicleArchitecture, VehicleTask,
 };
 
-pub use report::{Report, RunOutcome, Span, SpanEnd, TaskTime};
+pub use report::{Report, RunOutcome, Span, SpanEnd};
 
 /// How a run is set up.
 #[derive(Clone, Debug)]
@@ -386,21 +384,7 @@ pub fn call(net: &Net, task: TaskId) -> String {
     format!("{}({})", t.primitive, args.join(", "))
 }
 
-fn fault_name(kind: &FaultKind) -> String {
-    match kind {
-        FaultKind::Leak => "leak".into(),
-        FaultKind::BatteryDrain { factor } => format!("battery_drain ×{factor}"),
-        FaultKind::UsblOutage { duration } => format!("usbl_outage {duration} s"),
-        FaultKind::DvlLoss { duration } => format!("dvl_loss {duration} s"),
-        FaultKind::ThrusterFailure { thruster } => format!("thruster_failure {thruster}"),
-        FaultKind::Current { velocity } => format!("current {velocity:?} m/s"),
-        FaultKind::ObjectSlip { lifted } => format!("object_slip (lifted {lifted} m)"),
-    }
-}
-
-fn lock(sim: &SharedSim) -> std::sync::MutexGuard<'_, SimDrivers> {
-    sim.lock().unwrap_or_else(|e| e.into_inner())
-}
+use bridge::lock;
 
 /// The architectures' side of a run before it is scheduled: the simulation and the tasks.
 pub(crate) struct Parts {
@@ -733,7 +717,7 @@ pub(crate) fn drive(
     let t0 = now_of(driver);
     let mut rounds = Rounds {
         net: &net.net,
-        state: report::Builder::new(&net.net, t0),
+        state: report::Builder::new(t0),
         seen: 0,
         faults_seen: 0,
         next_sample: t0,
@@ -837,7 +821,7 @@ impl WorldView for SharedSim {
             .sim
             .applied_faults()
             .iter()
-            .map(|(t, k)| (*t, fault_name(k)))
+            .map(|(t, k)| (*t, k.to_string()))
             .collect()
     }
 
@@ -848,8 +832,7 @@ impl WorldView for SharedSim {
 
 /// The navigation record on the blackboard, if fresh.
 fn fresh_nav(reader: &BoardReader<NavRecord>, t: Nanos) -> Option<NavRecord> {
-    let nav = reader.read(t);
-    (nav.freshness() == blackboard::Freshness::Fresh).then(|| *nav.value())
+    reader.read(t).fresh().copied()
 }
 
 /// How an input or a verb reads in a record.

@@ -79,9 +79,6 @@ pub struct Span {
     pub ended: SpanEnd,
 }
 
-/// A task's step count and cost.
-pub type TaskTime = TaskStats;
-
 /// Statistics of a distance (m).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ErrorStats {
@@ -161,7 +158,7 @@ pub struct Report {
     pub player: PlayerStats,
     /// Per periodic task: steps, CPU time per step; in real time also lateness, overruns
     /// and skipped releases.
-    pub tasks: Vec<TaskTime>,
+    pub tasks: Vec<TaskStats>,
     /// Ran on wall-clock deadlines.
     pub realtime: bool,
     /// What the scheduler could not get (real-time priorities, locked memory) and what to do.
@@ -321,7 +318,7 @@ pub(crate) struct Finish {
 }
 
 impl Builder {
-    pub(crate) fn new(_net: &Net, start: Nanos) -> Self {
+    pub(crate) fn new(start: Nanos) -> Self {
         Self {
             start,
             open: BTreeMap::new(),

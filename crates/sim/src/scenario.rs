@@ -88,6 +88,22 @@ pub enum FaultKind {
     },
 }
 
+impl std::fmt::Display for FaultKind {
+    /// `leak`, `usbl_outage 40 s`, `object_slip (lifted 0.05 m)`: how a fault reads in a
+    /// record or a log.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FaultKind::Leak => write!(f, "leak"),
+            FaultKind::BatteryDrain { factor } => write!(f, "battery_drain ×{factor}"),
+            FaultKind::UsblOutage { duration } => write!(f, "usbl_outage {duration} s"),
+            FaultKind::DvlLoss { duration } => write!(f, "dvl_loss {duration} s"),
+            FaultKind::ThrusterFailure { thruster } => write!(f, "thruster_failure {thruster}"),
+            FaultKind::Current { velocity } => write!(f, "current {velocity:?} m/s"),
+            FaultKind::ObjectSlip { lifted } => write!(f, "object_slip (lifted {lifted} m)"),
+        }
+    }
+}
+
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
