@@ -1,13 +1,19 @@
 //! Exhaustive breadth-first exploration of the reachability graph of a 1-safe net.
 //!
 //! Markings are fixed-width bitsets (`[u64; W]`, `W` chosen from the place count) stored in
-//! one flat arena (the breadth-first queue) and deduplicated in an open-addressing table that
-//! keeps each marking inline with its index. Exploration is memory-bound, so the successors
-//! of a state are computed first and their table slots touched together: the cache misses
-//! overlap instead of queueing one after another. Only transitions whose
-//! lowest-numbered input place is marked are examined for each state, so the cost per state
-//! follows the number of tokens, not the size of the net. Breadth-first order gives shortest
+//! one flat arena (the breadth-first queue) and deduplicated in an open-addressing table of
+//! cache-line buckets that keeps each marking inline with its index. Exploration is
+//! memory-bound, so it is pipelined: the successors of one batch of states are generated and
+//! the table line of each is prefetched, then the previous batch's successors are looked up,
+//! their lines already on the way; large tables ask for transparent huge pages, so that the
+//! random probes do not also miss the TLB. Enabled transitions are found from the marked
+//! places (only transitions whose lowest-numbered input place is marked are examined), and
+//! compacted without a branch per candidate. Breadth-first order gives shortest
 //! counterexamples through parent pointers.
+//!
+//! Without recorded edges, a successor that commutes with the step that created the state
+//! being expanded is not looked up (see `Search::expand`): about two lookups in three on
+//! parallel compositions. The state space found is the same, at the same depths.
 
 use std::time::{Duration, Instant};
 
@@ -205,82 +211,182 @@ impl Compiled {
     }
 }
 
-/// Open-addressing (linear probing) set of markings, each stored inline with its index.
-struct Table<const W: usize> {
-    slots: Vec<([u64; W], u32)>,
-    mask: usize,
-    len: usize,
+/// One cache line of table memory.
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C, align(64))]
+struct Line([u64; 8]);
+
+/// Table memory: a plain vector while small, an anonymous mapping with transparent huge pages
+/// requested once it is large (random probes into hundreds of megabytes otherwise miss the
+/// TLB on nearly every access).
+enum Memory {
+    Heap(Vec<Line>),
+    Mapped(memmap2::MmapMut),
 }
 
-const EMPTY: u32 = u32::MAX;
+/// Tables from this size on are mapped, in whole huge pages (2 MiB on x86-64).
+const MAP_FROM_BYTES: usize = 4 << 20;
+const HUGE_PAGE: usize = 2 << 20;
 
-impl<const W: usize> Table<W> {
-    fn new() -> Self {
-        Self {
-            slots: vec![([0; W], EMPTY); 1 << 12],
-            mask: (1 << 12) - 1,
-            len: 0,
+impl Memory {
+    fn zeroed(lines: usize) -> Self {
+        let bytes = lines * 64;
+        if bytes >= MAP_FROM_BYTES
+            && let Ok(map) = memmap2::MmapOptions::new()
+                .len(bytes.next_multiple_of(HUGE_PAGE))
+                .map_anon()
+        {
+            #[cfg(target_os = "linux")]
+            let _ = map.advise(memmap2::Advice::HugePage);
+            return Memory::Mapped(map);
         }
+        Memory::Heap(vec![Line([0; 8]); lines])
     }
-    /// Reads the home slot of `h`, so that a later probe finds it in cache.
     #[inline]
-    fn touch(&self, h: u64) -> u32 {
-        self.slots[h as usize & self.mask].1
+    fn words(&self) -> &[u64] {
+        match self {
+            Memory::Heap(v) => bytemuck::cast_slice(v),
+            Memory::Mapped(m) => bytemuck::cast_slice(m),
+        }
     }
-    /// The index stored for `m`, or `new_idx` after inserting it (then `true`).
     #[inline]
-    fn find_or_insert(&mut self, m: &[u64; W], h: u64, new_idx: u32) -> (u32, bool) {
-        let mut i = h as usize & self.mask;
-        loop {
-            let slot = &mut self.slots[i];
-            if slot.1 == EMPTY {
-                *slot = (*m, new_idx);
-                self.len += 1;
-                if self.len * 20 > self.slots.len() * 17 {
-                    self.grow();
-                }
-                return (new_idx, true);
-            }
-            if slot.0 == *m {
-                return (slot.1, false);
-            }
-            i = (i + 1) & self.mask;
-        }
-    }
-    fn find(&self, m: &[u64; W], h: u64) -> Option<u32> {
-        let mut i = h as usize & self.mask;
-        loop {
-            let slot = &self.slots[i];
-            if slot.1 == EMPTY {
-                return None;
-            }
-            if slot.0 == *m {
-                return Some(slot.1);
-            }
-            i = (i + 1) & self.mask;
-        }
-    }
-    fn grow(&mut self) {
-        let cap = self.slots.len() * 2;
-        let old = std::mem::replace(&mut self.slots, vec![([0; W], EMPTY); cap]);
-        self.mask = cap - 1;
-        for (m, idx) in old {
-            if idx != EMPTY {
-                let mut i = mix(&m) as usize & self.mask;
-                while self.slots[i].1 != EMPTY {
-                    i = (i + 1) & self.mask;
-                }
-                self.slots[i] = (m, idx);
-            }
+    fn words_mut(&mut self) -> &mut [u64] {
+        match self {
+            Memory::Heap(v) => bytemuck::cast_slice_mut(v),
+            Memory::Mapped(m) => bytemuck::cast_slice_mut(m),
         }
     }
     fn bytes(&self) -> usize {
-        self.slots.capacity() * std::mem::size_of::<([u64; W], u32)>()
+        match self {
+            Memory::Heap(v) => v.len() * 64,
+            Memory::Mapped(m) => m.len(),
+        }
     }
 }
 
+/// Open-addressing set of markings in buckets of `L` cache lines: a bucket holds `K` state
+/// indices as 32-bit halves (stored `+ 1`, so that zeroed memory is an empty table), then
+/// their `K` markings; a full bucket overflows into the next. Finding a marking that is
+/// present reads the first line of its home bucket almost always, so the explorer fetches
+/// that line for many successors ahead of their lookups.
+struct Table<const W: usize, const L: usize> {
+    mem: Memory,
+    mask: usize,
+    len: usize,
+    limit: usize,
+}
+
+impl<const W: usize, const L: usize> Table<W, L> {
+    /// Words per bucket.
+    const B: usize = 8 * L;
+    /// Entries per bucket.
+    const K: usize = 64 * L / (8 * W + 4);
+    /// Words of indices, before the markings.
+    const I: usize = Self::K.div_ceil(2);
+
+    fn with_buckets(buckets: usize) -> Self {
+        Self {
+            mem: Memory::zeroed(buckets * L),
+            mask: buckets - 1,
+            len: 0,
+            // Grow past three quarters full: overflow stays rare.
+            limit: buckets * Self::K / 4 * 3,
+        }
+    }
+    #[inline]
+    fn home(mask: usize, h: u64) -> usize {
+        (h >> 20) as usize & mask
+    }
+    /// Starts fetching the first line of `h`'s bucket.
+    #[inline]
+    fn prefetch(&self, h: u64) {
+        let words = self.mem.words();
+        prefetch_line(&words[Self::home(self.mask, h) * Self::B]);
+    }
+    /// The index stored for `m`, or `Err((bucket start, entry))` where it belongs.
+    #[inline(always)]
+    fn probe(words: &[u64], mask: usize, m: &[u64; W], h: u64) -> Result<u32, (usize, usize)> {
+        let mut b = Self::home(mask, h);
+        loop {
+            let start = b * Self::B;
+            let bucket = &words[start..start + Self::B];
+            // The whole bucket is compared, then one branch decides: which entry matches is
+            // not predictable, whether one does mostly is.
+            let (mut hit, mut free) = (Self::K, Self::K);
+            for k in (0..Self::K).rev() {
+                let idx = (bucket[k / 2] >> (32 * (k % 2))) as u32;
+                let mut diff = 0;
+                for i in 0..W {
+                    diff |= bucket[Self::I + k * W + i] ^ m[i];
+                }
+                hit = if idx != 0 && diff == 0 { k } else { hit };
+                free = if idx == 0 { k } else { free };
+            }
+            if hit < Self::K {
+                return Ok((bucket[hit / 2] >> (32 * (hit % 2))) as u32 - 1);
+            }
+            if free < Self::K {
+                return Err((start, free));
+            }
+            b = (b + 1) & mask;
+        }
+    }
+    #[inline(always)]
+    fn put(words: &mut [u64], (start, k): (usize, usize), m: &[u64; W], idx: u32) {
+        let at = start + Self::I + k * W;
+        words[at..at + W].copy_from_slice(m);
+        words[start + k / 2] |= u64::from(idx + 1) << (32 * (k % 2));
+    }
+    /// Stores `m` (not present) as state `idx`.
+    fn insert(&mut self, m: &[u64; W], h: u64, idx: u32) {
+        let words = self.mem.words_mut();
+        if let Err(slot) = Self::probe(words, self.mask, m, h) {
+            Self::put(words, slot, m, idx);
+            self.len += 1;
+        }
+    }
+    /// Doubles the buckets. Old buckets are read in order and an entry of bucket `b` lands in
+    /// `b` or `b + n` (or just after, on overflow), so reads and writes both stream.
+    #[inline(never)]
+    fn grow(&mut self) {
+        let mut next = Self::with_buckets((self.mask + 1) * 2);
+        let words = self.mem.words();
+        for b in 0..=self.mask {
+            let bucket = &words[b * Self::B..(b + 1) * Self::B];
+            for k in 0..Self::K {
+                let idx = (bucket[k / 2] >> (32 * (k % 2))) as u32;
+                if idx == 0 {
+                    break;
+                }
+                let mut m = [0u64; W];
+                m.copy_from_slice(&bucket[Self::I + k * W..Self::I + k * W + W]);
+                next.insert(&m, mix(&m), idx - 1);
+            }
+        }
+        *self = next;
+    }
+}
+
+/// Asks the processor to bring the cache line of `at` into its caches, without waiting for it.
+/// A load would do the same but hold up retirement until the line arrives, which limits how
+/// many misses overlap to what the reorder buffer holds.
+#[inline(always)]
+#[allow(unsafe_code)]
+fn prefetch_line(at: &u64) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is a hint that never faults and changes nothing the program can
+    // observe; the address comes from a live reference. SSE, which it needs, is part of the
+    // x86-64 baseline.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>((at as *const u64).cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = at;
+}
+
 /// Hash of a marking: one multiply-fold per word, then a 128-bit multiply finaliser so that
-/// both the low bits (bucket) and the top bits (hashbrown's tag) depend on every place.
+/// every bit depends on every place.
 #[inline]
 fn mix(words: &[u64]) -> u64 {
     let mut h: u64 = 0x243f_6a88_85a3_08d3;
@@ -301,24 +407,204 @@ pub fn explore(
     let np = net.place_count().max(1);
     let need = np.div_ceil(64);
     let c = Compiled::new(net, opts.internal_only);
+    // Words per marking, and cache lines per table bucket (one line while three markings
+    // fit in it; a probe then reads one line).
     macro_rules! dispatch {
-        ($($w:literal),*) => {
-            $(if need <= $w { return Ok(run::<$w>(&c, initial, opts)); })*
+        ($(($w:literal, $l:literal)),*) => {
+            $(if need <= $w { return Ok(run::<$w, $l>(&c, initial, opts)); })*
         };
     }
-    dispatch!(1, 2, 4, 8, 16, 32, 64);
+    dispatch!((1, 1), (2, 1), (4, 2), (8, 4), (16, 8), (32, 16), (64, 32));
     Err(ExploreError::TooManyPlaces(net.place_count()))
 }
 
-fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -> StateSpace {
+/// A successor waiting for its table lookup.
+#[derive(Clone, Copy)]
+struct Succ<const W: usize> {
+    next: [u64; W],
+    hash: u64,
+    tr: u32,
+    src: u32,
+}
+
+/// The exploration in progress (see [`run`]).
+struct Search<'c, const W: usize, const L: usize> {
+    c: &'c Compiled,
+    pre: Vec<[u64; W]>,
+    post: Vec<[u64; W]>,
+    /// Scratch: the enabled transitions of the state being expanded.
+    enabled: Vec<u32>,
+    table: Table<W, L>,
+    states: Vec<u64>,
+    parent: Vec<(u32, u32)>,
+    edge_off: Vec<u32>,
+    edge_dst: Vec<u32>,
+    edge_tr: Vec<u32>,
+    record: bool,
+    max_states: usize,
+    dead: Vec<u32>,
+    unsafe_firing: Option<UnsafeFiring>,
+    edge_count: u64,
+    truncated: bool,
+}
+
+impl<const W: usize, const L: usize> Search<'_, W, L> {
+    /// Fires every enabled transition of states `from..to` into `out`, prefetching the table
+    /// bucket of each successor.
+    ///
+    /// Without recorded edges, a successor that is known to be reached through another path
+    /// with a lookup of its own is not looked up here (it is still counted as an edge): for
+    /// state `s = p·u` (reached from `p` by `u`) and `t < u` enabled and safe in `p`, with
+    /// disjoint inputs, `s·t = (p·t)·u`, and `u` fires safely from `p·t`, a state no deeper
+    /// than `s`. Along such alternatives the last transition's id grows, so the chain ends at
+    /// a lookup from a state at the same depth: every state is still found, at its
+    /// breadth-first depth.
+    fn expand(&mut self, from: usize, to: usize, out: &mut Vec<Succ<W>>) {
+        let c = self.c;
+        let mut edges = 0u64;
+        for cur in from..to {
+            let mut m = [0u64; W];
+            m.copy_from_slice(&self.states[cur * W..cur * W + W]);
+            // The parent's marking and the creating transition, for the commutation skip.
+            let (p_idx, u) = self.parent[cur];
+            let mut pm = [0u64; W];
+            let skip = !self.record && p_idx != NO_PARENT;
+            let mut pre_u = [0u64; W];
+            if skip {
+                let at = p_idx as usize * W;
+                pm.copy_from_slice(&self.states[at..at + W]);
+                pre_u = self.pre[u as usize];
+            }
+            // The enabled transitions, compacted without a branch per candidate (whether a
+            // candidate is enabled is what a branch predictor cannot guess).
+            let enabled = &mut self.enabled;
+            let mut n = 0;
+            for (w, &word) in m.iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    let p = w * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let (a, b) = (c.first_off[p] as usize, c.first_off[p + 1] as usize);
+                    for &t in &c.first_tr[a..b] {
+                        let pre = &self.pre[t as usize];
+                        let mut missing = 0;
+                        for k in 0..W {
+                            missing |= pre[k] & !m[k];
+                        }
+                        enabled[n] = t;
+                        n += usize::from(missing == 0);
+                    }
+                }
+            }
+            if n == 0 {
+                self.dead.push(cur as u32);
+            }
+            edges += n as u64;
+            let first = out.len();
+            for &t in &enabled[..n] {
+                let (pre, post) = (&self.pre[t as usize], &self.post[t as usize]);
+                let mut next = [0u64; W];
+                let mut any_clash = 0;
+                let mut blocked = 0;
+                for k in 0..W {
+                    let kept = m[k] & !pre[k];
+                    any_clash |= kept & post[k];
+                    next[k] = kept | post[k];
+                    // Not enabled in the parent, unsafe there, or sharing an input with u.
+                    blocked |=
+                        (pre[k] & !pm[k]) | (pm[k] & !pre[k] & post[k]) | (pre[k] & pre_u[k]);
+                }
+                if any_clash != 0 {
+                    if self.unsafe_firing.is_none() {
+                        let mut clash = [0u64; W];
+                        for k in 0..W {
+                            clash[k] = m[k] & !pre[k] & post[k];
+                        }
+                        let w = clash.iter().position(|&x| x != 0).unwrap_or(0);
+                        let place = w * 64 + clash[w].trailing_zeros() as usize;
+                        self.unsafe_firing = Some(UnsafeFiring {
+                            state: cur as u32,
+                            transition: TransitionId(t),
+                            place: PlaceId(place as u32),
+                        });
+                    }
+                    continue;
+                }
+                out.push(Succ {
+                    next,
+                    hash: 0,
+                    tr: t,
+                    src: cur as u32,
+                });
+                let skipped = skip && t < u && blocked == 0;
+                out.truncate(out.len() - usize::from(skipped));
+            }
+            for s in &mut out[first..] {
+                s.hash = mix(&s.next);
+                self.table.prefetch(s.hash);
+            }
+        }
+        self.edge_count += edges;
+    }
+    /// Looks the successors up in order (so that new states are numbered breadth-first),
+    /// storing the new ones and recording edges.
+    fn settle(&mut self, succ: &[Succ<W>]) {
+        let mut rest = succ;
+        while !rest.is_empty() {
+            if self.table.len >= self.table.limit {
+                self.table.grow();
+            }
+            let mask = self.table.mask;
+            let limit = self.table.limit;
+            let words = self.table.mem.words_mut();
+            let mut done = 0;
+            for s in rest {
+                if self.table.len >= limit {
+                    break;
+                }
+                done += 1;
+                let dst = match Table::<W, L>::probe(words, mask, &s.next, s.hash) {
+                    Ok(dst) => dst,
+                    Err(_) if self.parent.len() >= self.max_states => {
+                        // A new marking is not stored any more.
+                        self.truncated = true;
+                        continue;
+                    }
+                    Err(slot) => {
+                        let n = self.parent.len() as u32;
+                        Table::<W, L>::put(words, slot, &s.next, n);
+                        self.table.len += 1;
+                        self.states.extend_from_slice(&s.next);
+                        self.parent.push((s.src, s.tr));
+                        n
+                    }
+                };
+                if self.record {
+                    // Close the edge lists of the sources before `src` (they come in order).
+                    while self.edge_off.len() <= s.src as usize {
+                        self.edge_off.push(self.edge_dst.len() as u32);
+                    }
+                    if !self.c.is_event[s.tr as usize] {
+                        self.edge_dst.push(dst);
+                        self.edge_tr.push(s.tr);
+                    }
+                }
+            }
+            rest = &rest[done..];
+        }
+    }
+}
+
+fn run<const W: usize, const L: usize>(
+    c: &Compiled,
+    initial: &Marking,
+    opts: &ExploreOptions,
+) -> StateSpace {
     let start = Instant::now();
     let mut init = [0u64; W];
     for (i, w) in initial.words().iter().enumerate().take(W) {
         init[i] = *w;
     }
-    let mut states: Vec<u64> = Vec::with_capacity(1024 * W);
-    let mut n_states = 0usize;
-    let mut parent: Vec<(u32, u32)> = Vec::with_capacity(1024);
     // Dense per-transition masks: with W known at compile time, enabling and firing are a
     // few word operations.
     let dense = |off: &[u32], arcs: &[(u32, u64)]| -> Vec<[u64; W]> {
@@ -332,144 +618,67 @@ fn run<const W: usize>(c: &Compiled, initial: &Marking, opts: &ExploreOptions) -
             })
             .collect()
     };
-    let pre_dense = dense(&c.pre_off, &c.pre);
-    let post_dense = dense(&c.post_off, &c.post);
-    let mut table: Table<W> = Table::new();
-    let mut succ: Vec<([u64; W], u32, u64, u32)> = Vec::with_capacity(256);
-    let mut edge_off: Vec<u32> = Vec::new();
-    let mut edge_dst: Vec<u32> = Vec::new();
-    let mut edge_tr: Vec<u32> = Vec::new();
-    let record = opts.record_internal_edges;
-    if record {
-        edge_off.push(0);
+    let mut s: Search<W, L> = Search {
+        c,
+        pre: dense(&c.pre_off, &c.pre),
+        post: dense(&c.post_off, &c.post),
+        enabled: vec![0; c.is_event.len()],
+        table: Table::with_buckets(1 << 8),
+        states: Vec::with_capacity(1024 * W),
+        parent: Vec::with_capacity(1024),
+        edge_off: Vec::new(),
+        edge_dst: Vec::new(),
+        edge_tr: Vec::new(),
+        record: opts.record_internal_edges,
+        max_states: opts.max_states.max(1),
+        dead: Vec::new(),
+        unsafe_firing: None,
+        edge_count: 0,
+        truncated: false,
+    };
+    if s.record {
+        s.edge_off.push(0);
     }
-    let mut dead = Vec::new();
-    let mut unsafe_firing = None;
-    let mut edge_count = 0u64;
-    let mut truncated = false;
+    s.states.extend_from_slice(&init);
+    s.parent.push((NO_PARENT, NO_PARENT));
+    s.table.insert(&init, mix(&init), 0);
 
-    states.extend_from_slice(&init);
-    n_states += 1;
-    parent.push((NO_PARENT, NO_PARENT));
-    table.find_or_insert(&init, mix(&init), 0);
-
-    // States are expanded in batches so that the table probes of many successors overlap.
+    // Software pipeline: the successors of one batch of states are generated (and their
+    // buckets prefetched) before those of the previous batch are looked up, so the cache
+    // misses of one batch overlap with the work on the other. States are numbered in lookup
+    // order, which stays breadth-first.
     const BATCH: usize = 16;
+    let mut ready: Vec<Succ<W>> = Vec::with_capacity(BATCH * 16);
+    let mut coming: Vec<Succ<W>> = Vec::with_capacity(BATCH * 16);
     let mut cur = 0usize;
-    while cur < n_states {
-        let batch_end = (cur + BATCH).min(n_states);
-        while cur < batch_end {
-            let mut m = [0u64; W];
-            m.copy_from_slice(&states[cur * W..cur * W + W]);
-            let mut enabled_any = false;
-            for (w, &word) in m.iter().enumerate() {
-                let mut bits = word;
-                while bits != 0 {
-                    let p = w * 64 + bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    let (a, b) = (c.first_off[p] as usize, c.first_off[p + 1] as usize);
-                    for &t in &c.first_tr[a..b] {
-                        let t = t as usize;
-                        let (pre, post) = (&pre_dense[t], &post_dense[t]);
-                        let mut enabled = true;
-                        for k in 0..W {
-                            enabled &= m[k] & pre[k] == pre[k];
-                        }
-                        if !enabled {
-                            continue;
-                        }
-                        enabled_any = true;
-                        edge_count += 1;
-                        let mut next = [0u64; W];
-                        let mut clash = 0u64;
-                        let mut clash_word = 0usize;
-                        for k in 0..W {
-                            let kept = m[k] & !pre[k];
-                            let both = kept & post[k];
-                            if both != 0 && clash == 0 {
-                                clash = both;
-                                clash_word = k;
-                            }
-                            next[k] = kept | post[k];
-                        }
-                        if clash != 0 {
-                            if unsafe_firing.is_none() {
-                                let place = clash_word * 64 + clash.trailing_zeros() as usize;
-                                unsafe_firing = Some(UnsafeFiring {
-                                    state: cur as u32,
-                                    transition: TransitionId(t as u32),
-                                    place: PlaceId(place as u32),
-                                });
-                            }
-                            continue;
-                        }
-                        succ.push((next, t as u32, mix(&next), cur as u32));
-                    }
-                }
-            }
-            if !enabled_any {
-                dead.push(cur as u32);
-            }
-            cur += 1;
-        }
-        // Touch every successor's slot first: the loads are independent, so their cache
-        // misses overlap; the probes below then mostly hit.
-        let mut acc = 0u32;
-        for &(_, _, h, _) in &succ {
-            acc ^= table.touch(h);
-        }
-        std::hint::black_box(acc);
-        for &(next, t, h, src) in &succ {
-            let dst = if n_states >= opts.max_states {
-                // Only look up: a new marking is not stored any more.
-                match table.find(&next, h) {
-                    Some(dst) => dst,
-                    None => {
-                        truncated = true;
-                        continue;
-                    }
-                }
-            } else {
-                let (dst, fresh) = table.find_or_insert(&next, h, n_states as u32);
-                if fresh {
-                    states.extend_from_slice(&next);
-                    n_states += 1;
-                    parent.push((src, t));
-                }
-                dst
-            };
-            if record {
-                // Close the edge lists of the sources before `src` (they come in order).
-                while edge_off.len() <= src as usize {
-                    edge_off.push(edge_dst.len() as u32);
-                }
-                if !c.is_event[t as usize] {
-                    edge_dst.push(dst);
-                    edge_tr.push(t);
-                }
-            }
-        }
-        succ.clear();
-        if record {
-            while edge_off.len() <= cur {
-                edge_off.push(edge_dst.len() as u32);
-            }
+    loop {
+        let to = (cur + BATCH).min(s.parent.len());
+        s.expand(cur, to, &mut coming);
+        cur = to;
+        s.settle(&ready);
+        ready.clear();
+        std::mem::swap(&mut ready, &mut coming);
+        if ready.is_empty() && cur >= s.parent.len() {
+            break;
         }
     }
-    let table_bytes = table.bytes();
-    drop(table);
+    if s.record {
+        while s.edge_off.len() <= s.parent.len() {
+            s.edge_off.push(s.edge_dst.len() as u32);
+        }
+    }
     StateSpace {
-        table_bytes,
+        table_bytes: s.table.mem.bytes(),
         words: W,
-        states,
-        parent,
-        edge_off,
-        edge_dst,
-        edge_tr,
-        dead,
-        unsafe_firing,
-        edge_count,
-        truncated,
+        states: s.states,
+        parent: s.parent,
+        edge_off: s.edge_off,
+        edge_dst: s.edge_dst,
+        edge_tr: s.edge_tr,
+        dead: s.dead,
+        unsafe_firing: s.unsafe_firing,
+        edge_count: s.edge_count,
+        truncated: s.truncated,
         elapsed: start.elapsed(),
     }
 }

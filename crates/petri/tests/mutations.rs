@@ -7,6 +7,7 @@ mod common;
 use petri::net::{Net, PlaceId, TransitionId};
 use petri::operators::{Operator, with_abstract_children};
 use petri::template::abstract_child;
+use petri::verify::InputMarking;
 use petri::{Interface, PrimitiveKind, VerifyOptions, verify};
 
 /// All single-arc mutants of a net: each input or output arc removed, and each redirected
@@ -74,6 +75,9 @@ fn run(name: &str, net: &Net, iface: &Interface) -> (usize, usize) {
     let mut caught = 0;
     for (what, m) in &ms {
         let r = verify(m, iface, &VerifyOptions::default());
+        for input in [InputMarking::Begin, InputMarking::BeginAbort] {
+            common::assert_search_modes_agree(m, &input.marking(m, iface));
+        }
         if !r.is_proved() {
             caught += 1;
             common::check_replays(m, iface, &r);

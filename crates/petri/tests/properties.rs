@@ -42,6 +42,7 @@ proptest! {
                 let ss = petri::explore::explore(&net.net, &init, &petri::explore::ExploreOptions::default()).expect("explores");
                 let got = petri::explore::GraphCounts { states: ss.len(), edges: ss.edge_count, dead: ss.dead.len() };
                 prop_assert_eq!(got, want);
+                common::assert_search_modes_agree(&net.net, &init);
             }
         }
         // The certificate's facts agree with the exploration's.

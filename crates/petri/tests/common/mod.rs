@@ -122,3 +122,44 @@ pub fn build(b: &mut NetBuilder, t: &Tree) -> TaskNet {
     };
     r.expect("same builder")
 }
+
+/// Explores `net` from `init` with every combination of options that changes how the
+/// explorer searches (edges recorded or not: without them it skips the lookups of successors
+/// that commute; internal transitions only or all) and checks that each finds the same
+/// markings at the same breadth-first depth, the same number of edges, the same dead
+/// markings and the same verdict on 1-safety.
+pub fn assert_search_modes_agree(net: &Net, init: &petri::Marking) {
+    use petri::explore::{ExploreOptions, StateSpace, explore};
+    use std::collections::{BTreeMap, BTreeSet};
+    type Seen = (BTreeMap<Vec<u64>, usize>, BTreeSet<Vec<u64>>, u64, bool);
+    let seen = |ss: &StateSpace| -> Seen {
+        let depth = (0..ss.len() as u32)
+            .map(|s| (ss.state_words(s).to_vec(), ss.trace_to(s).len()))
+            .collect();
+        let dead = ss
+            .dead
+            .iter()
+            .map(|&s| ss.state_words(s).to_vec())
+            .collect();
+        (depth, dead, ss.edge_count, ss.unsafe_firing.is_some())
+    };
+    for internal_only in [false, true] {
+        let with = |record: bool| {
+            let ss = explore(
+                net,
+                init,
+                &ExploreOptions {
+                    max_states: 200_000,
+                    record_internal_edges: record,
+                    internal_only,
+                },
+            )
+            .expect("explores");
+            assert!(!ss.truncated, "the comparison needs whole state spaces");
+            seen(&ss)
+        };
+        let (full, skipping) = (with(true), with(false));
+        assert_eq!(full.0.len(), skipping.0.len(), "state counts");
+        assert_eq!(full, skipping, "internal only: {internal_only}");
+    }
+}

@@ -1,0 +1,62 @@
+//! The explorer's search modes: without recorded edges it skips the lookup of successors
+//! that another path reaches with a lookup of its own. These tests check that the skip loses
+//! nothing, on the benchmark's shape and on a net built to defeat a careless version of it.
+
+mod common;
+
+use petri::explore::{ExploreOptions, explore, reference_counts};
+use petri::net::Trigger;
+use petri::shapes::parallel_and_of_sequences;
+use petri::verify::InputMarking;
+use petri::{Marking, TemplateBuilder};
+
+fn without_edges() -> ExploreOptions {
+    ExploreOptions {
+        record_internal_edges: false,
+        ..ExploreOptions::default()
+    }
+}
+
+#[test]
+fn the_benchmark_shape_is_explored_whole_without_edges() {
+    for n in [2, 3] {
+        let net = parallel_and_of_sequences(n, 3).expect("builds");
+        for input in [InputMarking::Begin, InputMarking::BeginAbort] {
+            let init = input.marking(&net.net, &net.interface);
+            let ss = explore(&net.net, &init, &without_edges()).expect("explores");
+            let want = reference_counts(&net.net, &init, 1_000_000).expect("reference");
+            assert_eq!(
+                (ss.len(), ss.edge_count, ss.dead.len()),
+                (want.states, want.edges, want.dead),
+                "N={n} from {input}"
+            );
+            common::assert_search_modes_agree(&net.net, &init);
+        }
+    }
+}
+
+/// `u` consumes `x`, which `t` produces: `t` is enabled but unsafe in `p = {x, a, b}`, so
+/// `p·u·t = {x, y}` has no path through `p·t`. A skip that checked only enabling and
+/// independence would lose that marking.
+#[test]
+fn a_successor_whose_commuted_path_is_unsafe_is_still_found() {
+    let mut b = TemplateBuilder::new("commute_trap", true);
+    let i = b.interface();
+    let (x, a, bb, y) = (b.place("x"), b.place("a"), b.place("b"), b.place("y"));
+    b.transition("start", Trigger::Internal, None, &[i.begin], &[x, a, bb]);
+    // Transitions are numbered in order: t < u, as the skip requires.
+    b.transition("t", Trigger::Internal, None, &[a], &[x]);
+    b.transition("u", Trigger::Internal, None, &[x, bb], &[y]);
+    let tpl = b.finish();
+    let init = InputMarking::Begin.marking(&tpl.net, &tpl.interface);
+    let ss = explore(&tpl.net, &init, &without_edges()).expect("explores");
+    let mut xy = Marking::empty(tpl.net.place_count());
+    xy.insert(x);
+    xy.insert(y);
+    assert!(
+        (0..ss.len() as u32).any(|s| ss.marking(s) == xy),
+        "{{x, y}} is reachable by start, u, t"
+    );
+    assert!(ss.unsafe_firing.is_some(), "t from {{x, a, b}} is unsafe");
+    common::assert_search_modes_agree(&tpl.net, &init);
+}
