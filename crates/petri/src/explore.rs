@@ -152,10 +152,11 @@ impl StateSpace {
     }
 }
 
-/// The net compiled for exploration: per-place candidate lists and per-transition word masks.
+/// The net compiled for exploration: per-transition word masks and input places.
 struct Compiled {
-    first_off: Vec<u32>,
-    first_tr: Vec<u32>,
+    /// Input places of each transition that the firing rule allows (none for the others).
+    inputs_off: Vec<u32>,
+    inputs: Vec<u32>,
     pre_off: Vec<u32>,
     pre: Vec<(u32, u64)>,
     post_off: Vec<u32>,
@@ -178,11 +179,9 @@ fn masks(places: &[PlaceId]) -> Vec<(u32, u64)> {
 
 impl Compiled {
     fn new(net: &Net, internal_only: bool) -> Self {
-        let np = net.place_count();
-        let mut by_first: Vec<Vec<u32>> = vec![Vec::new(); np];
         let mut c = Compiled {
-            first_off: Vec::with_capacity(np + 1),
-            first_tr: Vec::new(),
+            inputs_off: vec![0],
+            inputs: Vec::new(),
             pre_off: vec![0],
             pre: Vec::new(),
             post_off: vec![0],
@@ -195,19 +194,46 @@ impl Compiled {
             c.post.extend(masks(net.post(t)));
             c.post_off.push(c.post.len() as u32);
             c.is_event.push(tr.trigger.is_event());
-            if internal_only && tr.trigger.is_event() {
-                continue;
+            if !(internal_only && tr.trigger.is_event()) {
+                c.inputs.extend(net.pre(t).iter().map(|p| p.0));
             }
-            if let Some(first) = net.pre(t).iter().min() {
-                by_first[first.index()].push(t.0);
-            }
-        }
-        c.first_off.push(0);
-        for list in by_first {
-            c.first_tr.extend(list);
-            c.first_off.push(c.first_tr.len() as u32);
+            c.inputs_off.push(c.inputs.len() as u32);
         }
         c
+    }
+}
+
+/// Candidate lists: for each place, the transitions whose trigger it is. A transition is
+/// examined only in states where its trigger, one of its input places, is marked; the best
+/// trigger is the input place marked least often.
+struct Triggers {
+    off: Vec<u32>,
+    tr: Vec<u32>,
+}
+
+impl Triggers {
+    /// Triggers chosen by how often each place is marked (`freq`), or the lowest-numbered
+    /// input place without one. Ties go to the lowest-numbered place, so the choice is
+    /// deterministic.
+    fn choose(c: &Compiled, places: usize, freq: Option<&[u32]>) -> Self {
+        let mut by_place: Vec<Vec<u32>> = vec![Vec::new(); places];
+        for t in 0..c.inputs_off.len() - 1 {
+            let inputs = &c.inputs[c.inputs_off[t] as usize..c.inputs_off[t + 1] as usize];
+            let key = |p: &&u32| (freq.map_or(0, |f| f[**p as usize]), **p);
+            if let Some(&p) = inputs.iter().min_by_key(key) {
+                by_place[p as usize].push(t as u32);
+            }
+        }
+        let mut out = Triggers {
+            off: Vec::with_capacity(places + 1),
+            tr: Vec::with_capacity(c.inputs_off.len()),
+        };
+        out.off.push(0);
+        for list in by_place {
+            out.tr.extend(list);
+            out.off.push(out.tr.len() as u32);
+        }
+        out
     }
 }
 
@@ -345,6 +371,21 @@ impl<const W: usize, const L: usize> Table<W, L> {
             self.len += 1;
         }
     }
+    /// Stores `m`, known not to be present, as state `idx`: only the free slot is sought.
+    fn insert_new(&mut self, m: &[u64; W], h: u64, idx: u32) {
+        let words = self.mem.words_mut();
+        let mut b = Self::home(self.mask, h);
+        loop {
+            let start = b * Self::B;
+            let free = (0..Self::K).find(|&k| (words[start + k / 2] >> (32 * (k % 2))) as u32 == 0);
+            if let Some(k) = free {
+                Self::put(words, (start, k), m, idx);
+                self.len += 1;
+                return;
+            }
+            b = (b + 1) & self.mask;
+        }
+    }
     /// Doubles the buckets. Old buckets are read in order and an entry of bucket `b` lands in
     /// `b` or `b + n` (or just after, on overflow), so reads and writes both stream.
     #[inline(never)]
@@ -360,7 +401,7 @@ impl<const W: usize, const L: usize> Table<W, L> {
                 }
                 let mut m = [0u64; W];
                 m.copy_from_slice(&bucket[Self::I + k * W..Self::I + k * W + W]);
-                next.insert(&m, mix(&m), idx - 1);
+                next.insert_new(&m, mix(&m), idx - 1);
             }
         }
         *self = next;
@@ -411,7 +452,7 @@ pub fn explore(
     // fit in it; a probe then reads one line).
     macro_rules! dispatch {
         ($(($w:literal, $l:literal)),*) => {
-            $(if need <= $w { return Ok(run::<$w, $l>(&c, initial, opts)); })*
+            $(if need <= $w { return Ok(run::<$w, $l>(&c, np, initial, opts)); })*
         };
     }
     dispatch!((1, 1), (2, 1), (4, 2), (8, 4), (16, 8), (32, 16), (64, 32));
@@ -434,6 +475,9 @@ struct Search<'c, const W: usize, const L: usize> {
     post: Vec<[u64; W]>,
     /// Scratch: the enabled transitions of the state being expanded.
     enabled: Vec<u32>,
+    triggers: Triggers,
+    /// Number of states at which the triggers are chosen again.
+    review_at: usize,
     table: Table<W, L>,
     states: Vec<u64>,
     parent: Vec<(u32, u32)>,
@@ -460,7 +504,6 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
     /// a lookup from a state at the same depth: every state is still found, at its
     /// breadth-first depth.
     fn expand(&mut self, from: usize, to: usize, out: &mut Vec<Succ<W>>) {
-        let c = self.c;
         let mut edges = 0u64;
         for cur in from..to {
             let mut m = [0u64; W];
@@ -478,14 +521,15 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
             // The enabled transitions, compacted without a branch per candidate (whether a
             // candidate is enabled is what a branch predictor cannot guess).
             let enabled = &mut self.enabled;
+            let trig = &self.triggers;
             let mut n = 0;
             for (w, &word) in m.iter().enumerate() {
                 let mut bits = word;
                 while bits != 0 {
                     let p = w * 64 + bits.trailing_zeros() as usize;
                     bits &= bits - 1;
-                    let (a, b) = (c.first_off[p] as usize, c.first_off[p + 1] as usize);
-                    for &t in &c.first_tr[a..b] {
+                    let (a, b) = (trig.off[p] as usize, trig.off[p + 1] as usize);
+                    for &t in &trig.tr[a..b] {
                         let pre = &self.pre[t as usize];
                         let mut missing = 0;
                         for k in 0..W {
@@ -546,6 +590,24 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
         }
         self.edge_count += edges;
     }
+    /// Chooses the triggers again from how often each place is marked in (up to) 4096
+    /// states spread over those found so far; the next review comes at eight times as many.
+    fn review_triggers(&mut self, places: usize) {
+        let n = self.parent.len();
+        let step = n.div_ceil(4096).max(1);
+        let mut freq = vec![0u32; places];
+        for s in (0..n).step_by(step) {
+            for (w, &word) in self.states[s * W..s * W + W].iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    freq[w * 64 + bits.trailing_zeros() as usize] += 1;
+                    bits &= bits - 1;
+                }
+            }
+        }
+        self.triggers = Triggers::choose(self.c, places, Some(&freq));
+        self.review_at = n.saturating_mul(8);
+    }
     /// Looks the successors up in order (so that new states are numbered breadth-first),
     /// storing the new ones and recording edges.
     fn settle(&mut self, succ: &[Succ<W>]) {
@@ -597,6 +659,7 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
 
 fn run<const W: usize, const L: usize>(
     c: &Compiled,
+    places: usize,
     initial: &Marking,
     opts: &ExploreOptions,
 ) -> StateSpace {
@@ -623,6 +686,8 @@ fn run<const W: usize, const L: usize>(
         pre: dense(&c.pre_off, &c.pre),
         post: dense(&c.post_off, &c.post),
         enabled: vec![0; c.is_event.len()],
+        triggers: Triggers::choose(c, places, None),
+        review_at: 1 << 12,
         table: Table::with_buckets(1 << 8),
         states: Vec::with_capacity(1024 * W),
         parent: Vec::with_capacity(1024),
@@ -657,6 +722,9 @@ fn run<const W: usize, const L: usize>(
         cur = to;
         s.settle(&ready);
         ready.clear();
+        if s.parent.len() >= s.review_at {
+            s.review_triggers(places);
+        }
         std::mem::swap(&mut ready, &mut coming);
         if ready.is_empty() && cur >= s.parent.len() {
             break;

@@ -19,7 +19,8 @@ fn without_edges() -> ExploreOptions {
 
 #[test]
 fn the_benchmark_shape_is_explored_whole_without_edges() {
-    for n in [2, 3] {
+    // N = 4 has 31,909 states: past the first review of the triggers (at 4,096).
+    for n in [2, 3, 4] {
         let net = parallel_and_of_sequences(n, 3).expect("builds");
         for input in [InputMarking::Begin, InputMarking::BeginAbort] {
             let init = input.marking(&net.net, &net.interface);
