@@ -1,5 +1,7 @@
 //! Composition with certificate of generated missions (13 tasks per block, every operator):
-//! 10k vs 100k tasks shows linearity; throughput is in tasks per second.
+//! 10k vs 100k tasks shows linearity; throughput is in tasks per second. `compose` times
+//! building the certified net (the net is freed outside the timing, as a program that keeps
+//! its mission does); `compose_and_free` times both, for comparison.
 //! `cargo bench -p rauvi-petri --bench compose`
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -8,7 +10,8 @@ use petri::shapes::generated_mission;
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("compose_with_certificate");
     g.sample_size(20);
-    for tasks in [10_000usize, 100_000] {
+    // 1M tasks shows the cost per task once the net is far larger than the caches.
+    for tasks in [10_000usize, 100_000, 1_000_000] {
         let m = generated_mission(tasks).expect("builds");
         eprintln!(
             "{tasks} tasks: {} places, {} transitions, {} arcs, certificate proved: {}",
@@ -18,9 +21,18 @@ fn bench(c: &mut Criterion) {
             m.certificate.is_proved()
         );
         g.throughput(Throughput::Elements(m.certificate.tasks as u64));
-        g.bench_with_input(BenchmarkId::from_parameter(tasks), &tasks, |b, &t| {
-            b.iter(|| generated_mission(t).map(|m| m.certificate.is_proved()))
+        g.sample_size(if tasks > 100_000 { 10 } else { 20 });
+        g.bench_with_input(BenchmarkId::new("compose", tasks), &tasks, |b, &t| {
+            b.iter_with_large_drop(|| generated_mission(t))
         });
+        if tasks > 100_000 {
+            continue;
+        }
+        g.bench_with_input(
+            BenchmarkId::new("compose_and_free", tasks),
+            &tasks,
+            |b, &t| b.iter(|| generated_mission(t).map(|m| m.certificate.is_proved())),
+        );
     }
     g.finish();
 }

@@ -220,11 +220,13 @@ impl NetBuilder {
             let n = self.alias.len() as u32;
             self.alias.push(n);
         }
-        // Representatives are the smallest index of their class, so compacting in place
-        // never overwrites a place that is still to be read.
+        // Representatives are the smallest index of their class and every alias points
+        // lower, so in increasing order `alias[alias[p]]` is already a representative: one
+        // pass resolves every class. Compacting in place then never overwrites a place that
+        // is still to be read.
         for p in 0..np {
-            let r = self.find(PlaceId(p as u32));
-            self.alias[p] = r.0;
+            let up = self.alias[p] as usize;
+            self.alias[p] = self.alias[up];
         }
         let mut kept = 0u32;
         for p in 0..np {
