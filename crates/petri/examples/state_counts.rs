@@ -1,5 +1,6 @@
 //! Prints state counts, time and memory of the benchmark shape: N parallel-and branches of
-//! sequences of 3 action tasks.
+//! sequences of 3 action tasks, explored as the benchmark does (reachability only) and, up to
+//! N = 5, as the verifier does (internal edges recorded, for the liveness checks).
 //! `cargo run --release -p rauvi-petri --example state_counts -- 5`
 
 use petri::explore::{ExploreOptions, explore};
@@ -18,22 +19,32 @@ fn main() {
                 continue;
             }
             let init = input.marking(&net.net, &net.interface);
-            let opts = ExploreOptions {
-                max_states: 200_000_000,
-                record_internal_edges: false,
-                internal_only: false,
-            };
-            let ss = explore(&net.net, &init, &opts).expect("explores");
-            println!(
-                "N={n} {:<22} places {:>4} states {:>10} edges {:>11} time {:>8.3} s  {:>6.2} M states/s  {:>5.1} B/state",
-                input.to_string(),
-                net.net.place_count(),
-                ss.len(),
-                ss.edge_count,
-                ss.elapsed.as_secs_f64(),
-                ss.len() as f64 / ss.elapsed.as_secs_f64() / 1e6,
-                ss.memory_bytes() as f64 / ss.len() as f64
-            );
+            for record in [false, true] {
+                if record && n >= 6 {
+                    continue;
+                }
+                let opts = ExploreOptions {
+                    max_states: 200_000_000,
+                    record_internal_edges: record,
+                    internal_only: false,
+                };
+                let ss = explore(&net.net, &init, &opts).expect("explores");
+                println!(
+                    "N={n} {:<22} {:<14} places {:>4} states {:>10} edges {:>11} time {:>8.3} s  {:>6.2} M states/s  {:>5.1} B/state",
+                    input.to_string(),
+                    if record {
+                        "edges recorded"
+                    } else {
+                        "reachability"
+                    },
+                    net.net.place_count(),
+                    ss.len(),
+                    ss.edge_count,
+                    ss.elapsed.as_secs_f64(),
+                    ss.len() as f64 / ss.elapsed.as_secs_f64() / 1e6,
+                    ss.memory_bytes() as f64 / ss.len() as f64
+                );
+            }
         }
     }
 }
