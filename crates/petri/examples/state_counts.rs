@@ -30,7 +30,7 @@ fn main() {
                 };
                 let ss = explore(&net.net, &init, &opts).expect("explores");
                 println!(
-                    "N={n} {:<22} {:<14} places {:>4} states {:>10} edges {:>11} time {:>8.3} s  {:>6.2} M states/s  {:>5.1} B/state",
+                    "N={n} {:<22} {:<14} places {:>4} states {:>10} edges {:>11} lookups {:>11} time {:>8.3} s  {:>6.2} M states/s  {:>5.1} B/state",
                     input.to_string(),
                     if record {
                         "edges recorded"
@@ -40,6 +40,7 @@ fn main() {
                     net.net.place_count(),
                     ss.len(),
                     ss.edge_count,
+                    ss.lookups,
                     ss.elapsed.as_secs_f64(),
                     ss.len() as f64 / ss.elapsed.as_secs_f64() / 1e6,
                     ss.memory_bytes() as f64 / ss.len() as f64

@@ -12,8 +12,8 @@
 //! counterexamples through parent pointers.
 //!
 //! Without recorded edges, a successor that commutes with the step that created the state
-//! being expanded is not looked up (see `Search::expand`): about two lookups in three on
-//! parallel compositions. The state space found is the same, at the same depths.
+//! being expanded is not looked up (see `Search::expand`): three to four lookups in five on the
+//! benchmark's parallel compositions. The state space found is the same, at the same depths.
 
 use std::time::{Duration, Instant};
 
@@ -78,6 +78,9 @@ pub struct StateSpace {
     pub unsafe_firing: Option<UnsafeFiring>,
     /// Number of edges (all transitions fired, including to known states).
     pub edge_count: u64,
+    /// Successors looked up in the table: every safe firing when edges are recorded, fewer
+    /// without (commuting successors are found through another path).
+    pub lookups: u64,
     /// Whether the state bound was reached.
     pub truncated: bool,
     /// Wall time of the exploration.
@@ -490,6 +493,7 @@ struct Search<'c, const W: usize, const L: usize> {
     dead: Vec<u32>,
     unsafe_firing: Option<UnsafeFiring>,
     edge_count: u64,
+    lookups: u64,
     truncated: bool,
 }
 
@@ -499,11 +503,11 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
     ///
     /// Without recorded edges, a successor that is known to be reached through another path
     /// with a lookup of its own is not looked up here (it is still counted as an edge): for
-    /// state `s = p·u` (reached from `p` by `u`) and `t < u` enabled and safe in `p`, with
-    /// disjoint inputs, `s·t = (p·t)·u`, and `u` fires safely from `p·t`, a state no deeper
-    /// than `s`. Along such alternatives the last transition's id grows, so the chain ends at
-    /// a lookup from a state at the same depth: every state is still found, at its
-    /// breadth-first depth.
+    /// state `s = p·u` (reached from `p` by `u`) and `t < u` enabled and safe in `p`, whose
+    /// shared inputs with `u` both put back, `s·t = (p·t)·u`, and `u` fires safely from
+    /// `p·t`, a state no deeper than `s`. Along such alternatives the last transition's id
+    /// grows, so the chain ends at a lookup from a state at the same depth: every state is
+    /// still found, at its breadth-first depth.
     fn expand(&mut self, from: usize, to: usize, out: &mut Vec<Succ<W>>) {
         let mut edges = 0u64;
         for cur in from..to {
@@ -513,11 +517,12 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
             let (p_idx, u) = self.parent[cur];
             let mut pm = [0u64; W];
             let skip = !self.record && p_idx != NO_PARENT;
-            let mut pre_u = [0u64; W];
+            let (mut pre_u, mut post_u) = ([0u64; W], [0u64; W]);
             if skip {
                 let at = p_idx as usize * W;
                 pm.copy_from_slice(&self.states[at..at + W]);
                 pre_u = self.pre[u as usize];
+                post_u = self.post[u as usize];
             }
             // The enabled transitions, compacted without a branch per candidate (whether a
             // candidate is enabled is what a branch predictor cannot guess).
@@ -555,9 +560,14 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
                     let kept = m[k] & !pre[k];
                     any_clash |= kept & post[k];
                     next[k] = kept | post[k];
-                    // Not enabled in the parent, unsafe there, or sharing an input with u.
-                    blocked |=
-                        (pre[k] & !pm[k]) | (pm[k] & !pre[k] & post[k]) | (pre[k] & pre_u[k]);
+                    // Not enabled in the parent, unsafe there, or sharing with u an input that
+                    // one of them does not put back (an input both read and put back, such
+                    // as a parallel's `stopping`, does not keep them from commuting). That u
+                    // puts it back already follows from t being enabled in s; it is written
+                    // out for the symmetry of the argument.
+                    blocked |= (pre[k] & !pm[k])
+                        | (pm[k] & !pre[k] & post[k])
+                        | (pre[k] & pre_u[k] & !(post[k] & post_u[k]));
                 }
                 if any_clash != 0 {
                     if self.unsafe_firing.is_none() {
@@ -700,6 +710,7 @@ fn run<const W: usize, const L: usize>(
         dead: Vec::new(),
         unsafe_firing: None,
         edge_count: 0,
+        lookups: 0,
         truncated: false,
     };
     if s.record {
@@ -721,6 +732,7 @@ fn run<const W: usize, const L: usize>(
         let to = (cur + BATCH).min(s.parent.len());
         s.expand(cur, to, &mut coming);
         cur = to;
+        s.lookups += ready.len() as u64;
         s.settle(&ready);
         ready.clear();
         if s.parent.len() >= s.review_at {
@@ -747,6 +759,7 @@ fn run<const W: usize, const L: usize>(
         dead: s.dead,
         unsafe_firing: s.unsafe_firing,
         edge_count: s.edge_count,
+        lookups: s.lookups,
         truncated: s.truncated,
         elapsed: start.elapsed(),
     }

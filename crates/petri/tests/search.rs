@@ -31,6 +31,19 @@ fn the_benchmark_shape_is_explored_whole_without_edges() {
                 (want.states, want.edges, want.dead),
                 "N={n} from {input}"
             );
+            // The skip does happen: fewer lookups than firings (all of them with edges).
+            let with_edges =
+                explore(&net.net, &init, &ExploreOptions::default()).expect("explores");
+            assert_eq!(
+                with_edges.lookups, with_edges.edge_count,
+                "N={n} from {input}"
+            );
+            assert!(
+                ss.lookups < ss.edge_count,
+                "N={n} from {input}: {} lookups for {} edges",
+                ss.lookups,
+                ss.edge_count
+            );
             common::assert_search_modes_agree(&net.net, &init);
         }
     }
