@@ -1,4 +1,5 @@
-//! Explorer throughput on N parallel-and branches of 3 action tasks, next to two baselines
+//! Explorer throughput on N parallel-and branches of 3 action tasks (reachability, and up to
+//! N = 5 also with internal edges recorded as the verifier explores), next to two baselines
 //! measured in the same run: the reference depth-first search (`explore::reference_counts`) and, when it
 //! is installed, spin's `pan` on our Promela export of the same net.
 //! `cargo bench -p rauvi-petri --bench explore`
@@ -61,6 +62,16 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("rauvi", n), &n, |b, _| {
             b.iter(|| explore(&net.net, &init, &opts).map(|s| s.len()))
         });
+        if n <= 5 {
+            // As the verifier explores: internal edges recorded, every successor looked up.
+            let with_edges = ExploreOptions {
+                record_internal_edges: true,
+                ..opts.clone()
+            };
+            g.bench_with_input(BenchmarkId::new("rauvi_with_edges", n), &n, |b, _| {
+                b.iter(|| explore(&net.net, &init, &with_edges).map(|s| s.len()))
+            });
+        }
         if n <= 5 {
             g.bench_with_input(BenchmarkId::new("reference_dfs", n), &n, |b, _| {
                 b.iter(|| reference_counts(&net.net, &init, 100_000_000))
