@@ -271,6 +271,18 @@ impl Memory {
         }
         Memory::Heap(vec![Line([0; 8]); lines])
     }
+    /// `lines` of address space for a table that grows in place: nothing is committed until
+    /// written. `None` if the system refuses the reservation.
+    fn reserved(lines: usize) -> Option<Self> {
+        let map = memmap2::MmapOptions::new()
+            .len((lines * 64).next_multiple_of(HUGE_PAGE))
+            .no_reserve_swap()
+            .map_anon()
+            .ok()?;
+        #[cfg(target_os = "linux")]
+        let _ = map.advise(memmap2::Advice::HugePage);
+        Some(Memory::Mapped(map))
+    }
     #[inline]
     fn words(&self) -> &[u64] {
         match self {
@@ -285,25 +297,33 @@ impl Memory {
             Memory::Mapped(m) => bytemuck::cast_slice_mut(m),
         }
     }
-    fn bytes(&self) -> usize {
-        match self {
-            Memory::Heap(v) => v.len() * 64,
-            Memory::Mapped(m) => m.len(),
-        }
-    }
 }
+
+/// Buckets after the last home bucket that a probe may run into (probes do not wrap around).
+const TAIL: usize = 64;
 
 /// Open-addressing set of markings in buckets of `L` cache lines: a bucket holds `K` state
 /// indices as 32-bit halves (stored `+ 1`, so that zeroed memory is an empty table), then
-/// their `K` markings; a full bucket overflows into the next. Finding a marking that is
-/// present reads the first line of its home bucket almost always, so the explorer fetches
-/// that line for many successors ahead of their lookups.
+/// their `K` markings; a full bucket overflows into the next (into a tail of `TAIL` buckets
+/// after the last home bucket; a probe that would run past it makes the table grow). Finding a
+/// marking that is present reads the first line of its home bucket almost always, so the
+/// explorer fetches that line for many successors ahead of their lookups.
+///
+/// Large tables live in a mapping reserved for the largest table `max_states` can need and
+/// double in place inside it: only the new half is fresh memory.
 struct Table<const W: usize, const L: usize> {
     mem: Memory,
+    /// Buckets `mem` holds.
+    room: usize,
     mask: usize,
     len: usize,
     limit: usize,
+    /// Buckets of the largest table the exploration can need.
+    most: usize,
 }
+
+/// A probe that found no free entry before the end of the tail.
+const OFF_THE_END: usize = usize::MAX;
 
 impl<const W: usize, const L: usize> Table<W, L> {
     /// Words per bucket.
@@ -313,15 +333,26 @@ impl<const W: usize, const L: usize> Table<W, L> {
     /// Words of indices, before the markings.
     const I: usize = Self::K.div_ceil(2);
 
-    fn with_buckets(buckets: usize) -> Self {
+    /// An empty table for an exploration of at most `max_states` states.
+    fn new(max_states: usize) -> Self {
+        // `limit` below: 60 % of K entries per bucket.
+        let most = (max_states.saturating_mul(5) / (3 * Self::K) + 1)
+            .next_power_of_two()
+            .min(1 << 34);
+        let buckets = 1 << 8;
         Self {
-            mem: Memory::zeroed(buckets * L),
+            mem: Memory::zeroed((buckets + TAIL) * L),
+            room: buckets + TAIL,
             mask: buckets - 1,
             len: 0,
-            // Grow past 60 % full: a probe then rarely needs the next bucket, whose line was
-            // not prefetched (measured: 10 % faster than growing at 75 %, same memory here).
-            limit: buckets * Self::K / 5 * 3,
+            limit: Self::limit(buckets),
+            most,
         }
+    }
+    /// Grow past 60 % full: a probe then rarely needs the next bucket, whose line was not
+    /// prefetched (measured: 10 % faster than growing at 75 %, same memory here).
+    fn limit(buckets: usize) -> usize {
+        buckets * Self::K / 5 * 3
     }
     #[inline]
     fn home(mask: usize, h: u64) -> usize {
@@ -333,10 +364,12 @@ impl<const W: usize, const L: usize> Table<W, L> {
         let words = self.mem.words();
         prefetch_line(&words[Self::home(self.mask, h) * Self::B]);
     }
-    /// The index stored for `m`, or `Err((bucket start, entry))` where it belongs.
+    /// The index stored for `m`, or `Err((bucket start, entry))` where it belongs
+    /// (`OFF_THE_END` as the start when the tail is full).
     #[inline(always)]
     fn probe(words: &[u64], mask: usize, m: &[u64; W], h: u64) -> Result<u32, (usize, usize)> {
         let mut b = Self::home(mask, h);
+        let end = mask + 1 + TAIL;
         loop {
             let start = b * Self::B;
             let bucket = &words[start..start + Self::B];
@@ -358,7 +391,10 @@ impl<const W: usize, const L: usize> Table<W, L> {
             if free < Self::K {
                 return Err((start, free));
             }
-            b = (b + 1) & mask;
+            b += 1;
+            if b == end {
+                return Err((OFF_THE_END, 0));
+            }
         }
     }
     #[inline(always)]
@@ -367,48 +403,134 @@ impl<const W: usize, const L: usize> Table<W, L> {
         words[at..at + W].copy_from_slice(m);
         words[start + k / 2] |= u64::from(idx + 1) << (32 * (k % 2));
     }
-    /// Stores `m` (not present) as state `idx`.
-    fn insert(&mut self, m: &[u64; W], h: u64, idx: u32) {
-        let words = self.mem.words_mut();
-        if let Err(slot) = Self::probe(words, self.mask, m, h) {
-            Self::put(words, slot, m, idx);
-            self.len += 1;
-        }
+    /// The entries of bucket `b` (in `words`), as (marking, index).
+    fn entries(words: &[u64], b: usize) -> impl Iterator<Item = ([u64; W], u32)> + '_ {
+        let bucket = &words[b * Self::B..(b + 1) * Self::B];
+        (0..Self::K)
+            .map(move |k| {
+                let idx = (bucket[k / 2] >> (32 * (k % 2))) as u32;
+                let mut m = [0u64; W];
+                m.copy_from_slice(&bucket[Self::I + k * W..Self::I + k * W + W]);
+                (m, idx)
+            })
+            .take_while(|&(_, idx)| idx != 0)
+            .map(|(m, idx)| (m, idx - 1))
     }
-    /// Stores `m`, known not to be present, as state `idx`: only the free slot is sought.
-    fn insert_new(&mut self, m: &[u64; W], h: u64, idx: u32) {
+    /// Stores `m`, known not to be present, as state `idx`: only a free entry is sought.
+    /// `false` if the probe ran past the tail (nothing stored).
+    fn insert_new(&mut self, m: &[u64; W], h: u64, idx: u32) -> bool {
         let words = self.mem.words_mut();
+        let end = self.mask + 1 + TAIL;
         let mut b = Self::home(self.mask, h);
-        loop {
+        while b < end {
             let start = b * Self::B;
             let free = (0..Self::K).find(|&k| (words[start + k / 2] >> (32 * (k % 2))) as u32 == 0);
             if let Some(k) = free {
                 Self::put(words, (start, k), m, idx);
                 self.len += 1;
-                return;
+                return true;
             }
-            b = (b + 1) & self.mask;
+            b += 1;
         }
+        false
     }
-    /// Doubles the buckets. Old buckets are read in order and an entry of bucket `b` lands in
-    /// `b` or `b + n` (or just after, on overflow), so reads and writes both stream.
+    /// Stores the first marking (into an empty table).
+    fn insert_first(&mut self, m: &[u64; W], h: u64) {
+        let stored = self.insert_new(m, h, 0);
+        debug_assert!(stored, "an empty table has room");
+    }
+    /// Doubles the home buckets: in place when the memory has room (an entry of bucket `b`
+    /// stays at or before `b`, or moves to `b + n` or after, so in increasing `b` nothing is
+    /// overwritten before it is read), else into new memory, reserved for the largest table
+    /// once the table is large.
     #[inline(never)]
     fn grow(&mut self) {
-        let mut next = Self::with_buckets((self.mask + 1) * 2);
-        let words = self.mem.words();
-        for b in 0..=self.mask {
-            let bucket = &words[b * Self::B..(b + 1) * Self::B];
-            for k in 0..Self::K {
-                let idx = (bucket[k / 2] >> (32 * (k % 2))) as u32;
-                if idx == 0 {
-                    break;
+        let n = self.mask + 1;
+        if matches!(self.mem, Memory::Mapped(_)) && self.room >= 2 * n + TAIL {
+            self.double_in_place();
+        } else {
+            self.reallocate(2 * n, Vec::new());
+        }
+    }
+    fn double_in_place(&mut self) {
+        let n = self.mask + 1;
+        // The tail's entries first: their new places may be anywhere from n on.
+        let mut spill: Vec<([u64; W], u32)> = Vec::new();
+        {
+            let words = self.mem.words_mut();
+            for b in n..n + TAIL {
+                spill.extend(Self::entries(words, b));
+            }
+            words[n * Self::B..(n + TAIL) * Self::B].fill(0);
+        }
+        self.mask = 2 * n - 1;
+        self.limit = Self::limit(2 * n);
+        self.len = 0;
+        let mut lost = Vec::new();
+        let mut here: Vec<([u64; W], u32)> = Vec::with_capacity(Self::K);
+        for b in 0..n {
+            here.clear();
+            let words = self.mem.words_mut();
+            here.extend(Self::entries(words, b));
+            words[b * Self::B..(b + 1) * Self::B].fill(0);
+            for &(m, idx) in &here {
+                if !self.insert_new(&m, mix(&m), idx) {
+                    lost.push((m, idx));
                 }
-                let mut m = [0u64; W];
-                m.copy_from_slice(&bucket[Self::I + k * W..Self::I + k * W + W]);
-                next.insert_new(&m, mix(&m), idx - 1);
             }
         }
-        *self = next;
+        for (m, idx) in spill {
+            if !self.insert_new(&m, mix(&m), idx) {
+                lost.push((m, idx));
+            }
+        }
+        if !lost.is_empty() {
+            // A cluster ran past the new tail: start again with room to spare.
+            self.reallocate(4 * n, lost);
+        }
+    }
+    /// Moves every entry (and `extra`) into new memory of `buckets` home buckets.
+    fn reallocate(&mut self, buckets: usize, extra: Vec<([u64; W], u32)>) {
+        let mut buckets = buckets;
+        loop {
+            let lines = (buckets + TAIL) * L;
+            let reserve = (self.most.max(buckets) + TAIL) * L;
+            let (mem, room) = match lines * 64 >= MAP_FROM_BYTES {
+                true => match Memory::reserved(reserve) {
+                    Some(mem) => (mem, self.most.max(buckets) + TAIL),
+                    None => (Memory::zeroed(lines), buckets + TAIL),
+                },
+                false => (Memory::zeroed(lines), buckets + TAIL),
+            };
+            let mut next = Self {
+                mem,
+                room,
+                mask: buckets - 1,
+                len: 0,
+                limit: Self::limit(buckets),
+                most: self.most,
+            };
+            let words = self.mem.words();
+            let all = (0..=self.mask + TAIL)
+                .flat_map(|b| Self::entries(words, b))
+                .chain(extra.iter().copied());
+            let mut fits = true;
+            for (m, idx) in all {
+                if !next.insert_new(&m, mix(&m), idx) {
+                    fits = false;
+                    break;
+                }
+            }
+            if fits {
+                *self = next;
+                return;
+            }
+            buckets *= 2;
+        }
+    }
+    /// Bytes of table memory in use (a reservation beyond it is untouched).
+    fn bytes(&self) -> usize {
+        (self.mask + 1 + TAIL) * Self::B * 8
     }
 }
 
@@ -623,9 +745,11 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
     /// storing the new ones and recording edges.
     fn settle(&mut self, succ: &[Succ<W>]) {
         let mut rest = succ;
+        let mut full = false;
         while !rest.is_empty() {
-            if self.table.len >= self.table.limit {
+            if full || self.table.len >= self.table.limit {
                 self.table.grow();
+                full = false;
             }
             let mask = self.table.mask;
             let limit = self.table.limit;
@@ -635,12 +759,16 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
                 if self.table.len >= limit {
                     break;
                 }
-                done += 1;
                 let dst = match Table::<W, L>::probe(words, mask, &s.next, s.hash) {
                     Ok(dst) => dst,
+                    Err((OFF_THE_END, _)) => {
+                        full = true;
+                        break;
+                    }
                     Err(_) if self.parent.len() >= self.max_states => {
                         // A new marking is not stored any more.
                         self.truncated = true;
+                        done += 1;
                         continue;
                     }
                     Err(slot) => {
@@ -652,6 +780,7 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
                         n
                     }
                 };
+                done += 1;
                 if self.record {
                     // Close the edge lists of the sources before `src` (they come in order).
                     while self.edge_off.len() <= s.src as usize {
@@ -699,7 +828,7 @@ fn run<const W: usize, const L: usize>(
         enabled: vec![0; c.is_event.len()],
         triggers: Triggers::choose(c, places, None),
         review_at: 1 << 12,
-        table: Table::with_buckets(1 << 8),
+        table: Table::new(opts.max_states.max(1)),
         states: Vec::with_capacity(1024 * W),
         parent: Vec::with_capacity(1024),
         edge_off: Vec::new(),
@@ -718,7 +847,7 @@ fn run<const W: usize, const L: usize>(
     }
     s.states.extend_from_slice(&init);
     s.parent.push((NO_PARENT, NO_PARENT));
-    s.table.insert(&init, mix(&init), 0);
+    s.table.insert_first(&init, mix(&init));
 
     // Software pipeline: the successors of one batch of states are generated (and their
     // buckets prefetched) before those of the previous batch are looked up, so the cache
@@ -749,7 +878,7 @@ fn run<const W: usize, const L: usize>(
         }
     }
     StateSpace {
-        table_bytes: s.table.mem.bytes(),
+        table_bytes: s.table.bytes(),
         words: W,
         states: s.states,
         parent: s.parent,
@@ -813,4 +942,93 @@ pub fn reference_counts(net: &Net, initial: &Marking, max_states: usize) -> Opti
         }
     }
     Some(counts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `count` markings (one word) whose home among `buckets` buckets is `bucket`.
+    fn homed_at(buckets: usize, bucket: usize, count: usize) -> Vec<[u64; 1]> {
+        (1u64..)
+            .map(|m| [m])
+            .filter(|m| Table::<1, 1>::home(buckets - 1, mix(m)) == bucket)
+            .take(count)
+            .collect()
+    }
+
+    fn assert_all_found(t: &Table<1, 1>, ms: &[[u64; 1]]) {
+        for (i, m) in ms.iter().enumerate() {
+            let got = Table::<1, 1>::probe(t.mem.words(), t.mask, m, mix(m));
+            assert_eq!(got, Ok(i as u32), "marking {i} of {}", ms.len());
+        }
+        assert_eq!(t.len, ms.len());
+    }
+
+    #[test]
+    fn a_probe_past_the_tail_is_reported_and_growth_makes_room() {
+        let mut t = Table::<1, 1>::new(1 << 20);
+        let n = t.mask + 1;
+        let per_bucket = Table::<1, 1>::K;
+        // Every marking homed at the last bucket: it and the tail fill, then one more is off
+        // the end.
+        let ms = homed_at(n, n - 1, (TAIL + 1) * per_bucket + 1);
+        let (fit, last) = ms.split_at(ms.len() - 1);
+        for (i, m) in fit.iter().enumerate() {
+            assert!(t.insert_new(m, mix(m), i as u32), "entry {i} fits");
+        }
+        assert!(!t.insert_new(&last[0], mix(&last[0]), fit.len() as u32));
+        assert_eq!(
+            Table::<1, 1>::probe(t.mem.words(), t.mask, &last[0], mix(&last[0])),
+            Err((OFF_THE_END, 0))
+        );
+        t.grow();
+        assert!(t.insert_new(&last[0], mix(&last[0]), fit.len() as u32));
+        assert_all_found(&t, &ms);
+    }
+
+    #[test]
+    fn doubling_in_place_keeps_every_entry() {
+        let mut t = Table::<1, 1>::new(1 << 20);
+        // A reserved mapping with room for several doublings, as large tables get.
+        let n = t.mask + 1;
+        t.mem = Memory::reserved(8 * n + TAIL).expect("address space");
+        t.room = 8 * n + TAIL;
+        // Crowd the end (entries spill into the tail) and fill the rest to the limit.
+        let mut ms = homed_at(n, n - 1, (TAIL / 2) * Table::<1, 1>::K);
+        let crowd: std::collections::HashSet<u64> = ms.iter().map(|m| m[0]).collect();
+        ms.extend(
+            (1u64..)
+                .filter(|m| !crowd.contains(m))
+                .map(|m| [m])
+                .take(t.limit - ms.len()),
+        );
+        for (i, m) in ms.iter().enumerate() {
+            assert!(t.insert_new(m, mix(m), i as u32));
+        }
+        for _ in 0..3 {
+            t.grow();
+            assert!(matches!(t.mem, Memory::Mapped(_)), "still the reservation");
+            assert_all_found(&t, &ms);
+        }
+        assert_eq!(t.mask + 1, 8 * n);
+    }
+
+    #[test]
+    fn reallocation_takes_extra_entries() {
+        let mut t = Table::<1, 1>::new(1 << 20);
+        let ms: Vec<[u64; 1]> = (1u64..200).map(|m| [m]).collect();
+        for (i, m) in ms[..100].iter().enumerate() {
+            assert!(t.insert_new(m, mix(m), i as u32));
+        }
+        let extra = ms[100..]
+            .iter()
+            .enumerate()
+            .map(|(i, m)| (*m, (100 + i) as u32))
+            .collect();
+        let n = t.mask + 1;
+        t.reallocate(4 * n, extra);
+        assert_eq!(t.mask + 1, 4 * n);
+        assert_all_found(&t, &ms);
+    }
 }

@@ -74,3 +74,29 @@ fn a_successor_whose_commuted_path_is_unsafe_is_still_found() {
     assert!(ss.unsafe_firing.is_some(), "t from {{x, a, b}} is unsafe");
     common::assert_search_modes_agree(&tpl.net, &init);
 }
+
+/// N = 5 reaches 645,583 markings: the table passes 4 MiB, moves into its reserved mapping
+/// and doubles in place there. Both modes find what the reference search finds.
+#[test]
+fn a_table_that_grows_in_place_loses_nothing() {
+    let net = parallel_and_of_sequences(5, 3).expect("builds");
+    let init = InputMarking::Begin.marking(&net.net, &net.interface);
+    let want = reference_counts(&net.net, &init, 1_000_000).expect("reference");
+    assert_eq!(
+        (want.states, want.edges, want.dead),
+        (645_583, 4_796_233, 2)
+    );
+    for opts in [without_edges(), ExploreOptions::default()] {
+        let ss = explore(&net.net, &init, &opts).expect("explores");
+        assert_eq!(
+            (ss.len(), ss.edge_count, ss.dead.len()),
+            (want.states, want.edges, want.dead),
+            "edges recorded: {}",
+            opts.record_internal_edges
+        );
+        // Every stored marking is distinct (a broken move would duplicate or drop some).
+        let distinct: std::collections::HashSet<&[u64]> =
+            (0..ss.len() as u32).map(|s| ss.state_words(s)).collect();
+        assert_eq!(distinct.len(), ss.len());
+    }
+}
