@@ -6,7 +6,8 @@
 //! memory-bound, so it is pipelined: the successors of one batch of states are generated and
 //! the table line of each is prefetched, then the previous batch's successors are looked up,
 //! their lines already on the way; large tables ask for transparent huge pages, so that the
-//! random probes do not also miss the TLB. Enabled transitions are found from the marked
+//! random probes do not also miss the TLB, and double in place in address space reserved for
+//! the largest table the exploration can need. Enabled transitions are found from the marked
 //! places (only transitions whose lowest-numbered input place is marked are examined), and
 //! compacted without a branch per candidate. Breadth-first order gives shortest
 //! counterexamples through parent pointers.
