@@ -336,10 +336,10 @@ impl<const W: usize, const L: usize> Table<W, L> {
 
     /// An empty table for an exploration of at most `max_states` states.
     fn new(max_states: usize) -> Self {
-        // `limit` below: 60 % of K entries per bucket.
-        let most = (max_states.saturating_mul(5) / (3 * Self::K) + 1)
-            .next_power_of_two()
-            .min(1 << 34);
+        // `limit` below: 60 % of K entries per bucket; indices are 32-bit, so no table needs
+        // more than 2^32 entries.
+        let most =
+            (max_states.min(1 << 32).saturating_mul(5) / (3 * Self::K) + 1).next_power_of_two();
         let buckets = 1 << 8;
         Self {
             mem: Memory::zeroed((buckets + TAIL) * L),
