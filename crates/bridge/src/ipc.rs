@@ -256,7 +256,7 @@ impl SimNodeTask {
         let period = {
             let mut d = lock(&sim);
             d.tap();
-            (d.sim.sim().dt() * 1e9).round() as u64
+            d.period_ns()
         };
         Ok(Self {
             readings: s

@@ -98,6 +98,10 @@ pub struct SimDrivers {
 }
 
 impl SimDrivers {
+    /// The simulator's physics step in nanoseconds: the period of the task that steps it.
+    pub fn period_ns(&self) -> u64 {
+        (self.sim.sim().dt() * 1e9).round() as u64
+    }
     /// Drivers over `sim`.
     pub fn new(sim: Simulation) -> Self {
         Self {
@@ -217,7 +221,7 @@ pub struct SimTask {
 impl SimTask {
     /// The task for `sim`, at its physics rate.
     pub fn new(sim: SharedSim) -> Self {
-        let period = (lock(&sim).sim.sim().dt() * 1e9).round() as u64;
+        let period = lock(&sim).period_ns();
         Self { sim, period }
     }
 }

@@ -240,9 +240,7 @@ fn a_killed_run_leaves_a_log_readable_up_to_its_last_flush() {
     child.wait().expect("reaped");
     // A killed process cannot remove its iceoryx2 files: its domain is the first
     // `Domain::isolated("run")` of its pid.
-    blackboard::Domain::with_prefix(&blackboard::Domain::isolated_prefix("run", child.id(), 0))
-        .expect("prefix")
-        .remove_files();
+    remove_domain(&blackboard::Domain::isolated_prefix("run", child.id(), 0));
     let bytes = std::fs::read(&log).expect("log");
     let mut n = 0;
     let mut last = 0;
@@ -327,9 +325,7 @@ fn bad_input_to_run_exits_2_with_the_reason() {
         "0.5",
         "--no-log",
     ]);
-    blackboard::Domain::with_prefix(&lonely)
-        .expect("prefix")
-        .remove_files();
+    remove_domain(&lonely);
     assert_eq!(o.status.code(), Some(2));
     assert!(
         text(&o.stderr).contains("no simulator on domain"),
@@ -353,6 +349,13 @@ const SHORT: &str = "mission {
   Vehicle(OFF)
 }
 ";
+
+/// Removes the iceoryx2 files of a test's domain.
+fn remove_domain(prefix: &str) {
+    blackboard::Domain::with_prefix(prefix)
+        .expect("prefix")
+        .remove_files();
+}
 
 /// `rauvi-cli node architectures` on `prefix`, once it says it is up.
 fn architectures(prefix: &str) -> std::process::Child {
@@ -398,9 +401,7 @@ fn a_mission_runs_with_the_architectures_in_another_process() {
     ]);
     signal(&arch, "-INT");
     let status = arch.wait().expect("ends");
-    blackboard::Domain::with_prefix(&prefix)
-        .expect("prefix")
-        .remove_files();
+    remove_domain(&prefix);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
     assert_eq!(report["outcome"], "ok");
@@ -436,9 +437,7 @@ fn the_mission_fails_when_the_architectures_process_dies() {
     arch.kill().expect("SIGKILL");
     arch.wait().expect("reaped");
     let o = mcs.wait_with_output().expect("ends");
-    blackboard::Domain::with_prefix(&prefix)
-        .expect("prefix")
-        .remove_files();
+    remove_domain(&prefix);
     let s = text(&o.stdout);
     assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
     assert!(s.contains("dead"), "the fault is told: {s}");
@@ -472,9 +471,7 @@ fn a_mission_runs_with_the_simulator_and_each_architecture_in_its_own_process() 
         .iter_mut()
         .map(|p| p.wait().expect("ends").code())
         .collect();
-    blackboard::Domain::with_prefix(&prefix)
-        .expect("prefix")
-        .remove_files();
+    remove_domain(&prefix);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
     assert_eq!(report["outcome"], "ok");

@@ -8,8 +8,8 @@
 //! their lines already on the way; large tables ask for transparent huge pages, so that the
 //! random probes do not also miss the TLB, and double in place in address space reserved for
 //! the largest table the exploration can need. Enabled transitions are found from the marked
-//! places (only transitions whose lowest-numbered input place is marked are examined), and
-//! compacted without a branch per candidate. Breadth-first order gives shortest
+//! places (a transition is examined only where its trigger, the input place found marked
+//! least often so far, is marked), and compacted without a branch per candidate. Breadth-first order gives shortest
 //! counterexamples through parent pointers.
 //!
 //! Without recorded edges, a successor that commutes with the step that created the state
@@ -351,7 +351,7 @@ impl<const W: usize, const L: usize> Table<W, L> {
         }
     }
     /// Grow past 60 % full: a probe then rarely needs the next bucket, whose line was not
-    /// prefetched (measured: 10 % faster than growing at 75 %, same memory here).
+    /// prefetched (75 % was slower on the explore benchmark when this was chosen).
     fn limit(buckets: usize) -> usize {
         buckets * Self::K / 5 * 3
     }
