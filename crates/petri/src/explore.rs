@@ -2,19 +2,23 @@
 //!
 //! Markings are fixed-width bitsets (`[u64; W]`, `W` chosen from the place count) stored in
 //! one flat arena (the breadth-first queue) and deduplicated in an open-addressing table of
-//! cache-line buckets that keeps each marking inline with its index. Exploration is
-//! memory-bound, so it is pipelined: the successors of one batch of states are generated and
-//! the table line of each is prefetched, then the previous batch's successors are looked up,
-//! their lines already on the way; large tables ask for transparent huge pages, so that the
-//! random probes do not also miss the TLB, and double in place in address space reserved for
-//! the largest table the exploration can need. Enabled transitions are found from the marked
-//! places (a transition is examined only where its trigger, the input place found marked
-//! least often so far, is marked), and compacted without a branch per candidate. Breadth-first order gives shortest
+//! cache-line buckets that keeps each marking inline, with its state index when edges are
+//! recorded (without, an entry is the marking alone and a line holds one more). Exploration
+//! is memory-bound, so it is pipelined: the successors of one batch of states are generated
+//! and hashed, then the previous batch's successors are looked up, their lines already on
+//! the way: each lookup prefetches the bucket of one successor of the newer batch. Large
+//! tables ask for transparent huge pages, so that the random probes do not also miss the
+//! TLB, and double in place in address space reserved for the largest table the exploration
+//! can need. Enabled transitions are found from the marked places (a transition is examined
+//! only where its trigger, the input place found marked least often so far, is marked), and
+//! compacted without a branch per candidate. Breadth-first order gives shortest
 //! counterexamples through parent pointers.
 //!
-//! Without recorded edges, a successor that commutes with the step that created the state
-//! being expanded is not looked up (see `Search::expand`): three to four lookups in five on the
-//! benchmark's parallel compositions. The state space found is the same, at the same depths.
+//! Without recorded edges, a successor by a transition that commutes with the step that
+//! created the state being expanded is not generated (see `Search::expand`; whether two
+//! transitions commute is decided from their arcs, once): three to four firings in five on
+//! the benchmark's parallel compositions. The state space found is the same, at the same
+//! depths.
 
 use std::time::{Duration, Instant};
 
@@ -166,6 +170,10 @@ struct Compiled {
     post_off: Vec<u32>,
     post: Vec<(u32, u64)>,
     is_event: Vec<bool>,
+    /// For each transition `u`, the transitions `t < u` that do not commute with it (see
+    /// [`Compiled::commute`]); filled only for searches that skip commuting successors.
+    dep_off: Vec<u32>,
+    dep: Vec<u32>,
 }
 
 fn masks(places: &[PlaceId]) -> Vec<(u32, u64)> {
@@ -191,6 +199,8 @@ impl Compiled {
             post_off: vec![0],
             post: Vec::new(),
             is_event: Vec::with_capacity(net.transition_count()),
+            dep_off: Vec::new(),
+            dep: Vec::new(),
         };
         for (t, tr) in net.transitions() {
             c.pre.extend(masks(net.pre(t)));
@@ -204,6 +214,56 @@ impl Compiled {
             c.inputs_off.push(c.inputs.len() as u32);
         }
         c
+    }
+
+    /// Whether `t < u` commutes with `u` where the search uses it: for a state `s = p·u`
+    /// (`u` fired safely from `p`) in which `t` is enabled and fires safely, `s·t = (p·t)·u`
+    /// when `t` was enabled and safe in `p` and neither empties a place the other reads.
+    /// These follow from the arcs alone: `t` is enabled in `p` when `u` newly marks none of
+    /// its inputs, safe in `p` when `u` empties none of its outputs, and each input they
+    /// share must be put back by `t` (that `u` puts it back follows from `t` being enabled
+    /// in `s`).
+    fn commute(net: &Net, t: TransitionId, u: TransitionId) -> bool {
+        let (pre_t, post_t) = (net.pre(t), net.post(t));
+        let (pre_u, post_u) = (net.pre(u), net.post(u));
+        let marked_by_u = |p: &PlaceId| post_u.contains(p) && !pre_u.contains(p);
+        let emptied_by_u = |p: &PlaceId| pre_u.contains(p) && !post_u.contains(p);
+        !pre_t.iter().any(marked_by_u)
+            && !post_t.iter().any(|p| !pre_t.contains(p) && emptied_by_u(p))
+            && pre_t
+                .iter()
+                .filter(|p| pre_u.contains(p))
+                .all(|p| post_t.contains(p))
+    }
+
+    /// Fills the dependency lists: for each `u`, the `t < u` sharing a place with it that
+    /// do not [`commute`](Compiled::commute) with it (transitions that share no place
+    /// always commute).
+    fn dependencies(&mut self, net: &Net) {
+        let mut touching: Vec<Vec<u32>> = vec![Vec::new(); net.place_count()];
+        for (t, _) in net.transitions() {
+            for p in net.pre(t).iter().chain(net.post(t)) {
+                if touching[p.index()].last() != Some(&t.0) {
+                    touching[p.index()].push(t.0);
+                }
+            }
+        }
+        self.dep_off = Vec::with_capacity(net.transition_count() + 1);
+        self.dep_off.push(0);
+        let mut near: Vec<u32> = Vec::new();
+        for (u, _) in net.transitions() {
+            near.clear();
+            for p in net.pre(u).iter().chain(net.post(u)) {
+                near.extend(touching[p.index()].iter().take_while(|&&t| t < u.0));
+            }
+            near.sort_unstable();
+            near.dedup();
+            self.dep.extend(
+                near.iter()
+                    .filter(|&&t| !Self::commute(net, TransitionId(t), u)),
+            );
+            self.dep_off.push(self.dep.len() as u32);
+        }
     }
 }
 
@@ -312,8 +372,10 @@ const TAIL: usize = 64;
 ///
 /// Large tables live in a mapping reserved for the largest table `max_states` can need and
 /// double in place inside it: only the new half is fresh memory.
-struct Table<const W: usize, const L: usize> {
+struct Table<const W: usize, const L: usize, const IDX: bool> {
     mem: Memory,
+    /// Without indices, whether the empty marking (which marks a free entry) was stored.
+    has_zero: bool,
     /// Buckets `mem` holds.
     room: usize,
     mask: usize,
@@ -325,14 +387,42 @@ struct Table<const W: usize, const L: usize> {
 
 /// A probe that found no free entry before the end of the tail.
 const OFF_THE_END: usize = usize::MAX;
+/// Where the empty marking goes in a table without indices (a flag, not an entry).
+const ZERO: usize = usize::MAX - 1;
 
-impl<const W: usize, const L: usize> Table<W, L> {
+impl<const W: usize, const L: usize, const IDX: bool> Table<W, L, IDX> {
     /// Words per bucket.
     const B: usize = 8 * L;
-    /// Entries per bucket.
-    const K: usize = 64 * L / (8 * W + 4);
+    /// Entries per bucket: markings with their 32-bit state index, or (when the search
+    /// needs no index, see [`explore`]) markings alone, the empty marking marking a free
+    /// entry.
+    const K: usize = if IDX { 64 * L / (8 * W + 4) } else { 8 * L / W };
     /// Words of indices, before the markings.
-    const I: usize = Self::K.div_ceil(2);
+    const I: usize = if IDX { Self::K.div_ceil(2) } else { 0 };
+
+    /// The marking of entry `k` of `bucket`.
+    #[inline(always)]
+    fn marking(bucket: &[u64], k: usize) -> &[u64] {
+        &bucket[Self::I + k * W..Self::I + k * W + W]
+    }
+    /// Whether entry `k` of `bucket` holds a marking.
+    #[inline(always)]
+    fn occupied(bucket: &[u64], k: usize) -> bool {
+        if IDX {
+            (bucket[k / 2] >> (32 * (k % 2))) as u32 != 0
+        } else {
+            Self::marking(bucket, k).iter().any(|&x| x != 0)
+        }
+    }
+    /// The state index of entry `k` of `bucket` (0 without indices).
+    #[inline(always)]
+    fn index(bucket: &[u64], k: usize) -> u32 {
+        if IDX {
+            ((bucket[k / 2] >> (32 * (k % 2))) as u32).wrapping_sub(1)
+        } else {
+            0
+        }
+    }
 
     /// An empty table for an exploration of at most `max_states` states.
     fn new(max_states: usize) -> Self {
@@ -343,6 +433,7 @@ impl<const W: usize, const L: usize> Table<W, L> {
         let buckets = 1 << 8;
         Self {
             mem: Memory::zeroed((buckets + TAIL) * L),
+            has_zero: false,
             room: buckets + TAIL,
             mask: buckets - 1,
             len: 0,
@@ -361,9 +452,8 @@ impl<const W: usize, const L: usize> Table<W, L> {
     }
     /// Starts fetching the first line of `h`'s bucket.
     #[inline]
-    fn prefetch(&self, h: u64) {
-        let words = self.mem.words();
-        prefetch_line(&words[Self::home(self.mask, h) * Self::B]);
+    fn prefetch(words: &[u64], mask: usize, h: u64) {
+        prefetch_line(&words[Self::home(mask, h) * Self::B]);
     }
     /// The index stored for `m`, or `Err((bucket start, entry))` where it belongs
     /// (`OFF_THE_END` as the start when the tail is full).
@@ -378,16 +468,16 @@ impl<const W: usize, const L: usize> Table<W, L> {
             // not predictable, whether one does mostly is.
             let (mut hit, mut free) = (Self::K, Self::K);
             for k in (0..Self::K).rev() {
-                let idx = (bucket[k / 2] >> (32 * (k % 2))) as u32;
                 let mut diff = 0;
-                for i in 0..W {
-                    diff |= bucket[Self::I + k * W + i] ^ m[i];
+                for (x, y) in Self::marking(bucket, k).iter().zip(m) {
+                    diff |= x ^ y;
                 }
-                hit = if idx != 0 && diff == 0 { k } else { hit };
-                free = if idx == 0 { k } else { free };
+                let taken = Self::occupied(bucket, k);
+                hit = if taken && diff == 0 { k } else { hit };
+                free = if taken { free } else { k };
             }
             if hit < Self::K {
-                return Ok((bucket[hit / 2] >> (32 * (hit % 2))) as u32 - 1);
+                return Ok(Self::index(bucket, hit));
             }
             if free < Self::K {
                 return Err((start, free));
@@ -402,20 +492,20 @@ impl<const W: usize, const L: usize> Table<W, L> {
     fn put(words: &mut [u64], (start, k): (usize, usize), m: &[u64; W], idx: u32) {
         let at = start + Self::I + k * W;
         words[at..at + W].copy_from_slice(m);
-        words[start + k / 2] |= u64::from(idx + 1) << (32 * (k % 2));
+        if IDX {
+            words[start + k / 2] |= u64::from(idx + 1) << (32 * (k % 2));
+        }
     }
     /// The entries of bucket `b` (in `words`), as (marking, index).
     fn entries(words: &[u64], b: usize) -> impl Iterator<Item = ([u64; W], u32)> + '_ {
         let bucket = &words[b * Self::B..(b + 1) * Self::B];
         (0..Self::K)
-            .map(move |k| {
-                let idx = (bucket[k / 2] >> (32 * (k % 2))) as u32;
+            .take_while(|&k| Self::occupied(bucket, k))
+            .map(|k| {
                 let mut m = [0u64; W];
-                m.copy_from_slice(&bucket[Self::I + k * W..Self::I + k * W + W]);
-                (m, idx)
+                m.copy_from_slice(Self::marking(bucket, k));
+                (m, Self::index(bucket, k))
             })
-            .take_while(|&(_, idx)| idx != 0)
-            .map(|(m, idx)| (m, idx - 1))
     }
     /// Stores `m`, known not to be present, as state `idx`: only a free entry is sought.
     /// `false` if the probe ran past the tail (nothing stored).
@@ -425,7 +515,8 @@ impl<const W: usize, const L: usize> Table<W, L> {
         let mut b = Self::home(self.mask, h);
         while b < end {
             let start = b * Self::B;
-            let free = (0..Self::K).find(|&k| (words[start + k / 2] >> (32 * (k % 2))) as u32 == 0);
+            let bucket = &words[start..start + Self::B];
+            let free = (0..Self::K).find(|&k| !Self::occupied(bucket, k));
             if let Some(k) = free {
                 Self::put(words, (start, k), m, idx);
                 self.len += 1;
@@ -436,6 +527,8 @@ impl<const W: usize, const L: usize> Table<W, L> {
         false
     }
     /// Stores the first marking (into an empty table).
+    /// (Without indices an empty first marking is not recorded: it enables nothing, so it
+    /// is never looked up again.)
     fn insert_first(&mut self, m: &[u64; W], h: u64) {
         let stored = self.insert_new(m, h, 0);
         debug_assert!(stored, "an empty table has room");
@@ -505,6 +598,7 @@ impl<const W: usize, const L: usize> Table<W, L> {
             };
             let mut next = Self {
                 mem,
+                has_zero: self.has_zero,
                 room,
                 mask: buckets - 1,
                 len: 0,
@@ -574,12 +668,20 @@ pub fn explore(
 ) -> Result<StateSpace, ExploreError> {
     let np = net.place_count().max(1);
     let need = np.div_ceil(64);
-    let c = Compiled::new(net, opts.internal_only);
+    let mut c = Compiled::new(net, opts.internal_only);
+    if !opts.record_internal_edges {
+        c.dependencies(net);
+    }
     // Words per marking, and cache lines per table bucket (one line while three markings
     // fit in it; a probe then reads one line).
     macro_rules! dispatch {
         ($(($w:literal, $l:literal)),*) => {
-            $(if need <= $w { return Ok(run::<$w, $l>(&c, np, initial, opts)); })*
+            $(if need <= $w {
+                return Ok(match opts.record_internal_edges {
+                    true => run::<$w, $l, true>(&c, np, initial, opts),
+                    false => run::<$w, $l, false>(&c, np, initial, opts),
+                });
+            })*
         };
     }
     dispatch!((1, 1), (2, 1), (4, 2), (8, 4), (16, 8), (32, 16), (64, 32));
@@ -596,16 +698,18 @@ struct Succ<const W: usize> {
 }
 
 /// The exploration in progress (see [`run`]).
-struct Search<'c, const W: usize, const L: usize> {
+struct Search<'c, const W: usize, const L: usize, const IDX: bool> {
     c: &'c Compiled,
     pre: Vec<[u64; W]>,
     post: Vec<[u64; W]>,
     /// Scratch: the enabled transitions of the state being expanded.
     enabled: Vec<u32>,
+    /// Scratch: the transitions that do not commute with the creating one, as a bitset.
+    dep_mark: Vec<u64>,
     triggers: Triggers,
     /// Number of states at which the triggers are chosen again.
     review_at: usize,
-    table: Table<W, L>,
+    table: Table<W, L, IDX>,
     states: Vec<u64>,
     parent: Vec<(u32, u32)>,
     edge_off: Vec<u32>,
@@ -620,38 +724,46 @@ struct Search<'c, const W: usize, const L: usize> {
     truncated: bool,
 }
 
-impl<const W: usize, const L: usize> Search<'_, W, L> {
-    /// Fires every enabled transition of states `from..to` into `out`, prefetching the table
-    /// bucket of each successor.
+impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
+    /// Fires the enabled transitions of states `from..to` into `out`, with their hashes.
     ///
     /// Without recorded edges, a successor that is known to be reached through another path
-    /// with a lookup of its own is not looked up here (it is still counted as an edge): for
-    /// state `s = p·u` (reached from `p` by `u`) and `t < u` enabled and safe in `p`, whose
-    /// shared inputs with `u` both put back, `s·t = (p·t)·u`, and `u` fires safely from
-    /// `p·t`, a state no deeper than `s`. Along such alternatives the last transition's id
-    /// grows, so the chain ends at a lookup from a state at the same depth: every state is
-    /// still found, at its breadth-first depth.
+    /// is not generated here (it is still counted as an edge): for state `s = p·u` (reached
+    /// from `p` by `u`) and `t < u` that [commutes](Compiled::commute) with `u` — enabled and
+    /// safe in `p`, any input they share put back by both — `s·t = (p·t)·u`, and `u` fires
+    /// safely from `p·t`, a state no deeper than `s`. Along such alternatives the last
+    /// transition's id grows, so the chain ends at a firing from a state at the same depth:
+    /// every state is still found, at its breadth-first depth.
+    ///
+    /// A skipped `t` that is unsafe in `s` is still reported: the place it would mark twice
+    /// is marked in `p` (then `t` is unsafe in `p`, a shallower state) or was marked by `u`
+    /// (then `u` is unsafe in `p·t`, and `u > t`). Among the unsafe firings of least depth,
+    /// the one by the greatest transition is therefore not skipped.
     fn expand(&mut self, from: usize, to: usize, out: &mut Vec<Succ<W>>) {
         let mut edges = 0u64;
         for cur in from..to {
             let mut m = [0u64; W];
             m.copy_from_slice(&self.states[cur * W..cur * W + W]);
-            // The parent's marking and the creating transition, for the commutation skip.
+            // The creating transition `u`: successors by `t < u` that commute with it are
+            // skipped, those by the `t < u` that do not are marked.
             let (p_idx, u) = self.parent[cur];
-            let mut pm = [0u64; W];
             let skip = !self.record && p_idx != NO_PARENT;
-            let (mut pre_u, mut post_u) = ([0u64; W], [0u64; W]);
-            if skip {
-                let at = p_idx as usize * W;
-                pm.copy_from_slice(&self.states[at..at + W]);
-                pre_u = self.pre[u as usize];
-                post_u = self.post[u as usize];
+            let (below, deps) = if skip {
+                let c = self.c;
+                let (a, b) = (c.dep_off[u as usize], c.dep_off[u as usize + 1]);
+                (u, &c.dep[a as usize..b as usize])
+            } else {
+                (0, &[][..])
+            };
+            let dep_mark = &mut self.dep_mark;
+            for &t in deps {
+                dep_mark[t as usize / 64] |= 1 << (t % 64);
             }
-            // The enabled transitions, compacted without a branch per candidate (whether a
-            // candidate is enabled is what a branch predictor cannot guess).
+            // The enabled transitions to fire, compacted without a branch per candidate
+            // (whether a candidate is enabled is what a branch predictor cannot guess).
             let enabled = &mut self.enabled;
             let trig = &self.triggers;
-            let mut n = 0;
+            let (mut n, mut all) = (0, 0);
             for (w, &word) in m.iter().enumerate() {
                 let mut bits = word;
                 while bits != 0 {
@@ -664,33 +776,29 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
                         for k in 0..W {
                             missing |= pre[k] & !m[k];
                         }
+                        let on = missing == 0;
+                        let fire = t >= below || dep_mark[t as usize / 64] >> (t % 64) & 1 != 0;
+                        all += usize::from(on);
                         enabled[n] = t;
-                        n += usize::from(missing == 0);
+                        n += usize::from(on & fire);
                     }
                 }
             }
-            if n == 0 {
+            for &t in deps {
+                dep_mark[t as usize / 64] = 0;
+            }
+            if all == 0 {
                 self.dead.push(cur as u32);
             }
-            edges += n as u64;
-            let first = out.len();
+            edges += all as u64;
             for &t in &enabled[..n] {
                 let (pre, post) = (&self.pre[t as usize], &self.post[t as usize]);
                 let mut next = [0u64; W];
                 let mut any_clash = 0;
-                let mut blocked = 0;
                 for k in 0..W {
                     let kept = m[k] & !pre[k];
                     any_clash |= kept & post[k];
                     next[k] = kept | post[k];
-                    // Not enabled in the parent, unsafe there, or sharing with u an input that
-                    // one of them does not put back (an input both read and put back, such
-                    // as a parallel's `stopping`, does not keep them from commuting). That u
-                    // puts it back already follows from t being enabled in s; it is written
-                    // out for the symmetry of the argument.
-                    blocked |= (pre[k] & !pm[k])
-                        | (pm[k] & !pre[k] & post[k])
-                        | (pre[k] & pre_u[k] & !(post[k] & post_u[k]));
                 }
                 if any_clash != 0 {
                     if self.unsafe_firing.is_none() {
@@ -714,13 +822,11 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
                     tr: t,
                     src: cur as u32,
                 });
-                let skipped = skip && t < u && blocked == 0;
-                out.truncate(out.len() - usize::from(skipped));
             }
-            for s in &mut out[first..] {
-                s.hash = mix(&s.next);
-                self.table.prefetch(s.hash);
-            }
+        }
+        // Their buckets are prefetched while the previous batch is looked up (`settle`).
+        for s in out.iter_mut() {
+            s.hash = mix(&s.next);
         }
         self.edge_count += edges;
     }
@@ -743,9 +849,13 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
         self.review_at = n.saturating_mul(8);
     }
     /// Looks the successors up in order (so that new states are numbered breadth-first),
-    /// storing the new ones and recording edges.
-    fn settle(&mut self, succ: &[Succ<W>]) {
+    /// storing the new ones and recording edges, and prefetches the buckets of the next
+    /// batch's successors (`coming`), one per lookup. Spread out like this the prefetches
+    /// overlap with the work; issued all at once they would queue for the few line fill
+    /// buffers and stall the core (measured 10 % slower at N = 6).
+    fn settle(&mut self, succ: &[Succ<W>], coming: &[Succ<W>]) {
         let mut rest = succ;
+        let mut ahead = coming.iter();
         let mut full = false;
         while !rest.is_empty() {
             if full || self.table.len >= self.table.limit {
@@ -760,7 +870,20 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
                 if self.table.len >= limit {
                     break;
                 }
-                let dst = match Table::<W, L>::probe(words, mask, &s.next, s.hash) {
+                if let Some(c) = ahead.next() {
+                    Table::<W, L, IDX>::prefetch(words, mask, c.hash);
+                }
+                let found = if !IDX && s.next == [0; W] {
+                    // The empty marking, which the table without indices cannot hold.
+                    if self.table.has_zero {
+                        Ok(0)
+                    } else {
+                        Err((ZERO, 0))
+                    }
+                } else {
+                    Table::<W, L, IDX>::probe(words, mask, &s.next, s.hash)
+                };
+                let dst = match found {
                     Ok(dst) => dst,
                     Err((OFF_THE_END, _)) => {
                         full = true;
@@ -774,8 +897,12 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
                     }
                     Err(slot) => {
                         let n = self.parent.len() as u32;
-                        Table::<W, L>::put(words, slot, &s.next, n);
-                        self.table.len += 1;
+                        if slot.0 == ZERO {
+                            self.table.has_zero = true;
+                        } else {
+                            Table::<W, L, IDX>::put(words, slot, &s.next, n);
+                            self.table.len += 1;
+                        }
                         self.states.extend_from_slice(&s.next);
                         self.parent.push((s.src, s.tr));
                         n
@@ -795,10 +922,14 @@ impl<const W: usize, const L: usize> Search<'_, W, L> {
             }
             rest = &rest[done..];
         }
+        let words = self.table.mem.words();
+        for c in ahead {
+            Table::<W, L, IDX>::prefetch(words, self.table.mask, c.hash);
+        }
     }
 }
 
-fn run<const W: usize, const L: usize>(
+fn run<const W: usize, const L: usize, const IDX: bool>(
     c: &Compiled,
     places: usize,
     initial: &Marking,
@@ -822,11 +953,12 @@ fn run<const W: usize, const L: usize>(
             })
             .collect()
     };
-    let mut s: Search<W, L> = Search {
+    let mut s: Search<W, L, IDX> = Search {
         c,
         pre: dense(&c.pre_off, &c.pre),
         post: dense(&c.post_off, &c.post),
         enabled: vec![0; c.is_event.len()],
+        dep_mark: vec![0; c.is_event.len().div_ceil(64)],
         triggers: Triggers::choose(c, places, None),
         review_at: 1 << 12,
         table: Table::new(opts.max_states.max(1)),
@@ -850,10 +982,10 @@ fn run<const W: usize, const L: usize>(
     s.parent.push((NO_PARENT, NO_PARENT));
     s.table.insert_first(&init, mix(&init));
 
-    // Software pipeline: the successors of one batch of states are generated (and their
-    // buckets prefetched) before those of the previous batch are looked up, so the cache
-    // misses of one batch overlap with the work on the other. States are numbered in lookup
-    // order, which stays breadth-first.
+    // Software pipeline: the successors of one batch of states are generated before those
+    // of the previous batch are looked up, and their buckets are prefetched during those
+    // lookups, so the cache misses of one batch overlap with the work on the other. States
+    // are numbered in lookup order, which stays breadth-first.
     const BATCH: usize = 16;
     let mut ready: Vec<Succ<W>> = Vec::with_capacity(BATCH * 16);
     let mut coming: Vec<Succ<W>> = Vec::with_capacity(BATCH * 16);
@@ -863,7 +995,7 @@ fn run<const W: usize, const L: usize>(
         s.expand(cur, to, &mut coming);
         cur = to;
         s.lookups += ready.len() as u64;
-        s.settle(&ready);
+        s.settle(&ready, &coming);
         ready.clear();
         if s.parent.len() >= s.review_at {
             s.review_triggers(places);
@@ -953,24 +1085,41 @@ mod tests {
     fn homed_at(buckets: usize, bucket: usize, count: usize) -> Vec<[u64; 1]> {
         (1u64..)
             .map(|m| [m])
-            .filter(|m| Table::<1, 1>::home(buckets - 1, mix(m)) == bucket)
+            .filter(|m| Table::<1, 1, true>::home(buckets - 1, mix(m)) == bucket)
             .take(count)
             .collect()
     }
 
-    fn assert_all_found(t: &Table<1, 1>, ms: &[[u64; 1]]) {
+    /// Every marking of `ms` is found, under its index where the table keeps them.
+    fn assert_all_found<const IDX: bool>(t: &Table<1, 1, IDX>, ms: &[[u64; 1]]) {
         for (i, m) in ms.iter().enumerate() {
-            let got = Table::<1, 1>::probe(t.mem.words(), t.mask, m, mix(m));
-            assert_eq!(got, Ok(i as u32), "marking {i} of {}", ms.len());
+            let got = Table::<1, 1, IDX>::probe(t.mem.words(), t.mask, m, mix(m));
+            let want = if IDX { i as u32 } else { 0 };
+            assert_eq!(got, Ok(want), "marking {i} of {}", ms.len());
         }
         assert_eq!(t.len, ms.len());
     }
 
-    #[test]
-    fn a_probe_past_the_tail_is_reported_and_growth_makes_room() {
-        let mut t = Table::<1, 1>::new(1 << 20);
+    /// The table tests, for both layouts (with and without state indices).
+    macro_rules! both_layouts {
+        ($($name:ident => $body:ident;)*) => {$(
+            #[test]
+            fn $name() {
+                $body::<true>();
+                $body::<false>();
+            }
+        )*};
+    }
+    both_layouts! {
+        a_probe_past_the_tail_is_reported_and_growth_makes_room => past_the_tail;
+        doubling_in_place_keeps_every_entry => doubling_in_place;
+        reallocation_takes_extra_entries => reallocation_with_extra;
+    }
+
+    fn past_the_tail<const IDX: bool>() {
+        let mut t = Table::<1, 1, IDX>::new(1 << 20);
         let n = t.mask + 1;
-        let per_bucket = Table::<1, 1>::K;
+        let per_bucket = Table::<1, 1, IDX>::K;
         // Every marking homed at the last bucket: it and the tail fill, then one more is off
         // the end.
         let ms = homed_at(n, n - 1, (TAIL + 1) * per_bucket + 1);
@@ -980,7 +1129,7 @@ mod tests {
         }
         assert!(!t.insert_new(&last[0], mix(&last[0]), fit.len() as u32));
         assert_eq!(
-            Table::<1, 1>::probe(t.mem.words(), t.mask, &last[0], mix(&last[0])),
+            Table::<1, 1, IDX>::probe(t.mem.words(), t.mask, &last[0], mix(&last[0])),
             Err((OFF_THE_END, 0))
         );
         t.grow();
@@ -988,15 +1137,14 @@ mod tests {
         assert_all_found(&t, &ms);
     }
 
-    #[test]
-    fn doubling_in_place_keeps_every_entry() {
-        let mut t = Table::<1, 1>::new(1 << 20);
+    fn doubling_in_place<const IDX: bool>() {
+        let mut t = Table::<1, 1, IDX>::new(1 << 20);
         // A reserved mapping with room for several doublings, as large tables get.
         let n = t.mask + 1;
         t.mem = Memory::reserved(8 * n + TAIL).expect("address space");
         t.room = 8 * n + TAIL;
         // Crowd the end (entries spill into the tail) and fill the rest to the limit.
-        let mut ms = homed_at(n, n - 1, (TAIL / 2) * Table::<1, 1>::K);
+        let mut ms = homed_at(n, n - 1, (TAIL / 2) * Table::<1, 1, IDX>::K);
         let crowd: std::collections::HashSet<u64> = ms.iter().map(|m| m[0]).collect();
         ms.extend(
             (1u64..)
@@ -1015,9 +1163,8 @@ mod tests {
         assert_eq!(t.mask + 1, 8 * n);
     }
 
-    #[test]
-    fn reallocation_takes_extra_entries() {
-        let mut t = Table::<1, 1>::new(1 << 20);
+    fn reallocation_with_extra<const IDX: bool>() {
+        let mut t = Table::<1, 1, IDX>::new(1 << 20);
         let ms: Vec<[u64; 1]> = (1u64..200).map(|m| [m]).collect();
         for (i, m) in ms[..100].iter().enumerate() {
             assert!(t.insert_new(m, mix(m), i as u32));

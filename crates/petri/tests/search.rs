@@ -100,3 +100,29 @@ fn a_table_that_grows_in_place_loses_nothing() {
         assert_eq!(distinct.len(), ss.len());
     }
 }
+
+/// Without recorded edges the table keeps markings without state indices and takes the
+/// empty marking for a free entry; the empty marking is then a flag of its own. Here two
+/// conflicting transitions both empty the net.
+#[test]
+fn the_empty_marking_is_a_state_like_any_other() {
+    let mut b = TemplateBuilder::new("drain", false);
+    let a = b.place("a");
+    b.transition("ta", Trigger::Internal, None, &[a], &[]);
+    b.transition("tb", Trigger::Internal, None, &[a], &[]);
+    let tpl = b.finish();
+    let mut init = Marking::empty(tpl.net.place_count());
+    init.insert(a);
+    for opts in [without_edges(), ExploreOptions::default()] {
+        let ss = explore(&tpl.net, &init, &opts).expect("explores");
+        assert_eq!((ss.len(), ss.edge_count, ss.dead.len()), (2, 2, 1));
+        assert_eq!(
+            ss.marking(ss.dead[0]),
+            Marking::empty(tpl.net.place_count())
+        );
+        let from_empty =
+            explore(&tpl.net, &Marking::empty(tpl.net.place_count()), &opts).expect("explores");
+        assert_eq!((from_empty.len(), from_empty.dead.len()), (1, 1));
+    }
+    common::assert_search_modes_agree(&tpl.net, &init);
+}
