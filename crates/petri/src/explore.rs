@@ -411,7 +411,7 @@ impl<const W: usize, const L: usize, const IDX: bool> Table<W, L, IDX> {
         if IDX {
             (bucket[k / 2] >> (32 * (k % 2))) as u32 != 0
         } else {
-            Self::marking(bucket, k).iter().any(|&x| x != 0)
+            Self::marking(bucket, k).iter().fold(0, |a, &x| a | x) != 0
         }
     }
     /// The state index of entry `k` of `bucket` (0 without indices).
@@ -510,16 +510,20 @@ impl<const W: usize, const L: usize, const IDX: bool> Table<W, L, IDX> {
     /// Stores `m`, known not to be present, as state `idx`: only a free entry is sought.
     /// `false` if the probe ran past the tail (nothing stored).
     fn insert_new(&mut self, m: &[u64; W], h: u64, idx: u32) -> bool {
-        let words = self.mem.words_mut();
-        let end = self.mask + 1 + TAIL;
-        let mut b = Self::home(self.mask, h);
+        let stored = Self::put_new(self.mem.words_mut(), self.mask, m, h, idx);
+        self.len += usize::from(stored);
+        stored
+    }
+    /// [`insert_new`](Self::insert_new) on the table's words (not counted in `len`).
+    #[inline(always)]
+    fn put_new(words: &mut [u64], mask: usize, m: &[u64; W], h: u64, idx: u32) -> bool {
+        let end = mask + 1 + TAIL;
+        let mut b = Self::home(mask, h);
         while b < end {
             let start = b * Self::B;
             let bucket = &words[start..start + Self::B];
-            let free = (0..Self::K).find(|&k| !Self::occupied(bucket, k));
-            if let Some(k) = free {
+            if let Some(k) = (0..Self::K).find(|&k| !Self::occupied(bucket, k)) {
                 Self::put(words, (start, k), m, idx);
-                self.len += 1;
                 return true;
             }
             b += 1;
@@ -559,25 +563,37 @@ impl<const W: usize, const L: usize, const IDX: bool> Table<W, L, IDX> {
         }
         self.mask = 2 * n - 1;
         self.limit = Self::limit(2 * n);
-        self.len = 0;
+        let mask = self.mask;
         let mut lost = Vec::new();
-        let mut here: Vec<([u64; W], u32)> = Vec::with_capacity(Self::K);
+        // A bucket's entries, taken out before it is refilled (K is at most 8).
+        let mut here = [([0u64; W], 0u32); 8];
         for b in 0..n {
-            here.clear();
             let words = self.mem.words_mut();
-            here.extend(Self::entries(words, b));
+            // The lines read and written next (sequential, but each 4 KiB page would
+            // otherwise start the hardware prefetcher again).
+            if b + 16 < n {
+                prefetch_line(&words[(b + 16) * Self::B]);
+                prefetch_line(&words[(b + 16 + n) * Self::B]);
+            }
+            let mut count = 0;
+            for e in Self::entries(words, b) {
+                here[count] = e;
+                count += 1;
+            }
             words[b * Self::B..(b + 1) * Self::B].fill(0);
-            for &(m, idx) in &here {
-                if !self.insert_new(&m, mix(&m), idx) {
+            for &(m, idx) in &here[..count] {
+                if !Self::put_new(words, mask, &m, mix(&m), idx) {
                     lost.push((m, idx));
                 }
             }
         }
+        let words = self.mem.words_mut();
         for (m, idx) in spill {
-            if !self.insert_new(&m, mix(&m), idx) {
+            if !Self::put_new(words, mask, &m, mix(&m), idx) {
                 lost.push((m, idx));
             }
         }
+        self.len -= lost.len();
         if !lost.is_empty() {
             // A cluster ran past the new tail: start again with room to spare.
             self.reallocate(4 * n, lost);
