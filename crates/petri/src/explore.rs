@@ -170,10 +170,6 @@ struct Compiled {
     post_off: Vec<u32>,
     post: Vec<(u32, u64)>,
     is_event: Vec<bool>,
-    /// For each transition `u`, the transitions `t < u` that do not commute with it (see
-    /// [`Compiled::commute`]); filled only for searches that skip commuting successors.
-    dep_off: Vec<u32>,
-    dep: Vec<u32>,
 }
 
 fn masks(places: &[PlaceId]) -> Vec<(u32, u64)> {
@@ -199,8 +195,6 @@ impl Compiled {
             post_off: vec![0],
             post: Vec::new(),
             is_event: Vec::with_capacity(net.transition_count()),
-            dep_off: Vec::new(),
-            dep: Vec::new(),
         };
         for (t, tr) in net.transitions() {
             c.pre.extend(masks(net.pre(t)));
@@ -214,56 +208,6 @@ impl Compiled {
             c.inputs_off.push(c.inputs.len() as u32);
         }
         c
-    }
-
-    /// Whether `t < u` commutes with `u` where the search uses it: for a state `s = p·u`
-    /// (`u` fired safely from `p`) in which `t` is enabled and fires safely, `s·t = (p·t)·u`
-    /// when `t` was enabled and safe in `p` and neither empties a place the other reads.
-    /// These follow from the arcs alone: `t` is enabled in `p` when `u` newly marks none of
-    /// its inputs, safe in `p` when `u` empties none of its outputs, and each input they
-    /// share must be put back by `t` (that `u` puts it back follows from `t` being enabled
-    /// in `s`).
-    fn commute(net: &Net, t: TransitionId, u: TransitionId) -> bool {
-        let (pre_t, post_t) = (net.pre(t), net.post(t));
-        let (pre_u, post_u) = (net.pre(u), net.post(u));
-        let marked_by_u = |p: &PlaceId| post_u.contains(p) && !pre_u.contains(p);
-        let emptied_by_u = |p: &PlaceId| pre_u.contains(p) && !post_u.contains(p);
-        !pre_t.iter().any(marked_by_u)
-            && !post_t.iter().any(|p| !pre_t.contains(p) && emptied_by_u(p))
-            && pre_t
-                .iter()
-                .filter(|p| pre_u.contains(p))
-                .all(|p| post_t.contains(p))
-    }
-
-    /// Fills the dependency lists: for each `u`, the `t < u` sharing a place with it that
-    /// do not [`commute`](Compiled::commute) with it (transitions that share no place
-    /// always commute).
-    fn dependencies(&mut self, net: &Net) {
-        let mut touching: Vec<Vec<u32>> = vec![Vec::new(); net.place_count()];
-        for (t, _) in net.transitions() {
-            for p in net.pre(t).iter().chain(net.post(t)) {
-                if touching[p.index()].last() != Some(&t.0) {
-                    touching[p.index()].push(t.0);
-                }
-            }
-        }
-        self.dep_off = Vec::with_capacity(net.transition_count() + 1);
-        self.dep_off.push(0);
-        let mut near: Vec<u32> = Vec::new();
-        for (u, _) in net.transitions() {
-            near.clear();
-            for p in net.pre(u).iter().chain(net.post(u)) {
-                near.extend(touching[p.index()].iter().take_while(|&&t| t < u.0));
-            }
-            near.sort_unstable();
-            near.dedup();
-            self.dep.extend(
-                near.iter()
-                    .filter(|&&t| !Self::commute(net, TransitionId(t), u)),
-            );
-            self.dep_off.push(self.dep.len() as u32);
-        }
     }
 }
 
@@ -684,10 +628,7 @@ pub fn explore(
 ) -> Result<StateSpace, ExploreError> {
     let np = net.place_count().max(1);
     let need = np.div_ceil(64);
-    let mut c = Compiled::new(net, opts.internal_only);
-    if !opts.record_internal_edges {
-        c.dependencies(net);
-    }
+    let c = Compiled::new(net, opts.internal_only);
     // Words per marking, and cache lines per table bucket (one line while three markings
     // fit in it; a probe then reads one line).
     macro_rules! dispatch {
@@ -702,6 +643,84 @@ pub fn explore(
     }
     dispatch!((1, 1), (2, 1), (4, 2), (8, 4), (16, 8), (32, 16), (64, 32));
     Err(ExploreError::TooManyPlaces(net.place_count()))
+}
+
+/// For each transition `u` (as offsets into one list), the transitions `t < u` that do not
+/// commute with `u` where the search uses it: in a state `s = p·u` (`u` fired safely from
+/// `p`) in which `t` is enabled and fires safely, `s·t = (p·t)·u` when `t` was enabled and
+/// safe in `p` and any input they share is put back by both. This follows from the arcs
+/// alone: `t` is enabled in `p` when `u` newly marks none of its inputs, safe in `p` when `u`
+/// empties none of its outputs, and a shared input must be put back by `t` (that `u` puts it
+/// back follows from `t` being enabled in `s`). Transitions that share no place commute, so
+/// only those sharing one are compared.
+fn dependencies<const W: usize>(pre: &[[u64; W]], post: &[[u64; W]]) -> (Vec<u32>, Vec<u32>) {
+    let touched = |t: usize, k: usize| pre[t][k] | post[t][k];
+    let places = 64 * W;
+    // The transitions touching each place, in increasing order.
+    let mut off = vec![0u32; places + 1];
+    for t in 0..pre.len() {
+        for k in 0..W {
+            let mut bits = touched(t, k);
+            while bits != 0 {
+                off[k * 64 + bits.trailing_zeros() as usize + 1] += 1;
+                bits &= bits - 1;
+            }
+        }
+    }
+    for p in 0..places {
+        off[p + 1] += off[p];
+    }
+    let mut fill = off.clone();
+    let mut touching = vec![0u32; off[places] as usize];
+    for t in 0..pre.len() {
+        for k in 0..W {
+            let mut bits = touched(t, k);
+            while bits != 0 {
+                let p = k * 64 + bits.trailing_zeros() as usize;
+                touching[fill[p] as usize] = t as u32;
+                fill[p] += 1;
+                bits &= bits - 1;
+            }
+        }
+    }
+    let commute = |t: usize, u: usize| {
+        let mut clash = 0;
+        for k in 0..W {
+            let marked_by_u = post[u][k] & !pre[u][k];
+            let emptied_by_u = pre[u][k] & !post[u][k];
+            let marked_by_t = post[t][k] & !pre[t][k];
+            clash |= (pre[t][k] & marked_by_u)
+                | (marked_by_t & emptied_by_u)
+                | (pre[t][k] & pre[u][k] & !post[t][k]);
+        }
+        clash == 0
+    };
+    let (mut dep_off, mut dep) = (Vec::with_capacity(pre.len() + 1), Vec::new());
+    dep_off.push(0);
+    // `seen[t] == u + 1`: `t` already compared with `u`.
+    let mut seen = vec![0u32; pre.len()];
+    for u in 0..pre.len() {
+        for k in 0..W {
+            let mut bits = touched(u, k);
+            while bits != 0 {
+                let p = k * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                for &t in &touching[off[p] as usize..off[p + 1] as usize] {
+                    if t as usize >= u {
+                        break;
+                    }
+                    if seen[t as usize] != u as u32 + 1 {
+                        seen[t as usize] = u as u32 + 1;
+                        if !commute(t as usize, u) {
+                            dep.push(t);
+                        }
+                    }
+                }
+            }
+        }
+        dep_off.push(dep.len() as u32);
+    }
+    (dep_off, dep)
 }
 
 /// A successor waiting for its table lookup.
@@ -720,6 +739,9 @@ struct Search<'c, const W: usize, const L: usize, const IDX: bool> {
     post: Vec<[u64; W]>,
     /// Scratch: the enabled transitions of the state being expanded.
     enabled: Vec<u32>,
+    /// Without recorded edges, the [`dependencies`] of each transition.
+    dep_off: Vec<u32>,
+    dep: Vec<u32>,
     /// Scratch: the transitions that do not commute with the creating one, as a bitset.
     dep_mark: Vec<u64>,
     triggers: Triggers,
@@ -745,7 +767,7 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
     ///
     /// Without recorded edges, a successor that is known to be reached through another path
     /// is not generated here (it is still counted as an edge): for state `s = p·u` (reached
-    /// from `p` by `u`) and `t < u` that [commutes](Compiled::commute) with `u` — enabled and
+    /// from `p` by `u`) and `t < u` that commutes with `u` (see [`dependencies`]) — enabled and
     /// safe in `p`, any input they share put back by both — `s·t = (p·t)·u`, and `u` fires
     /// safely from `p·t`, a state no deeper than `s`. Along such alternatives the last
     /// transition's id grows, so the chain ends at a firing from a state at the same depth:
@@ -765,9 +787,8 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
             let (p_idx, u) = self.parent[cur];
             let skip = !self.record && p_idx != NO_PARENT;
             let (below, deps) = if skip {
-                let c = self.c;
-                let (a, b) = (c.dep_off[u as usize], c.dep_off[u as usize + 1]);
-                (u, &c.dep[a as usize..b as usize])
+                let (a, b) = (self.dep_off[u as usize], self.dep_off[u as usize + 1]);
+                (u, &self.dep[a as usize..b as usize])
             } else {
                 (0, &[][..])
             };
@@ -969,10 +990,17 @@ fn run<const W: usize, const L: usize, const IDX: bool>(
             })
             .collect()
     };
+    let (pre, post) = (dense(&c.pre_off, &c.pre), dense(&c.post_off, &c.post));
+    let (dep_off, dep) = match opts.record_internal_edges {
+        false => dependencies(&pre, &post),
+        true => (Vec::new(), Vec::new()),
+    };
     let mut s: Search<W, L, IDX> = Search {
         c,
-        pre: dense(&c.pre_off, &c.pre),
-        post: dense(&c.post_off, &c.post),
+        pre,
+        post,
+        dep_off,
+        dep,
         enabled: vec![0; c.is_event.len()],
         dep_mark: vec![0; c.is_event.len().div_ceil(64)],
         triggers: Triggers::choose(c, places, None),
