@@ -241,9 +241,14 @@ impl Triggers {
             out.tr.extend(list);
             out.off.push(out.tr.len() as u32);
         }
+        // Room for copying a list in whole chunks (see `Search::expand`).
+        out.tr.extend([0; CHUNK]);
         out
     }
 }
+
+/// Candidates are gathered this many at a time, so that a list's length costs no branch.
+const CHUNK: usize = 4;
 
 /// One cache line of table memory.
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -737,7 +742,8 @@ struct Search<'c, const W: usize, const L: usize, const IDX: bool> {
     c: &'c Compiled,
     pre: Vec<[u64; W]>,
     post: Vec<[u64; W]>,
-    /// Scratch: the enabled transitions of the state being expanded.
+    /// Scratch: the candidates and the enabled transitions of the state being expanded.
+    cand: Vec<u32>,
     enabled: Vec<u32>,
     /// Without recorded edges, the [`dependencies`] of each transition.
     dep_off: Vec<u32>,
@@ -796,30 +802,42 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
             for &t in deps {
                 dep_mark[t as usize / 64] |= 1 << (t % 64);
             }
-            // The enabled transitions to fire, compacted without a branch per candidate
-            // (whether a candidate is enabled is what a branch predictor cannot guess).
-            let enabled = &mut self.enabled;
+            // The candidates (transitions whose trigger is marked), gathered in whole chunks
+            // so that the length of each list costs no branch; then the enabled ones to
+            // fire, compacted without a branch per candidate (whether a candidate is enabled
+            // is what a branch predictor cannot guess).
             let trig = &self.triggers;
-            let (mut n, mut all) = (0, 0);
+            let cand = &mut self.cand;
+            let mut c = 0;
             for (w, &word) in m.iter().enumerate() {
                 let mut bits = word;
                 while bits != 0 {
                     let p = w * 64 + bits.trailing_zeros() as usize;
                     bits &= bits - 1;
-                    let (a, b) = (trig.off[p] as usize, trig.off[p + 1] as usize);
-                    for &t in &trig.tr[a..b] {
-                        let pre = &self.pre[t as usize];
-                        let mut missing = 0;
-                        for k in 0..W {
-                            missing |= pre[k] & !m[k];
+                    let (mut a, b) = (trig.off[p] as usize, trig.off[p + 1] as usize);
+                    loop {
+                        cand[c..c + CHUNK].copy_from_slice(&trig.tr[a..a + CHUNK]);
+                        c += (b - a).min(CHUNK);
+                        a += CHUNK;
+                        if a >= b {
+                            break;
                         }
-                        let on = missing == 0;
-                        let fire = t >= below || dep_mark[t as usize / 64] >> (t % 64) & 1 != 0;
-                        all += usize::from(on);
-                        enabled[n] = t;
-                        n += usize::from(on & fire);
                     }
                 }
+            }
+            let enabled = &mut self.enabled;
+            let (mut n, mut all) = (0, 0);
+            for &t in &cand[..c] {
+                let pre = &self.pre[t as usize];
+                let mut missing = 0;
+                for k in 0..W {
+                    missing |= pre[k] & !m[k];
+                }
+                let on = missing == 0;
+                let fire = t >= below || dep_mark[t as usize / 64] >> (t % 64) & 1 != 0;
+                all += usize::from(on);
+                enabled[n] = t;
+                n += usize::from(on & fire);
             }
             for &t in deps {
                 dep_mark[t as usize / 64] = 0;
@@ -1001,6 +1019,9 @@ fn run<const W: usize, const L: usize, const IDX: bool>(
         post,
         dep_off,
         dep,
+        // Each transition is the candidate of one place at most; the last chunk copied
+        // may run CHUNK past the candidates.
+        cand: vec![0; c.is_event.len() + CHUNK],
         enabled: vec![0; c.is_event.len()],
         dep_mark: vec![0; c.is_event.len().div_ceil(64)],
         triggers: Triggers::choose(c, places, None),
@@ -1030,7 +1051,7 @@ fn run<const W: usize, const L: usize, const IDX: bool>(
     // of the previous batch are looked up, and their buckets are prefetched during those
     // lookups, so the cache misses of one batch overlap with the work on the other. States
     // are numbered in lookup order, which stays breadth-first.
-    const BATCH: usize = 16;
+    const BATCH: usize = 32;
     let mut ready: Vec<Succ<W>> = Vec::with_capacity(BATCH * 16);
     let mut coming: Vec<Succ<W>> = Vec::with_capacity(BATCH * 16);
     let mut cur = 0usize;

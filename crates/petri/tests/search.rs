@@ -126,3 +126,22 @@ fn the_empty_marking_is_a_state_like_any_other() {
     }
     common::assert_search_modes_agree(&tpl.net, &init);
 }
+
+/// Candidates are gathered from each marked place's list in chunks of four: a place that
+/// is the trigger of nine transitions needs three, the last one partly used.
+#[test]
+fn a_place_with_more_candidates_than_a_chunk_loses_none() {
+    let mut b = TemplateBuilder::new("fan", false);
+    let x = b.place("x");
+    for k in 0..9 {
+        let y = b.place(format!("y{k}"));
+        b.transition(format!("t{k}"), Trigger::Internal, None, &[x], &[y]);
+    }
+    let tpl = b.finish();
+    let mut init = Marking::empty(tpl.net.place_count());
+    init.insert(x);
+    for opts in [without_edges(), ExploreOptions::default()] {
+        let ss = explore(&tpl.net, &init, &opts).expect("explores");
+        assert_eq!((ss.len(), ss.edge_count, ss.dead.len()), (10, 9, 9));
+    }
+}
