@@ -907,7 +907,7 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
     /// storing the new ones and recording edges, and prefetches the buckets of the next
     /// batch's successors (`coming`), one per lookup. Spread out like this the prefetches
     /// overlap with the work; issued all at once they would queue for the few line fill
-    /// buffers and stall the core (measured 10 % slower at N = 6).
+    /// buffers and stall the core (N = 6 took 5–10 % longer in alternating runs).
     fn settle(&mut self, succ: &[Succ<W>], coming: &[Succ<W>]) {
         let mut rest = succ;
         let mut ahead = coming.iter();
