@@ -22,8 +22,8 @@
 
 use std::time::{Duration, Instant};
 
-use crate::marking::Marking;
-use crate::net::{Net, PlaceId, TransitionId};
+use crate::marking::{Marking, ones};
+use crate::net::{Net, PlaceId, TransitionId, by_place};
 
 /// Options of one exploration.
 #[derive(Clone, Debug)]
@@ -224,26 +224,17 @@ impl Triggers {
     /// input place without one. Ties go to the lowest-numbered place, so the choice is
     /// deterministic.
     fn choose(c: &Compiled, places: usize, freq: Option<&[u32]>) -> Self {
-        let mut by_place: Vec<Vec<u32>> = vec![Vec::new(); places];
-        for t in 0..c.inputs_off.len() - 1 {
-            let inputs = &c.inputs[c.inputs_off[t] as usize..c.inputs_off[t + 1] as usize];
-            let key = |p: &&u32| (freq.map_or(0, |f| f[**p as usize]), **p);
-            if let Some(&p) = inputs.iter().min_by_key(key) {
-                by_place[p as usize].push(t as u32);
-            }
-        }
-        let mut out = Triggers {
-            off: Vec::with_capacity(places + 1),
-            tr: Vec::with_capacity(c.inputs_off.len()),
-        };
-        out.off.push(0);
-        for list in by_place {
-            out.tr.extend(list);
-            out.off.push(out.tr.len() as u32);
-        }
+        let key = |p: &&u32| (freq.map_or(0, |f| f[**p as usize]), **p);
+        let (off, mut tr) = by_place(places, || {
+            (0..c.inputs_off.len() - 1).filter_map(move |t| {
+                let inputs = &c.inputs[c.inputs_off[t] as usize..c.inputs_off[t + 1] as usize];
+                let &p = inputs.iter().min_by_key(key)?;
+                Some((p as usize, t as u32))
+            })
+        });
         // Room for copying a list in whole chunks (see `Search::expand`).
-        out.tr.extend([0; CHUNK]);
-        out
+        tr.extend([0; CHUNK]);
+        Triggers { off, tr }
     }
 }
 
@@ -314,7 +305,8 @@ const TAIL: usize = 64;
 
 /// Open-addressing set of markings in buckets of `L` cache lines: a bucket holds `K` state
 /// indices as 32-bit halves (stored `+ 1`, so that zeroed memory is an empty table), then
-/// their `K` markings; a full bucket overflows into the next (into a tail of `TAIL` buckets
+/// their `K` markings, or with `IDX` false (no edges recorded, no index ever needed) `K`
+/// markings alone, a free entry being the empty marking; a full bucket overflows into the next (into a tail of `TAIL` buckets
 /// after the last home bucket; a probe that would run past it makes the table grow). Finding a
 /// marking that is present reads the first line of its home bucket almost always, so the
 /// explorer fetches that line for many successors ahead of their lookups.
@@ -659,35 +651,12 @@ pub fn explore(
 /// back follows from `t` being enabled in `s`). Transitions that share no place commute, so
 /// only those sharing one are compared.
 fn dependencies<const W: usize>(pre: &[[u64; W]], post: &[[u64; W]]) -> (Vec<u32>, Vec<u32>) {
-    let touched = |t: usize, k: usize| pre[t][k] | post[t][k];
-    let places = 64 * W;
+    // The places a transition reads or writes.
+    let touched = |t: usize| ones((0..W).map(move |k| pre[t][k] | post[t][k]));
     // The transitions touching each place, in increasing order.
-    let mut off = vec![0u32; places + 1];
-    for t in 0..pre.len() {
-        for k in 0..W {
-            let mut bits = touched(t, k);
-            while bits != 0 {
-                off[k * 64 + bits.trailing_zeros() as usize + 1] += 1;
-                bits &= bits - 1;
-            }
-        }
-    }
-    for p in 0..places {
-        off[p + 1] += off[p];
-    }
-    let mut fill = off.clone();
-    let mut touching = vec![0u32; off[places] as usize];
-    for t in 0..pre.len() {
-        for k in 0..W {
-            let mut bits = touched(t, k);
-            while bits != 0 {
-                let p = k * 64 + bits.trailing_zeros() as usize;
-                touching[fill[p] as usize] = t as u32;
-                fill[p] += 1;
-                bits &= bits - 1;
-            }
-        }
-    }
+    let (off, touching) = by_place(64 * W, || {
+        (0..pre.len()).flat_map(move |t| touched(t).map(move |p| (p, t as u32)))
+    });
     let commute = |t: usize, u: usize| {
         let mut clash = 0;
         for k in 0..W {
@@ -705,20 +674,15 @@ fn dependencies<const W: usize>(pre: &[[u64; W]], post: &[[u64; W]]) -> (Vec<u32
     // `seen[t] == u + 1`: `t` already compared with `u`.
     let mut seen = vec![0u32; pre.len()];
     for u in 0..pre.len() {
-        for k in 0..W {
-            let mut bits = touched(u, k);
-            while bits != 0 {
-                let p = k * 64 + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                for &t in &touching[off[p] as usize..off[p + 1] as usize] {
-                    if t as usize >= u {
-                        break;
-                    }
-                    if seen[t as usize] != u as u32 + 1 {
-                        seen[t as usize] = u as u32 + 1;
-                        if !commute(t as usize, u) {
-                            dep.push(t);
-                        }
+        for p in touched(u) {
+            for &t in &touching[off[p] as usize..off[p + 1] as usize] {
+                if t as usize >= u {
+                    break;
+                }
+                if seen[t as usize] != u as u32 + 1 {
+                    seen[t as usize] = u as u32 + 1;
+                    if !commute(t as usize, u) {
+                        dep.push(t);
                     }
                 }
             }
@@ -738,6 +702,7 @@ struct Succ<const W: usize> {
 }
 
 /// The exploration in progress (see [`run`]).
+/// `IDX`: internal edges are recorded (and the table keeps state indices for them).
 struct Search<'c, const W: usize, const L: usize, const IDX: bool> {
     c: &'c Compiled,
     pre: Vec<[u64; W]>,
@@ -759,7 +724,6 @@ struct Search<'c, const W: usize, const L: usize, const IDX: bool> {
     edge_off: Vec<u32>,
     edge_dst: Vec<u32>,
     edge_tr: Vec<u32>,
-    record: bool,
     max_states: usize,
     dead: Vec<u32>,
     unsafe_firing: Option<UnsafeFiring>,
@@ -791,7 +755,7 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
             // The creating transition `u`: successors by `t < u` that commute with it are
             // skipped, those by the `t < u` that do not are marked.
             let (p_idx, u) = self.parent[cur];
-            let skip = !self.record && p_idx != NO_PARENT;
+            let skip = !IDX && p_idx != NO_PARENT;
             let (below, deps) = if skip {
                 let (a, b) = (self.dep_off[u as usize], self.dep_off[u as usize + 1]);
                 (u, &self.dep[a as usize..b as usize])
@@ -892,12 +856,8 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
         let step = n.div_ceil(4096).max(1);
         let mut freq = vec![0u32; places];
         for s in (0..n).step_by(step) {
-            for (w, &word) in self.states[s * W..s * W + W].iter().enumerate() {
-                let mut bits = word;
-                while bits != 0 {
-                    freq[w * 64 + bits.trailing_zeros() as usize] += 1;
-                    bits &= bits - 1;
-                }
+            for p in ones(self.states[s * W..s * W + W].iter().copied()) {
+                freq[p] += 1;
             }
         }
         self.triggers = Triggers::choose(self.c, places, Some(&freq));
@@ -907,7 +867,7 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
     /// storing the new ones and recording edges, and prefetches the buckets of the next
     /// batch's successors (`coming`), one per lookup. Spread out like this the prefetches
     /// overlap with the work; issued all at once they would queue for the few line fill
-    /// buffers and stall the core (N = 6 took 5–10 % longer in alternating runs).
+    /// buffers and stall the core (N = 6 ran slower so when this was chosen).
     fn settle(&mut self, succ: &[Succ<W>], coming: &[Succ<W>]) {
         let mut rest = succ;
         let mut ahead = coming.iter();
@@ -964,7 +924,7 @@ impl<const W: usize, const L: usize, const IDX: bool> Search<'_, W, L, IDX> {
                     }
                 };
                 done += 1;
-                if self.record {
+                if IDX {
                     // Close the edge lists of the sources before `src` (they come in order).
                     while self.edge_off.len() <= s.src as usize {
                         self.edge_off.push(self.edge_dst.len() as u32);
@@ -1009,7 +969,7 @@ fn run<const W: usize, const L: usize, const IDX: bool>(
             .collect()
     };
     let (pre, post) = (dense(&c.pre_off, &c.pre), dense(&c.post_off, &c.post));
-    let (dep_off, dep) = match opts.record_internal_edges {
+    let (dep_off, dep) = match IDX {
         false => dependencies(&pre, &post),
         true => (Vec::new(), Vec::new()),
     };
@@ -1032,7 +992,6 @@ fn run<const W: usize, const L: usize, const IDX: bool>(
         edge_off: Vec::new(),
         edge_dst: Vec::new(),
         edge_tr: Vec::new(),
-        record: opts.record_internal_edges,
         max_states: opts.max_states.max(1),
         dead: Vec::new(),
         unsafe_firing: None,
@@ -1040,7 +999,7 @@ fn run<const W: usize, const L: usize, const IDX: bool>(
         lookups: 0,
         truncated: false,
     };
-    if s.record {
+    if IDX {
         s.edge_off.push(0);
     }
     s.states.extend_from_slice(&init);
@@ -1070,7 +1029,7 @@ fn run<const W: usize, const L: usize, const IDX: bool>(
             break;
         }
     }
-    if s.record {
+    if IDX {
         while s.edge_off.len() <= s.parent.len() {
             s.edge_off.push(s.edge_dst.len() as u32);
         }

@@ -81,17 +81,7 @@ impl Marking {
 
     /// Marked places in increasing order.
     pub fn iter(&self) -> impl Iterator<Item = PlaceId> + '_ {
-        self.words.iter().enumerate().flat_map(|(w, &bits)| {
-            let mut b = bits;
-            std::iter::from_fn(move || {
-                if b == 0 {
-                    return None;
-                }
-                let tz = b.trailing_zeros();
-                b &= b - 1;
-                Some(PlaceId((w * 64) as u32 + tz))
-            })
-        })
+        ones(self.words.iter().copied()).map(|p| PlaceId(p as u32))
     }
 
     /// Number of tokens.
@@ -139,4 +129,19 @@ impl Marking {
         s.push('}');
         s
     }
+}
+
+/// The positions of the set bits of a bitset given word by word, in increasing order.
+pub(crate) fn ones(words: impl IntoIterator<Item = u64>) -> impl Iterator<Item = usize> {
+    words.into_iter().enumerate().flat_map(|(w, bits)| {
+        let mut b = bits;
+        std::iter::from_fn(move || {
+            if b == 0 {
+                return None;
+            }
+            let tz = b.trailing_zeros() as usize;
+            b &= b - 1;
+            Some(w * 64 + tz)
+        })
+    })
 }

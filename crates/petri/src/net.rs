@@ -543,3 +543,26 @@ pub enum NetError {
     #[error("transition {} has two arcs to place {} (arc weights are 1)", .0.0, .1.0)]
     DuplicateArc(TransitionId, PlaceId),
 }
+
+/// Values grouped by place, as compressed rows: those of place `p` are
+/// `list[off[p]..off[p + 1]]`, in the order `pairs` yields them. `pairs` gives
+/// `(place, value)` and is called twice, to count and to fill.
+pub(crate) fn by_place<I>(places: usize, pairs: impl Fn() -> I) -> (Vec<u32>, Vec<u32>)
+where
+    I: Iterator<Item = (usize, u32)>,
+{
+    let mut off = vec![0u32; places + 1];
+    for (p, _) in pairs() {
+        off[p + 1] += 1;
+    }
+    for p in 0..places {
+        off[p + 1] += off[p];
+    }
+    let mut fill = off.clone();
+    let mut list = vec![0u32; off[places] as usize];
+    for (p, v) in pairs() {
+        list[fill[p] as usize] = v;
+        fill[p] += 1;
+    }
+    (off, list)
+}

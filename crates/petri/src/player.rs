@@ -167,23 +167,10 @@ impl<'n> Player<'n> {
         net.validate()?;
         let np = net.place_count();
         let nt = net.transition_count();
-        let mut count = vec![0u32; np + 1];
-        for (t, _) in net.transitions() {
-            for p in net.pre(t) {
-                count[p.index() + 1] += 1;
-            }
-        }
-        for k in 0..np {
-            count[k + 1] += count[k];
-        }
-        let mut fill = count.clone();
-        let mut consumers = vec![0u32; count[np] as usize];
-        for (t, _) in net.transitions() {
-            for p in net.pre(t) {
-                consumers[fill[p.index()] as usize] = t.0;
-                fill[p.index()] += 1;
-            }
-        }
+        let (consumers_off, consumers) = crate::net::by_place(np, || {
+            net.transitions()
+                .flat_map(|(t, _)| net.pre(t).iter().map(move |p| (p.index(), t.0)))
+        });
         let mut slots: HashMap<(TaskId, Cow<'static, str>), u32> = HashMap::new();
         let mut slot_of = vec![u32::MAX; nt];
         for (t, tr) in net.transitions() {
@@ -214,7 +201,7 @@ impl<'n> Player<'n> {
                 .transitions()
                 .map(|(t, _)| net.pre(t).len() as u32)
                 .collect(),
-            consumers_off: count,
+            consumers_off,
             consumers,
             ready: BinaryHeap::new(),
             in_ready: vec![false; nt],

@@ -1,10 +1,11 @@
-//! The explorer's search modes: without recorded edges it skips the lookup of successors
-//! that another path reaches with a lookup of its own. These tests check that the skip loses
-//! nothing, on the benchmark's shape and on a net built to defeat a careless version of it.
+//! The explorer's search modes: without recorded edges it does not generate successors that
+//! another path reaches, and its table keeps markings without state indices. These tests check
+//! that this loses nothing, on the benchmark's shape and on nets built to defeat a careless
+//! version of it.
 
 mod common;
 
-use petri::explore::{ExploreOptions, explore, reference_counts};
+use petri::explore::{ExploreOptions, StateSpace, explore, reference_counts};
 use petri::net::Trigger;
 use petri::shapes::parallel_and_of_sequences;
 use petri::verify::InputMarking;
@@ -15,6 +16,21 @@ fn without_edges() -> ExploreOptions {
         record_internal_edges: false,
         ..ExploreOptions::default()
     }
+}
+
+/// `net` explored from `init` without and with recorded edges, with (states, edges, dead
+/// states) of each.
+fn both_modes(
+    net: &petri::Net,
+    init: &Marking,
+) -> impl Iterator<Item = (ExploreOptions, StateSpace, (usize, u64, usize))> {
+    [without_edges(), ExploreOptions::default()]
+        .into_iter()
+        .map(move |opts| {
+            let ss = explore(net, init, &opts).expect("explores");
+            let counts = (ss.len(), ss.edge_count, ss.dead.len());
+            (opts, ss, counts)
+        })
 }
 
 #[test]
@@ -86,10 +102,9 @@ fn a_table_that_grows_in_place_loses_nothing() {
         (want.states, want.edges, want.dead),
         (645_583, 4_796_233, 2)
     );
-    for opts in [without_edges(), ExploreOptions::default()] {
-        let ss = explore(&net.net, &init, &opts).expect("explores");
+    for (opts, ss, counts) in both_modes(&net.net, &init) {
         assert_eq!(
-            (ss.len(), ss.edge_count, ss.dead.len()),
+            counts,
             (want.states, want.edges, want.dead),
             "edges recorded: {}",
             opts.record_internal_edges
@@ -113,9 +128,8 @@ fn the_empty_marking_is_a_state_like_any_other() {
     let tpl = b.finish();
     let mut init = Marking::empty(tpl.net.place_count());
     init.insert(a);
-    for opts in [without_edges(), ExploreOptions::default()] {
-        let ss = explore(&tpl.net, &init, &opts).expect("explores");
-        assert_eq!((ss.len(), ss.edge_count, ss.dead.len()), (2, 2, 1));
+    for (opts, ss, counts) in both_modes(&tpl.net, &init) {
+        assert_eq!(counts, (2, 2, 1));
         assert_eq!(
             ss.marking(ss.dead[0]),
             Marking::empty(tpl.net.place_count())
@@ -140,8 +154,7 @@ fn a_place_with_more_candidates_than_a_chunk_loses_none() {
     let tpl = b.finish();
     let mut init = Marking::empty(tpl.net.place_count());
     init.insert(x);
-    for opts in [without_edges(), ExploreOptions::default()] {
-        let ss = explore(&tpl.net, &init, &opts).expect("explores");
-        assert_eq!((ss.len(), ss.edge_count, ss.dead.len()), (10, 9, 9));
+    for (_, _, counts) in both_modes(&tpl.net, &init) {
+        assert_eq!(counts, (10, 9, 9));
     }
 }

@@ -124,8 +124,8 @@ pub fn build(b: &mut NetBuilder, t: &Tree) -> TaskNet {
 }
 
 /// Explores `net` from `init` with every combination of options that changes how the
-/// explorer searches (edges recorded or not: without them it skips the lookups of successors
-/// that commute; internal transitions only or all) and checks that each finds the same
+/// explorer searches (edges recorded or not: without them it does not generate successors
+/// that commute, and keeps no state indices; internal transitions only or all) and checks that each finds the same
 /// markings at the same breadth-first depth, the same number of edges, the same dead
 /// markings and the same verdict on 1-safety.
 pub fn assert_search_modes_agree(net: &Net, init: &petri::Marking) {
