@@ -12,6 +12,7 @@ use mcl::{Catalog, Compiled, Diagnostic};
 use petri::verify::{InputMarking, VerifyOptions};
 use serde_json::json;
 
+mod campaign;
 mod inspect;
 mod run;
 
@@ -128,6 +129,13 @@ enum Command {
         after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n  rauvi-cli run missions/object_recovery.mcl --realtime\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 5 it ended ok through its safety measures (a catch block ran),\n1 it failed, 3 the operator aborted it, 4 still running at --limit, 130 interrupted (Ctrl-C), 2 bad input."
     )]
     Run(run::RunArgs),
+    /// Run a mission over many worlds drawn from ranges (seed, current, the object's offset
+    /// and heading, seabed depth, sensor noise, faults), in parallel: success rate, outcomes
+    /// by reason, duration, energy, the worst worlds and the command that reproduces each.
+    #[command(
+        after_help = "Examples:\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 100 --seed 1\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 50 --vary current=0.5 --vary offset=1:4\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 20 --vary faults=0.5 --out camp/\n\nDefaults: seed always; current 0-0.3 m/s from any direction; object 0-3 m from where the mission\nexpects it, any heading; depth and noise as the scenario has them; no faults (docs/campaign.md).\nEach world that does not succeed gets DIR/world-K.toml (its scenario) and DIR/world-K.mcap.\nExit codes: 0 done (success rate at least --min-success), 1 below it, 2 bad input."
+    )]
+    Campaign(campaign::CampaignArgs),
     /// Run one part of a distributed mission over iceoryx2: the architectures' computer, or
     /// the Mission Control System.
     #[command(
@@ -369,6 +377,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             Ok(0)
         }
         Command::Run(args) => run::run(args),
+        Command::Campaign(args) => campaign::campaign(args),
         Command::Node { part } => run::node(part),
         Command::Inspect(args) => inspect::inspect(&args),
         Command::Catalog { catalogs, json } => {

@@ -97,7 +97,7 @@ fn is_plumbing(call: &str) -> bool {
 }
 
 /// A positive, finite number of seconds given to `flag`.
-fn seconds(flag: &str, s: f64) -> Result<Duration, Fail> {
+pub(crate) fn seconds(flag: &str, s: f64) -> Result<Duration, Fail> {
     if s > 0.0 && s.is_finite() {
         Ok(Duration::from_secs_f64(s))
     } else {
@@ -109,7 +109,7 @@ fn seconds(flag: &str, s: f64) -> Result<Duration, Fail> {
 }
 
 /// Writes to standard output; an error (a closed pipe) is the caller's to ignore.
-fn out(text: &str) -> std::io::Result<()> {
+pub(crate) fn out(text: &str) -> std::io::Result<()> {
     use std::io::Write;
     let mut o = std::io::stdout().lock();
     o.write_all(text.as_bytes())?;
@@ -123,7 +123,7 @@ fn read(path: &Path, what: &str) -> Result<String, Fail> {
 
 /// The parameters file next to the mission (`object_recovery.mcl` →
 /// `object_recovery.params.toml`), used when none is given.
-fn default_params(mission: &Path) -> Option<PathBuf> {
+pub(crate) fn default_params(mission: &Path) -> Option<PathBuf> {
     let p = mission.with_extension("params.toml");
     p.is_file().then_some(p)
 }
@@ -144,7 +144,7 @@ enum Side {
 }
 
 /// The scenario file (or the built-in one), with the seed given.
-fn scenario_file(path: Option<&Path>, seed: Option<u64>) -> Result<ScenarioFile, Fail> {
+pub(crate) fn scenario_file(path: Option<&Path>, seed: Option<u64>) -> Result<ScenarioFile, Fail> {
     let mut file = match path {
         Some(p) => ScenarioFile::parse(&read(p, "scenario")?, &p.display().to_string())
             .map_err(|e| Fail(2, e.to_string()))?,
@@ -160,7 +160,7 @@ fn scenario_file(path: Option<&Path>, seed: Option<u64>) -> Result<ScenarioFile,
 }
 
 /// The vehicle description file (or the built-in one).
-fn vehicle_file(path: Option<&Path>) -> Result<VehicleDescription, Fail> {
+pub(crate) fn vehicle_file(path: Option<&Path>) -> Result<VehicleDescription, Fail> {
     match path {
         Some(p) => VehicleDescription::from_toml(&read(p, "vehicle description")?)
             .map_err(|e| Fail(2, format!("vehicle description {}: {e}", p.display()))),

@@ -10,6 +10,7 @@
 
 #![deny(unsafe_code)]
 
+pub mod campaign;
 mod distributed;
 pub mod log;
 mod report;

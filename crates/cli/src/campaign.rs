@@ -1,0 +1,291 @@
+//! `rauvi-cli campaign`: the mission over many drawn worlds, in parallel; the success rate,
+//! outcomes by reason, the worst worlds and what reproduces each.
+
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use runner::campaign::{CampaignConfig, CampaignReport, Ranges, Summary, world_files};
+
+use crate::run::{default_params, out, scenario_file, vehicle_file};
+use crate::{Fail, MissionArgs, compile};
+
+/// Options of `campaign`.
+#[derive(clap::Args)]
+pub struct CampaignArgs {
+    #[command(flatten)]
+    pub m: MissionArgs,
+    /// The base world (TOML scenario); the built-in nominal scenario if absent. Its object
+    /// is where the mission expects it; worlds move it.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// The vehicle description (TOML); the built-in Girona 500 with the ARM 5E if absent.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+    /// How many worlds.
+    #[arg(long, default_value_t = 20)]
+    pub worlds: usize,
+    /// The campaign's seed: world K of seed S is always the same world.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Changes what varies: NAME=MIN:MAX, NAME=MAX or NAME=off, for current (m/s), offset
+    /// (m), depth (m), noise (factor on every sensor σ); yaw=on|off; faults=P (probability
+    /// of one fault per world). Repeatable.
+    #[arg(long, value_name = "NAME=RANGE")]
+    pub vary: Vec<String>,
+    /// Runs at once (the number of cores if absent).
+    #[arg(long, short = 'j')]
+    pub jobs: Option<usize>,
+    /// Simulated-time limit of each run (s).
+    #[arg(long, default_value_t = 3600.0, value_name = "SECONDS")]
+    pub limit: f64,
+    /// The directory for campaign.json and, for each world that did not succeed, its
+    /// scenario and MCAP log; MISSION's name with `.campaign` if absent.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// No logs of the failed worlds (their scenarios are still written).
+    #[arg(long)]
+    pub no_logs: bool,
+    /// How many of the worst worlds to list.
+    #[arg(long, default_value_t = 5)]
+    pub worst: usize,
+    /// Exit with 1 when the success rate is below this (0..1).
+    #[arg(long, default_value_t = 0.0, value_name = "RATE")]
+    pub min_success: f64,
+    /// The summary and every world as JSON on standard output (and nothing else there).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A shell word for `s` (quoted when it needs to be).
+fn shell(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+".contains(c))
+    {
+        s.to_owned()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+/// Runs `rauvi-cli campaign`. Exit codes: 0 done (and the success rate at least
+/// --min-success), 1 below it, 2 bad input.
+pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
+    crate::run::seconds("--limit", a.limit)?;
+    if a.worlds == 0 {
+        return Err(Fail(
+            2,
+            "--worlds 0: a campaign needs at least one world".into(),
+        ));
+    }
+    if !(0.0..=1.0).contains(&a.min_success) {
+        return Err(Fail(
+            2,
+            format!("--min-success {}: a rate in [0, 1]", a.min_success),
+        ));
+    }
+    if a.jobs == Some(0) {
+        return Err(Fail(2, "--jobs 0: at least one run at a time".into()));
+    }
+    let mut ranges = Ranges::default();
+    for v in &a.vary {
+        ranges.vary(v).map_err(|e| Fail(2, format!("--vary {e}")))?;
+    }
+    if a.m.params_file.is_none() {
+        a.m.params_file = default_params(&a.m.mission);
+    }
+    let file = scenario_file(a.scenario.as_deref(), None)?;
+    let given: Vec<String> = std::mem::take(&mut a.m.params);
+    a.m.params = file
+        .params
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .chain(given)
+        .collect();
+    let (_, compiled) = compile(&a.m)?;
+    let unbound = compiled.unbound();
+    if !unbound.is_empty() {
+        return Err(Fail(
+            2,
+            format!(
+                "{} cannot run: unbound parameters {} (bind them with --param NAME=VALUE or --params FILE)",
+                a.m.mission.display(),
+                unbound.join(", ")
+            ),
+        ));
+    }
+    if !compiled.net.certificate.is_proved() {
+        return Err(Fail(
+            1,
+            format!(
+                "{} is not proved correct by construction; run `rauvi-cli verify` to see why",
+                a.m.mission.display()
+            ),
+        ));
+    }
+    let catalog = crate::load_catalog(&a.m.catalogs)?;
+    let vehicle = vehicle_file(a.vehicle.as_deref())?;
+    let dir = a.out.clone().unwrap_or_else(|| {
+        let stem = a.m.mission.file_stem().unwrap_or_default();
+        PathBuf::from(stem).with_extension("campaign")
+    });
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Fail(2, format!("cannot create {}: {e}", dir.display())))?;
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let config = CampaignConfig {
+        base: file.scenario,
+        vehicle,
+        ranges,
+        seed: a.seed,
+        worlds: a.worlds,
+        jobs,
+        limit: a.limit,
+        out: Some(dir.clone()),
+        logs: !a.no_logs,
+    };
+    let bar = if !a.json && std::io::stderr().is_terminal() {
+        let bar =
+            ProgressBar::with_draw_target(Some(a.worlds as u64), ProgressDrawTarget::stderr());
+        if let Ok(style) = ProgressStyle::with_template(
+            "{spinner} {pos}/{len} worlds  {elapsed_precise} (eta {eta})  {wide_msg}",
+        ) {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let done = |r: &runner::campaign::WorldResult| {
+        bar.inc(1);
+        if !r.success {
+            bar.set_message(format!(
+                "world {} {}: {}",
+                r.world.index, r.outcome, r.reason
+            ));
+        }
+    };
+    let report = runner::campaign::run_campaign(&compiled.net, &catalog, &config, &done)
+        .map_err(|e| Fail(2, e.to_string()))?;
+    bar.finish_and_clear();
+    let summary = report.summary(a.worst);
+    let repro = |k: usize| -> String {
+        let (scenario, _) = world_files(&dir, k);
+        let mut cmd = format!(
+            "rauvi-cli run {}",
+            shell(&a.m.mission.display().to_string())
+        );
+        if let Some(p) = &a.m.params_file {
+            cmd += &format!(" --params {}", shell(&p.display().to_string()));
+        }
+        for p in &a.m.params {
+            cmd += &format!(" --param {}", shell(p));
+        }
+        for c in &a.m.catalogs {
+            cmd += &format!(" --catalog {}", shell(&c.display().to_string()));
+        }
+        if let Some(v) = &a.vehicle {
+            cmd += &format!(" --vehicle {}", shell(&v.display().to_string()));
+        }
+        cmd += &format!(" --scenario {}", shell(&scenario.display().to_string()));
+        cmd
+    };
+    let json = serde_json::json!({
+        "summary": summary,
+        "reproduce": report
+            .results
+            .iter()
+            .filter(|r| !r.success)
+            .map(|r| (r.world.index.to_string(), serde_json::Value::from(repro(r.world.index))))
+            .collect::<serde_json::Map<_, _>>(),
+        "campaign": report,
+    });
+    let json_path = dir.join("campaign.json");
+    std::fs::write(
+        &json_path,
+        serde_json::to_string_pretty(&json).map_err(|e| Fail(2, e.to_string()))? + "\n",
+    )
+    .map_err(|e| Fail(2, format!("cannot write {}: {e}", json_path.display())))?;
+    let text = if a.json {
+        serde_json::to_string_pretty(&json).map_err(|e| Fail(2, e.to_string()))? + "\n"
+    } else {
+        table(&report, &summary, &dir, &repro)
+    };
+    let _ = out(&text);
+    Ok(if summary.success_rate < a.min_success {
+        1
+    } else {
+        0
+    })
+}
+
+/// The campaign's table for a person.
+fn table(
+    report: &CampaignReport,
+    s: &Summary,
+    dir: &Path,
+    repro: &dyn Fn(usize) -> String,
+) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{} worlds (seed {}), {} at a time: {:.1} min wall, {:.1} worlds/min",
+        s.worlds,
+        report.seed,
+        report.jobs,
+        report.wall / 60.0,
+        s.worlds_per_minute
+    );
+    let _ = writeln!(
+        t,
+        "success {}/{} ({:.1} %); of the {} that did not succeed, {} ended surfaced",
+        s.successes,
+        s.worlds,
+        s.success_rate * 100.0,
+        s.worlds - s.successes,
+        s.failures_surfaced
+    );
+    let _ = writeln!(t, "\noutcomes:");
+    for (what, n) in &s.outcomes {
+        let _ = writeln!(t, "  {n:>5}  {what}");
+    }
+    let _ = writeln!(
+        t,
+        "\n{:<28} {:>8} {:>8} {:>8} {:>8}",
+        "", "p50", "p90", "max", "mean"
+    );
+    for (name, v) in [
+        ("duration (s simulated)", &s.duration),
+        ("energy (Wh)", &s.energy_wh),
+        ("from the recovery point (m)", &s.from_recovery),
+    ] {
+        let _ = writeln!(
+            t,
+            "{name:<28} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
+            v.p50, v.p90, v.max, v.mean
+        );
+    }
+    if !s.worst.is_empty() {
+        let _ = writeln!(t, "\nworst worlds:");
+        for &k in &s.worst {
+            let r = &report.results[k];
+            let how = if r.success {
+                format!("ok in {:.0} s", r.duration)
+            } else {
+                format!(
+                    "{} ({}) after {:.0} s, ended at {:.1} m depth",
+                    r.outcome, r.reason, r.duration, r.final_depth
+                )
+            };
+            let _ = writeln!(t, "  world {k}: {how}\n    {}", r.world.summary());
+            if !r.success {
+                let _ = writeln!(t, "    {}", repro(k));
+            }
+        }
+    }
+    let _ = writeln!(t, "\n{}", dir.join("campaign.json").display());
+    t
+}
