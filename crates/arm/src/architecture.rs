@@ -35,8 +35,17 @@ pub struct VehiclePose {
     pub rpy: [f64; 3],
     /// Altitude above the seabed (m).
     pub altitude: Option<f64>,
-    /// The vehicle camera's latest detection on the seabed (north, east; m), if fresh.
-    pub target: Option<[f64; 2]>,
+    /// The vehicle camera's latest detection on the seabed, if fresh.
+    pub target: Option<Seen>,
+}
+
+/// A camera detection placed on the seabed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seen {
+    /// North, east (m, mission frame).
+    pub position: [f64; 2],
+    /// The long axis' heading in the mission frame (rad).
+    pub orientation: f64,
 }
 
 /// What an arm driver provides.
@@ -95,7 +104,9 @@ pub struct ArmPrimitiveParams {
     pub reach_patience: f64,
     /// `ReachTarget` aims at the camera's detection instead of its (x, y) when the
     /// detection is within this distance of them (m): the object moved (it slipped), or
-    /// the mission's coordinates are off.
+    /// the mission's coordinates are off (a mosaic's position, searched around by
+    /// `SearchObject`: this covers the shipped mission's search radius). The jaws then
+    /// turn to the heading the camera saw, not the characterisation's.
     pub refine_radius: f64,
 }
 
@@ -114,7 +125,7 @@ impl Default for ArmPrimitiveParams {
             park: [0.0, 1.5, 2.0],
             timeout: 60.0,
             reach_patience: 3.0,
-            refine_radius: 0.5,
+            refine_radius: 5.0,
         }
     }
 }
@@ -128,7 +139,7 @@ enum Kind {
     Reach {
         target: [f64; 2],
         /// The camera's refinement of `target`, once seen.
-        aim: Option<[f64; 2]>,
+        aim: Option<Seen>,
         pregrasp: bool,
         /// Since when the target has been out of reach.
         unreachable: Option<Nanos>,
@@ -227,8 +238,11 @@ impl ArmArchitecture {
             verb::EXECUTE => {
                 if name == "Manipulator" {
                     match a.text_arg(0).as_deref() {
+                        // On (again): the arm folds to its park pose until a primitive
+                        // moves it (the vehicle may move, the tool must be clear of the
+                        // seabed).
                         Some("ON") => {
-                            self.parked = !self.on;
+                            self.parked = true;
                             self.on = true;
                         }
                         Some("OFF") => {
@@ -326,7 +340,7 @@ impl ArmArchitecture {
                 Kind::Reshape { opening, rotation } => {
                     let yaw = vehicle.map_or(0.0, |v| v.rpy[2]);
                     let mut t = q;
-                    t[3] = jaw_angle(*rotation, yaw, q[0]);
+                    t[3] = self.model.wrist_for_heading(&q, across(*rotation, yaw));
                     joint_target = Some(t);
                     self.object_heading = Some(*rotation);
                     self.hand_opening = Some(*opening);
@@ -361,12 +375,14 @@ impl ArmArchitecture {
                                 p.grasp_height + if *pregrasp { p.pregrasp_height } else { 0.0 };
                             // The camera's detection, when it is near the given target.
                             if let Some(seen) = v.target {
-                                let d = (seen[0] - target[0]).hypot(seen[1] - target[1]);
+                                let d = (seen.position[0] - target[0])
+                                    .hypot(seen.position[1] - target[1]);
                                 if d < p.refine_radius {
                                     *aim = Some(seen);
                                 }
                             }
-                            let [ax, ay] = aim.unwrap_or(*target);
+                            let [ax, ay] = aim.map_or(*target, |s| s.position);
+                            let heading = aim.map(|s| s.orientation).or(self.object_heading);
                             let world = Vector3::new(ax, ay, seabed - height);
                             let r_wb = rotation(v.rpy);
                             let body = r_wb.transpose() * (world - Vector3::from(v.position));
@@ -383,9 +399,10 @@ impl ArmArchitecture {
                                 }
                                 Ok(sol) => {
                                     *unreachable = None;
-                                    let jaw = self
-                                        .object_heading
-                                        .map_or(q[3], |h| jaw_angle(h, v.rpy[2], sol[0]));
+                                    let pose = [sol[0], sol[1], sol[2], q[3]];
+                                    let jaw = heading.map_or(q[3], |h| {
+                                        self.model.wrist_for_heading(&pose, across(h, v.rpy[2]))
+                                    });
                                     joint_target = Some([sol[0], sol[1], sol[2], jaw]);
                                     let (now_p, _) = self.model.forward(&q);
                                     if (now_p - tool).norm() < p.position_tolerance {
@@ -496,19 +513,11 @@ impl ArmArchitecture {
     }
 }
 
-/// The jaw rotation that puts the fingers across an object whose long axis heads `object`
-/// (mission frame), for a tool pointing down: with the tool axis down, the fingers' axis
-/// (tool y) heads `−π/2 + slew + q4` relative to the vehicle, and it must head `object + π/2`.
-/// The fingers are symmetric, so the angle is taken within ±π/2.
-fn jaw_angle(object: f64, vehicle_yaw: f64, slew: f64) -> f64 {
-    let a = wrap(object - vehicle_yaw - slew);
-    if a > std::f64::consts::FRAC_PI_2 {
-        a - std::f64::consts::PI
-    } else if a < -std::f64::consts::FRAC_PI_2 {
-        a + std::f64::consts::PI
-    } else {
-        a
-    }
+/// The heading (rad, body frame) the fingers' axis must take to close across an object
+/// whose long axis heads `object` (mission frame), seen from a vehicle heading
+/// `vehicle_yaw`.
+fn across(object: f64, vehicle_yaw: f64) -> f64 {
+    object + std::f64::consts::FRAC_PI_2 - vehicle_yaw
 }
 
 fn wrap(a: f64) -> f64 {

@@ -202,4 +202,59 @@ impl ArmModel {
         }
         Ok(q)
     }
+
+    /// The wrist angle (last joint) that turns the fingers' axis (the tool's y) to
+    /// `heading` (rad, in the arm's base frame, about its z; modulo π: the fingers are
+    /// symmetric) with the other joints at `q`, the solution nearest `q`'s own wrist
+    /// angle. The tool is not vertical (it leans 35-40° in the grasp poses), so the
+    /// heading is not the slew plus the wrist angle: it is found on the forward kinematics.
+    pub fn wrist_for_heading(&self, q: &[f64], heading: f64) -> f64 {
+        let n = self.joints.len();
+        if n == 0 || q.len() < n {
+            return 0.0;
+        }
+        let last = n - 1;
+        let lim = self.joints[last].limits;
+        // The fingers' heading error for wrist angle `w`, in (−π/2, π/2].
+        let error = |w: f64| {
+            let mut qq = q[..n].to_vec();
+            qq[last] = w;
+            let (_, r) = self.forward(&qq);
+            let y = r.column(1);
+            let e = (y[1].atan2(y[0]) - heading).rem_euclid(std::f64::consts::PI);
+            if e > std::f64::consts::FRAC_PI_2 {
+                e - std::f64::consts::PI
+            } else {
+                e
+            }
+        };
+        const STEPS: usize = 72;
+        let at = |k: usize| lim[0] + (lim[1] - lim[0]) * k as f64 / STEPS as f64;
+        let mut best: Option<f64> = None;
+        let mut prev = (at(0), error(at(0)));
+        for k in 1..=STEPS {
+            let w = at(k);
+            let e = error(w);
+            // A root, not the jump of the error at ±π/2.
+            if prev.1.signum() != e.signum() && (prev.1 - e).abs() < 1.0 {
+                let (mut a, mut b, mut ea) = (prev.0, w, prev.1);
+                for _ in 0..40 {
+                    let m = 0.5 * (a + b);
+                    let em = error(m);
+                    if em.signum() == ea.signum() {
+                        a = m;
+                        ea = em;
+                    } else {
+                        b = m;
+                    }
+                }
+                let root = 0.5 * (a + b);
+                if best.is_none_or(|r| (root - q[last]).abs() < (r - q[last]).abs()) {
+                    best = Some(root);
+                }
+            }
+            prev = (w, e);
+        }
+        best.unwrap_or(q[last])
+    }
 }

@@ -14,7 +14,7 @@ pub mod kinematics;
 pub mod task;
 
 pub use architecture::{
-    ArmArchitecture, ArmIo, ArmPrimitiveParams, ArmReading, PRIMITIVES, VehiclePose,
+    ArmArchitecture, ArmIo, ArmPrimitiveParams, ArmReading, PRIMITIVES, Seen, VehiclePose,
     hand_characterization,
 };
 pub use kinematics::{ArmModel, Dh, IkError};

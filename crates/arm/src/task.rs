@@ -76,7 +76,11 @@ impl<Io: ArmIo + Send> Periodic for ArmTask<Io> {
         let seen = self
             .target
             .as_ref()
-            .and_then(|t| t.read(now).fresh().map(|v| v.position));
+            .and_then(|t| t.read(now).fresh().copied())
+            .map(|v| crate::Seen {
+                position: v.position,
+                orientation: v.orientation,
+            });
         let r = self.nav.read(now);
         let pose = r.fresh().filter(|n| n.valid == 1).map(|n| VehiclePose {
             position: n.position,

@@ -172,6 +172,17 @@ pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
         .map_err(|e| Fail(2, e.to_string()))?;
     bar.finish_and_clear();
     let summary = report.summary(a.worst);
+    // The worst worlds' scenarios too (the runner wrote those of the failures), so that
+    // each has its command.
+    for &k in &summary.worst {
+        let (path, _) = world_files(&dir, k);
+        if !path.exists() {
+            let text = toml::to_string(&report.results[k].world.scenario)
+                .map_err(|e| Fail(2, format!("world {k}'s scenario: {e}")))?;
+            std::fs::write(&path, text)
+                .map_err(|e| Fail(2, format!("cannot write {}: {e}", path.display())))?;
+        }
+    }
     let repro = |k: usize| -> String {
         let (scenario, _) = world_files(&dir, k);
         let mut cmd = format!(
@@ -198,7 +209,7 @@ pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
         "reproduce": report
             .results
             .iter()
-            .filter(|r| !r.success)
+            .filter(|r| !r.success || summary.worst.contains(&r.world.index))
             .map(|r| (r.world.index.to_string(), serde_json::Value::from(repro(r.world.index))))
             .collect::<serde_json::Map<_, _>>(),
         "campaign": report,
@@ -281,9 +292,7 @@ fn table(
                 )
             };
             let _ = writeln!(t, "  world {k}: {how}\n    {}", r.world.summary());
-            if !r.success {
-                let _ = writeln!(t, "    {}", repro(k));
-            }
+            let _ = writeln!(t, "    {}", repro(k));
         }
     }
     let _ = writeln!(t, "\n{}", dir.join("campaign.json").display());

@@ -68,6 +68,9 @@ pub struct Param {
     pub min: Option<f64>,
     /// Largest accepted value.
     pub max: Option<f64>,
+    /// The value a call that leaves this (trailing) argument out gets.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub default: Option<petri::net::Arg>,
 }
 
 impl Param {
@@ -79,9 +82,14 @@ impl Param {
             ParamType::Text => "text".to_string(),
             ParamType::Enum { values, .. } => values.join("|"),
         };
-        match &self.unit {
+        let s = match &self.unit {
             Some(u) => format!("{}: {ty} [{u}]", self.name),
             None => format!("{}: {ty}", self.name),
+        };
+        match &self.default {
+            Some(petri::net::Arg::Text(t)) => format!("{s} = {t:?}"),
+            Some(d) => format!("{s} = {d}"),
+            None => s,
         }
     }
 }
@@ -186,6 +194,7 @@ struct RawParam {
     values: Vec<String>,
     #[serde(default)]
     aliases: BTreeMap<String, String>,
+    default: Option<toml::Value>,
 }
 
 #[derive(Deserialize)]
@@ -325,12 +334,33 @@ impl Catalog {
                         format!("parameter `{}` has min {a} above max {b}", q.name),
                     ));
                 }
+                let default = match q.default {
+                    None => {
+                        if params.iter().any(|p: &Param| p.default.is_some()) {
+                            return Err(entry(
+                                &p.name,
+                                format!(
+                                    "parameter `{}` has no default but one before it has: defaults are for trailing parameters",
+                                    q.name
+                                ),
+                            ));
+                        }
+                        None
+                    }
+                    Some(v) => Some(default_value(&v, &ty, q.min, q.max).map_err(|why| {
+                        entry(
+                            &p.name,
+                            format!("parameter `{}`: default {v}: {why}", q.name),
+                        )
+                    })?),
+                };
                 params.push(Param {
                     name: q.name,
                     ty,
                     unit: q.unit,
                     min: q.min,
                     max: q.max,
+                    default,
                 });
             }
             let prim = Primitive {
@@ -377,6 +407,43 @@ impl Catalog {
             .collect();
         scored.sort_by(|a, b| b.0.total_cmp(&a.0));
         scored.into_iter().take(3).map(|(_, n)| n).collect()
+    }
+}
+
+/// A parameter's default from the catalog, checked against its type and range.
+fn default_value(
+    v: &toml::Value,
+    ty: &ParamType,
+    min: Option<f64>,
+    max: Option<f64>,
+) -> Result<petri::net::Arg, String> {
+    use petri::net::Arg;
+    let number = match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    match (ty, number, v) {
+        (ParamType::Number | ParamType::Integer, Some(x), _) => {
+            if !x.is_finite() {
+                return Err("not a finite number".into());
+            }
+            if matches!(ty, ParamType::Integer) && x.fract() != 0.0 {
+                return Err("not an integer".into());
+            }
+            if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                return Err("out of the parameter's range".into());
+            }
+            Ok(Arg::Number(x))
+        }
+        (ParamType::Text, _, toml::Value::String(t)) => Ok(Arg::Text(t.clone())),
+        (ParamType::Enum { values, aliases }, _, toml::Value::String(t)) => {
+            match aliases.get(t).or_else(|| values.iter().find(|v| *v == t)) {
+                Some(v) => Ok(Arg::Symbol(v.clone())),
+                None => Err(format!("not one of {}", values.join(", "))),
+            }
+        }
+        _ => Err(format!("not {}", ty.describe())),
     }
 }
 

@@ -286,9 +286,15 @@ impl Compiler<'_> {
             return None;
         };
         *self.primitives.entry(c.name.clone()).or_default() += 1;
-        if c.args.len() != prim.params.len() {
-            let want = prim.params.len();
-            let plural = if want == 1 { "" } else { "s" };
+        let required = prim.params.iter().filter(|p| p.default.is_none()).count();
+        if c.args.len() < required || c.args.len() > prim.params.len() {
+            let most = prim.params.len();
+            let plural = if most == 1 { "" } else { "s" };
+            let want = if required == most {
+                format!("{most}")
+            } else {
+                format!("{required} to {most}")
+            };
             self.diags.push(
                 Diagnostic::error(
                     "E0203",
@@ -315,6 +321,12 @@ impl Compiler<'_> {
         if !ok {
             return None;
         }
+        // Arguments left out get the catalog's defaults.
+        args.extend(
+            prim.params[c.args.len()..]
+                .iter()
+                .filter_map(|p| p.default.clone()),
+        );
         let label = self
             .src
             .get(c.span.start as usize..c.span.end as usize)

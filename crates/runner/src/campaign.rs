@@ -242,7 +242,8 @@ pub fn draw(base: &Scenario, ranges: &Ranges, seed: u64, index: usize) -> World 
     let mut scenario = base.clone();
     // Every draw is made whether or not its range is on, so switching one range off leaves
     // the others' values as they were.
-    let world_seed: u64 = rng.random();
+    // A scenario file keeps its seed as a TOML integer (i64).
+    let world_seed: u64 = rng.random::<u64>() & i64::MAX as u64;
     let speed = ranges.current.map(|c| c.draw(&mut rng));
     let from_deg = rng.random_range(0.0..360.0f64);
     let offset_r = ranges.offset.map(|o| {

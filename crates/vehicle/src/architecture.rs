@@ -51,12 +51,25 @@ pub struct PrimitiveParams {
     pub slack: f64,
     /// `KeepAltitude` fails after this long without an altitude (s).
     pub altitude_lost: f64,
-    /// `SearchObject`: leg spacing of the expanding square (m) and time limit (s).
-    pub search_spacing: f64,
-    /// Search time limit (s).
-    pub search_time: f64,
+    /// `SearchObject`: the share of the camera's footprint on the seabed by which the
+    /// spiral's neighbouring turns overlap (0..1): the spacing of the turns is the
+    /// footprint's short side times (1 − overlap), so drifting off the path by less than
+    /// half the overlap leaves no hole.
+    pub search_overlap: f64,
+    /// `SearchObject`'s speed along its path (m/s).
+    pub search_speed: f64,
+    /// The search path's point advances only while the vehicle is within this of it (m):
+    /// in a current the vehicle falls behind, it does not cut across the pattern.
+    pub search_lead: f64,
+    /// `SearchObject` gives up after the path's length / speed × this factor + `slack`.
+    pub search_time_factor: f64,
+    /// Once the target is confirmed, `SearchObject` fails if the vehicle has not put it at
+    /// the work point within this (s).
+    pub place_time: f64,
     /// A detection matches when the length/width ratio is within this fraction of the
-    /// characterisation's and the orientation within this angle (rad).
+    /// characterisation's and the orientation within this angle (rad). The default angle
+    /// (90°) accepts any heading: a mosaic's orientation is not the object's once it has
+    /// been moved, and the arm turns the jaws to the heading the camera sees.
     pub match_tolerance: [f64; 2],
     /// Navigation is lost when a position σ exceeds this (m).
     pub max_position_sigma: f64,
@@ -66,11 +79,24 @@ pub struct PrimitiveParams {
     /// starboard): the arm's workspace. `None`: report ok at confirmation, wherever the
     /// target is in the image.
     pub work_point: Option<[f64; 2]>,
+    /// Once the target is confirmed, `SearchObject` turns the vehicle along the target's
+    /// long axis (the nearer of its two headings) before placing it: the arm's tool leans
+    /// 30-40° from the vertical in its grasp poses, so with the wrist turned far the fingers
+    /// are at different heights and one lands on the object; along the axis the wrist
+    /// stays near zero. `false`: hold the heading of the search.
+    pub align_with_target: bool,
     /// Within this horizontal distance (m) of the place that puts the target at the work
     /// point, `SearchObject` reports ok.
     pub work_tolerance: f64,
     /// The downward camera, to place a detection on the seabed.
     pub camera: CameraModel,
+    /// Height of a target's centre above the seabed (m; half the object's height): a
+    /// detection is placed where the camera's ray meets that plane.
+    pub target_height: f64,
+    /// A detection within this of the tracked target is fused into it (m).
+    pub track_gate: f64,
+    /// The tracked target is the mean of about this many last detections.
+    pub track_window: u32,
 }
 
 /// A downward-looking pinhole camera, as mounted on the vehicle.
@@ -97,6 +123,15 @@ impl Default for CameraModel {
 }
 
 impl CameraModel {
+    /// The camera's footprint on a flat seabed at `altitude` below the vehicle's origin,
+    /// looking straight down (m): along the body's x (the image's height) and y (its width).
+    pub fn footprint(&self, altitude: f64) -> [f64; 2] {
+        let z = (altitude - self.position[2]).max(0.05);
+        let [w, h] = self.resolution;
+        let f = (w / 2.0) / (self.hfov / 2.0).tan();
+        [z * h / f, z * w / f]
+    }
+
     /// Where a detection at `centroid` (px) lies on a flat seabed at depth `seabed` (m),
     /// seen from a vehicle at `position` (NED, m) with attitude `rpy` (rad): the pixel's
     /// ray through the camera, turned into the mission frame, meets the seabed plane.
@@ -136,14 +171,21 @@ impl Default for PrimitiveParams {
             min_progress: 0.1,
             slack: 60.0,
             altitude_lost: 5.0,
-            search_spacing: 2.0,
-            search_time: 300.0,
-            match_tolerance: [0.3, 12f64.to_radians()],
+            search_overlap: 0.3,
+            search_speed: 0.3,
+            search_lead: 0.4,
+            search_time_factor: 2.0,
+            place_time: 90.0,
+            match_tolerance: [0.3, 90f64.to_radians()],
             max_position_sigma: 5.0,
             confirmations: 3,
-            work_point: Some([0.7, 0.0]),
+            work_point: Some([0.85, -0.05]),
+            align_with_target: true,
             work_tolerance: 0.03,
             camera: CameraModel::default(),
+            target_height: 0.05,
+            track_gate: 0.3,
+            track_window: 30,
         }
     }
 }
@@ -216,11 +258,15 @@ enum Kind {
     SearchObject {
         what: Characterization,
         centre: [f64; 2],
+        /// The spiral, and how far along it the path's point is (m).
+        path: Path,
+        along: f64,
         seen: u32,
         /// The matching detections in a row, placed in the mission frame (summed).
         fixes: [f64; 2],
-        /// Confirmed: the target's position and the heading to hold.
+        /// Confirmed: the target's position and the heading to hold, and when.
         found: Option<([f64; 2], f64)>,
+        found_at: Nanos,
         deadline: Nanos,
     },
     StationKeeping {
@@ -274,6 +320,58 @@ pub struct VehicleArchitecture {
     depth_hold: Option<f64>,
     /// The last cycle's camera detection.
     detection: Option<Detection>,
+    /// The detections of one target, fused.
+    track: Option<Track>,
+}
+
+/// One target's detections fused: a running mean over the last
+/// [`PrimitiveParams::track_window`] frames of the detections within
+/// [`PrimitiveParams::track_gate`] of it. One detection at the image's edge with a noisy
+/// altitude was 7 cm off; the mean of a pass over the target is within 1-2 cm.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Track {
+    estimate: Detection,
+    /// (cos 2θ, sin 2θ) of the long axis, averaged (an axis has no head).
+    axis: [f64; 2],
+    frames: u32,
+}
+
+impl Track {
+    fn new(d: Detection) -> Self {
+        Self {
+            estimate: d,
+            axis: [(2.0 * d.orientation).cos(), (2.0 * d.orientation).sin()],
+            frames: 1,
+        }
+    }
+
+    /// Folds `d` in if it is within `gate` of the track; a track older than `stale` (ns)
+    /// or farther is replaced.
+    fn update(track: &mut Option<Track>, d: Detection, gate: f64, window: u32, stale: Nanos) {
+        let Some(t) = track.as_mut() else {
+            *track = Some(Track::new(d));
+            return;
+        };
+        let e = &mut t.estimate;
+        let near = (d.position[0] - e.position[0]).hypot(d.position[1] - e.position[1]) < gate;
+        if !near {
+            if d.stamp.saturating_sub(e.stamp) > stale || t.frames < 3 {
+                *track = Some(Track::new(d));
+            }
+            return;
+        }
+        t.frames += 1;
+        let w = 1.0 / f64::from(t.frames.min(window.max(1)));
+        let mix = |a: &mut f64, b: f64| *a += w * (b - *a);
+        mix(&mut e.position[0], d.position[0]);
+        mix(&mut e.position[1], d.position[1]);
+        mix(&mut e.size[0], d.size[0]);
+        mix(&mut e.size[1], d.size[1]);
+        mix(&mut t.axis[0], (2.0 * d.orientation).cos());
+        mix(&mut t.axis[1], (2.0 * d.orientation).sin());
+        e.orientation = 0.5 * t.axis[1].atan2(t.axis[0]);
+        e.stamp = d.stamp;
+    }
 }
 
 /// A camera detection placed on the seabed.
@@ -312,6 +410,7 @@ impl VehicleArchitecture {
             last_nav: None,
             depth_hold: None,
             detection: None,
+            track: None,
         }
     }
 
@@ -324,6 +423,12 @@ impl VehicleArchitecture {
     /// the camera saw nothing then, or the altitude is unknown).
     pub fn detection(&self) -> Option<Detection> {
         self.detection
+    }
+
+    /// The fused estimate of the target the camera saw last (its stamp is its latest
+    /// detection's): what the vehicle publishes for the arm.
+    pub fn target(&self) -> Option<Detection> {
+        self.track.map(|t| t.estimate)
     }
 
     /// Tasks running now.
@@ -388,19 +493,40 @@ impl VehicleArchitecture {
                         _ => return fail("bad arguments: Goto(x, y)"),
                     },
                     "SearchObject" => {
-                        match a.text_arg(0).as_deref().and_then(Characterization::parse) {
-                            Some(what) => Kind::SearchObject {
-                                what,
-                                centre: nav.map_or([0.0; 2], |n| [n.position[0], n.position[1]]),
-                                seen: 0,
-                                fixes: [0.0; 2],
-                                found: None,
-                                deadline: now + secs(p.search_time),
-                            },
-                            None => {
+                        let what = a.text_arg(0).as_deref().and_then(Characterization::parse);
+                        let radius = a.number_arg(1).unwrap_or(2.0);
+                        match (what, nav.and_then(|n| n.altitude.map(|h| (n, h)))) {
+                            (None, _) => {
                                 return fail(
-                                    "bad arguments: SearchObject(\"width=…;height=…;orientation=…\")",
+                                    "bad arguments: SearchObject(\"width=…;height=…;orientation=…\", radius)",
                                 );
+                            }
+                            _ if !(radius.is_finite() && (0.0..=100.0).contains(&radius)) => {
+                                return fail("bad arguments: SearchObject radius in [0, 100] m");
+                            }
+                            (Some(_), None) => {
+                                return fail("no altitude: the camera's footprint is unknown");
+                            }
+                            (Some(what), Some((n, altitude))) => {
+                                let centre = [n.position[0], n.position[1]];
+                                let fp = p.camera.footprint(altitude);
+                                let pitch =
+                                    fp[0].min(fp[1]) * (1.0 - p.search_overlap.clamp(0.0, 0.9));
+                                let path = Path::spiral(centre, pitch, radius + pitch / 2.0);
+                                let limit = path.length() / p.search_speed.max(0.01)
+                                    * p.search_time_factor
+                                    + p.slack;
+                                Kind::SearchObject {
+                                    what,
+                                    centre,
+                                    path,
+                                    along: 0.0,
+                                    seen: 0,
+                                    fixes: [0.0; 2],
+                                    found: None,
+                                    found_at: now,
+                                    deadline: now + secs(limit),
+                                }
                             }
                         }
                     }
@@ -422,8 +548,10 @@ impl VehicleArchitecture {
                     }
                 };
                 self.order += 1;
-                // A new claimant resets the loops it takes over.
-                self.ctl.reset();
+                // A new claimant of an axis keeps the loops' integrators: they hold the
+                // current's drag and the buoyancy, which do not change with the primitive
+                // (resetting them at each hand-over let the vehicle drift 5-10 cm
+                // downstream before it settled again).
                 self.active.retain(|i| i.task != a.task);
                 self.active.push(Instance {
                     task: a.task,
@@ -463,10 +591,14 @@ impl VehicleArchitecture {
         self.detection = self.senses.target.zip(nav.altitude).and_then(|(t, alt)| {
             // The echo sounder measures along the body's z.
             let seabed = nav.position[2] + alt * nav.rpy[0].cos() * nav.rpy[1].cos();
-            let position =
-                self.params
-                    .camera
-                    .on_seabed(t.centroid, nav.position, nav.rpy, seabed)?;
+            // The ray meets the object's centre above the seabed, not the seabed: at the
+            // image's edge, projecting to the seabed put it 3-4 cm too far out.
+            let position = self.params.camera.on_seabed(
+                t.centroid,
+                nav.position,
+                nav.rpy,
+                seabed - self.params.target_height,
+            )?;
             Some(Detection {
                 stamp: now,
                 position,
@@ -474,6 +606,10 @@ impl VehicleArchitecture {
                 size: t.size,
             })
         });
+        if let Some(d) = self.detection {
+            let p = &self.params;
+            Track::update(&mut self.track, d, p.track_gate, p.track_window, secs(30.0));
+        }
         let dt = self.last_step.map_or(0.1, |t| {
             (now.saturating_sub(t) as f64 * 1e-9).clamp(1e-3, 1.0)
         });
@@ -486,6 +622,7 @@ impl VehicleArchitecture {
         let lost = nav.position_sigma[0].max(nav.position_sigma[1]) > p.max_position_sigma;
         let senses = self.senses;
         let detection = self.detection;
+        let track = self.track;
         let mut ended = Vec::new();
         for inst in &mut self.active {
             let order = inst.order;
@@ -547,21 +684,29 @@ impl VehicleArchitecture {
                 Kind::SearchObject {
                     what,
                     centre,
+                    path,
+                    along,
                     seen,
                     fixes,
                     found,
+                    found_at,
                     deadline,
                 } => {
                     let yaw = nav.rpy[2];
+                    let matching = senses
+                        .target
+                        .filter(|tg| what.matches(tg, yaw, p.match_tolerance))
+                        .and(detection.map(|d| d.position));
+                    let tracked = track.map(|t| t.estimate.position);
                     if found.is_none() {
-                        let t = now.saturating_sub(inst.started) as f64 * 1e-9;
-                        let wp = expanding_square(*centre, p.search_spacing, t, 0.3);
+                        // The path's point moves on only while the vehicle keeps up.
+                        let point = path.at(*along);
+                        if (point[0] - here[0]).hypot(point[1] - here[1]) < p.search_lead {
+                            *along += p.search_speed * dt;
+                        }
+                        let wp = path.at(*along);
                         horizontal = claim_h(horizontal, order, wp, Setpoint::Position(yaw));
-                        let fix = senses
-                            .target
-                            .filter(|tg| what.matches(tg, yaw, p.match_tolerance))
-                            .and(detection.map(|d| d.position));
-                        match fix {
+                        match matching {
                             Some(f) => {
                                 *seen += 1;
                                 fixes[0] += f[0];
@@ -574,7 +719,24 @@ impl VehicleArchitecture {
                         }
                         if *seen >= p.confirmations {
                             let n = f64::from(*seen);
-                            *found = Some(([fixes[0] / n, fixes[1] / n], yaw));
+                            let mean = [fixes[0] / n, fixes[1] / n];
+                            let heading = track.map_or(yaw, |t| {
+                                if p.align_with_target {
+                                    nearest_axis(t.estimate.orientation, yaw)
+                                } else {
+                                    yaw
+                                }
+                            });
+                            *found = Some((tracked.unwrap_or(mean), heading));
+                            *found_at = now;
+                        }
+                    } else if let (Some(_), Some(t), Some((target, heading))) =
+                        (matching, track, found.as_mut())
+                    {
+                        // Seen again while being placed: the track's estimate.
+                        *target = t.estimate.position;
+                        if p.align_with_target {
+                            *heading = nearest_axis(t.estimate.orientation, *heading);
                         }
                     }
                     // Confirmed: put the target at the work point, holding the heading.
@@ -586,16 +748,40 @@ impl VehicleArchitecture {
                         let goal = [target[0] - offset[0], target[1] - offset[1]];
                         horizontal = claim_h(horizontal, order, goal, Setpoint::Position(heading));
                         let d = ((goal[0] - here[0]).powi(2) + (goal[1] - here[1]).powi(2)).sqrt();
-                        p.work_point.is_none() || d < p.work_tolerance
+                        (p.work_point.is_none() || d < p.work_tolerance, d, target)
                     });
-                    if placed == Some(true) {
-                        Some(("ok", String::new()))
-                    } else if now > *deadline {
-                        Some(("fail", "timeout: no matching target".into()))
-                    } else if lost {
-                        Some(("fail", "lost navigation".into()))
-                    } else {
-                        None
+                    match placed {
+                        Some((true, _, _)) => Some(("ok", String::new())),
+                        Some((false, d, target))
+                            if now.saturating_sub(*found_at) > secs(p.place_time) =>
+                        {
+                            Some((
+                                "fail",
+                                format!(
+                                    "found the target at ({:.2}, {:.2}) but could not place it at the work point: {d:.2} m off after {:.0} s",
+                                    target[0], target[1], p.place_time
+                                ),
+                            ))
+                        }
+                        _ if lost => Some(("fail", "lost navigation".into())),
+                        None if *along >= path.length() => Some((
+                            "fail",
+                            format!(
+                                "no matching target within {:.1} m of ({:.1}, {:.1}): the search pattern is done",
+                                path.radius, centre[0], centre[1]
+                            ),
+                        )),
+                        None if now > *deadline => Some((
+                            "fail",
+                            format!(
+                                "timeout: the search pattern around ({:.1}, {:.1}) was not flown in time ({:.0} of {:.0} m)",
+                                centre[0],
+                                centre[1],
+                                along,
+                                path.length()
+                            ),
+                        )),
+                        _ => None,
                     }
                 }
                 Kind::StationKeeping { hold } => {
@@ -666,6 +852,16 @@ impl VehicleArchitecture {
     }
 }
 
+/// The heading along the axis `axis` (rad, headless) nearest `yaw`.
+fn nearest_axis(axis: f64, yaw: f64) -> f64 {
+    let d = (axis - yaw).rem_euclid(std::f64::consts::PI);
+    if d > std::f64::consts::FRAC_PI_2 {
+        yaw + d - std::f64::consts::PI
+    } else {
+        yaw + d
+    }
+}
+
 fn claim(cur: Option<(u64, Setpoint)>, order: u64, s: Setpoint) -> Option<(u64, Setpoint)> {
     match cur {
         Some((o, _)) if o > order => cur,
@@ -685,20 +881,62 @@ fn claim_h(
     }
 }
 
-/// The expanding-square search: legs of growing length around `centre` at `speed` m/s; the
-/// waypoint the vehicle should chase at time `t` (s since the start).
-pub fn expanding_square(centre: [f64; 2], spacing: f64, t: f64, speed: f64) -> [f64; 2] {
-    let mut left = t * speed;
-    let mut pos = centre;
-    let dirs = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
-    for k in 0..400 {
-        let len = spacing * ((k / 2) + 1) as f64;
-        let d = dirs[k % 4];
-        if left <= len {
-            return [pos[0] + d[0] * left, pos[1] + d[1] * left];
+/// A search path: a polyline in the mission frame, walked by arc length.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Path {
+    points: Vec<[f64; 2]>,
+    /// Arc length at each point (m).
+    lengths: Vec<f64>,
+    /// The radius it covers (m).
+    pub radius: f64,
+}
+
+impl Path {
+    /// The Archimedean spiral out from `centre`, its turns `pitch` m apart, until it is
+    /// `radius` m out; points at most 5 cm apart.
+    pub fn spiral(centre: [f64; 2], pitch: f64, radius: f64) -> Self {
+        let pitch = pitch.max(0.01);
+        let c = pitch / std::f64::consts::TAU;
+        let mut points = vec![centre];
+        let mut lengths = vec![0.0];
+        let mut theta: f64 = 0.0;
+        while c * theta < radius && points.len() < 1_000_000 {
+            // dθ so that a step is about 5 cm: ds ≈ c·√(1+θ²)·dθ.
+            theta += 0.05 / (c * (1.0 + theta * theta).sqrt());
+            let r = (c * theta).min(radius);
+            let p = [centre[0] + r * theta.cos(), centre[1] + r * theta.sin()];
+            let last = points[points.len() - 1];
+            lengths.push(lengths[lengths.len() - 1] + (p[0] - last[0]).hypot(p[1] - last[1]));
+            points.push(p);
         }
-        pos = [pos[0] + d[0] * len, pos[1] + d[1] * len];
-        left -= len;
+        Self {
+            points,
+            lengths,
+            radius,
+        }
     }
-    pos
+
+    /// Its length (m).
+    pub fn length(&self) -> f64 {
+        self.lengths[self.lengths.len() - 1]
+    }
+
+    /// The point `s` m along it (its end beyond).
+    pub fn at(&self, s: f64) -> [f64; 2] {
+        let i = self.lengths.partition_point(|&l| l <= s);
+        if i == 0 {
+            return self.points[0];
+        }
+        if i >= self.points.len() {
+            return self.points[self.points.len() - 1];
+        }
+        let (a, b) = (self.points[i - 1], self.points[i]);
+        let span = self.lengths[i] - self.lengths[i - 1];
+        let t = if span > 0.0 {
+            (s - self.lengths[i - 1]) / span
+        } else {
+            0.0
+        };
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
 }

@@ -192,6 +192,9 @@ fn wrap(a: f64) -> f64 {
 pub struct Controller {
     params: ControlParams,
     integral: SVector<f64, 4>,
+    /// The heading at the last step: the surge and sway integrals, a world-fixed
+    /// disturbance seen in the body frame, turn with the vehicle.
+    last_yaw: Option<f64>,
 }
 
 impl Controller {
@@ -200,6 +203,7 @@ impl Controller {
         Self {
             params,
             integral: SVector::zeros(),
+            last_yaw: None,
         }
     }
 
@@ -212,6 +216,12 @@ impl Controller {
     pub fn wrench(&mut self, goal: &Goal, nav: &NavState, dt: f64) -> [f64; 6] {
         let p = &self.params;
         let yaw = nav.rpy[2];
+        if let Some(last) = self.last_yaw.replace(yaw) {
+            let (sd, cd) = (yaw - last).sin_cos();
+            let (ix, iy) = (self.integral[0], self.integral[1]);
+            self.integral[0] = cd * ix + sd * iy;
+            self.integral[1] = -sd * ix + cd * iy;
+        }
         let (s, c) = yaw.sin_cos();
         // Velocity references: surge, sway, heave (body), yaw rate.
         let mut vref = [0.0; 4];

@@ -96,7 +96,7 @@ impl<Io: VehicleIo + Send> Periodic for VehicleTask<Io> {
         if let (Some(w), Some(n)) = (&mut self.nav, self.arch.navigation()) {
             w.publish(now, NavRecord::from(&n));
         }
-        if let (Some(w), Some(d)) = (&mut self.target, self.arch.detection()) {
+        if let (Some(w), Some(d)) = (&mut self.target, self.arch.target()) {
             w.publish(
                 d.stamp,
                 TargetRecord {
