@@ -83,6 +83,11 @@ enum Command {
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
+        /// Check that on every path to the mission's end, the last vehicle action or
+        /// behaviour started is one of these (e.g. `Surface,AbortMission`): every ending is
+        /// safe. A path that breaks it is printed as a counterexample (exit code 1).
+        #[arg(long, value_delimiter = ',', value_name = "PRIMITIVE,...")]
+        require_final: Vec<String>,
     },
     /// Turn the HMI's intervention XML (Fig. 4: target and grasp points in mosaic pixels)
     /// into a concrete mission from a template, through a georeference of the mosaic.
@@ -263,7 +268,12 @@ fn write_out(path: Option<&Path>, text: &str) -> Result<(), Fail> {
 
 fn run(cli: Cli) -> Result<u8, Fail> {
     match cli.command {
-        Command::Compile { m, format, output } => {
+        Command::Compile {
+            mut m,
+            format,
+            output,
+        } => {
+            default_params(&mut m);
             let (_, c) = compile(&m)?;
             let net = &c.net;
             let text = match format {
@@ -290,11 +300,15 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             Ok(0)
         }
         Command::Verify {
-            m,
+            mut m,
             exhaustive,
             max_states,
             json,
-        } => verify(&m, exhaustive, max_states, json),
+            require_final,
+        } => {
+            default_params(&mut m);
+            verify(&m, exhaustive, max_states, json, &require_final)
+        }
         Command::Instantiate {
             hmi,
             template,
@@ -414,22 +428,146 @@ fn unbound_note(c: &Compiled) -> String {
     }
 }
 
+/// MISSION's parameters file next to it (`object_recovery.params.toml`), when none is given:
+/// what `run` does, so that `compile` and `verify` see the same mission.
+fn default_params(m: &mut MissionArgs) {
+    if m.params_file.is_none() {
+        m.params_file = run::default_params(&m.mission);
+    }
+}
+
+/// `--require-final`: the check, and its lines for the report.
+struct FinalCheck {
+    report: petri::final_action::FinalActionReport,
+    allowed: Vec<String>,
+    text: String,
+}
+
+fn final_check(
+    m: &MissionArgs,
+    net: &petri::CertifiedNet,
+    allowed: &[String],
+    max_states: usize,
+) -> Result<FinalCheck, Fail> {
+    let catalog = load_catalog(&m.catalogs)?;
+    let moves = |name: &str| {
+        catalog.get(name).is_some_and(|p| {
+            p.subsystem == mcl::catalog::Subsystem::Vehicle
+                && matches!(p.kind.name().as_str(), "action" | "behaviour")
+        })
+    };
+    for a in allowed {
+        if !moves(a) {
+            return Err(Fail(
+                2,
+                format!("--require-final {a}: not a vehicle action or behaviour of the catalog"),
+            ));
+        }
+    }
+    let init = InputMarking::Begin.marking(&net.net, &net.interface);
+    let report = petri::final_action::check_final_action(
+        &net.net,
+        &init,
+        &|t| moves(&t.primitive),
+        &|t| allowed.iter().any(|a| **a == *t.primitive),
+        max_states,
+    )?;
+    let names = allowed.join(" or ");
+    let mut text = String::new();
+    use std::fmt::Write as _;
+    match &report.violation {
+        None if report.truncated => {
+            let _ = writeln!(
+                text,
+                "  require-final {names}: inconclusive ({} states, the bound; raise --max-states)",
+                report.states
+            );
+        }
+        None => {
+            let _ = writeln!(
+                text,
+                "  require-final: every path from rest + Begin ends with {names} as the last vehicle action started ({} terminal markings, {} states of the product)",
+                report.terminal_ok, report.states
+            );
+        }
+        Some(v) => {
+            let call = |t: petri::net::TaskId| {
+                let task = net.net.task(t);
+                let args: Vec<String> = task.args.iter().map(ToString::to_string).collect();
+                format!("{}({})", task.primitive, args.join(", "))
+            };
+            let _ = writeln!(
+                text,
+                "  require-final fails: a path ends with {} as the last vehicle action started, not {names}",
+                call(v.last)
+            );
+            let _ = writeln!(
+                text,
+                "  counterexample ({} firings; the actions and events on it):",
+                v.trace.len()
+            );
+            for &t in &v.trace {
+                let tr = net.net.transition(t);
+                let verb = |a: &petri::net::Action| {
+                    let v = format!("{:?}", a.verb).to_lowercase();
+                    format!("{v} {}", call(a.task))
+                };
+                let what = match (&tr.action, &tr.trigger) {
+                    (Some(a), petri::net::Trigger::Event { task, event }) => {
+                        format!("{event} from {}, {}", call(*task), verb(a))
+                    }
+                    (None, petri::net::Trigger::Event { task, event }) => {
+                        format!("{event} from {}", call(*task))
+                    }
+                    (Some(a), _) => verb(a),
+                    _ => continue,
+                };
+                let _ = writeln!(text, "    {what}   [{}]", net.net.transition_name(t));
+            }
+            let marked: Vec<String> = v.marking.iter().map(|p| net.net.place_name(p)).collect();
+            let _ = writeln!(text, "  ends in: {}", marked.join(", "));
+        }
+    }
+    Ok(FinalCheck {
+        report,
+        allowed: allowed.to_vec(),
+        text,
+    })
+}
+
 fn verify(
     m: &MissionArgs,
     exhaustive: bool,
     max_states: usize,
     json_out: bool,
+    require_final: &[String],
 ) -> Result<u8, Fail> {
     let (_, c) = compile(m)?;
     let net = &c.net;
     let report =
         exhaustive.then(|| petri::verify(&net.net, &net.interface, &VerifyOptions { max_states }));
+    let finals = if require_final.is_empty() {
+        None
+    } else {
+        Some(final_check(m, net, require_final, max_states)?)
+    };
     // The certificate is the proof; the exhaustive run is a second opinion that can only
     // refute it (a violation) or be inconclusive (state bound).
-    let failed =
-        !net.certificate.is_proved() || report.as_ref().is_some_and(|r| !r.violations.is_empty());
-    let proved = !failed;
-    let inconclusive = report.as_ref().and_then(|r| r.inconclusive.clone());
+    let failed = !net.certificate.is_proved()
+        || report.as_ref().is_some_and(|r| !r.violations.is_empty())
+        || finals
+            .as_ref()
+            .is_some_and(|f| f.report.violation.is_some());
+    let inconclusive = report
+        .as_ref()
+        .and_then(|r| r.inconclusive.clone())
+        .or_else(|| {
+            finals
+                .as_ref()
+                .filter(|f| f.report.truncated)
+                .map(|_| "require-final: the state bound was reached".to_owned())
+        });
+    let proved = !failed && finals.as_ref().is_none_or(|f| f.report.holds());
     if json_out {
         let v = json!({
             "mission": m.mission.display().to_string(),
@@ -444,6 +582,18 @@ fn verify(
             "warnings": c.warnings.iter().filter(|d| !d.is_error()).collect::<Vec<&Diagnostic>>(),
             "exhaustive": report,
             "exhaustive_inconclusive": inconclusive,
+            "require_final": finals.as_ref().map(|f| json!({
+                "allowed": f.allowed,
+                "holds": f.report.holds(),
+                "states": f.report.states,
+                "terminal_markings": f.report.terminal_ok,
+                "truncated": f.report.truncated,
+                "violation": f.report.violation.as_ref().map(|v| json!({
+                    "last": net.net.task(v.last).primitive.to_string(),
+                    "trace": v.trace.iter().map(|&t| net.net.transition_name(t)).collect::<Vec<_>>(),
+                    "marking": v.marking.iter().map(|p| net.net.place_name(p)).collect::<Vec<_>>(),
+                })),
+            })),
             "proved": proved,
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -526,6 +676,9 @@ fn verify(
             } else {
                 print!("{}", r.render_violations());
             }
+        }
+        if let Some(f) = &finals {
+            print!("{}", f.text);
         }
         println!(
             "{}",

@@ -32,19 +32,94 @@ fn verify_the_corrected_mission_proves_it() {
     assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
     assert!(out.contains("PROVED"));
     assert!(
-        out.contains("ends ok when: LostTargetContact() fails; TakeObject() ends ok"),
+        out.contains("runs its body when: StationKeeping() fails; ReshapeHand(HAND_CHARACTERISTICS) fails; ReachTarget(OBJECT_X, OBJECT_Y) fails; Grasp() fails; TakeObject() fails"),
         "{out}"
     );
+    assert!(out.contains("ends ok when: TakeObject() ends ok"), "{out}");
     assert!(!out.contains("unbound"), "all parameters bound: {out}");
 }
 
 #[test]
-fn unbound_parameters_verify_and_are_listed() {
+fn verify_and_compile_take_the_parameters_next_to_the_mission() {
     let o = cli(&["verify", "missions/object_recovery.mcl"]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(out.contains("parameters bound: GRASP_TIME=600"), "{out}");
+    assert!(!out.contains("unbound"), "{out}");
+    let o = cli(&["compile", "missions/object_recovery.mcl"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(!text(&o.stderr).contains("unbound"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn unbound_parameters_verify_and_are_listed() {
+    // A copy without its parameters file.
+    let dir = std::env::temp_dir().join(format!("rauvi_unbound_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let mission = dir.join("m.mcl");
+    std::fs::copy(root().join("missions/object_recovery.mcl"), &mission).expect("copy");
+    let o = cli(&["verify", &mission.display().to_string()]);
+    let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(o.status.code(), Some(0));
     assert!(
-        text(&o.stdout).contains("parameters unbound (verifies, cannot run): HAND_CHARACTERISTICS")
+        text(&o.stdout).contains("parameters unbound (verifies, cannot run): GRASP_TIME"),
+        "{}",
+        text(&o.stdout)
     );
+}
+
+#[test]
+fn require_final_proves_the_shipped_mission_ends_surfaced_and_refutes_fig5() {
+    let o = cli(&[
+        "verify",
+        "missions/object_recovery.mcl",
+        "--require-final",
+        "Surface,AbortMission",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    assert!(
+        out.contains("every path from rest + Begin ends with Surface or AbortMission"),
+        "{out}"
+    );
+    // The corrected Fig. 5 as it shipped before: a failure outside the catch block stays
+    // submerged.
+    let o = cli(&[
+        "verify",
+        "missions/paper/fig5_brace_fixed.mcl",
+        "--require-final",
+        "Surface,AbortMission",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}{}", text(&o.stderr));
+    assert!(
+        out.contains("require-final fails: a path ends with"),
+        "{out}"
+    );
+    assert!(out.contains("counterexample"), "{out}");
+    assert!(out.contains("FAILED"), "{out}");
+    // Only Surface allowed: the catch block's AbortMission is a violation too.
+    let o = cli(&[
+        "verify",
+        "missions/object_recovery.mcl",
+        "--require-final",
+        "Surface",
+    ]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("a path ends with AbortMission() as the last vehicle action started"),
+        "{out}"
+    );
+    // Not a vehicle action: bad input.
+    let o = cli(&[
+        "verify",
+        "missions/object_recovery.mcl",
+        "--require-final",
+        "Grasp",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("not a vehicle action or behaviour"));
 }
 
 #[test]

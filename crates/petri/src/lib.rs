@@ -7,6 +7,7 @@
 pub mod builder;
 pub mod explore;
 pub mod export;
+pub mod final_action;
 pub mod marking;
 pub mod net;
 pub mod operators;

@@ -46,12 +46,9 @@ impl Interval {
         Self { min, max }
     }
 
-    fn draw(&self, rng: &mut ChaCha8Rng) -> f64 {
-        if self.max > self.min {
-            rng.random_range(self.min..=self.max)
-        } else {
-            self.min
-        }
+    /// The point `u` (0..1) of the way from `min` to `max`.
+    fn at(&self, u: f64) -> f64 {
+        self.min + u * (self.max - self.min)
     }
 }
 
@@ -244,17 +241,21 @@ pub fn draw(base: &Scenario, ranges: &Ranges, seed: u64, index: usize) -> World 
     // the others' values as they were.
     // A scenario file keeps its seed as a TOML integer (i64).
     let world_seed: u64 = rng.random::<u64>() & i64::MAX as u64;
-    let speed = ranges.current.map(|c| c.draw(&mut rng));
-    let from_deg = rng.random_range(0.0..360.0f64);
-    let offset_r = ranges.offset.map(|o| {
-        // Uniform over the annulus' area.
-        let u = rng.random_range(0.0..=1.0f64);
-        (o.min * o.min + u * (o.max * o.max - o.min * o.min)).sqrt()
-    });
-    let offset_dir = rng.random_range(0.0..std::f64::consts::TAU);
-    let yaw = rng.random_range(-180.0..180.0f64);
-    let depth = ranges.depth.map(|d| d.draw(&mut rng));
-    let noise = ranges.noise.map_or(1.0, |n| n.draw(&mut rng));
+    let mut unit = || rng.random_range(0.0..=1.0f64);
+    let speed = unit();
+    let from_deg = unit() * 360.0 % 360.0;
+    let offset_u = unit();
+    let offset_dir = unit() * std::f64::consts::TAU;
+    let yaw = unit() * 360.0 - 180.0;
+    let depth_u = unit();
+    let noise_u = unit();
+    let speed = ranges.current.map(|c| c.at(speed));
+    // Uniform over the annulus' area.
+    let offset_r = ranges
+        .offset
+        .map(|o| (o.min * o.min + offset_u * (o.max * o.max - o.min * o.min)).sqrt());
+    let depth = ranges.depth.map(|d| d.at(depth_u));
+    let noise = ranges.noise.map_or(1.0, |n| n.at(noise_u));
     let fault_draw = rng.random_range(0.0..1.0f64);
     let fault_kind = rng.random_range(0..5u32);
     let fault_at = rng.random_range(60.0..400.0f64);

@@ -138,12 +138,20 @@ fn nominal() {
         "ReachTarget",
         "Grasp",
         "TakeObject",
-        "Surface",
     ] {
         let spans: Vec<_> = report.spans_of(p).collect();
         assert_eq!(spans.len(), 1, "{p}: {spans:?}");
         assert!(ended_with(&report, p, "ok"), "{p}: {spans:?}");
     }
+    // Surfaced before the return and again at the recovery point.
+    let surfaces: Vec<_> = report.spans_of("Surface").collect();
+    assert_eq!(surfaces.len(), 2, "{surfaces:?}");
+    assert!(
+        surfaces
+            .iter()
+            .all(|s| matches!(&s.ended, SpanEnd::Event { event, .. } if event == "ok")),
+        "{surfaces:?}"
+    );
     assert!(
         report.navigation_error.max < 0.5,
         "{:?}",
@@ -248,14 +256,22 @@ fn an_object_slipping_during_take_object_is_grasped_again() {
     let (report, _) = run("object_slip");
     let slip = report.faults.first().expect("the slip was injected").0;
     let takes: Vec<_> = report.spans_of("TakeObject").collect();
-    // The slip came while the first TakeObject() lifted the object; LostTargetContact()
-    // ended the loop's condition, which disabled it.
+    // The slip came while the first TakeObject() lifted the object, which failed it; the
+    // attempt failed, the object was placed again (a second SearchObject) and the next
+    // attempt took it.
     assert!(
         takes[0].start < slip && slip <= takes[0].end,
         "{takes:?} slip at {slip}"
     );
-    assert_eq!(takes[0].ended, SpanEnd::Disabled, "{takes:?}");
-    assert!(ended_with(&report, "LostTargetContact", "ok"));
+    assert_eq!(
+        takes[0].ended,
+        SpanEnd::Event {
+            event: "fail".into(),
+            reason: "object lost".into()
+        },
+        "{takes:?}"
+    );
+    assert!(report.spans_of("SearchObject").count() >= 2);
     // Reached and grasped again, and taken in the end.
     assert!(takes.len() >= 2, "{takes:?}");
     assert!(
@@ -270,25 +286,37 @@ fn an_object_slipping_during_take_object_is_grasped_again() {
 }
 
 #[test]
-fn without_an_object_the_search_times_out_and_the_mission_fails() {
+fn without_an_object_the_search_flies_its_pattern_and_the_mission_fails_surfaced() {
     let (report, _) = run("no_object");
     assert_eq!(report.outcome, RunOutcome::Fail);
     let s = report.spans_of("SearchObject").next().expect("searched");
-    assert_eq!(
-        s.ended,
-        SpanEnd::Event {
-            event: "fail".into(),
-            reason: "timeout: no matching target".into()
+    match &s.ended {
+        SpanEnd::Event { event, reason } => {
+            assert_eq!(event, "fail");
+            assert!(
+                reason.starts_with("no matching target within 3.5 m of")
+                    && reason.ends_with("the search pattern is done"),
+                "{reason}"
+            );
         }
-    );
+        other => panic!("{other:?}"),
+    }
     assert!(report.spans_of("ReachTarget").next().is_none());
+    // The failure ends with the vehicle surfaced, through the mission's own Surface().
+    assert!(report.safety_measures.is_none());
+    assert!(ended_with(&report, "Surface", "ok"));
+    assert!(
+        report.final_state.vehicle[2] < 1.0,
+        "{:?}",
+        report.final_state
+    );
 }
 
 #[test]
 fn the_paper_loop_as_printed_takes_the_object_again_and_again() {
     // Fig. 5 with only its braces fixed: the grasp loop's condition is ok after a successful
-    // TakeObject(), so the loop body ReachTarget() runs again, and again; the mission never
-    // gets to its finalisation (the mission timeout is shortened here).
+    // TakeObject(), so the loop body ReachTarget() runs again (the mission timeout is
+    // shortened here).
     let (report, _) = run_with(
         "missions/paper/fig5_brace_fixed.mcl",
         "nominal",
@@ -298,13 +326,15 @@ fn the_paper_loop_as_printed_takes_the_object_again_and_again() {
         .spans_of("TakeObject")
         .filter(|s| matches!(&s.ended, SpanEnd::Event { event, .. } if event == "ok"))
         .count();
-    assert!(takes >= 2, "TakeObject() ok {takes} times");
+    assert!(takes >= 1, "TakeObject() ok {takes} times");
     assert!(report.spans_of("ReachTarget").count() > takes);
-    assert!(report.spans_of("Surface").next().is_none());
-    // Here the loop ends when the object, dropped on one of the lifts, lies where the arm
-    // cannot reach it from where the vehicle holds station (or by the timeout): never ok.
+    // The body's ReachTarget() opens the jaws on the taken object; the next Grasp() closes
+    // on nothing, and the mission never brings the object back (it runs to the shortened
+    // timeout, or leaves the loop and returns without it).
     assert!(
-        report.outcome != RunOutcome::Ok || report.safety_measures.is_some(),
+        !(report.outcome == RunOutcome::Ok
+            && report.safety_measures.is_none()
+            && report.final_state.object_held),
         "{}",
         report.text()
     );

@@ -14,7 +14,7 @@ use aal::{ActionMsg, EventMsg, verb};
 use petri::net::TaskId;
 use serde::{Deserialize, Serialize};
 
-use crate::control::{Allocator, Controller, Goal, Setpoint};
+use crate::control::{Allocator, ControlParams, Controller, Goal, Setpoint};
 use crate::io::{CameraTarget, Measurement, Nanos, VehicleIo};
 use crate::navigator::{Mode, NavState, Navigator};
 
@@ -43,6 +43,11 @@ pub struct PrimitiveParams {
     pub altitude_tolerance: [f64; 2],
     /// Horizontal position tolerance for `Goto` (m).
     pub position_tolerance: f64,
+    /// `Goto`'s speed over ground (m/s).
+    pub goto_speed: f64,
+    /// The position loop's gain (1/s) `Goto` limits its speed with: the controller's
+    /// `kp_position` for surge and sway.
+    pub goto_gain: f64,
     /// Depth at which `Surface` is done (m).
     pub surface_depth: f64,
     /// `Goto` gives up after distance / `min_progress` + `slack` seconds.
@@ -167,6 +172,8 @@ impl Default for PrimitiveParams {
         Self {
             altitude_tolerance: [0.25, 2.0],
             position_tolerance: 0.5,
+            goto_speed: 0.35,
+            goto_gain: ControlParams::default().kp_position[0],
             surface_depth: 0.5,
             min_progress: 0.1,
             slack: 60.0,
@@ -258,8 +265,10 @@ enum Kind {
     SearchObject {
         what: Characterization,
         centre: [f64; 2],
-        /// The spiral, and how far along it the path's point is (m).
-        path: Path,
+        radius: f64,
+        /// The spiral (planned at the first altitude: the camera's footprint follows from
+        /// it), and how far along it the path's point is (m).
+        path: Option<Path>,
         along: f64,
         seen: u32,
         /// The matching detections in a row, placed in the mission frame (summed).
@@ -495,8 +504,8 @@ impl VehicleArchitecture {
                     "SearchObject" => {
                         let what = a.text_arg(0).as_deref().and_then(Characterization::parse);
                         let radius = a.number_arg(1).unwrap_or(2.0);
-                        match (what, nav.and_then(|n| n.altitude.map(|h| (n, h)))) {
-                            (None, _) => {
+                        match what {
+                            None => {
                                 return fail(
                                     "bad arguments: SearchObject(\"width=…;height=…;orientation=…\", radius)",
                                 );
@@ -504,30 +513,18 @@ impl VehicleArchitecture {
                             _ if !(radius.is_finite() && (0.0..=100.0).contains(&radius)) => {
                                 return fail("bad arguments: SearchObject radius in [0, 100] m");
                             }
-                            (Some(_), None) => {
-                                return fail("no altitude: the camera's footprint is unknown");
-                            }
-                            (Some(what), Some((n, altitude))) => {
-                                let centre = [n.position[0], n.position[1]];
-                                let fp = p.camera.footprint(altitude);
-                                let pitch =
-                                    fp[0].min(fp[1]) * (1.0 - p.search_overlap.clamp(0.0, 0.9));
-                                let path = Path::spiral(centre, pitch, radius + pitch / 2.0);
-                                let limit = path.length() / p.search_speed.max(0.01)
-                                    * p.search_time_factor
-                                    + p.slack;
-                                Kind::SearchObject {
-                                    what,
-                                    centre,
-                                    path,
-                                    along: 0.0,
-                                    seen: 0,
-                                    fixes: [0.0; 2],
-                                    found: None,
-                                    found_at: now,
-                                    deadline: now + secs(limit),
-                                }
-                            }
+                            Some(what) => Kind::SearchObject {
+                                what,
+                                centre: nav.map_or([0.0; 2], |n| [n.position[0], n.position[1]]),
+                                radius,
+                                path: None,
+                                along: 0.0,
+                                seen: 0,
+                                fixes: [0.0; 2],
+                                found: None,
+                                found_at: now,
+                                deadline: now,
+                            },
                         }
                     }
                     "StationKeeping" => Kind::StationKeeping { hold: None },
@@ -670,7 +667,20 @@ impl VehicleArchitecture {
                     } else {
                         Setpoint::Position(nav.rpy[2])
                     };
-                    horizontal = claim_h(horizontal, order, *target, yaw);
+                    // A point no farther ahead than makes the position loop ask for
+                    // `goto_speed` (at full speed, a vehicle carrying an object under its
+                    // bow pitched 26° nose down and sank to 1.7 m on the way back).
+                    let reach = p.goto_speed / p.goto_gain;
+                    let point = if d > reach {
+                        let k = reach / d;
+                        [
+                            here[0] + k * (target[0] - here[0]),
+                            here[1] + k * (target[1] - here[1]),
+                        ]
+                    } else {
+                        *target
+                    };
+                    horizontal = claim_h(horizontal, order, point, yaw);
                     if lost {
                         Some(("fail", "lost navigation".into()))
                     } else if d < p.position_tolerance {
@@ -684,6 +694,7 @@ impl VehicleArchitecture {
                 Kind::SearchObject {
                     what,
                     centre,
+                    radius,
                     path,
                     along,
                     seen,
@@ -691,8 +702,32 @@ impl VehicleArchitecture {
                     found,
                     found_at,
                     deadline,
-                } => {
+                } => 'search: {
                     let yaw = nav.rpy[2];
+                    if path.is_none() {
+                        let Some(altitude) = nav.altitude else {
+                            break 'search (now.saturating_sub(inst.started)
+                                > secs(p.altitude_lost))
+                            .then(|| {
+                                (
+                                    "fail",
+                                    "no altitude: the camera's footprint is unknown".into(),
+                                )
+                            });
+                        };
+                        *centre = here;
+                        let fp = p.camera.footprint(altitude);
+                        let pitch = fp[0].min(fp[1]) * (1.0 - p.search_overlap.clamp(0.0, 0.9));
+                        let planned = Path::spiral(*centre, pitch, *radius + pitch / 2.0);
+                        let limit = planned.length() / p.search_speed.max(0.01)
+                            * p.search_time_factor
+                            + p.slack;
+                        *deadline = now + secs(limit);
+                        *path = Some(planned);
+                    }
+                    let Some(path) = path.as_ref() else {
+                        break 'search None;
+                    };
                     let matching = senses
                         .target
                         .filter(|tg| what.matches(tg, yaw, p.match_tolerance))
@@ -768,7 +803,7 @@ impl VehicleArchitecture {
                             "fail",
                             format!(
                                 "no matching target within {:.1} m of ({:.1}, {:.1}): the search pattern is done",
-                                path.radius, centre[0], centre[1]
+                                radius, centre[0], centre[1]
                             ),
                         )),
                         None if now > *deadline => Some((

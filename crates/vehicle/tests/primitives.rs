@@ -163,24 +163,25 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
 
 #[test]
 fn primitives_fail_with_their_reason_and_stop_when_disabled() {
-    // No target of that shape: the search times out.
-    let params = PrimitiveParams {
-        search_time: 20.0,
-        ..PrimitiveParams::default()
-    };
+    // No target of that shape: the search flies its pattern and fails, saying so.
     let mut s = scenario();
     s.start = [10.0, -4.0, 8.0];
-    let mut r = rig(s, params);
+    let mut r = rig(s, PrimitiveParams::default());
     r.send(verb::EXECUTE, "Vehicle", &[sym("ON")]);
     r.send(verb::EXECUTE, "Lights", &[sym("ON")]);
     let search = r.send(
         verb::ENABLE,
         "SearchObject",
-        &[txt("width=100;height=600;orientation=0")],
+        &[txt("width=100;height=600;orientation=0"), num(0.5)],
     );
-    let e = r.until(search, 30.0).expect("ended");
+    let e = r.until(search, 60.0).expect("ended");
     assert_eq!(e.event.as_str(), "fail");
-    assert!(e.reason.as_str().starts_with("timeout"), "{e:?}");
+    assert!(
+        e.reason
+            .as_str()
+            .starts_with("no matching target within 0.5 m"),
+        "{e:?}"
+    );
 
     // Bad arguments are refused at once, with the signature.
     let a = action(99, verb::ENABLE, "Goto", &[num(1.0)]);
