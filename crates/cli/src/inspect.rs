@@ -82,7 +82,7 @@ pub fn inspect(a: &InspectArgs) -> Result<u8, Fail> {
     let total: u64 = channels.values().map(|c| c.count).sum();
     let first = channels.values().map(|c| c.first).min().unwrap_or(0);
     let last = channels.values().map(|c| c.last).max().unwrap_or(0);
-    println!(
+    say!(
         "{}: {} messages on {} channels, {:.1} s to {:.1} s simulated, {:.1} kB",
         a.log.display(),
         total,
@@ -92,24 +92,31 @@ pub fn inspect(a: &InspectArgs) -> Result<u8, Fail> {
         bytes.len() as f64 / 1e3
     );
     for c in channels.values() {
-        println!("  {:<26} {:<26} {:>7}", c.topic, c.schema, c.count);
+        say!("  {:<26} {:<26} {:>7}", c.topic, c.schema, c.count);
     }
     for l in &lines {
-        println!("{l}");
+        say!("{l}");
     }
     match &report {
-        Some(r) => println!(
-            "mission {} after {:.1} s simulated; distance {:.1} m; navigation error mean {:.3} m, max {:.3} m",
+        Some(r) => say!(
+            "mission {}{} after {:.1} s simulated; distance {:.1} m; navigation error mean {:.3} m, max {:.3} m",
             r["outcome"].as_str().unwrap_or("?"),
+            match r["safety_measures"]["trigger"].as_str() {
+                Some(t) => format!(
+                    " through its safety measures ({t} at {:.1} s)",
+                    r["safety_measures"]["at"].as_f64().unwrap_or(f64::NAN)
+                ),
+                None => String::new(),
+            },
             r["duration"].as_f64().unwrap_or(f64::NAN),
             r["distance"].as_f64().unwrap_or(f64::NAN),
             r["navigation_error"]["mean"].as_f64().unwrap_or(f64::NAN),
             r["navigation_error"]["max"].as_f64().unwrap_or(f64::NAN),
         ),
-        None => println!("no end report: the run did not finish"),
+        None => say!("no end report: the run did not finish"),
     }
     if let Some(why) = cut {
-        println!("the file ends early ({why}): read up to its last complete chunk");
+        say!("the file ends early ({why}): read up to its last complete chunk");
         return Ok(1);
     }
     Ok(0)

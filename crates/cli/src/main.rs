@@ -12,6 +12,23 @@ use mcl::{Catalog, Compiled, Diagnostic};
 use petri::verify::{InputMarking, VerifyOptions};
 use serde_json::json;
 
+/// `println!` that a closed standard output (`rauvi-cli verify ... | head`) does not turn
+/// into a panic: the write fails, the command goes on to its exit code.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!`, as [`say!`].
+macro_rules! say_part {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 mod campaign;
 mod inspect;
 mod run;
@@ -260,7 +277,7 @@ fn write_out(path: Option<&Path>, text: &str) -> Result<(), Fail> {
         Some(p) => std::fs::write(p, text)
             .map_err(|e| Fail(2, format!("cannot write {}: {e}", p.display()))),
         None => {
-            print!("{text}");
+            say_part!("{text}");
             Ok(())
         }
     }
@@ -402,10 +419,10 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                     .iter()
                     .map(|p| json!({"name": &*p.name, "kind": p.kind.name(), "subsystem": p.subsystem, "doc": p.doc, "params": p.params}))
                     .collect();
-                println!("{}", serde_json::to_string_pretty(&v)?);
+                say!("{}", serde_json::to_string_pretty(&v)?);
             } else {
                 for p in c.primitives() {
-                    println!(
+                    say!(
                         "{:<48} {:<10} {:<9} {}",
                         p.signature(),
                         p.kind.name(),
@@ -596,10 +613,10 @@ fn verify(
             })),
             "proved": proved,
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        say!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!("mission {}", m.mission.display());
-        println!(
+        say!("mission {}", m.mission.display());
+        say!(
             "  net: {} places, {} transitions, {} arcs",
             net.net.place_count(),
             net.net.transition_count(),
@@ -616,7 +633,7 @@ fn verify(
                 }
             })
             .collect();
-        println!(
+        say!(
             "  primitives ({}): {}",
             c.primitives.len(),
             prims.join(", ")
@@ -628,36 +645,36 @@ fn verify(
                 .iter()
                 .map(|(n, u)| format!("{n}={}", u.bound.as_deref().unwrap_or("")))
                 .collect();
-            println!("  parameters bound: {}", b.join(", "));
+            say!("  parameters bound: {}", b.join(", "));
         }
         if !unbound.is_empty() {
             let u: Vec<String> = unbound
                 .iter()
                 .map(|(n, u)| format!("{n} ({})", u.expected))
                 .collect();
-            println!(
+            say!(
                 "  parameters unbound (verifies, cannot run): {}",
                 u.join(", ")
             );
         }
         let cert = &net.certificate;
-        println!(
+        say!(
             "  certificate: {} tasks from certified templates ({}), {} structures from verified operators",
             cert.tasks,
             cert.templates.join(", "),
             cert.structures
         );
         if cert.is_proved() {
-            println!(
+            say!(
                 "  proved by construction: 1-safe, deadlock-free, properly terminating (rest + exactly one of Ok/Fail), terminates after abort, no stale abort, livelock-free"
             );
         }
         for l in &c.loops {
-            print!("  {}", l.to_string().replace("\n  ", "\n    "));
+            say_part!("  {}", l.to_string().replace("\n  ", "\n    "));
         }
         if let Some(r) = &report {
             for run in &r.runs {
-                println!(
+                say!(
                     "  exhaustive from {}: {} states, {} edges, {} final, {:.3} s{}",
                     run.input,
                     run.states,
@@ -672,15 +689,15 @@ fn verify(
                 );
             }
             if r.is_proved() {
-                println!("  exhaustive verdict: every property holds");
+                say!("  exhaustive verdict: every property holds");
             } else {
-                print!("{}", r.render_violations());
+                say_part!("{}", r.render_violations());
             }
         }
         if let Some(f) = &finals {
-            print!("{}", f.text);
+            say_part!("{}", f.text);
         }
-        println!(
+        say!(
             "{}",
             if proved {
                 "PROVED"

@@ -29,8 +29,9 @@ pub struct RunArgs {
     /// Simulated-time limit (s): a mission still running then ends the run with exit code 4.
     #[arg(long, default_value_t = 3600.0, value_name = "SECONDS")]
     pub limit: f64,
-    /// The MCAP log (opens in Foxglove); MISSION's name with `.mcap` in the current
-    /// directory if absent.
+    /// The MCAP log (opens in Foxglove), written over if it exists; if absent, MISSION's
+    /// name with `.mcap` in the current directory, or `-1.mcap`, `-2.mcap`, ... when that
+    /// exists (an earlier run's log is never replaced).
     #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_log")]
     pub log: Option<PathBuf>,
     /// Write no log.
@@ -98,8 +99,15 @@ fn is_plumbing(call: &str) -> bool {
 
 /// A positive, finite number of seconds given to `flag`.
 pub(crate) fn seconds(flag: &str, s: f64) -> Result<Duration, Fail> {
-    if s > 0.0 && s.is_finite() {
+    if s > 0.0 && s <= MAX_SECONDS {
         Ok(Duration::from_secs_f64(s))
+    } else if s > MAX_SECONDS && s.is_finite() {
+        Err(Fail(
+            2,
+            format!(
+                "{flag} {s}: at most {MAX_SECONDS:e} seconds (simulated time is counted in nanoseconds)"
+            ),
+        ))
     } else {
         Err(Fail(
             2,
@@ -107,6 +115,10 @@ pub(crate) fn seconds(flag: &str, s: f64) -> Result<Duration, Fail> {
         ))
     }
 }
+
+/// The longest duration a flag takes (s): about 31 years, well inside the nanosecond clock's
+/// 584 years.
+pub(crate) const MAX_SECONDS: f64 = 1e9;
 
 /// Writes to standard output; an error (a closed pipe) is the caller's to ignore.
 pub(crate) fn out(text: &str) -> std::io::Result<()> {
@@ -223,10 +235,26 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
     }
     let catalog = crate::load_catalog(&a.m.catalogs)?;
     let vehicle = vehicle_file(a.vehicle.as_deref())?;
+    // An explicit --log is written over; the default name never replaces an earlier run's
+    // log: `object_recovery.mcap`, then `object_recovery-1.mcap`, ...
     let log_path = (!a.no_log).then(|| {
         a.log.clone().unwrap_or_else(|| {
-            let stem = a.m.mission.file_stem().unwrap_or_default();
-            PathBuf::from(stem).with_extension("mcap")
+            let stem =
+                a.m.mission
+                    .file_stem()
+                    .unwrap_or_default()
+                    .to_string_lossy();
+            let name = |k: u32| {
+                PathBuf::from(if k == 0 {
+                    format!("{stem}.mcap")
+                } else {
+                    format!("{stem}-{k}.mcap")
+                })
+            };
+            (0..10_000)
+                .map(name)
+                .find(|p| !p.exists())
+                .unwrap_or_else(|| name(0))
         })
     });
     let log = match &log_path {

@@ -142,7 +142,19 @@ pub fn render(diags: &[Diagnostic], file: &str, src: &str, color: bool) -> Strin
         let b = (s.end as usize).clamp(a, src.len());
         (file, a..b)
     };
-    for d in diags {
+    let source = Source::from(src);
+    let mut plain = String::new();
+    for d in diags.iter().take(MAX_RENDERED) {
+        // A line too long to echo (a generated mission on one line) is cut around the
+        // span, without ariadne's snippet.
+        let spans = std::iter::once(d.primary.0).chain(d.secondary.iter().map(|(s, _)| *s));
+        if spans
+            .into_iter()
+            .any(|s| line_of(src, s).1.len() > MAX_ECHOED)
+        {
+            plain += &render_cut(d, file, src);
+            continue;
+        }
         let kind = match d.severity {
             Severity::Error => ReportKind::Error,
             Severity::Warning => ReportKind::Warning,
@@ -161,12 +173,75 @@ pub fn render(diags: &[Diagnostic], file: &str, src: &str, color: bool) -> Strin
         for n in &d.notes {
             r = r.with_note(n);
         }
-        if r.finish()
-            .write((file, Source::from(src)), &mut out)
-            .is_err()
-        {
+        if r.finish().write((file, &source), &mut out).is_err() {
             let _ = writeln!(String::new(), "could not render");
         }
     }
-    String::from_utf8_lossy(&out).into_owned()
+    let mut text = String::from_utf8_lossy(&out).into_owned() + &plain;
+    if diags.len() > MAX_RENDERED {
+        let errors = diags.iter().filter(|d| d.is_error()).count();
+        let _ = writeln!(
+            text,
+            "... and {} more diagnostics ({errors} errors in all; the first {MAX_RENDERED} are shown)",
+            diags.len() - MAX_RENDERED
+        );
+    }
+    text
+}
+
+/// At most this many diagnostics are rendered (the rest are counted).
+pub const MAX_RENDERED: usize = 20;
+
+/// Source lines longer than this (bytes) are cut around the span when echoed.
+pub const MAX_ECHOED: usize = 400;
+
+/// The 1-based line number of `s`'s start and the text of that line.
+fn line_of(src: &str, s: Span) -> (usize, &str) {
+    let at = (s.start as usize).min(src.len());
+    let start = src[..at].rfind('\n').map_or(0, |i| i + 1);
+    let end = src[at..].find('\n').map_or(src.len(), |i| at + i);
+    (src[..start].matches('\n').count() + 1, &src[start..end])
+}
+
+/// One diagnostic as plain text, its line cut to 80 bytes around the span.
+fn render_cut(d: &Diagnostic, file: &str, src: &str) -> String {
+    let (line, text) = line_of(src, d.primary.0);
+    let line_start = text.as_ptr() as usize - src.as_ptr() as usize;
+    let col = (d.primary.0.start as usize).saturating_sub(line_start);
+    let floor = |mut i: usize| {
+        while i > 0 && !text.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    };
+    let a = floor(col.saturating_sub(40));
+    let b = floor((col + 40).min(text.len()));
+    let kind = if d.is_error() { "error" } else { "warning" };
+    let cut = if text.len() > MAX_ECHOED {
+        format!(" (a line of {} bytes, cut)", text.len())
+    } else {
+        String::new()
+    };
+    let mut out = format!(
+        "[{}] {kind}: {}\n  --> {file}:{line}:{}{cut}\n   | ...{}...\n   |    {}^ {}\n",
+        d.code,
+        d.message,
+        col + 1,
+        &text[a..b],
+        " ".repeat(text[a..floor(col.min(text.len()))].chars().count()),
+        d.primary.1
+    );
+    for (span, label) in &d.secondary {
+        let (l, t) = line_of(src, *span);
+        let start = t.as_ptr() as usize - src.as_ptr() as usize;
+        let c = (span.start as usize).saturating_sub(start) + 1;
+        out += &format!("   = {label} (at {file}:{l}:{c})\n");
+    }
+    if let Some(h) = &d.help {
+        out += &format!("   = help: {h}\n");
+    }
+    for n in &d.notes {
+        out += &format!("   = note: {n}\n");
+    }
+    out
 }

@@ -725,7 +725,8 @@ pub(crate) fn drive(
         sample_period: config.sample_period,
     };
     exec.start(t0)?;
-    let limit = t0 + (config.limit * 1e9) as Nanos;
+    // Saturating: a limit beyond the clock's range is no limit, never an overflow.
+    let limit = t0.saturating_add((config.limit.max(0.0) * 1e9) as Nanos);
     let outcome = loop {
         let (now, finished) = match driver {
             Driver::Lockstep(l) => {

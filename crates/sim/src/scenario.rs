@@ -176,6 +176,22 @@ impl Scenario {
         if !(self.seabed_depth.is_finite() && self.seabed_depth > 0.0) {
             return bad("seabed_depth".into(), "must be a positive depth");
         }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.current) {
+            return bad("current".into(), "must be finite (m/s)");
+        }
+        if !finite(&self.start) {
+            return bad("start".into(), "must be finite (m)");
+        }
+        if !self.start_yaw.is_finite() {
+            return bad("start_yaw".into(), "must be finite (rad)");
+        }
+        if !finite(&self.recovery) {
+            return bad("recovery".into(), "must be finite (m)");
+        }
+        if !(self.physics_rate.is_finite() && self.physics_rate > 0.0) {
+            return bad("physics_rate".into(), "must be a positive rate (Hz)");
+        }
         if self.start[2] >= self.seabed_depth {
             return bad("start".into(), "is at or below the seabed");
         }
