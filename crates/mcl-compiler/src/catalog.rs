@@ -71,6 +71,54 @@ pub struct Param {
     /// The value a call that leaves this (trailing) argument out gets.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub default: Option<petri::net::Arg>,
+    /// A text that is a list `key=number;key=number` (the HMI's characterisations), with
+    /// at least these keys: checked when the mission is compiled, not when it runs.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub keys: Vec<String>,
+}
+
+impl Param {
+    /// Checks a text argument against [`Param::keys`]; the error says what is wrong.
+    pub fn check_text(&self, text: &str) -> Result<(), String> {
+        if self.keys.is_empty() {
+            return Ok(());
+        }
+        let mut seen = Vec::new();
+        for part in text.split(';').filter(|p| !p.trim().is_empty()) {
+            let Some((k, v)) = part.split_once('=') else {
+                return Err(format!("`{part}` is not key=number"));
+            };
+            let ok = v
+                .trim()
+                .replace(',', ".")
+                .parse::<f64>()
+                .is_ok_and(f64::is_finite);
+            if !ok {
+                return Err(format!("`{}` = `{}` is not a number", k.trim(), v.trim()));
+            }
+            seen.push(k.trim().to_owned());
+        }
+        let missing: Vec<&str> = self
+            .keys
+            .iter()
+            .filter(|k| !seen.contains(k))
+            .map(String::as_str)
+            .collect();
+        if missing.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("no {}", missing.join(", ")))
+        }
+    }
+
+    /// `key=…;key=…` for the keys it needs.
+    pub fn text_form(&self) -> String {
+        self.keys
+            .iter()
+            .map(|k| format!("{k}=…"))
+            .collect::<Vec<_>>()
+            .join(";")
+    }
 }
 
 impl Param {
@@ -195,6 +243,8 @@ struct RawParam {
     #[serde(default)]
     aliases: BTreeMap<String, String>,
     default: Option<toml::Value>,
+    #[serde(default)]
+    keys: Vec<String>,
 }
 
 #[derive(Deserialize)]
@@ -354,6 +404,12 @@ impl Catalog {
                         )
                     })?),
                 };
+                if !q.keys.is_empty() && !matches!(ty, ParamType::Text) {
+                    return Err(entry(
+                        &p.name,
+                        format!("parameter `{}`: keys are for text parameters", q.name),
+                    ));
+                }
                 params.push(Param {
                     name: q.name,
                     ty,
@@ -361,6 +417,7 @@ impl Catalog {
                     min: q.min,
                     max: q.max,
                     default,
+                    keys: q.keys,
                 });
             }
             let prim = Primitive {

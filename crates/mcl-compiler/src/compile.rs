@@ -368,7 +368,13 @@ impl Compiler<'_> {
                 self.range(*x, *s, p, prim)?;
                 Some(Arg::Number(*x))
             }
-            (ArgExpr::Str(t, _), ParamType::Text) => Some(Arg::Text(t.clone())),
+            (ArgExpr::Str(t, _), ParamType::Text) => match p.check_text(t) {
+                Ok(()) => Some(Arg::Text(t.clone())),
+                Err(why) => bad(
+                    self,
+                    format!("\"{t}\" ({why}; expected \"{}\")", p.text_form()),
+                ),
+            },
             (ArgExpr::Ident(name, _), ParamType::Enum { values, aliases })
                 if values.contains(name) || aliases.contains_key(name) =>
             {
@@ -481,7 +487,27 @@ impl Compiler<'_> {
                 }
                 _ => None,
             },
-            ParamType::Text => Some(Arg::Text(text.clone())),
+            ParamType::Text => match p.check_text(text) {
+                Ok(()) => Some(Arg::Text(text.clone())),
+                Err(why) => {
+                    self.diags.push(
+                        Diagnostic::error(
+                            "E0207",
+                            format!(
+                                "parameter `{name}` = `{text}` is not a `{}` list: {why}",
+                                p.text_form()
+                            ),
+                            s,
+                            format!("`{}` of `{}` is \"{}\"", p.name, prim.name, p.text_form()),
+                        )
+                        .with_help(format!(
+                            "bind it with --param '{name}={}' (numbers; pixels and degrees from the HMI)",
+                            p.text_form()
+                        )),
+                    );
+                    return None;
+                }
+            },
             ParamType::Enum { values, aliases } => {
                 let t = text.trim();
                 if values.iter().any(|v| v == t) {

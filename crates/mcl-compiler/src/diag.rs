@@ -144,7 +144,12 @@ pub fn render(diags: &[Diagnostic], file: &str, src: &str, color: bool) -> Strin
     };
     let source = Source::from(src);
     let mut plain = String::new();
-    for d in diags.iter().take(MAX_RENDERED) {
+    // Errors first: a cap must not hide them behind warnings.
+    let shown = diags
+        .iter()
+        .filter(|d| d.is_error())
+        .chain(diags.iter().filter(|d| !d.is_error()));
+    for d in shown.take(MAX_RENDERED) {
         // A line too long to echo (a generated mission on one line) is cut around the
         // span, without ariadne's snippet.
         let spans = std::iter::once(d.primary.0).chain(d.secondary.iter().map(|(s, _)| *s));
@@ -189,7 +194,7 @@ pub fn render(diags: &[Diagnostic], file: &str, src: &str, color: bool) -> Strin
     text
 }
 
-/// At most this many diagnostics are rendered (the rest are counted).
+/// At most this many diagnostics are rendered, errors first (the rest are counted).
 pub const MAX_RENDERED: usize = 20;
 
 /// Source lines longer than this (bytes) are cut around the span when echoed.

@@ -167,3 +167,95 @@ fn regression_backslash_before_multibyte_char_in_string() {
     let out = errors("mission { Lights(\"\\é\") }");
     assert!(out.contains("E0204"), "{out}");
 }
+
+#[test]
+fn characterisations_are_checked_when_the_mission_compiles() {
+    // A literal that is not `key=number;...` with the keys the catalog names.
+    let out = errors(r#"mission { SearchObject("garbage") }"#);
+    assert!(
+        out.contains("E0204") && out.contains("width=…;height=…"),
+        "{out}"
+    );
+    let out = errors(r#"mission { SearchObject("width=103;orientation=5") }"#);
+    assert!(out.contains("no height"), "{out}");
+    let out = errors(r#"mission { ReshapeHand("length=abc") }"#);
+    assert!(out.contains("is not a number"), "{out}");
+    assert_eq!(
+        errors(r#"mission { SearchObject("width=103;height=161;orientation=-15,2") }"#),
+        "compiled"
+    );
+    // A bound parameter, the same.
+    let cat = Catalog::builtin().expect("builtin catalog");
+    let src = "mission { SearchObject(OBJECT_CHARACTERISTICS) }";
+    let binds = BTreeMap::from([("OBJECT_CHARACTERISTICS".to_owned(), "garbage".to_owned())]);
+    let d = compile_source(src, &cat, &binds).expect_err("refused");
+    assert_eq!(d[0].code, "E0207");
+    assert!(
+        d[0].message.contains("is not a `width=…;height=…` list"),
+        "{}",
+        d[0].message
+    );
+}
+
+#[test]
+fn a_trailing_argument_with_a_default_may_be_left_out() {
+    let cat = Catalog::builtin().expect("builtin catalog");
+    let c = compile_source(
+        r#"mission { SearchObject("width=1;height=2") }"#,
+        &cat,
+        &BTreeMap::new(),
+    )
+    .expect("compiles");
+    let task = &c.net.net.tasks()[0];
+    assert_eq!(task.args.len(), 2, "{:?}", task.args);
+    assert_eq!(task.args[1], petri::net::Arg::Number(2.0));
+    // Too many, or too few of the required ones.
+    let out = errors(r#"mission { SearchObject("width=1;height=2", 3, 4) }"#);
+    assert!(out.contains("takes 1 to 2 arguments, 3 given"), "{out}");
+    let out = errors("mission { SearchObject() }");
+    assert!(out.contains("takes 1 to 2 arguments, 0 given"), "{out}");
+    // A default before a parameter without one, or of the wrong type, is refused.
+    let mut cat = Catalog::builtin().expect("builtin catalog");
+    let bad = r#"
+version = 1
+[[primitive]]
+name = "Hover"
+kind = "action"
+subsystem = "vehicle"
+params = [{ name = "a", type = "number", default = 1.0 }, { name = "b", type = "number" }]
+"#;
+    let e = cat.merge_toml(bad, "bad.toml", None).expect_err("refused");
+    assert!(
+        e.to_string()
+            .contains("defaults are for trailing parameters"),
+        "{e}"
+    );
+    let bad = r#"
+version = 1
+[[primitive]]
+name = "Hover"
+kind = "action"
+subsystem = "vehicle"
+params = [{ name = "a", type = "number", min = 0.0, default = -1.0 }]
+"#;
+    let e = cat.merge_toml(bad, "bad.toml", None).expect_err("refused");
+    assert!(
+        e.to_string().contains("out of the parameter's range"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_huge_one_line_mission_renders_a_bounded_report() {
+    // 1.1 MB of `parallel {` on one line (201 errors): the report names at most 20 and
+    // echoes a cut of the line, not the line.
+    let src = format!("mission {{ {}\n", "parallel { ".repeat(100_000));
+    let out = errors(&src);
+    assert!(out.len() < 20_000, "{} bytes", out.len());
+    assert!(
+        out.contains("more diagnostics"),
+        "{}",
+        &out[out.len().saturating_sub(300)..]
+    );
+    assert!(out.contains("cut"), "{}", &out[..out.len().min(600)]);
+}
