@@ -252,8 +252,17 @@ impl<'n> Executive<'n> {
         for action in actions {
             match self.bindings.route(action.task) {
                 Route::Architecture(n) => {
+                    // An architecture that is silent, where silence counts as death, gets
+                    // nothing more until it is heard again: what it is asked to start fails
+                    // at once, like on a dead one.
+                    let refused = self.policy.fail_on_silence && self.link.is_silent(n);
                     let msg = ActionMsg::from_action(self.net, &action, now)?;
-                    match self.link.dispatch(n, msg) {
+                    let sent = if refused {
+                        Err(Error::PeerDead(self.bindings.architectures()[n].clone()))
+                    } else {
+                        self.link.dispatch(n, msg)
+                    };
+                    match sent {
                         Ok(()) => {}
                         // A primitive that cannot start on a dead architecture fails at once.
                         Err(Error::PeerDead(_)) => {

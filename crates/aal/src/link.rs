@@ -613,4 +613,10 @@ impl ExecutiveLink {
     pub fn is_dead(&self, n: usize) -> bool {
         self.peers.get(n).is_some_and(|p| p.dead)
     }
+
+    /// Whether architecture `n` has been silent for longer than the silence limit (it may
+    /// be heard again).
+    pub fn is_silent(&self, n: usize) -> bool {
+        self.peers.get(n).is_some_and(|p| p.silent)
+    }
 }

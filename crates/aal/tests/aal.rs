@@ -235,6 +235,12 @@ fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
         matches!(fault, Incoming::Fault(Fault::Silent { ref architecture, for_ms }) if architecture == "vehicle" && for_ms >= 200),
         "{fault:?}"
     );
+    // Silent until heard again (the executive sends it nothing meanwhile).
+    assert!(exec.is_silent(0) && !exec.is_dead(0));
+    arch.heartbeat().expect("heartbeat");
+    let mut out = Vec::new();
+    exec.poll(&mut out).expect("poll");
+    assert!(!exec.is_silent(0), "heard again");
 }
 
 /// The architecture process: announces `Goto`, answers every enable with `ok`.

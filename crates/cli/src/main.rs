@@ -34,7 +34,13 @@ mod inspect;
 mod run;
 
 #[derive(Parser)]
-#[command(name = "rauvi-cli", version, about = "Mission executive for intervention AUVs: compile, verify and run MCL missions", long_about = None)]
+#[command(
+    name = "rauvi-cli",
+    version,
+    about = "Mission executive for intervention AUVs: compile, verify and run MCL missions",
+    long_about = None,
+    after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --require-final Surface,AbortMission\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 100\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot\n  rauvi-cli inspect object_recovery.mcap\n\nParameters come from MISSION's .params.toml next to it unless --params is given.\nExit codes: 0 ok / proved, 1 a property fails or the mission failed, 2 bad input or usage;\n`run` also 3 aborted, 4 time limit, 5 ok through the safety measures, 130 interrupted."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -71,7 +71,8 @@ pub struct Span {
     pub call: String,
     /// The task's template (`action`, `behaviour`, `monitor`, `command`, `timer`, ...).
     pub template: String,
-    /// Start (s of simulated time).
+    /// Start (s of simulated time: the clock of the records, the command line's lines and
+    /// the log).
     pub start: f64,
     /// End (s).
     pub end: f64,
@@ -119,7 +120,7 @@ pub struct FinalState {
 /// A catch block that ended first: the mission's safety measures ran.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SafetyMeasures {
-    /// When (s of simulated time from the mission's start).
+    /// When (s of simulated time, the clock of the records and the log).
     pub at: f64,
     /// The event that ended the catch block (`WaterLeakage()`, `Timeout(1800)`).
     pub trigger: String,
@@ -332,8 +333,11 @@ impl Builder {
         }
     }
 
+    /// A time for the report: seconds of simulated time, the clock of the records, the
+    /// command line's lines and the log (the mission starts after the architectures'
+    /// hellos, 0.2 s in lockstep).
     fn rel(&self, t: Nanos) -> f64 {
-        secs(t.saturating_sub(self.start))
+        secs(t)
     }
 
     fn close(&mut self, task: TaskId, at: Nanos, ended: SpanEnd) {
@@ -496,7 +500,7 @@ impl Builder {
         for i in std::mem::take(&mut self.open).into_values() {
             self.timeline[i].end = end;
         }
-        let duration = end;
+        let duration = secs(f.end.saturating_sub(self.start));
         let wall = f.wall.as_secs_f64();
         let v = f.final_sample.truth.position;
         Report {
@@ -517,11 +521,7 @@ impl Builder {
                 object_held: f.final_sample.object.is_some_and(|o| o.held),
                 battery: f.final_sample.battery,
             },
-            faults: f
-                .faults
-                .into_iter()
-                .map(|(t, k)| (secs(t.saturating_sub(self.start)), k))
-                .collect(),
+            faults: f.faults.into_iter().map(|(t, k)| (secs(t), k)).collect(),
             player: f.player,
             tasks: f.tasks,
             realtime: f.realtime,
