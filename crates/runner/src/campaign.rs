@@ -618,6 +618,32 @@ pub fn run_campaign(
     })
 }
 
+/// A reason with its numbers written `N`, so that the same failure in two worlds counts once
+/// (`within 3.5 m of (11.6, -3.9)` → `within N m of (N, N)`).
+fn numbers_as_n(reason: &str) -> String {
+    let mut out = String::with_capacity(reason.len());
+    let mut chars = reason.chars().peekable();
+    let mut prev_alnum = false;
+    while let Some(c) = chars.next() {
+        let starts_number = c.is_ascii_digit()
+            || (c == '-' && chars.peek().is_some_and(char::is_ascii_digit) && !prev_alnum);
+        if starts_number && !prev_alnum {
+            while chars
+                .peek()
+                .is_some_and(|d| d.is_ascii_digit() || *d == '.')
+            {
+                chars.next();
+            }
+            out.push('N');
+            prev_alnum = true;
+            continue;
+        }
+        prev_alnum = c.is_alphanumeric() || c == '_';
+        out.push(c);
+    }
+    out
+}
+
 /// Order statistics of one measure over the worlds.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Spread {
@@ -682,7 +708,7 @@ impl CampaignReport {
             let key = if r.success {
                 "ok".to_owned()
             } else {
-                format!("{}: {}", r.outcome, r.reason)
+                format!("{}: {}", r.outcome, numbers_as_n(&r.reason))
             };
             *counts.entry(key).or_default() += 1;
         }
@@ -796,6 +822,16 @@ mod tests {
             let e = Ranges::default().vary(bad).expect_err(bad);
             assert!(!e.is_empty());
         }
+    }
+
+    #[test]
+    fn reasons_count_once_whatever_their_numbers() {
+        assert_eq!(
+            numbers_as_n("SearchObject: no matching target within 3.5 m of (11.6, -3.9): done"),
+            "SearchObject: no matching target within N m of (N, N): done"
+        );
+        assert_eq!(numbers_as_n("Timeout(600)"), "Timeout(N)");
+        assert_eq!(numbers_as_n("thruster t2 failed"), "thruster t2 failed");
     }
 
     #[test]
