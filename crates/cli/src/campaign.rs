@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use runner::campaign::{CampaignConfig, CampaignReport, Ranges, Summary, world_files};
 
-use crate::run::{default_params, out, scenario_file, vehicle_file};
-use crate::{Fail, MissionArgs, compile};
+use crate::run::{default_params, out, runnable, vehicle_file};
+use crate::{Fail, MissionArgs};
 
 /// Options of `campaign`.
 #[derive(clap::Args)]
@@ -96,35 +96,7 @@ pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
     if a.m.params_file.is_none() {
         a.m.params_file = default_params(&a.m.mission);
     }
-    let file = scenario_file(a.scenario.as_deref(), None)?;
-    let given: Vec<String> = std::mem::take(&mut a.m.params);
-    a.m.params = file
-        .params
-        .iter()
-        .map(|(k, v)| format!("{k}={v}"))
-        .chain(given)
-        .collect();
-    let (_, compiled) = compile(&a.m)?;
-    let unbound = compiled.unbound();
-    if !unbound.is_empty() {
-        return Err(Fail(
-            2,
-            format!(
-                "{} cannot run: unbound parameters {} (bind them with --param NAME=VALUE or --params FILE)",
-                a.m.mission.display(),
-                unbound.join(", ")
-            ),
-        ));
-    }
-    if !compiled.net.certificate.is_proved() {
-        return Err(Fail(
-            1,
-            format!(
-                "{} is not proved correct by construction; run `rauvi-cli verify` to see why",
-                a.m.mission.display()
-            ),
-        ));
-    }
+    let (file, compiled) = runnable(&mut a.m, a.scenario.as_deref(), None)?;
     let catalog = crate::load_catalog(&a.m.catalogs)?;
     let vehicle = vehicle_file(a.vehicle.as_deref())?;
     let dir = a.out.clone().unwrap_or_else(|| {

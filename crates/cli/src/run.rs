@@ -171,6 +171,46 @@ pub(crate) fn scenario_file(path: Option<&Path>, seed: Option<u64>) -> Result<Sc
     Ok(file)
 }
 
+/// The scenario (or the built-in one) and the mission compiled with the scenario's
+/// `[mission.params]` under the command line's parameters, refused unless every parameter
+/// is bound and it is proved: what `run` and `campaign` start from.
+pub(crate) fn runnable(
+    m: &mut MissionArgs,
+    scenario: Option<&Path>,
+    seed: Option<u64>,
+) -> Result<(ScenarioFile, mcl::Compiled), Fail> {
+    let file = scenario_file(scenario, seed)?;
+    let given: Vec<String> = std::mem::take(&mut m.params);
+    m.params = file
+        .params
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .chain(given)
+        .collect();
+    let (_, compiled) = compile(m)?;
+    let unbound = compiled.unbound();
+    if !unbound.is_empty() {
+        return Err(Fail(
+            2,
+            format!(
+                "{} cannot run: unbound parameters {} (bind them with --param NAME=VALUE or --params FILE)",
+                m.mission.display(),
+                unbound.join(", ")
+            ),
+        ));
+    }
+    if !compiled.net.certificate.is_proved() {
+        return Err(Fail(
+            1,
+            format!(
+                "{} is not proved correct by construction; run `rauvi-cli verify` to see why",
+                m.mission.display()
+            ),
+        ));
+    }
+    Ok((file, compiled))
+}
+
 /// The vehicle description file (or the built-in one).
 pub(crate) fn vehicle_file(path: Option<&Path>) -> Result<VehicleDescription, Fail> {
     match path {
@@ -202,37 +242,8 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
         }
         a.m.params_file = Some(p);
     }
-    let file = scenario_file(a.scenario.as_deref(), a.seed)?;
+    let (file, compiled) = runnable(&mut a.m, a.scenario.as_deref(), a.seed)?;
     let scenario = file.scenario;
-    // The scenario's parameters, under the command line's.
-    let given: Vec<String> = std::mem::take(&mut a.m.params);
-    a.m.params = file
-        .params
-        .iter()
-        .map(|(k, v)| format!("{k}={v}"))
-        .chain(given)
-        .collect();
-    let (_, compiled) = compile(&a.m)?;
-    let unbound = compiled.unbound();
-    if !unbound.is_empty() {
-        return Err(Fail(
-            2,
-            format!(
-                "{} cannot run: unbound parameters {} (bind them with --param NAME=VALUE or --params FILE)",
-                a.m.mission.display(),
-                unbound.join(", ")
-            ),
-        ));
-    }
-    if !compiled.net.certificate.is_proved() {
-        return Err(Fail(
-            1,
-            format!(
-                "{} is not proved correct by construction; run `rauvi-cli verify` to see why",
-                a.m.mission.display()
-            ),
-        ));
-    }
     let catalog = crate::load_catalog(&a.m.catalogs)?;
     let vehicle = vehicle_file(a.vehicle.as_deref())?;
     // An explicit --log is written over; the default name never replaces an earlier run's

@@ -345,3 +345,56 @@ fn instantiate_binds_the_hmi_parameters_and_the_result_runs_through_verify() {
     assert_eq!(o.status.code(), Some(2), "a georeference is required");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn campaign_refuses_bad_ranges_and_runs_a_world() {
+    for (args, says) in [
+        (
+            &["--vary", "gravity=2"][..],
+            "not something a campaign varies",
+        ),
+        (
+            &["--vary", "current=0.5:0.1"][..],
+            "low end is above the high end",
+        ),
+        (&["--vary", "offset=nan"][..], "not a finite number"),
+        (&["--worlds", "0"][..], "at least one world"),
+        (&["--min-success", "2"][..], "a rate in [0, 1]"),
+    ] {
+        let mut all = vec!["campaign", "missions/object_recovery.mcl"];
+        all.extend_from_slice(args);
+        let o = cli(&all);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(
+            text(&o.stderr).contains(says),
+            "{args:?}: {}",
+            text(&o.stderr)
+        );
+    }
+    let dir = std::env::temp_dir().join(format!("rauvi_cli_campaign_{}", std::process::id()));
+    let out = dir.display().to_string();
+    let o = cli(&[
+        "campaign",
+        "missions/object_recovery.mcl",
+        "--worlds",
+        "1",
+        "--vary",
+        "current=off",
+        "--vary",
+        "offset=off",
+        "--out",
+        &out,
+        "--min-success",
+        "1",
+    ]);
+    let stdout = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{}", text(&o.stderr));
+    assert!(stdout.contains("success 1/1 (100.0 %)"), "{stdout}");
+    // The slowest success is listed with the command that runs it again.
+    assert!(stdout.contains("--scenario"), "{stdout}");
+    let json = std::fs::read_to_string(dir.join("campaign.json")).expect("campaign.json");
+    let v: serde_json::Value = serde_json::from_str(&json).expect("JSON");
+    assert_eq!(v["summary"]["successes"], 1);
+    assert!(dir.join("world-0000.toml").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -71,8 +71,9 @@ pub struct Param {
     /// The value a call that leaves this (trailing) argument out gets.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub default: Option<petri::net::Arg>,
-    /// A text that is a list `key=number;key=number` (the HMI's characterisations), with
-    /// at least these keys: checked when the mission is compiled, not when it runs.
+    /// A text that is a list `key=value;key=value` (the HMI's characterisations) with at
+    /// least these keys, their values numbers: checked when the mission is compiled, not
+    /// when it runs.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub keys: Vec<String>,
 }
@@ -86,17 +87,19 @@ impl Param {
         let mut seen = Vec::new();
         for part in text.split(';').filter(|p| !p.trim().is_empty()) {
             let Some((k, v)) = part.split_once('=') else {
-                return Err(format!("`{part}` is not key=number"));
+                return Err(format!("`{part}` is not key=value"));
             };
-            let ok = v
+            let k = k.trim();
+            // The keys it needs are numbers; others (the HMI's grasp points) pass.
+            let number = v
                 .trim()
                 .replace(',', ".")
                 .parse::<f64>()
                 .is_ok_and(f64::is_finite);
-            if !ok {
-                return Err(format!("`{}` = `{}` is not a number", k.trim(), v.trim()));
+            if self.keys.iter().any(|n| n == k) && !number {
+                return Err(format!("`{k}` = `{}` is not a number", v.trim()));
             }
-            seen.push(k.trim().to_owned());
+            seen.push(k.to_owned());
         }
         let missing: Vec<&str> = self
             .keys

@@ -370,10 +370,23 @@ impl Compiler<'_> {
             }
             (ArgExpr::Str(t, _), ParamType::Text) => match p.check_text(t) {
                 Ok(()) => Some(Arg::Text(t.clone())),
-                Err(why) => bad(
-                    self,
-                    format!("\"{t}\" ({why}; expected \"{}\")", p.text_form()),
-                ),
+                Err(why) => {
+                    self.diags.push(
+                        Diagnostic::error(
+                            "E0204",
+                            format!(
+                                "argument `{}` of `{}` must be a \"{}\" list: \"{t}\" ({why})",
+                                p.name,
+                                prim.name,
+                                p.text_form()
+                            ),
+                            a.span(),
+                            format!("expected \"{}\" (numbers)", p.text_form()),
+                        )
+                        .with_help(format!("the catalog defines `{}`", prim.signature())),
+                    );
+                    None
+                }
             },
             (ArgExpr::Ident(name, _), ParamType::Enum { values, aliases })
                 if values.contains(name) || aliases.contains_key(name) =>

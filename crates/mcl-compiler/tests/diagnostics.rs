@@ -180,6 +180,11 @@ fn characterisations_are_checked_when_the_mission_compiles() {
     assert!(out.contains("no height"), "{out}");
     let out = errors(r#"mission { ReshapeHand("length=abc") }"#);
     assert!(out.contains("is not a number"), "{out}");
+    // Keys it does not need may be anything (the HMI's grasp points).
+    assert_eq!(
+        errors(r#"mission { ReshapeHand("length=1.5;p1=(13.04,-15.7);orientation=-15") }"#),
+        "compiled"
+    );
     assert_eq!(
         errors(r#"mission { SearchObject("width=103;height=161;orientation=-15,2") }"#),
         "compiled"

@@ -210,7 +210,7 @@ fn the_mission_timeout_aborts_the_mission_and_surfaces() {
     let (report, _) = run("mission_timeout");
     aborted_by(&report, "Timeout", &SpanEnd::Expired);
     let t = report.spans_of("Timeout").next().expect("ran");
-    assert!((t.end - 100.0).abs() < 0.05, "{t:?}");
+    assert!((t.end - t.start - 100.0).abs() < 0.05, "{t:?}");
 }
 
 #[test]
