@@ -47,9 +47,10 @@ pub enum Input {
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Command {
-    /// Stop firing; inputs are queued until `Resume`.
+    /// Stop firing; inputs are queued until `Resume`, in order, a queued `Pause` included.
     Pause,
-    /// Process queued inputs and go on.
+    /// Process queued inputs in order, up to the next queued `Pause` (the rest waits for the
+    /// next `Resume`), and go on.
     Resume,
     /// Abort the mission through its own structure (every running primitive is disabled).
     Abort,
@@ -154,7 +155,7 @@ pub struct Player<'n> {
     timer_task: Vec<Option<Nanos>>,
     started: bool,
     paused: bool,
-    queued: Vec<(Nanos, Input)>,
+    queued: std::collections::VecDeque<(Nanos, Input)>,
     trace: Vec<TraceEntry>,
     actions: Vec<Action>,
     stats: PlayerStats,
@@ -212,7 +213,7 @@ impl<'n> Player<'n> {
             timer_task,
             started: false,
             paused: false,
-            queued: Vec::new(),
+            queued: std::collections::VecDeque::new(),
             trace: Vec::new(),
             actions: Vec::new(),
             stats: PlayerStats::default(),
@@ -379,7 +380,7 @@ impl<'n> Player<'n> {
                 }
             )
         {
-            self.queued.push((now, input));
+            self.queued.push_back((now, input));
             return Ok(Vec::new());
         }
         match input {
@@ -392,8 +393,12 @@ impl<'n> Player<'n> {
             } => {
                 self.paused = false;
                 self.settle(now)?;
-                for (at, q) in std::mem::take(&mut self.queued) {
-                    let _ = at;
+                // The queued inputs in order, up to a queued Pause: what follows it stays
+                // queued for the next Resume (nothing is dropped).
+                while !self.paused {
+                    let Some((_, q)) = self.queued.pop_front() else {
+                        break;
+                    };
                     match q {
                         Input::Event { task, event } => self.event(now, task, event)?,
                         Input::Operator {
@@ -401,10 +406,7 @@ impl<'n> Player<'n> {
                         } => self.abort(now)?,
                         Input::Operator {
                             command: Command::Pause,
-                        } => {
-                            self.paused = true;
-                            break;
-                        }
+                        } => self.paused = true,
                         Input::Operator {
                             command: Command::Resume,
                         } => {}
@@ -519,5 +521,10 @@ impl<'n> Player<'n> {
     /// Whether the player is paused.
     pub fn is_paused(&self) -> bool {
         self.paused
+    }
+
+    /// Inputs waiting for a `Resume`.
+    pub fn queued(&self) -> usize {
+        self.queued.len()
     }
 }

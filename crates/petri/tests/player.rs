@@ -292,3 +292,96 @@ fn every_marking_the_player_reaches_was_explored_by_the_verifier() {
         checked += 1;
     }
 }
+
+fn op(command: Command) -> Input {
+    Input::Operator { command }
+}
+
+/// The transitions fired, in order (the times differ when inputs wait for a Resume).
+fn fired(trace: &[TraceEntry]) -> Vec<petri::net::TransitionId> {
+    trace
+        .iter()
+        .filter_map(|e| match e {
+            TraceEntry::Fired { transition, .. } => Some(*transition),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn pause_e1_pause_e2_resume_keeps_e2_for_the_next_resume() {
+    let net = generated_mission(13).expect("builds");
+    // Two events the mission accepts one after the other, from an unpaused run.
+    let (reference, inputs, _) = run(&net, 3, 2);
+    assert_eq!(inputs.len(), 2, "{inputs:?}");
+    let mut p = Player::new(&net.net, net.interface).expect("player");
+    p.start(0).expect("start");
+    p.input(1, op(Command::Pause)).expect("pause");
+    p.input(2, inputs[0].1.clone()).expect("E1");
+    p.input(3, op(Command::Pause)).expect("pause");
+    p.input(4, inputs[1].1.clone()).expect("E2");
+    assert_eq!(p.queued(), 3);
+    p.input(5, op(Command::Resume)).expect("resume");
+    // E1 ran, the queued Pause paused again, E2 waits.
+    assert!(p.is_paused());
+    assert_eq!(p.queued(), 1, "E2 is still queued");
+    p.input(6, op(Command::Resume)).expect("resume");
+    assert!(!p.is_paused() && p.queued() == 0);
+    assert_eq!(
+        fired(p.trace()),
+        fired(&reference),
+        "the same firings as unpaused"
+    );
+}
+
+#[test]
+fn pauses_and_resumes_anywhere_lose_no_input() {
+    // Any interleaving of Pause and Resume with a run's inputs (events, stale events, an
+    // operator abort) fires the same transitions in the same order as the inputs alone,
+    // once every pause has been resumed: the reference replay is the unpaused player,
+    // whose markings the verifier explored (the test above this file's end).
+    for case in 0..200u64 {
+        let net = generated_mission(13 + (case % 3) as usize).expect("builds");
+        let (reference, mut inputs, _) = run(&net, case + 1, 60);
+        if case % 4 == 0 && inputs.len() > 3 {
+            let at = inputs.len() / 2;
+            inputs.insert(at, (0, op(Command::Abort)));
+        }
+        // The unpaused reference with the abort in place.
+        let mut r = Player::new(&net.net, net.interface).expect("player");
+        r.start(0).expect("start");
+        for (k, (_, i)) in inputs.iter().enumerate() {
+            r.input(k as u64 + 1, i.clone()).expect("input");
+        }
+        let want = fired(r.trace());
+        if case % 4 != 0 {
+            assert_eq!(want, fired(&reference));
+        }
+        // Random pauses and resumes between the inputs.
+        let mut rng = Env {
+            state: case * 7919 + 1,
+        };
+        let mut p = Player::new(&net.net, net.interface).expect("player");
+        p.start(0).expect("start");
+        let mut now = 1;
+        for (_, i) in &inputs {
+            for _ in 0..rng.next() % 3 {
+                let c = if rng.next() % 2 == 0 {
+                    Command::Pause
+                } else {
+                    Command::Resume
+                };
+                p.input(now, op(c)).expect("command");
+                now += 1;
+            }
+            p.input(now, i.clone()).expect("input");
+            now += 1;
+        }
+        while p.is_paused() {
+            p.input(now, op(Command::Resume)).expect("resume");
+            now += 1;
+        }
+        assert_eq!(p.queued(), 0, "case {case}");
+        assert_eq!(fired(p.trace()), want, "case {case}: {inputs:?}");
+    }
+}
