@@ -366,7 +366,7 @@ fn pauses_and_resumes_anywhere_lose_no_input() {
         let mut now = 1;
         for (_, i) in &inputs {
             for _ in 0..rng.next() % 3 {
-                let c = if rng.next() % 2 == 0 {
+                let c = if rng.next().is_multiple_of(2) {
                     Command::Pause
                 } else {
                     Command::Resume
