@@ -335,13 +335,15 @@ fn is_dead_unclean(net: &Net, v: &petri::verify::Violation) -> bool {
 #[test]
 fn spin_agrees_with_the_verifier() {
     if !spin_available() {
-        if std::env::var_os("CI").is_some() {
-            panic!("spin is not installed: .ci/run must `apt-get install -y spin`");
+        // Skipping is asked for, never assumed: a test that passes without testing is
+        // a green lie (CI never sets it; `.ci/run` installs spin).
+        if std::env::var_os("RAUVI_SKIP_SPIN").is_some_and(|v| v == "1") {
+            eprintln!("SKIPPED: RAUVI_SKIP_SPIN=1 and spin is not installed");
+            return;
         }
-        eprintln!(
-            "SKIPPED: spin is not installed (apt-get install -y spin); the agreement test did not run"
+        panic!(
+            "spin is not installed (apt-get install -y spin, as .ci/run does), so the agreement test cannot run; RAUVI_SKIP_SPIN=1 skips it"
         );
-        return;
     }
     let dir = std::env::temp_dir().join(format!("rauvi-spin-{}", std::process::id()));
     let child = abstract_child().certify().expect("certified");
