@@ -398,3 +398,29 @@ fn campaign_refuses_bad_ranges_and_runs_a_world() {
     assert!(dir.join("world-0000.toml").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_closed_standard_output_is_no_panic() {
+    // `rauvi-cli compile ... | head -c 10`: the net's JSON (about 100 kB, more than a pipe
+    // holds) is still being written when the reader goes away.
+    use std::io::Read;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rauvi-cli"))
+        .args(["compile", "missions/object_recovery.mcl"])
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let mut stdout = child.stdout.take().expect("stdout");
+    let mut first = [0u8; 10];
+    stdout.read_exact(&mut first).expect("ten bytes");
+    drop(stdout);
+    let out = child.wait_with_output().expect("ends");
+    assert!(first.starts_with(b"{"), "{first:?}");
+    assert_ne!(out.status.code(), Some(101), "{}", text(&out.stderr));
+    assert!(
+        !text(&out.stderr).contains("panicked"),
+        "{}",
+        text(&out.stderr)
+    );
+}
