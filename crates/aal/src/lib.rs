@@ -65,9 +65,7 @@ pub enum Error {
         count: usize,
     },
     /// An action whose argument is an unbound template parameter.
-    #[error(
-        "primitive `{primitive}` has the unbound parameter `{param}`: bind it (--param) before running"
-    )]
+    #[error("primitive `{primitive}` has the unbound parameter `{param}`: bind it before running")]
     Unbound {
         /// The primitive.
         primitive: String,

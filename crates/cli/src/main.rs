@@ -266,6 +266,14 @@ fn compile(m: &MissionArgs) -> Result<(String, Compiled), Fail> {
         }
         Err(diags) => {
             eprint!("{}", mcl::render(&diags, &file, &src, color));
+            // The library says what is wrong; the flags that fix it are the command line's.
+            let has = |code: &str| diags.iter().any(|d| d.code == code);
+            if has("E0202") {
+                eprintln!("hint: --catalog FILE adds primitives; `rauvi-cli catalog` lists them");
+            }
+            if has("E0207") {
+                eprintln!("hint: bind parameters with --param NAME=VALUE or --params FILE");
+            }
             let n = diags.iter().filter(|d| d.is_error()).count();
             Err(Fail(
                 2,
@@ -698,6 +706,9 @@ fn verify(
                 say!("  exhaustive verdict: every property holds");
             } else {
                 say_part!("{}", r.render_violations());
+            }
+            if r.inconclusive.is_some() {
+                say!("  hint: --max-states N raises the state bound");
             }
         }
         if let Some(f) = &finals {

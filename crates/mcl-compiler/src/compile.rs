@@ -280,7 +280,7 @@ impl Compiler<'_> {
                     d = d.with_note(format!("other close names: {}", similar[1..].join(", ")));
                 }
             } else {
-                d = d.with_help("add it to a catalog file (`--catalog FILE`) or check the spelling; `rauvi-cli catalog` lists the primitives");
+                d = d.with_help("add it to the catalog, or check the spelling");
             }
             self.diags.push(d);
             return None;
@@ -514,7 +514,7 @@ impl Compiler<'_> {
                             format!("`{}` of `{}` is \"{}\"", p.name, prim.name, p.text_form()),
                         )
                         .with_help(format!(
-                            "bind it with --param '{name}={}' (numbers; pixels and degrees from the HMI)",
+                            "bind it to `{}` (numbers; pixels and degrees from the HMI)",
                             p.text_form()
                         )),
                     );
@@ -538,9 +538,7 @@ impl Compiler<'_> {
                     s,
                     format!("`{}` of `{}` is {expected}", p.name, prim.name),
                 )
-                .with_help(format!(
-                    "bind it with --param {name}=VALUE where VALUE is {expected}"
-                )),
+                .with_help(format!("bind it to {expected}")),
             );
         }
         value

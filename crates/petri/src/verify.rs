@@ -380,7 +380,7 @@ impl<'a> Checker<'a> {
         });
         if ss.truncated {
             self.report.inconclusive = Some(format!(
-                "the state bound of {} markings was reached from {input}; raise it (--max-states) or rely on the certificate",
+                "the state bound of {} markings was reached from {input}; raise the bound or rely on the certificate",
                 opts.max_states
             ));
         }
