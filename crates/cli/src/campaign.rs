@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use runner::campaign::{CampaignConfig, CampaignReport, Ranges, Summary, world_files};
 
 use crate::run::{default_params, out, runnable, vehicle_file};
-use crate::{Fail, MissionArgs};
+use crate::{Exit, Fail, MissionArgs};
 
 /// Options of `campaign`.
 #[derive(clap::Args)]
@@ -72,26 +72,31 @@ fn shell(s: &str) -> String {
 
 /// Runs `rauvi-cli campaign`. Exit codes: 0 done (and the success rate at least
 /// --min-success), 1 below it, 2 bad input.
-pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
+pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
     crate::run::seconds("--limit", a.limit)?;
     if a.worlds == 0 {
         return Err(Fail(
-            2,
+            Exit::BadInput,
             "--worlds 0: a campaign needs at least one world".into(),
         ));
     }
     if !(0.0..=1.0).contains(&a.min_success) {
         return Err(Fail(
-            2,
+            Exit::BadInput,
             format!("--min-success {}: a rate in [0, 1]", a.min_success),
         ));
     }
     if a.jobs == Some(0) {
-        return Err(Fail(2, "--jobs 0: at least one run at a time".into()));
+        return Err(Fail(
+            Exit::BadInput,
+            "--jobs 0: at least one run at a time".into(),
+        ));
     }
     let mut ranges = Ranges::default();
     for v in &a.vary {
-        ranges.vary(v).map_err(|e| Fail(2, format!("--vary {e}")))?;
+        ranges
+            .vary(v)
+            .map_err(|e| Fail(Exit::BadInput, format!("--vary {e}")))?;
     }
     if a.m.params_file.is_none() {
         a.m.params_file = default_params(&a.m.mission);
@@ -103,8 +108,12 @@ pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
         let stem = a.m.mission.file_stem().unwrap_or_default();
         PathBuf::from(stem).with_extension("campaign")
     });
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| Fail(2, format!("cannot create {}: {e}", dir.display())))?;
+    std::fs::create_dir_all(&dir).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot create {}: {e}", dir.display()),
+        )
+    })?;
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -141,7 +150,7 @@ pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
         }
     };
     let report = runner::campaign::run_campaign(&compiled.net, &catalog, &config, &done)
-        .map_err(|e| Fail(2, e.to_string()))?;
+        .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
     bar.finish_and_clear();
     let summary = report.summary(a.worst);
     // The worst worlds' scenarios too (the runner wrote those of the failures), so that
@@ -150,9 +159,13 @@ pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
         let (path, _) = world_files(&dir, k);
         if !path.exists() {
             let text = toml::to_string(&report.results[k].world.scenario)
-                .map_err(|e| Fail(2, format!("world {k}'s scenario: {e}")))?;
-            std::fs::write(&path, text)
-                .map_err(|e| Fail(2, format!("cannot write {}: {e}", path.display())))?;
+                .map_err(|e| Fail(Exit::BadInput, format!("world {k}'s scenario: {e}")))?;
+            std::fs::write(&path, text).map_err(|e| {
+                Fail(
+                    Exit::BadInput,
+                    format!("cannot write {}: {e}", path.display()),
+                )
+            })?;
         }
     }
     let repro = |k: usize| -> String {
@@ -189,19 +202,25 @@ pub fn campaign(mut a: CampaignArgs) -> Result<u8, Fail> {
     let json_path = dir.join("campaign.json");
     std::fs::write(
         &json_path,
-        serde_json::to_string_pretty(&json).map_err(|e| Fail(2, e.to_string()))? + "\n",
+        serde_json::to_string_pretty(&json).map_err(|e| Fail(Exit::BadInput, e.to_string()))?
+            + "\n",
     )
-    .map_err(|e| Fail(2, format!("cannot write {}: {e}", json_path.display())))?;
+    .map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot write {}: {e}", json_path.display()),
+        )
+    })?;
     let text = if a.json {
-        serde_json::to_string_pretty(&json).map_err(|e| Fail(2, e.to_string()))? + "\n"
+        serde_json::to_string_pretty(&json).map_err(|e| Fail(Exit::BadInput, e.to_string()))? + "\n"
     } else {
         table(&report, &summary, &dir, &repro)
     };
     let _ = out(&text);
     Ok(if summary.success_rate < a.min_success {
-        1
+        Exit::Failed
     } else {
-        0
+        Exit::Ok
     })
 }
 

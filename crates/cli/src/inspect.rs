@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use crate::Fail;
+use crate::{Exit, Fail};
 
 /// Options of `inspect`.
 #[derive(clap::Args)]
@@ -25,12 +25,16 @@ struct Channel {
 
 /// Reads the log: channels, message counts, the time span, the outcome. A file cut short (a
 /// crash) is read up to where it ends, and said so.
-pub fn inspect(a: &InspectArgs) -> Result<u8, Fail> {
-    let bytes = std::fs::read(&a.log)
-        .map_err(|e| Fail(2, format!("cannot read {}: {e}", a.log.display())))?;
+pub fn inspect(a: &InspectArgs) -> Result<Exit, Fail> {
+    let bytes = std::fs::read(&a.log).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot read {}: {e}", a.log.display()),
+        )
+    })?;
     if !bytes.starts_with(mcap::MAGIC) {
         return Err(Fail(
-            2,
+            Exit::BadInput,
             format!(
                 "{} is not an MCAP file (no MCAP magic at its start)",
                 a.log.display()
@@ -41,8 +45,12 @@ pub fn inspect(a: &InspectArgs) -> Result<u8, Fail> {
     let mut report: Option<serde_json::Value> = None;
     let mut lines = Vec::new();
     let mut cut = None;
-    let stream = mcap::MessageStream::new(&bytes)
-        .map_err(|e| Fail(2, format!("{} is not an MCAP file: {e}", a.log.display())))?;
+    let stream = mcap::MessageStream::new(&bytes).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("{} is not an MCAP file: {e}", a.log.display()),
+        )
+    })?;
     for m in stream {
         let m = match m {
             Ok(m) => m,
@@ -117,7 +125,7 @@ pub fn inspect(a: &InspectArgs) -> Result<u8, Fail> {
     }
     if let Some(why) = cut {
         say!("the file ends early ({why}): read up to its last complete chunk");
-        return Ok(1);
+        return Ok(Exit::Failed);
     }
-    Ok(0)
+    Ok(Exit::Ok)
 }

@@ -189,23 +189,44 @@ enum Command {
 }
 
 /// A failure that ends the command with an exit code, its message already printed or given.
-struct Fail(u8, String);
+struct Fail(Exit, String);
+
+/// How every command ends: its process exit code (each command's `--help` lists the ones it
+/// uses).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[repr(u8)]
+enum Exit {
+    /// Done: the mission ended ok, or is proved.
+    Ok = 0,
+    /// A property fails, or the mission failed (a campaign: below --min-success).
+    Failed = 1,
+    /// Bad input or usage.
+    BadInput = 2,
+    /// The operator aborted the mission.
+    Aborted = 3,
+    /// Still running at --limit.
+    TimeLimit = 4,
+    /// The mission ended ok through its safety measures (a catch block ran).
+    SafetyMeasures = 5,
+    /// Interrupted (Ctrl-C).
+    Interrupted = 130,
+}
 
 impl<E: std::fmt::Display> From<E> for Fail {
     fn from(e: E) -> Self {
-        Fail(2, e.to_string())
+        Fail(Exit::BadInput, e.to_string())
     }
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(code) => ExitCode::from(code),
+        Ok(code) => ExitCode::from(code as u8),
         Err(Fail(code, msg)) => {
             if !msg.is_empty() {
                 eprintln!("error: {msg}");
             }
-            ExitCode::from(code)
+            ExitCode::from(code as u8)
         }
     }
 }
@@ -213,8 +234,12 @@ fn main() -> ExitCode {
 fn load_catalog(extra: &[PathBuf]) -> Result<Catalog, Fail> {
     let mut c = Catalog::builtin()?;
     for path in extra {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Fail(2, format!("cannot read catalog {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Fail(
+                Exit::BadInput,
+                format!("cannot read catalog {}: {e}", path.display()),
+            )
+        })?;
         c.merge_toml(&text, &path.display().to_string(), path.parent())?;
     }
     Ok(c)
@@ -226,19 +251,26 @@ fn bindings(
 ) -> Result<BTreeMap<String, String>, Fail> {
     let mut out = BTreeMap::new();
     if let Some(path) = params_file {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Fail(2, format!("cannot read parameters {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Fail(
+                Exit::BadInput,
+                format!("cannot read parameters {}: {e}", path.display()),
+            )
+        })?;
         out = mcl::compile::params_from_toml(&text, &path.display().to_string())
-            .map_err(|e| Fail(2, e))?;
+            .map_err(|e| Fail(Exit::BadInput, e))?;
     }
     for p in params {
         let Some((k, v)) = p.split_once('=') else {
-            return Err(Fail(2, format!("--param `{p}`: expected NAME=VALUE")));
+            return Err(Fail(
+                Exit::BadInput,
+                format!("--param `{p}`: expected NAME=VALUE"),
+            ));
         };
         let k = k.trim();
         if !mcl::compile::is_param_name(k) {
             return Err(Fail(
-                2,
+                Exit::BadInput,
                 format!(
                     "--param `{p}`: `{k}` is not a parameter name (upper case, digits and `_`)"
                 ),
@@ -253,8 +285,12 @@ fn bindings(
 fn compile(m: &MissionArgs) -> Result<(String, Compiled), Fail> {
     let catalog = load_catalog(&m.catalogs)?;
     let binds = bindings(m.params_file.as_deref(), &m.params)?;
-    let src = std::fs::read_to_string(&m.mission)
-        .map_err(|e| Fail(2, format!("cannot read {}: {e}", m.mission.display())))?;
+    let src = std::fs::read_to_string(&m.mission).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot read {}: {e}", m.mission.display()),
+        )
+    })?;
     let file = m.mission.display().to_string();
     let color = std::io::stderr().is_terminal();
     match mcl::compile_source(&src, &catalog, &binds) {
@@ -276,7 +312,7 @@ fn compile(m: &MissionArgs) -> Result<(String, Compiled), Fail> {
             }
             let n = diags.iter().filter(|d| d.is_error()).count();
             Err(Fail(
-                2,
+                Exit::BadInput,
                 format!(
                     "could not compile {file}: {n} error{}",
                     if n == 1 { "" } else { "s" }
@@ -289,7 +325,7 @@ fn compile(m: &MissionArgs) -> Result<(String, Compiled), Fail> {
 fn write_out(path: Option<&Path>, text: &str) -> Result<(), Fail> {
     match path {
         Some(p) => std::fs::write(p, text)
-            .map_err(|e| Fail(2, format!("cannot write {}: {e}", p.display()))),
+            .map_err(|e| Fail(Exit::BadInput, format!("cannot write {}: {e}", p.display()))),
         None => {
             say_part!("{text}");
             Ok(())
@@ -297,7 +333,7 @@ fn write_out(path: Option<&Path>, text: &str) -> Result<(), Fail> {
     }
 }
 
-fn run(cli: Cli) -> Result<u8, Fail> {
+fn run(cli: Cli) -> Result<Exit, Fail> {
     match cli.command {
         Command::Compile {
             mut m,
@@ -328,7 +364,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                 net.certificate.structures,
                 unbound_note(&c)
             );
-            Ok(0)
+            Ok(Exit::Ok)
         }
         Command::Verify {
             mut m,
@@ -353,33 +389,44 @@ fn run(cli: Cli) -> Result<u8, Fail> {
         } => {
             let g = match (georef, origin, metres_per_pixel) {
                 (Some(path), _, _) => {
-                    let text = std::fs::read_to_string(&path).map_err(|e| Fail(2, format!("cannot read {}: {e}", path.display())))?;
-                    toml::from_str::<mcl::hmi::Georef>(&text).map_err(|e| Fail(2, format!("georeference {}: {e}", path.display())))?
+                    let text = std::fs::read_to_string(&path).map_err(|e| Fail(Exit::BadInput, format!("cannot read {}: {e}", path.display())))?;
+                    toml::from_str::<mcl::hmi::Georef>(&text).map_err(|e| Fail(Exit::BadInput, format!("georeference {}: {e}", path.display())))?
                 }
                 (None, Some(o), Some(m)) => {
-                    let (n, e) = o.split_once(',').ok_or_else(|| Fail(2, format!("--origin `{o}`: expected NORTH,EAST")))?;
-                    let p = |v: &str| v.trim().parse::<f64>().map_err(|_| Fail(2, format!("--origin `{o}`: `{v}` is not a number")));
+                    let (n, e) = o.split_once(',').ok_or_else(|| Fail(Exit::BadInput, format!("--origin `{o}`: expected NORTH,EAST")))?;
+                    let p = |v: &str| v.trim().parse::<f64>().map_err(|_| Fail(Exit::BadInput, format!("--origin `{o}`: `{v}` is not a number")));
                     mcl::hmi::Georef { origin_north: p(n)?, origin_east: p(e)?, metres_per_pixel: m, rotation_deg: rotation }
                 }
-                _ => return Err(Fail(2, "a georeference is needed: --georef FILE, or --origin NORTH,EAST --metres-per-pixel M [--rotation DEG]".into())),
+                _ => return Err(Fail(Exit::BadInput, "a georeference is needed: --georef FILE, or --origin NORTH,EAST --metres-per-pixel M [--rotation DEG]".into())),
             };
             g.validate()?;
-            let xml = std::fs::read_to_string(&hmi)
-                .map_err(|e| Fail(2, format!("cannot read {}: {e}", hmi.display())))?;
+            let xml = std::fs::read_to_string(&hmi).map_err(|e| {
+                Fail(
+                    Exit::BadInput,
+                    format!("cannot read {}: {e}", hmi.display()),
+                )
+            })?;
             let intervention = mcl::hmi::parse_intervention(&hmi.display().to_string(), &xml)?;
             // Precedence: the parameters file, then the HMI, then --param.
             let mut values = bindings(params_file.as_deref(), &[])?;
             values.extend(mcl::hmi::bindings(&intervention, &g));
             values.extend(bindings(None, &params)?);
-            let src = std::fs::read_to_string(&template)
-                .map_err(|e| Fail(2, format!("cannot read {}: {e}", template.display())))?;
+            let src = std::fs::read_to_string(&template).map_err(|e| {
+                Fail(
+                    Exit::BadInput,
+                    format!("cannot read {}: {e}", template.display()),
+                )
+            })?;
             let catalog = load_catalog(&[])?;
             let file = template.display().to_string();
             let color = std::io::stderr().is_terminal();
             let unbound_template =
                 mcl::compile_source(&src, &catalog, &BTreeMap::new()).map_err(|d| {
                     eprint!("{}", mcl::render(&d, &file, &src, color));
-                    Fail(2, format!("the template {file} does not compile"))
+                    Fail(
+                        Exit::BadInput,
+                        format!("the template {file} does not compile"),
+                    )
                 })?;
             let is_text = |name: &str| {
                 unbound_template
@@ -401,7 +448,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
             let check = mcl::compile_source(&out, &catalog, &BTreeMap::new()).map_err(|d| {
                 eprint!("{}", mcl::render(&d, "instantiated mission", &out, color));
                 Fail(
-                    2,
+                    Exit::BadInput,
                     "the instantiated mission does not compile (a bound value has the wrong type?)"
                         .into(),
                 )
@@ -419,7 +466,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                     format!("; still unbound: {}", left.join(", "))
                 }
             );
-            Ok(0)
+            Ok(Exit::Ok)
         }
         Command::Run(args) => run::run(args),
         Command::Campaign(args) => campaign::campaign(args),
@@ -445,7 +492,7 @@ fn run(cli: Cli) -> Result<u8, Fail> {
                     );
                 }
             }
-            Ok(0)
+            Ok(Exit::Ok)
         }
     }
 }
@@ -490,7 +537,7 @@ fn final_check(
     for a in allowed {
         if !moves(a) {
             return Err(Fail(
-                2,
+                Exit::BadInput,
                 format!("--require-final {a}: not a vehicle action or behaviour of the catalog"),
             ));
         }
@@ -572,7 +619,7 @@ fn verify(
     max_states: usize,
     json_out: bool,
     require_final: &[String],
-) -> Result<u8, Fail> {
+) -> Result<Exit, Fail> {
     let (_, c) = compile(m)?;
     let net = &c.net;
     let report =
@@ -725,11 +772,5 @@ fn verify(
             }
         );
     }
-    Ok(if failed {
-        1
-    } else if proved {
-        0
-    } else {
-        1
-    })
+    Ok(if proved { Exit::Ok } else { Exit::Failed })
 }

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use runner::{Observer, Record, RunConfig, RunOutcome, Sample, ScenarioFile};
 use sim::{Scenario, VehicleDescription};
 
-use crate::{Fail, MissionArgs, compile};
+use crate::{Exit, Fail, MissionArgs, compile};
 
 /// Options of `run`.
 #[derive(clap::Args)]
@@ -103,14 +103,14 @@ pub(crate) fn seconds(flag: &str, s: f64) -> Result<Duration, Fail> {
         Ok(Duration::from_secs_f64(s))
     } else if s > MAX_SECONDS && s.is_finite() {
         Err(Fail(
-            2,
+            Exit::BadInput,
             format!(
                 "{flag} {s}: at most {MAX_SECONDS:e} seconds (simulated time is counted in nanoseconds)"
             ),
         ))
     } else {
         Err(Fail(
-            2,
+            Exit::BadInput,
             format!("{flag} {s}: must be a positive number of seconds"),
         ))
     }
@@ -129,8 +129,12 @@ pub(crate) fn out(text: &str) -> std::io::Result<()> {
 }
 
 fn read(path: &Path, what: &str) -> Result<String, Fail> {
-    std::fs::read_to_string(path)
-        .map_err(|e| Fail(2, format!("cannot read {what} {}: {e}", path.display())))
+    std::fs::read_to_string(path).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot read {what} {}: {e}", path.display()),
+        )
+    })
 }
 
 /// The parameters file next to the mission (`object_recovery.mcl` →
@@ -143,7 +147,7 @@ pub(crate) fn default_params(mission: &Path) -> Option<PathBuf> {
 /// Runs `rauvi-cli run`. Exit codes: 0 ok, 1 the mission failed, 3 aborted, 4 still
 /// running at the limit, 5 ended ok through its safety measures (a catch block ran), 130
 /// interrupted, 2 bad input.
-pub fn run(a: RunArgs) -> Result<u8, Fail> {
+pub fn run(a: RunArgs) -> Result<Exit, Fail> {
     run_as(a, Side::InProcess)
 }
 
@@ -159,7 +163,7 @@ enum Side {
 pub(crate) fn scenario_file(path: Option<&Path>, seed: Option<u64>) -> Result<ScenarioFile, Fail> {
     let mut file = match path {
         Some(p) => ScenarioFile::parse(&read(p, "scenario")?, &p.display().to_string())
-            .map_err(|e| Fail(2, e.to_string()))?,
+            .map_err(|e| Fail(Exit::BadInput, e.to_string()))?,
         None => ScenarioFile {
             scenario: Scenario::default_scenario()?,
             params: Default::default(),
@@ -191,7 +195,7 @@ pub(crate) fn runnable(
     let unbound = compiled.unbound();
     if !unbound.is_empty() {
         return Err(Fail(
-            2,
+            Exit::BadInput,
             format!(
                 "{} cannot run: unbound parameters {} (bind them with --param NAME=VALUE or --params FILE)",
                 m.mission.display(),
@@ -201,7 +205,7 @@ pub(crate) fn runnable(
     }
     if !compiled.net.certificate.is_proved() {
         return Err(Fail(
-            1,
+            Exit::Failed,
             format!(
                 "{} is not proved correct by construction; run `rauvi-cli verify` to see why",
                 m.mission.display()
@@ -214,8 +218,12 @@ pub(crate) fn runnable(
 /// The vehicle description file (or the built-in one).
 pub(crate) fn vehicle_file(path: Option<&Path>) -> Result<VehicleDescription, Fail> {
     match path {
-        Some(p) => VehicleDescription::from_toml(&read(p, "vehicle description")?)
-            .map_err(|e| Fail(2, format!("vehicle description {}: {e}", p.display()))),
+        Some(p) => VehicleDescription::from_toml(&read(p, "vehicle description")?).map_err(|e| {
+            Fail(
+                Exit::BadInput,
+                format!("vehicle description {}: {e}", p.display()),
+            )
+        }),
         None => Ok(VehicleDescription::girona500_arm5e()),
     }
 }
@@ -232,7 +240,7 @@ fn stop_on_signal() -> Arc<AtomicBool> {
     stop
 }
 
-fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
+fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
     seconds("--limit", a.limit)?;
     if a.m.params_file.is_none()
         && let Some(p) = default_params(&a.m.mission)
@@ -277,7 +285,7 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
                 scenario.recovery,
                 scenario.seabed_depth,
             )
-            .map_err(|e| Fail(2, e.to_string()))?,
+            .map_err(|e| Fail(Exit::BadInput, e.to_string()))?,
         ),
         None => None,
     };
@@ -306,7 +314,7 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
             } else {
                 "{spinner} {pos:>5} s simulated  {wide_msg}"
             })
-            .map_err(|e| Fail(2, e.to_string()))?,
+            .map_err(|e| Fail(Exit::BadInput, e.to_string()))?,
         );
         bar.enable_steady_tick(Duration::from_millis(100));
         bar
@@ -330,20 +338,23 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
     let (report, stats) = match log {
         Some(log) => {
             let mut both = (console, log);
-            let report = go(&mut both).map_err(|e| Fail(2, e.to_string()))?;
+            let report = go(&mut both).map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
             let (console, log) = both;
             console.bar.finish_and_clear();
-            let stats = log.finish(&report).map_err(|e| Fail(2, e.to_string()))?;
+            let stats = log
+                .finish(&report)
+                .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
             (report, Some(stats))
         }
         None => {
-            let report = go(&mut console).map_err(|e| Fail(2, e.to_string()))?;
+            let report = go(&mut console).map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
             console.bar.finish_and_clear();
             (report, None)
         }
     };
     let text = if a.json {
-        serde_json::to_string_pretty(&report).map_err(|e| Fail(2, e.to_string()))? + "\n"
+        serde_json::to_string_pretty(&report).map_err(|e| Fail(Exit::BadInput, e.to_string()))?
+            + "\n"
     } else if a.quiet {
         format!("{}\n", report.text().lines().next().unwrap_or_default())
     } else {
@@ -365,12 +376,12 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<u8, Fail> {
         );
     }
     Ok(match report.outcome {
-        RunOutcome::Ok if report.safety_measures.is_some() => 5,
-        RunOutcome::Ok => 0,
-        RunOutcome::Fail => 1,
-        RunOutcome::Aborted => 3,
-        RunOutcome::TimeLimit => 4,
-        RunOutcome::Interrupted => 130,
+        RunOutcome::Ok if report.safety_measures.is_some() => Exit::SafetyMeasures,
+        RunOutcome::Ok => Exit::Ok,
+        RunOutcome::Fail => Exit::Failed,
+        RunOutcome::Aborted => Exit::Aborted,
+        RunOutcome::TimeLimit => Exit::TimeLimit,
+        RunOutcome::Interrupted => Exit::Interrupted,
     })
 }
 
@@ -442,11 +453,11 @@ fn domain(prefix: Option<&str>) -> Result<blackboard::Domain, Fail> {
         Some(p) => blackboard::Domain::with_prefix(p),
         None => blackboard::Domain::from_env(),
     }
-    .map_err(|e| Fail(2, e.to_string()))
+    .map_err(|e| Fail(Exit::BadInput, e.to_string()))
 }
 
 /// Runs `rauvi-cli node`.
-pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
+pub fn node(cmd: NodeCmd) -> Result<Exit, Fail> {
     let (w, part) = match cmd {
         NodeCmd::Mcs {
             run,
@@ -480,8 +491,8 @@ pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
     let up = || {
         let _ = out(&format!("{what} up on domain {prefix} (Ctrl-C stops)\n"));
     };
-    let report =
-        runner::run_part(part, &d, &config, &stop, up).map_err(|e| Fail(2, e.to_string()))?;
+    let report = runner::run_part(part, &d, &config, &stop, up)
+        .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
     let mut text = String::new();
     for t in &report.tasks {
         text += &format!(
@@ -499,5 +510,5 @@ pub fn node(cmd: NodeCmd) -> Result<u8, Fail> {
         text += &format!("note: {n}\n");
     }
     let _ = out(&text);
-    Ok(0)
+    Ok(Exit::Ok)
 }
