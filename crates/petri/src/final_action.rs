@@ -132,9 +132,14 @@ pub fn check_final_action(
         let Some(last) = trace.iter().rev().find_map(|&t| starts(t)) else {
             continue;
         };
-        let mut marking = space.marking(s);
-        for p in [none, good, bad] {
-            marking.remove(p);
+        // The net's own places only (the product's three may add a word).
+        let mut marking = Marking::default();
+        for p in space
+            .marking(s)
+            .iter()
+            .filter(|p| p.index() < net.place_count())
+        {
+            marking.insert(p);
         }
         violation = Some(FinalActionViolation {
             last,
