@@ -82,6 +82,29 @@ pub fn allocator(p: &VehicleParams) -> Allocator {
     )
 }
 
+/// The arm architecture's kinematic model of the simulated arm: its DH table and mount, from
+/// the same description the simulator builds the arm from. `None` when the mount is rotated
+/// (the model's base frame is the body frame, translated).
+pub fn arm_model(p: &sim::ArmParams) -> Option<arm::ArmModel> {
+    if p.mount_rpy.iter().any(|a| a.abs() > 1e-12) {
+        return None;
+    }
+    Some(arm::ArmModel {
+        mount: p.mount_position,
+        joints: p
+            .joints
+            .iter()
+            .map(|j| arm::Dh {
+                a: j.a,
+                alpha: j.alpha,
+                d: j.d,
+                theta_offset: j.theta_offset,
+                limits: j.limits,
+            })
+            .collect(),
+    })
+}
+
 /// The most physics steps one release runs to catch up with the wall clock (50 ms at
 /// 500 Hz); beyond it simulated time falls behind.
 pub const MAX_CATCH_UP: usize = 25;

@@ -241,3 +241,37 @@ fn both_architectures_take_the_object_through_the_aal_in_lockstep() {
     let z = s.sim.sim().object_pose().expect("object").translation.z;
     assert!(z < s.sim.scenario().seabed_depth - 0.13, "lifted: {z}");
 }
+
+/// The arm architecture's model comes from the description the simulator builds its arm
+/// from: the built-in ARM 5E gives the kinematics' own table, and a longer forearm moves the
+/// simulated tool and the model's forward kinematics alike.
+#[test]
+fn the_arm_model_follows_the_vehicle_description() {
+    let builtin = bridge::arm_model(&sim::ArmParams::arm5e()).expect("a translated mount");
+    assert_eq!(builtin, arm::ArmModel::arm5e(), "the two DH tables agree");
+    for stretch in [0.0, 0.12] {
+        let mut params = sim::ArmParams::arm5e();
+        params.joints[1].a += stretch;
+        let model = bridge::arm_model(&params).expect("a translated mount");
+        let mut scenario = Scenario::default_scenario().expect("scenario");
+        scenario.object = None;
+        let s = Simulation::new(scenario, VehicleParams::girona500(), Some(params)).expect("valid");
+        let world = s.sim();
+        let q = world.arm_angles();
+        let tool = world.tool_pose().expect("an arm");
+        let body = world.vehicle_pose().inverse() * tool.translation;
+        let (fk, _) = model.forward(&q);
+        let d =
+            ((fk[0] - body.x).powi(2) + (fk[1] - body.y).powi(2) + (fk[2] - body.z).powi(2)).sqrt();
+        assert!(
+            d < 1e-3,
+            "stretch {stretch}: model {fk:?}, simulator {body:?}"
+        );
+    }
+    let mut rotated = sim::ArmParams::arm5e();
+    rotated.mount_rpy[2] = 0.1;
+    assert!(
+        bridge::arm_model(&rotated).is_none(),
+        "a rotated mount is refused"
+    );
+}

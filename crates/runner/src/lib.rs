@@ -22,7 +22,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use aal::{ArchitectureLink, ExecError, Executive, ExecutiveLink, FaultPolicy, Notice};
-use arm::{ArmArchitecture, ArmModel, ArmPrimitiveParams, ArmTask};
+use arm::{ArmArchitecture, ArmPrimitiveParams, ArmTask};
 use blackboard::{BoardReader, Domain, ProducerBuilder};
 use bridge::{SharedArmIo, SharedSim, SharedVehicleIo, SimDrivers, SimTask};
 use mcl::Catalog;
@@ -112,6 +112,11 @@ pub enum RunError {
     /// The vehicle has no arm but the run needs one.
     #[error("the vehicle description has no arm")]
     NoArm,
+    /// The arm's mount is rotated, which the arm architecture's model does not represent.
+    #[error(
+        "the vehicle description's arm mount is rotated (mount_rpy); the arm architecture models a translated mount only"
+    )]
+    ArmMount,
     /// The simulator's wire (sensor readings, actuator commands) failed.
     #[error("the simulator's wire: {0}")]
     Transport(String),
@@ -456,6 +461,10 @@ pub(crate) fn arm_task<Io: arm::ArmIo + Send + 'static>(
     config: &RunConfig,
     io: Io,
 ) -> Result<ArmTask<Io>, RunError> {
+    // The arm the simulator builds, as the arm architecture models it (the description's
+    // DH table, not the built-in ARM 5E).
+    let params = config.vehicle.arm.as_ref().ok_or(RunError::NoArm)?;
+    let model = bridge::arm_model(params).ok_or(RunError::ArmMount)?;
     let anode = domain.node("arm")?;
     let alink = ArchitectureLink::connect(anode.clone(), "arm", ArmTask::<Io>::primitives())?;
     let nav = BoardReader::open(anode.clone(), "vehicle", NAV, 300_000_000)?;
@@ -465,7 +474,7 @@ pub(crate) fn arm_task<Io: arm::ArmIo + Send + 'static>(
     // is seen again.
     let seen = BoardReader::open(anode, "vehicle", TARGET, 20_000_000_000)?;
     Ok(ArmTask::new(
-        ArmArchitecture::new(ArmModel::arm5e(), config.arm_primitives.clone()),
+        ArmArchitecture::new(model, config.arm_primitives.clone()),
         alink,
         io,
         nav,
