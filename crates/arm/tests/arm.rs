@@ -293,3 +293,39 @@ fn force_above_sees_the_object_s_weight_and_not_the_noise() {
     let e = r.until(bad, 1.0).expect("refused");
     assert_eq!(e.event.as_str(), "fail");
 }
+
+/// The wrist angle puts the fingers' axis at the heading asked for (modulo π: the fingers are
+/// symmetric), on the forward kinematics, in leaning grasp poses and with the slew turned;
+/// the slew plus the angle (what the arm used before) is off by up to tens of degrees there.
+#[test]
+fn the_wrist_turns_the_fingers_to_the_heading_asked_for() {
+    let m = ArmModel::arm5e();
+    let heading_of = |q: &[f64]| {
+        let (_, r) = m.forward(q);
+        r[(1, 1)].atan2(r[(0, 1)])
+    };
+    let off = |a: f64, b: f64| {
+        let d = (a - b).rem_euclid(std::f64::consts::PI);
+        d.min(std::f64::consts::PI - d)
+    };
+    let mut worst_naive: f64 = 0.0;
+    for slew in [-1.2, -0.5, 0.0, 0.4] {
+        for (shoulder, elbow) in [(0.2, 1.45), (0.8, 0.9), (0.5, 1.2)] {
+            for k in 0..12 {
+                let heading = -1.5 + k as f64 * 0.25;
+                let mut q = vec![slew, shoulder, elbow, 0.3];
+                let w = m.wrist_for_heading(&q, heading);
+                q[3] = w;
+                let e = off(heading_of(&q), heading);
+                assert!(e < 1e-6, "slew {slew}, heading {heading}: {e} rad off");
+                // Near the wrist angle it started from.
+                assert!((w - 0.3).abs() <= std::f64::consts::FRAC_PI_2 + 1e-6, "{w}");
+                // The old rule: the fingers' axis heads −π/2 + slew + wrist.
+                let mut naive = q.clone();
+                naive[3] = heading + std::f64::consts::FRAC_PI_2 - slew;
+                worst_naive = worst_naive.max(off(heading_of(&naive), heading));
+            }
+        }
+    }
+    assert!(worst_naive > 0.1, "the tool leans: {worst_naive}");
+}

@@ -156,16 +156,9 @@ pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
     // The worst worlds' scenarios too (the runner wrote those of the failures), so that
     // each has its command.
     for &k in &summary.worst {
-        let (path, _) = world_files(&dir, k);
-        if !path.exists() {
-            let text = toml::to_string(&report.results[k].world.scenario)
-                .map_err(|e| Fail(Exit::BadInput, format!("world {k}'s scenario: {e}")))?;
-            std::fs::write(&path, text).map_err(|e| {
-                Fail(
-                    Exit::BadInput,
-                    format!("cannot write {}: {e}", path.display()),
-                )
-            })?;
+        if !world_files(&dir, k).0.exists() {
+            runner::campaign::write_world(&dir, &report.results[k].world)
+                .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
         }
     }
     let repro = |k: usize| -> String {

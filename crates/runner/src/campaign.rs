@@ -530,6 +530,19 @@ pub fn world_files(dir: &Path, index: usize) -> (PathBuf, PathBuf) {
     )
 }
 
+/// Writes `world`'s scenario to its file in `dir` ([`world_files`]): a plain scenario file,
+/// so that `rauvi-cli run --scenario` runs the world again.
+pub fn write_world(dir: &Path, world: &World) -> Result<PathBuf, CampaignError> {
+    let (path, _) = world_files(dir, world.index);
+    let write = |why: String| CampaignError::Write {
+        path: path.clone(),
+        why,
+    };
+    let text = toml::to_string(&world.scenario).map_err(|e| write(e.to_string()))?;
+    std::fs::write(&path, text).map_err(|e| write(e.to_string()))?;
+    Ok(path)
+}
+
 /// Runs `net` over the campaign's worlds, `config.jobs` at a time; `done` is told of each
 /// world as it ends (from the worker threads, in any order).
 pub fn run_campaign(
@@ -566,16 +579,8 @@ pub fn run_campaign(
                         let Some(dir) = &config.out else {
                             return Ok(r);
                         };
-                        let (scenario_file, log_file) = world_files(dir, k);
-                        let text =
-                            toml::to_string(&world.scenario).map_err(|e| CampaignError::Write {
-                                path: scenario_file.clone(),
-                                why: e.to_string(),
-                            })?;
-                        std::fs::write(&scenario_file, text).map_err(|e| CampaignError::Write {
-                            path: scenario_file.clone(),
-                            why: e.to_string(),
-                        })?;
+                        write_world(dir, &world)?;
+                        let (_, log_file) = world_files(dir, k);
                         if !config.logs {
                             return Ok(r);
                         }

@@ -716,9 +716,12 @@ impl VehicleArchitecture {
                             });
                         };
                         *centre = here;
-                        let fp = p.camera.footprint(altitude);
-                        let pitch = fp[0].min(fp[1]) * (1.0 - p.search_overlap.clamp(0.0, 0.9));
-                        let planned = Path::spiral(*centre, pitch, *radius + pitch / 2.0);
+                        let planned = Path::search(
+                            *centre,
+                            *radius,
+                            p.camera.footprint(altitude),
+                            p.search_overlap,
+                        );
                         let limit = planned.length() / p.search_speed.max(0.01)
                             * p.search_time_factor
                             + p.slack;
@@ -922,8 +925,6 @@ pub struct Path {
     points: Vec<[f64; 2]>,
     /// Arc length at each point (m).
     lengths: Vec<f64>,
-    /// The radius it covers (m).
-    pub radius: f64,
 }
 
 impl Path {
@@ -944,11 +945,15 @@ impl Path {
             lengths.push(lengths[lengths.len() - 1] + (p[0] - last[0]).hypot(p[1] - last[1]));
             points.push(p);
         }
-        Self {
-            points,
-            lengths,
-            radius,
-        }
+        Self { points, lengths }
+    }
+
+    /// `SearchObject`'s pattern: the spiral whose turns are the footprint's short side less
+    /// `overlap` apart, out to half a turn beyond `radius`, so that every point of the disc
+    /// is within half a turn of the path.
+    pub fn search(centre: [f64; 2], radius: f64, footprint: [f64; 2], overlap: f64) -> Self {
+        let pitch = footprint[0].min(footprint[1]) * (1.0 - overlap.clamp(0.0, 0.9));
+        Self::spiral(centre, pitch, radius + pitch / 2.0)
     }
 
     /// Its length (m).
@@ -973,5 +978,111 @@ impl Path {
             0.0
         };
         [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_search_spiral_covers_its_disc_with_turns_a_pitch_apart() {
+        let (centre, radius) = ([12.0, -4.0], 3.5);
+        let footprint = CameraModel::default().footprint(1.25);
+        let pitch = footprint[0] * 0.7;
+        let path = Path::search(centre, radius, footprint, 0.3);
+        // Its length is the area it covers over the pitch, about.
+        let outer = radius + pitch / 2.0;
+        let area = std::f64::consts::PI * outer * outer / pitch;
+        assert!(
+            (path.length() - area).abs() < 0.05 * area,
+            "{}",
+            path.length()
+        );
+        // Every point of the disc is within half a pitch (and a step) of the path: no hole
+        // a camera seeing one pitch across would miss.
+        let samples: Vec<[f64; 2]> = (0..=(path.length() / 0.02) as usize)
+            .map(|k| path.at(k as f64 * 0.02))
+            .collect();
+        for i in -30..=30 {
+            for j in -30..=30 {
+                let p = [centre[0] + i as f64 * 0.1, centre[1] + j as f64 * 0.1];
+                if (p[0] - centre[0]).hypot(p[1] - centre[1]) > radius {
+                    continue;
+                }
+                let d = samples
+                    .iter()
+                    .map(|s| (s[0] - p[0]).hypot(s[1] - p[1]))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    d <= pitch / 2.0 + 0.03,
+                    "({i}, {j}): {d:.3} m from the path"
+                );
+            }
+        }
+        // Walked by arc length: the start, a point between two, past the end.
+        assert_eq!(path.at(0.0), centre);
+        let a = path.at(1.0);
+        let b = path.at(1.04);
+        assert!(((a[0] - b[0]).hypot(a[1] - b[1]) - 0.04).abs() < 1e-3);
+        assert_eq!(path.at(1e9), path.at(path.length()));
+    }
+
+    #[test]
+    fn the_footprint_grows_with_the_altitude_below_the_camera() {
+        let c = CameraModel::default();
+        let [along, across] = c.footprint(1.25);
+        // 0.75 m under the camera, 70° across 640 px, 480 px along.
+        assert!((across - 2.0 * 0.75 * 35f64.to_radians().tan()).abs() < 1e-9);
+        assert!((along / across - 0.75).abs() < 1e-9);
+        assert!(c.footprint(2.5)[0] > along);
+    }
+
+    fn det(stamp_s: f64, position: [f64; 2], orientation: f64) -> Detection {
+        Detection {
+            stamp: secs(stamp_s),
+            position,
+            orientation,
+            size: [100.0, 60.0],
+        }
+    }
+
+    #[test]
+    fn the_track_averages_one_target_and_keeps_out_another() {
+        let mut t = None;
+        // Detections around (12, -4), the axis either side of ±90°.
+        for k in 0..10 {
+            let e = if k % 2 == 0 { 0.02 } else { -0.02 };
+            let axis = if k % 2 == 0 { 1.55 } else { -1.55 };
+            Track::update(
+                &mut t,
+                det(k as f64, [12.0 + e, -4.0 - e], axis),
+                0.3,
+                30,
+                secs(30.0),
+            );
+        }
+        let e = t.expect("a track").estimate;
+        assert!((e.position[0] - 12.0).abs() < 0.005 && (e.position[1] + 4.0).abs() < 0.005);
+        // The mean of ±1.55 rad axes is the vertical axis, not zero.
+        assert!(
+            axis_difference(e.orientation, std::f64::consts::FRAC_PI_2) < 0.01,
+            "{e:?}"
+        );
+        // Another object 1 m away is kept out while the track is fresh, and replaces it once
+        // the track is stale.
+        Track::update(&mut t, det(11.0, [13.0, -4.0], 0.0), 0.3, 30, secs(30.0));
+        assert!((t.expect("a track").estimate.position[0] - 12.0).abs() < 0.01);
+        Track::update(&mut t, det(50.0, [13.0, -4.0], 0.0), 0.3, 30, secs(30.0));
+        assert_eq!(t.expect("a track").estimate.position, [13.0, -4.0]);
+    }
+
+    #[test]
+    fn the_nearest_heading_along_an_axis() {
+        let pi = std::f64::consts::PI;
+        assert!((nearest_axis(0.2, 0.0) - 0.2).abs() < 1e-12);
+        // The axis at 3 rad is the same as −0.14 rad: the nearer of the two.
+        assert!((nearest_axis(3.0, 0.0) - (3.0 - pi)).abs() < 1e-12);
+        assert!((nearest_axis(-1.0, 2.5) - (pi - 1.0)).abs() < 1e-12);
     }
 }
