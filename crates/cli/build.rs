@@ -46,7 +46,7 @@ fn main() {
             mcl::compile_source(&src, &catalog, &BTreeMap::new()),
             expected_to_fail,
         ) {
-            (Ok(c), false) if c.net.certificate.is_proved() => {}
+            (Ok(c), false) if c.net.certificate().is_proved() => {}
             (Ok(_), false) => {
                 println!("cargo::error=shipped mission {} is not proved", f.display())
             }

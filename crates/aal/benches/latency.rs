@@ -187,13 +187,11 @@ fn executive(samples: usize) {
         .collect();
     let root = b.sequence(Source::label("seq"), tasks).expect("builds");
     let net = b.finish(root).expect("builds");
-    let mut player = Player::new(&net.net, net.interface)
-        .expect("player")
-        .without_trace();
+    let mut player = Player::new(&net).expect("player").without_trace();
     let clock = Monotonic;
     let send = |link: &mut ExecutiveLink, actions: Vec<petri::net::Action>| {
         for a in actions {
-            let msg = ActionMsg::from_action(&net.net, &a, clock.now()).expect("action");
+            let msg = ActionMsg::from_action(net.net(), &a, clock.now()).expect("action");
             link.dispatch(0, msg).expect("dispatch");
         }
     };

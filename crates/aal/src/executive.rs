@@ -113,7 +113,7 @@ impl<'n> Executive<'n> {
         policy: FaultPolicy,
     ) -> Result<Self, ExecError> {
         let mut unbound: Vec<String> = net
-            .net
+            .net()
             .tasks()
             .iter()
             .flat_map(|t| t.args.iter())
@@ -128,10 +128,10 @@ impl<'n> Executive<'n> {
             return Err(ExecError::Unbound(unbound));
         }
         let providers = link.providers(hello_timeout)?;
-        let bindings = bind(&net.net, catalog, &providers)?;
-        let player = Player::new(&net.net, net.interface)?;
+        let bindings = bind(net.net(), catalog, &providers)?;
+        let player = Player::new(net)?;
         Ok(Self {
-            net: &net.net,
+            net: net.net(),
             player,
             bindings,
             link,

@@ -43,9 +43,9 @@ fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full
     let (net, catalog) = mission();
     let vehicle = provider("vehicle", &catalog, Subsystem::Vehicle);
     let arm = provider("arm", &catalog, Subsystem::Arm);
-    let b = bind(&net.net, &catalog, &[vehicle.clone(), arm.clone()]).expect("binds");
+    let b = bind(net.net(), &catalog, &[vehicle.clone(), arm.clone()]).expect("binds");
     let mut seen = BTreeMap::new();
-    for (i, t) in net.net.tasks().iter().enumerate() {
+    for (i, t) in net.net().tasks().iter().enumerate() {
         let r = b.route(TaskId(i as u32));
         seen.insert(t.primitive.to_string(), r);
     }
@@ -55,7 +55,7 @@ fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full
     assert_eq!(seen["Timeout"], Route::Executive, "{seen:?}");
 
     // Without the arm: refused, every arm primitive listed once, sorted, with its uses.
-    let err = bind(&net.net, &catalog, std::slice::from_ref(&vehicle)).expect_err("no arm");
+    let err = bind(net.net(), &catalog, std::slice::from_ref(&vehicle)).expect_err("no arm");
     let BindError::Missing { missing, providers } = &err else {
         panic!("{err}")
     };
@@ -83,12 +83,12 @@ fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full
         "{text}"
     );
 
-    let err = bind(&net.net, &catalog, &[]).expect_err("nothing connected");
+    let err = bind(net.net(), &catalog, &[]).expect_err("nothing connected");
     assert!(err.to_string().contains("no architecture is connected"));
 
     let mut twice = arm.clone();
     twice.primitives.push("Goto".into());
-    let err = bind(&net.net, &catalog, &[vehicle, twice]).expect_err("ambiguous");
+    let err = bind(net.net(), &catalog, &[vehicle, twice]).expect_err("ambiguous");
     assert!(matches!(err, BindError::Ambiguous { ref primitive, .. } if primitive == "Goto"));
 }
 
@@ -96,7 +96,7 @@ fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full
 fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
     let (net, _) = mission();
     let (id, task) = net
-        .net
+        .net()
         .tasks()
         .iter()
         .enumerate()
@@ -106,7 +106,7 @@ fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
         task: TaskId(id as u32),
         verb: Verb::Enable,
     };
-    let msg = ActionMsg::from_action(&net.net, &action, 42).expect("fits");
+    let msg = ActionMsg::from_action(net.net(), &action, 42).expect("fits");
     assert_eq!(msg.primitive.as_str(), "Goto");
     assert_eq!(msg.verb, verb::ENABLE);
     assert_eq!(msg.stamp, 42);
@@ -114,14 +114,14 @@ fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
     assert_eq!(args, task.args);
     // The long characterization string of ReshapeHand fits too.
     let (rid, rtask) = net
-        .net
+        .net()
         .tasks()
         .iter()
         .enumerate()
         .find(|(_, t)| &*t.primitive == "ReshapeHand")
         .expect("ReshapeHand");
     let msg = ActionMsg::from_action(
-        &net.net,
+        net.net(),
         &Action {
             task: TaskId(rid as u32),
             verb: Verb::Enable,
@@ -140,14 +140,14 @@ fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
     let unbound = mcl::compile_source(&src, &catalog, &BTreeMap::new()).expect("compiles");
     let (gid, _) = unbound
         .net
-        .net
+        .net()
         .tasks()
         .iter()
         .enumerate()
         .find(|(_, t)| &*t.primitive == "Goto")
         .expect("Goto");
     let err = ActionMsg::from_action(
-        &unbound.net.net,
+        unbound.net.net(),
         &Action {
             task: TaskId(gid as u32),
             verb: Verb::Enable,
@@ -313,7 +313,7 @@ fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitiv
     // What the executive does with it: the running vehicle primitives end as failed.
     let (net, catalog) = mission();
     let b = bind(
-        &net.net,
+        net.net(),
         &catalog,
         &[
             provider("vehicle", &catalog, mcl::catalog::Subsystem::Vehicle),
@@ -321,10 +321,10 @@ fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitiv
         ],
     )
     .expect("binds");
-    let mut player = Player::new(&net.net, net.interface).expect("player");
+    let mut player = Player::new(&net).expect("player");
     player.start(0).expect("start");
     let active = player.active_tasks();
-    let inputs = fault_events(&net.net, &b, 0, &active);
+    let inputs = fault_events(net.net(), &b, 0, &active);
     assert!(!inputs.is_empty());
     for i in &inputs {
         let Input::Event { task, .. } = i else {

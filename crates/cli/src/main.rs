@@ -344,24 +344,24 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
             let (_, c) = compile(&m)?;
             let net = &c.net;
             let text = match format {
-                Format::Json => petri::export::to_json(&net.net, &net.interface),
+                Format::Json => petri::export::to_json(net.net(), &net.interface()),
                 Format::Pnml => {
-                    let init = InputMarking::Begin.marking(&net.net, &net.interface);
-                    petri::export::to_pnml(&net.net, &m.mission.display().to_string(), &init)
+                    let init = InputMarking::Begin.marking(net.net(), &net.interface());
+                    petri::export::to_pnml(net.net(), &m.mission.display().to_string(), &init)
                 }
-                Format::Dot => petri::export::to_dot(&net.net),
+                Format::Dot => petri::export::to_dot(net.net()),
                 Format::Promela => {
-                    petri::export::to_promela(&net.net, &net.interface, InputMarking::Begin)
+                    petri::export::to_promela(net.net(), &net.interface(), InputMarking::Begin)
                 }
             };
             write_out(output.as_deref(), &text)?;
             eprintln!(
                 "compiled {}: {} places, {} transitions, {} tasks, {} structures{}",
                 m.mission.display(),
-                net.net.place_count(),
-                net.net.transition_count(),
-                net.certificate.tasks,
-                net.certificate.structures,
+                net.net().place_count(),
+                net.net().transition_count(),
+                net.certificate().tasks(),
+                net.certificate().structures(),
                 unbound_note(&c)
             );
             Ok(Exit::Ok)
@@ -542,9 +542,9 @@ fn final_check(
             ));
         }
     }
-    let init = InputMarking::Begin.marking(&net.net, &net.interface);
+    let init = InputMarking::Begin.marking(net.net(), &net.interface());
     let report = petri::final_action::check_final_action(
-        &net.net,
+        net.net(),
         &init,
         &|t| moves(&t.primitive),
         &|t| allowed.iter().any(|a| **a == *t.primitive),
@@ -570,7 +570,7 @@ fn final_check(
         }
         Some(v) => {
             let call = |t: petri::net::TaskId| {
-                let task = net.net.task(t);
+                let task = net.net().task(t);
                 let args: Vec<String> = task.args.iter().map(ToString::to_string).collect();
                 format!("{}({})", task.primitive, args.join(", "))
             };
@@ -585,7 +585,7 @@ fn final_check(
                 v.trace.len()
             );
             for &t in &v.trace {
-                let tr = net.net.transition(t);
+                let tr = net.net().transition(t);
                 let verb = |a: &petri::net::Action| {
                     let v = format!("{:?}", a.verb).to_lowercase();
                     format!("{v} {}", call(a.task))
@@ -600,9 +600,9 @@ fn final_check(
                     (Some(a), _) => verb(a),
                     _ => continue,
                 };
-                let _ = writeln!(text, "    {what}   [{}]", net.net.transition_name(t));
+                let _ = writeln!(text, "    {what}   [{}]", net.net().transition_name(t));
             }
-            let marked: Vec<String> = v.marking.iter().map(|p| net.net.place_name(p)).collect();
+            let marked: Vec<String> = v.marking.iter().map(|p| net.net().place_name(p)).collect();
             let _ = writeln!(text, "  ends in: {}", marked.join(", "));
         }
     }
@@ -622,8 +622,8 @@ fn verify(
 ) -> Result<Exit, Fail> {
     let (_, c) = compile(m)?;
     let net = &c.net;
-    let report =
-        exhaustive.then(|| petri::verify(&net.net, &net.interface, &VerifyOptions { max_states }));
+    let report = exhaustive
+        .then(|| petri::verify(net.net(), &net.interface(), &VerifyOptions { max_states }));
     let finals = if require_final.is_empty() {
         None
     } else {
@@ -631,7 +631,7 @@ fn verify(
     };
     // The certificate is the proof; the exhaustive run is a second opinion that can only
     // refute it (a violation) or be inconclusive (state bound).
-    let failed = !net.certificate.is_proved()
+    let failed = !net.certificate().is_proved()
         || report.as_ref().is_some_and(|r| !r.violations.is_empty())
         || finals
             .as_ref()
@@ -649,13 +649,13 @@ fn verify(
     if json_out {
         let v = json!({
             "mission": m.mission.display().to_string(),
-            "places": net.net.place_count(),
-            "transitions": net.net.transition_count(),
-            "arcs": net.net.arc_count(),
+            "places": net.net().place_count(),
+            "transitions": net.net().transition_count(),
+            "arcs": net.net().arc_count(),
             "primitives": c.primitives,
             "parameters": c.params,
-            "certificate": net.certificate,
-            "proved_by_construction": net.certificate.is_proved(),
+            "certificate": net.certificate(),
+            "proved_by_construction": net.certificate().is_proved(),
             "loops": c.loops,
             "warnings": c.warnings.iter().filter(|d| !d.is_error()).collect::<Vec<&Diagnostic>>(),
             "exhaustive": report,
@@ -667,9 +667,9 @@ fn verify(
                 "terminal_markings": f.report.terminal_ok,
                 "truncated": f.report.truncated,
                 "violation": f.report.violation.as_ref().map(|v| json!({
-                    "last": net.net.task(v.last).primitive.to_string(),
-                    "trace": v.trace.iter().map(|&t| net.net.transition_name(t)).collect::<Vec<_>>(),
-                    "marking": v.marking.iter().map(|p| net.net.place_name(p)).collect::<Vec<_>>(),
+                    "last": net.net().task(v.last).primitive.to_string(),
+                    "trace": v.trace.iter().map(|&t| net.net().transition_name(t)).collect::<Vec<_>>(),
+                    "marking": v.marking.iter().map(|p| net.net().place_name(p)).collect::<Vec<_>>(),
                 })),
             })),
             "proved": proved,
@@ -679,9 +679,9 @@ fn verify(
         say!("mission {}", m.mission.display());
         say!(
             "  net: {} places, {} transitions, {} arcs",
-            net.net.place_count(),
-            net.net.transition_count(),
-            net.net.arc_count()
+            net.net().place_count(),
+            net.net().transition_count(),
+            net.net().arc_count()
         );
         let prims: Vec<String> = c
             .primitives
@@ -718,12 +718,12 @@ fn verify(
                 u.join(", ")
             );
         }
-        let cert = &net.certificate;
+        let cert = &net.certificate();
         say!(
             "  certificate: {} tasks from certified templates ({}), {} structures from verified operators",
-            cert.tasks,
-            cert.templates.join(", "),
-            cert.structures
+            cert.tasks(),
+            cert.templates().join(", "),
+            cert.structures()
         );
         if cert.is_proved() {
             say!(

@@ -203,7 +203,7 @@ pub(crate) fn runnable(
             ),
         ));
     }
-    if !compiled.net.certificate.is_proved() {
+    if !compiled.net.certificate().is_proved() {
         return Err(Fail(
             Exit::Failed,
             format!(

@@ -53,7 +53,7 @@ fn bench(c: &mut Criterion) {
     let none = BTreeMap::new();
     let src = include_str!("../../../missions/object_recovery.mcl");
     c.bench_function("object_recovery_parse_compile_certify", |b| {
-        b.iter(|| compile_source(src, &cat, &none).map(|c| c.net.certificate.is_proved()))
+        b.iter(|| compile_source(src, &cat, &none).map(|c| c.net.certificate().is_proved()))
     });
 
     let mut g = c.benchmark_group("generated_mission");
@@ -63,7 +63,7 @@ fn bench(c: &mut Criterion) {
         let before = LIVE.load(Ordering::Relaxed);
         let compiled = compile_source(&text, &cat, &none).expect("compiles");
         let bytes = LIVE.load(Ordering::Relaxed).saturating_sub(before);
-        let net = &compiled.net.net;
+        let net = &compiled.net.net();
         let nodes = net.place_count() + net.transition_count();
         eprintln!(
             "{n} statements ({} bytes of MCL): {} places, {} transitions, {} arcs; {:.1} MB live after compiling, {:.0} bytes per net node (place or transition), proved: {}",
@@ -73,12 +73,12 @@ fn bench(c: &mut Criterion) {
             net.arc_count(),
             bytes as f64 / 1e6,
             bytes as f64 / nodes as f64,
-            compiled.net.certificate.is_proved()
+            compiled.net.certificate().is_proved()
         );
         drop(compiled);
         g.throughput(Throughput::Elements(n as u64));
         g.bench_with_input(BenchmarkId::from_parameter(n), &text, |b, t| {
-            b.iter(|| compile_source(t, &cat, &none).map(|c| c.net.certificate.is_proved()))
+            b.iter(|| compile_source(t, &cat, &none).map(|c| c.net.certificate().is_proved()))
         });
     }
     g.finish();

@@ -153,9 +153,9 @@ pub fn compile_mission(
             return Err(c.diags);
         }
     };
-    for f in &net.certificate.findings {
+    for f in net.certificate().findings() {
         let petri::Finding::EventlessLoop { origin } = f;
-        let o = net.net.origin(*origin);
+        let o = net.net().origin(*origin);
         let span = o.span.unwrap_or(mission.span);
         c.diags.push(
             Diagnostic::error("E0201", "this loop can go round without waiting for any event", span, "condition and body may both end ok at once")

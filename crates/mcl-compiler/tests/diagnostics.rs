@@ -125,7 +125,7 @@ fn bound_parameters_are_checked_against_their_type() {
     assert!(c.unbound().is_empty());
     let modes: Vec<_> = c
         .net
-        .net
+        .net()
         .tasks()
         .iter()
         .filter(|t| &*t.primitive == "Mode")
@@ -211,7 +211,7 @@ fn a_trailing_argument_with_a_default_may_be_left_out() {
         &BTreeMap::new(),
     )
     .expect("compiles");
-    let task = &c.net.net.tasks()[0];
+    let task = &c.net.net().tasks()[0];
     assert_eq!(task.args.len(), 2, "{:?}", task.args);
     assert_eq!(task.args[1], petri::net::Arg::Number(2.0));
     // Too many, or too few of the required ones.

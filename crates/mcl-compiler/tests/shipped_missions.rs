@@ -37,9 +37,9 @@ fn shipped_missions_compile_and_are_proved() {
         }
         match r {
             Ok(c) => assert!(
-                c.net.certificate.is_proved(),
+                c.net.certificate().is_proved(),
                 "{name}: certificate findings {:?}",
-                c.net.certificate.findings
+                c.net.certificate().findings()
             ),
             Err(d) => panic!(
                 "{name} does not compile:\n{}",

@@ -140,16 +140,16 @@ pub fn mission(input: TokenStream) -> TokenStream {
             return compile_error(&format!("the MCL mission does not compile:\n{text}"), span);
         }
     };
-    if !compiled.net.certificate.is_proved() {
+    if !compiled.net.certificate().is_proved() {
         return compile_error(
             &format!(
                 "the MCL mission is not proved: {:?}",
-                compiled.net.certificate.findings
+                compiled.net.certificate().findings()
             ),
             span,
         );
     }
-    let json = petri::export::to_json(&compiled.net.net, &compiled.net.interface);
+    let json = petri::export::to_json(compiled.net.net(), &compiled.net.interface());
     let unbound: Vec<String> = compiled
         .unbound()
         .iter()
@@ -166,8 +166,8 @@ pub fn mission(input: TokenStream) -> TokenStream {
         .unwrap_or_default();
     let code = format!(
         "{{ {track} ::mcl::Embedded {{ name: {name:?}, json: {json:?}, tasks: {tasks}, structures: {structures}, unbound: &[{unbound}] }} }}",
-        tasks = compiled.net.certificate.tasks,
-        structures = compiled.net.certificate.structures,
+        tasks = compiled.net.certificate().tasks(),
+        structures = compiled.net.certificate().structures(),
         unbound = unbound.join(", ")
     );
     code.parse()

@@ -15,12 +15,12 @@ fn bench(c: &mut Criterion) {
         let m = generated_mission(tasks).expect("builds");
         eprintln!(
             "{tasks} tasks: {} places, {} transitions, {} arcs, certificate proved: {}",
-            m.net.place_count(),
-            m.net.transition_count(),
-            m.net.arc_count(),
-            m.certificate.is_proved()
+            m.net().place_count(),
+            m.net().transition_count(),
+            m.net().arc_count(),
+            m.certificate().is_proved()
         );
-        g.throughput(Throughput::Elements(m.certificate.tasks as u64));
+        g.throughput(Throughput::Elements(m.certificate().tasks() as u64));
         g.sample_size(if tasks > 100_000 { 10 } else { 20 });
         g.bench_with_input(BenchmarkId::new("compose", tasks), &tasks, |b, &t| {
             b.iter_with_large_drop(|| generated_mission(t))
@@ -31,7 +31,7 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(
             BenchmarkId::new("compose_and_free", tasks),
             &tasks,
-            |b, &t| b.iter(|| generated_mission(t).map(|m| m.certificate.is_proved())),
+            |b, &t| b.iter(|| generated_mission(t).map(|m| m.certificate().is_proved())),
         );
     }
     g.finish();

@@ -19,7 +19,7 @@ fn pan_for(n: usize, dir: &std::path::Path) -> Option<PathBuf> {
     std::fs::create_dir_all(&d).ok()?;
     std::fs::write(
         d.join("model.pml"),
-        to_promela(&net.net, &net.interface, InputMarking::Begin),
+        to_promela(net.net(), &net.interface(), InputMarking::Begin),
     )
     .ok()?;
     let ok = |c: &mut Command| {
@@ -52,15 +52,15 @@ fn bench(c: &mut Criterion) {
     let spin_dir = std::env::temp_dir().join(format!("rauvi-bench-spin-{}", std::process::id()));
     for n in [3usize, 4, 5, 6] {
         let net = parallel_and_of_sequences(n, 3).expect("builds");
-        let init = InputMarking::Begin.marking(&net.net, &net.interface);
-        let states = explore(&net.net, &init, &opts).expect("explores").len();
+        let init = InputMarking::Begin.marking(net.net(), &net.interface());
+        let states = explore(net.net(), &init, &opts).expect("explores").len();
         eprintln!(
             "N={n}: {} places, {states} states from rest + Begin",
-            net.net.place_count()
+            net.net().place_count()
         );
         g.throughput(Throughput::Elements(states as u64));
         g.bench_with_input(BenchmarkId::new("rauvi", n), &n, |b, _| {
-            b.iter(|| explore(&net.net, &init, &opts).map(|s| s.len()))
+            b.iter(|| explore(net.net(), &init, &opts).map(|s| s.len()))
         });
         if n <= 5 {
             // As the verifier explores: internal edges recorded, every successor looked up.
@@ -69,12 +69,12 @@ fn bench(c: &mut Criterion) {
                 ..opts.clone()
             };
             g.bench_with_input(BenchmarkId::new("rauvi_with_edges", n), &n, |b, _| {
-                b.iter(|| explore(&net.net, &init, &with_edges).map(|s| s.len()))
+                b.iter(|| explore(net.net(), &init, &with_edges).map(|s| s.len()))
             });
         }
         if n <= 5 {
             g.bench_with_input(BenchmarkId::new("reference_dfs", n), &n, |b, _| {
-                b.iter(|| reference_counts(&net.net, &init, 100_000_000))
+                b.iter(|| reference_counts(net.net(), &init, 100_000_000))
             });
         }
         if n <= 5

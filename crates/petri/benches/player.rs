@@ -38,9 +38,7 @@ fn bench(c: &mut Criterion) {
     for n in [10_000usize, 100_000] {
         let net = long_sequence(n);
         let firings = {
-            let mut p = Player::new(&net.net, net.interface)
-                .expect("player")
-                .without_trace();
+            let mut p = Player::new(&net).expect("player").without_trace();
             p.start(0).expect("runs");
             p.stats().firings
         };
@@ -48,11 +46,7 @@ fn bench(c: &mut Criterion) {
         // The player is built in the untimed setup: only firing is measured.
         g.bench_with_input(BenchmarkId::new("long_sequence", n), &n, |b, _| {
             b.iter_batched(
-                || {
-                    Player::new(&net.net, net.interface)
-                        .expect("player")
-                        .without_trace()
-                },
+                || Player::new(&net).expect("player").without_trace(),
                 |mut p| p.start(0).map(|a| a.len()),
                 BatchSize::LargeInput,
             )
@@ -60,7 +54,7 @@ fn bench(c: &mut Criterion) {
     }
     for n in [1_000usize, 10_000] {
         let net = wide_or(n);
-        let first = net.net.tasks().len() as u32 / 2;
+        let first = net.net().tasks().len() as u32 / 2;
         let play = |mut p: Player| {
             p.start(0).expect("runs");
             p.input(
@@ -74,15 +68,11 @@ fn bench(c: &mut Criterion) {
             p.stats().firings
         };
         g.throughput(Throughput::Elements(play(
-            Player::new(&net.net, net.interface).expect("player"),
+            Player::new(&net).expect("player"),
         )));
         g.bench_with_input(BenchmarkId::new("wide_parallel_or", n), &n, |b, _| {
             b.iter_batched(
-                || {
-                    Player::new(&net.net, net.interface)
-                        .expect("player")
-                        .without_trace()
-                },
+                || Player::new(&net).expect("player").without_trace(),
                 play,
                 BatchSize::LargeInput,
             )
@@ -103,9 +93,7 @@ fn bench(c: &mut Criterion) {
     let net = b.finish(root).expect("builds");
     let mut lat = Vec::with_capacity(100_000);
     while lat.len() < 100_000 {
-        let mut p = Player::new(&net.net, net.interface)
-            .expect("player")
-            .without_trace();
+        let mut p = Player::new(&net).expect("player").without_trace();
         let mut next = p.start(0).expect("runs").first().map(|a| a.task);
         while let Some(task) = next {
             let t0 = Instant::now();

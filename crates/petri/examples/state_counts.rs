@@ -18,7 +18,7 @@ fn main() {
             if n >= 6 && input == InputMarking::BeginAbort {
                 continue;
             }
-            let init = input.marking(&net.net, &net.interface);
+            let init = input.marking(net.net(), &net.interface());
             for record in [false, true] {
                 if record && n >= 6 {
                     continue;
@@ -28,7 +28,7 @@ fn main() {
                     record_internal_edges: record,
                     internal_only: false,
                 };
-                let ss = explore(&net.net, &init, &opts).expect("explores");
+                let ss = explore(net.net(), &init, &opts).expect("explores");
                 println!(
                     "N={n} {:<22} {:<14} places {:>4} states {:>10} edges {:>11} lookups {:>11} time {:>8.3} s  {:>6.2} M states/s  {:>5.1} B/state",
                     input.to_string(),
@@ -37,7 +37,7 @@ fn main() {
                     } else {
                         "reachability"
                     },
-                    net.net.place_count(),
+                    net.net().place_count(),
                     ss.len(),
                     ss.edge_count,
                     ss.lookups,

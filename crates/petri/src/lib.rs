@@ -12,11 +12,16 @@ pub mod marking;
 pub mod net;
 pub mod operators;
 pub mod player;
+#[cfg(feature = "test-support")]
+pub mod raw;
 pub mod shapes;
 pub mod template;
 pub mod verify;
 
-pub use builder::{BuildError, Certificate, CertifiedNet, Finding, NetBuilder, Source, TaskNet};
+pub use builder::{
+    BuildError, Certificate, CertifiedNet, Finding, ImportError, Method, NetBuilder, Source,
+    TaskNet,
+};
 pub use marking::Marking;
 pub use net::{
     Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TransitionId, Trigger, Verb,

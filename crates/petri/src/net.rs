@@ -341,22 +341,22 @@ impl Net {
     }
 
     /// Adds an origin.
-    pub fn add_origin(&mut self, origin: Origin) -> OriginId {
+    pub(crate) fn add_origin(&mut self, origin: Origin) -> OriginId {
         self.origins.push(origin);
         OriginId((self.origins.len() - 1) as u32)
     }
     /// Adds a place.
-    pub fn add_place(&mut self, origin: OriginId, name: LocalName) -> PlaceId {
+    pub(crate) fn add_place(&mut self, origin: OriginId, name: LocalName) -> PlaceId {
         self.places.push(Place { origin, name });
         PlaceId((self.places.len() - 1) as u32)
     }
     /// Adds a task instance.
-    pub fn add_task(&mut self, task: Task) -> TaskId {
+    pub(crate) fn add_task(&mut self, task: Task) -> TaskId {
         self.tasks.push(task);
         TaskId((self.tasks.len() - 1) as u32)
     }
     /// Adds a transition with its arcs.
-    pub fn add_transition(
+    pub(crate) fn add_transition(
         &mut self,
         origin: OriginId,
         name: LocalName,
@@ -380,7 +380,7 @@ impl Net {
         TransitionId((self.transitions.len() - 1) as u32)
     }
     /// Replaces the input and output places of a transition (the old arcs are left unused).
-    pub fn replace_arcs(&mut self, t: TransitionId, pre: &[PlaceId], post: &[PlaceId]) {
+    pub(crate) fn replace_arcs(&mut self, t: TransitionId, pre: &[PlaceId], post: &[PlaceId]) {
         let a = self.pre_arcs.len() as u32;
         self.pre_arcs.extend_from_slice(pre);
         let b = self.post_arcs.len() as u32;
@@ -391,15 +391,15 @@ impl Net {
     }
 
     /// Marks a place in the rest marking.
-    pub fn add_rest_token(&mut self, p: PlaceId) {
+    pub(crate) fn add_rest_token(&mut self, p: PlaceId) {
         self.rest.push(p);
     }
     /// Records the interface of a task or structure.
-    pub fn record_interface(&mut self, origin: OriginId, iface: Interface) {
+    pub(crate) fn record_interface(&mut self, origin: OriginId, iface: Interface) {
         self.interfaces.push((origin, iface));
     }
     /// Sets the parent of an origin (structures are built bottom-up).
-    pub fn set_parent(&mut self, child: OriginId, parent: OriginId) {
+    pub(crate) fn set_parent(&mut self, child: OriginId, parent: OriginId) {
         self.origins[child.index()].parent = Some(parent);
     }
 

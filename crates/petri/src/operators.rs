@@ -157,5 +157,9 @@ pub fn with_abstract_children(
 pub fn verify_operator(op: Operator, n: usize) -> Result<Report, String> {
     let child = abstract_child().certify().map_err(|e| e.to_string())?;
     let net = with_abstract_children(op, n, &child).map_err(|e| e.to_string())?;
-    Ok(verify(&net.net, &net.interface, &VerifyOptions::default()))
+    Ok(verify(
+        net.net(),
+        &net.interface(),
+        &VerifyOptions::default(),
+    ))
 }

@@ -19,6 +19,7 @@ use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap};
 
 use serde::Serialize;
 
+use crate::builder::CertifiedNet;
 use crate::marking::Marking;
 use crate::net::{Action, Arg, Interface, Net, PlaceId, TaskId, TransitionId, Trigger};
 
@@ -93,6 +94,12 @@ pub enum TraceEntry {
         /// Which.
         transition: TransitionId,
     },
+    /// The operator's Abort was accepted: a token on the root's Abort place (the one marking
+    /// change that is not a firing, besides the Begin token of `start`).
+    Aborted {
+        /// When.
+        at: Nanos,
+    },
     /// An action was dispatched.
     Action {
         /// When.
@@ -129,6 +136,11 @@ pub enum PlayerError {
     /// A timer task has no duration argument in seconds.
     #[error("timer task {0} needs a duration in seconds as its first argument, got {1}")]
     TimerArgument(u32, String),
+    /// The net's certificate has findings.
+    #[error(
+        "the net is not proved ({0} finding(s) in its certificate): only proved nets are played"
+    )]
+    NotProved(usize),
     /// A firing would break 1-safety: the net was not verified.
     #[error("firing {0} would put a second token on {1}: the net is not 1-safe")]
     Unsafe(String, String),
@@ -163,8 +175,15 @@ pub struct Player<'n> {
 }
 
 impl<'n> Player<'n> {
-    /// A player for `net` with root block `root`, at the rest marking (not started).
-    pub fn new(net: &'n Net, root: Interface) -> Result<Self, PlayerError> {
+    /// A player for a certified, proved net, at the rest marking (not started). A net whose
+    /// certificate has findings is refused: only proved missions run.
+    pub fn new(certified: &'n CertifiedNet) -> Result<Self, PlayerError> {
+        if !certified.is_proved() {
+            return Err(PlayerError::NotProved(
+                certified.certificate().findings().len(),
+            ));
+        }
+        let (net, root) = (certified.net(), certified.interface());
         net.validate()?;
         let np = net.place_count();
         let nt = net.transition_count();
@@ -450,6 +469,7 @@ impl<'n> Player<'n> {
     fn abort(&mut self, now: Nanos) -> Result<(), PlayerError> {
         if self.started && self.finished().is_none() && !self.marking.contains(self.root.abort) {
             self.add_token(self.root.abort)?;
+            self.log(TraceEntry::Aborted { at: now });
             self.settle(now)
         } else {
             self.stats.dropped += 1;

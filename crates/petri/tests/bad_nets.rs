@@ -2,6 +2,7 @@
 //! counterexample replays, with the player's firing rule, to the bad marking it reports.
 
 use petri::net::{Interface, LocalName, Net, Origin, OriginId, OriginKind, Trigger};
+use petri::raw::RawNet;
 use petri::template::TemplateBuilder;
 mod common;
 use common::check_replays;
@@ -162,7 +163,7 @@ fn leftover_token_is_improper_termination() {
 /// with the child's Abort still pending: the re-entry bug of the abort race.
 #[test]
 fn restart_with_pending_abort_is_a_stale_abort() {
-    let mut net = Net::new();
+    let mut net = RawNet::new();
     let root = net.add_origin(Origin {
         label: "parent".into(),
         kind: OriginKind::Structure,
@@ -180,7 +181,7 @@ fn restart_with_pending_abort_is_a_stale_abort() {
     net.record_interface(root, iface);
     net.record_interface(child, c);
     let run = net.add_place(child, LocalName::new("run"));
-    let t = |net: &mut Net,
+    let t = |net: &mut RawNet,
              o: OriginId,
              n: &'static str,
              pre: &[petri::PlaceId],
@@ -221,7 +222,7 @@ fn restart_with_pending_abort_is_a_stale_abort() {
     );
 }
 
-fn five(net: &mut Net, o: OriginId) -> Interface {
+fn five(net: &mut RawNet, o: OriginId) -> Interface {
     Interface {
         begin: net.add_place(o, LocalName::new("begin")),
         abort: net.add_place(o, LocalName::new("abort")),
@@ -231,8 +232,8 @@ fn five(net: &mut Net, o: OriginId) -> Interface {
     }
 }
 
-#[test]
-fn eventless_loop_is_a_livelock_for_both_checks() {
+/// `while (True()) { Lights(ON) }`: a loop that never waits for an event.
+fn eventless_loop() -> petri::CertifiedNet {
     let cmd = PrimitiveKind::Command.certified().expect("certified");
     let tru = PrimitiveKind::ConstantOk.certified().expect("certified");
     let mut b = NetBuilder::new();
@@ -241,13 +242,18 @@ fn eventless_loop_is_a_livelock_for_both_checks() {
     let w = b
         .while_do(Source::label("while"), c, body)
         .expect("same builder");
-    let net = b.finish(w).expect("same builder");
+    b.finish(w).expect("same builder")
+}
+
+#[test]
+fn eventless_loop_is_a_livelock_for_both_checks() {
+    let net = eventless_loop();
     assert!(
-        !net.certificate.is_proved(),
+        !net.certificate().is_proved(),
         "the certificate sees the eventless loop"
     );
-    let r = verify(&net.net, &net.interface, &VerifyOptions::default());
-    check_replays(&net.net, &net.interface, &r);
+    let r = verify(net.net(), &net.interface(), &VerifyOptions::default());
+    check_replays(net.net(), &net.interface(), &r);
     assert!(r.fails(Property::LivelockFree), "{}", r.render_violations());
     let v = r
         .violations
@@ -274,8 +280,8 @@ fn a_loop_that_waits_for_an_event_is_not_a_livelock() {
         .while_do(Source::label("while"), c, body)
         .expect("same builder");
     let net = b.finish(w).expect("same builder");
-    assert!(net.certificate.is_proved());
-    let r = verify(&net.net, &net.interface, &VerifyOptions::default());
+    assert!(net.certificate().is_proved());
+    let r = verify(net.net(), &net.interface(), &VerifyOptions::default());
     assert!(r.is_proved(), "{}", r.render_violations());
 }
 
@@ -299,8 +305,26 @@ fn state_bound_is_reported_as_inconclusive() {
         .parallel_and(Source::label("and"), kids)
         .expect("same builder");
     let net = b.finish(p).expect("same builder");
-    let r = verify(&net.net, &net.interface, &VerifyOptions { max_states: 100 });
+    let r = verify(
+        net.net(),
+        &net.interface(),
+        &VerifyOptions { max_states: 100 },
+    );
     assert!(!r.is_proved());
     let why = r.inconclusive.as_deref().expect("inconclusive");
     assert!(why.contains("state bound of 100"), "{why}");
+}
+
+/// A certified net whose certificate has a finding is not played.
+#[test]
+fn the_player_refuses_an_unproved_net() {
+    let net = eventless_loop();
+    assert!(!net.is_proved());
+    match petri::player::Player::new(&net) {
+        Err(e @ petri::player::PlayerError::NotProved(1)) => {
+            assert!(e.to_string().contains("not proved"), "{e}")
+        }
+        Err(e) => panic!("wrong refusal: {e}"),
+        Ok(_) => panic!("an unproved net was accepted by the player"),
+    }
 }

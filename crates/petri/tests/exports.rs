@@ -9,6 +9,7 @@ use std::process::Command;
 use petri::export::{from_json, from_pnml, to_dot, to_json, to_pnml, to_promela};
 use petri::net::{Interface, Net};
 use petri::operators::{Operator, with_abstract_children};
+use petri::raw::RawNet;
 use petri::template::{TemplateBuilder, abstract_child};
 use petri::verify::InputMarking;
 use petri::{Marking, NetBuilder, PrimitiveKind, Property, Source, Trigger, VerifyOptions, verify};
@@ -70,10 +71,10 @@ fn mission_like() -> petri::CertifiedNet {
 #[test]
 fn json_round_trips_and_rejects_bad_input() {
     let m = mission_like();
-    let text = to_json(&m.net, &m.interface);
+    let text = to_json(m.net(), &m.interface());
     let (net, root) = from_json(&text).expect("reads back");
-    assert_eq!(root, m.interface);
-    assert_eq!(net, m.net);
+    assert_eq!(root, m.interface());
+    assert_eq!(net, *m.net());
     assert!(verify(&net, &root, &VerifyOptions::default()).is_proved());
     // A wrong version and a dangling arc are refused with a reason.
     let bad_version = text.replacen("\"version\": 1", "\"version\": 7", 1);
@@ -101,24 +102,24 @@ fn json_round_trips_and_rejects_bad_input() {
 #[test]
 fn pnml_round_trips_structure_and_marking() {
     let m = mission_like();
-    let init = InputMarking::Begin.marking(&m.net, &m.interface);
-    let doc = to_pnml(&m.net, "mission", &init);
+    let init = InputMarking::Begin.marking(m.net(), &m.interface());
+    let doc = to_pnml(m.net(), "mission", &init);
     assert!(
         doc.contains("<page id=\"page\">"),
         "page is mandatory in the 2009 grammar"
     );
     assert!(doc.contains(petri::export::pnml::PTNET));
     let back = from_pnml(&doc).expect("reads back");
-    assert_eq!(back.net.place_count(), m.net.place_count());
-    assert_eq!(back.net.transition_count(), m.net.transition_count());
+    assert_eq!(back.net.place_count(), m.net().place_count());
+    assert_eq!(back.net.transition_count(), m.net().transition_count());
     assert_eq!(back.initial.words(), init.words());
-    for (t, _) in m.net.transitions() {
-        assert_eq!(back.net.pre(t), m.net.pre(t));
-        assert_eq!(back.net.post(t), m.net.post(t));
+    for (t, _) in m.net().transitions() {
+        assert_eq!(back.net.pre(t), m.net().pre(t));
+        assert_eq!(back.net.post(t), m.net().post(t));
     }
     assert_eq!(
         back.net.place(petri::PlaceId(0)).name.role,
-        m.net.place_name(petri::PlaceId(0))
+        m.net().place_name(petri::PlaceId(0))
     );
 }
 
@@ -165,11 +166,11 @@ fn pnml_accepts_the_jarp_dialect_and_refuses_weights() {
 #[test]
 fn dot_has_a_cluster_per_task_and_structure() {
     let m = mission_like();
-    let dot = to_dot(&m.net);
+    let dot = to_dot(m.net());
     assert!(dot.starts_with("digraph net {"));
     assert_eq!(
         dot.matches("subgraph cluster_").count(),
-        m.net.origins().len()
+        m.net().origins().len()
     );
     assert!(dot.contains("label=\"Goto(X, Y)\""));
     assert_eq!(dot.matches('{').count(), dot.matches('}').count());
@@ -351,10 +352,10 @@ fn spin_agrees_with_the_verifier() {
     for op in Operator::ALL {
         let n = 3;
         let net = with_abstract_children(op, n, &child).expect("builds");
-        cases.push((op.name().to_string(), net.net, net.interface));
+        cases.push((op.name().to_string(), net.net().clone(), net.interface()));
     }
     let m = mission_like();
-    cases.push(("mission_like".into(), m.net, m.interface));
+    cases.push(("mission_like".into(), m.net().clone(), m.interface()));
     // Random block-structured compositions (deterministic seed), small enough for spin.
     let mut runner = proptest::test_runner::TestRunner::deterministic();
     let mut taken = 0;
@@ -366,15 +367,15 @@ fn spin_agrees_with_the_verifier() {
         let root = common::build(&mut b, &t);
         let net = b.finish(root).expect("builds");
         let r = verify(
-            &net.net,
-            &net.interface,
+            net.net(),
+            &net.interface(),
             &VerifyOptions { max_states: 20_000 },
         );
         if r.inconclusive.is_some() || r.states() < 20 {
             continue;
         }
         taken += 1;
-        cases.push((format!("random{taken}"), net.net, net.interface));
+        cases.push((format!("random{taken}"), net.net().clone(), net.interface()));
     }
     // Hand-broken nets: a deadlock, an unsafe one, and an improper ending.
     let mut b = TemplateBuilder::new("deadlock", true);
@@ -401,17 +402,17 @@ fn spin_agrees_with_the_verifier() {
     // Mutants of a correct operator net, deterministic sample.
     let base = with_abstract_children(Operator::WhileDo, 2, &child).expect("builds");
     for (k, (tid, _)) in base
-        .net
+        .net()
         .transitions()
         .enumerate()
         .filter(|(k, _)| k % 3 == 0)
     {
-        let mut m = base.net.clone();
+        let mut m = RawNet::from(base.net().clone());
         let mut post = m.post(tid).to_vec();
         post.pop();
         let pre = m.pre(tid).to_vec();
         m.replace_arcs(tid, &pre, &post);
-        cases.push((format!("while_mutant{k}"), m, base.interface));
+        cases.push((format!("while_mutant{k}"), m.into_net(), base.interface()));
     }
     let mut total = (0, 0);
     for (name, net, iface) in &cases {
@@ -425,4 +426,58 @@ fn spin_agrees_with_the_verifier() {
     );
     let _ = std::fs::remove_dir_all(&dir);
     let _ = Marking::default();
+}
+
+/// An imported net becomes a certified one only through exhaustive verification: the JSON of
+/// a proved mission imports with an `Exhaustive` certificate and plays; a mutant of it (one
+/// output arc dropped), a net that fails its interface check and a malformed one are refused.
+#[test]
+fn imported_nets_are_certified_only_when_they_verify() {
+    use petri::{CertifiedNet, ImportError, Method};
+    let m = mission_like();
+    let (net, iface) = from_json(&to_json(m.net(), &m.interface())).expect("round trip");
+    let imported =
+        CertifiedNet::import(net.clone(), iface, &VerifyOptions::default()).expect("verifies");
+    assert!(imported.is_proved());
+    match imported.certificate().method() {
+        Method::Exhaustive { states } => assert!(states > 10, "{states} states"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(imported.certificate().tasks(), m.certificate().tasks());
+    assert_eq!(imported.facts(), m.facts());
+    // The player does not refuse it as unproved (this net's Timeout has no duration, which
+    // is what the player then asks for).
+    assert!(matches!(
+        petri::player::Player::new(&imported).err(),
+        Some(petri::player::PlayerError::TimerArgument(..))
+    ));
+
+    // One output arc dropped from the transition that starts the mission.
+    let mut broken = RawNet::from(net.clone());
+    let (first, _) = net
+        .transitions()
+        .find(|(t, _)| net.pre(*t) == [iface.begin])
+        .expect("a transition takes Begin alone");
+    let mut post = net.post(first).to_vec();
+    post.pop();
+    broken.replace_arcs(first, &[iface.begin], &post);
+    match CertifiedNet::import(broken.into_net(), iface, &VerifyOptions::default()) {
+        Err(ImportError::NotProved(r)) => assert!(!r.violations.is_empty(), "a violation"),
+        Err(e) => panic!("wrong refusal: {e}"),
+        Ok(_) => panic!("a mutant was certified"),
+    }
+    // The bound reached gives no certificate either.
+    let tight = VerifyOptions { max_states: 3 };
+    assert!(matches!(
+        CertifiedNet::import(net.clone(), iface, &tight),
+        Err(ImportError::NotProved(r)) if r.inconclusive.is_some()
+    ));
+    // An interface that names places the net does not have.
+    let mut bad = iface;
+    bad.ok = petri::PlaceId(u32::MAX);
+    let e = CertifiedNet::import(net, bad, &VerifyOptions::default()).expect_err("refused");
+    assert!(
+        matches!(e, ImportError::Malformed(_) | ImportError::NotProved(_)),
+        "{e}"
+    );
 }

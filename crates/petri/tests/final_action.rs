@@ -30,10 +30,10 @@ fn mission(els: &[&'static str]) -> CertifiedNet {
 }
 
 fn check(net: &CertifiedNet, allowed: &[&str]) -> petri::final_action::FinalActionReport {
-    let init = InputMarking::Begin.marking(&net.net, &net.interface);
+    let init = InputMarking::Begin.marking(net.net(), &net.interface());
     let tracked = |_: &Task| true;
     let ok = |t: &Task| allowed.iter().any(|a| **a == *t.primitive);
-    check_final_action(&net.net, &init, &tracked, &ok, 100_000).expect("explores")
+    check_final_action(net.net(), &init, &tracked, &ok, 100_000).expect("explores")
 }
 
 #[test]
@@ -51,27 +51,31 @@ fn a_failure_path_that_does_not_surface_is_a_counterexample_that_replays() {
     let r = check(&net, &["Surface"]);
     assert!(!r.holds());
     let v = r.violation.expect("a counterexample");
-    let last = net.net.task(v.last).primitive.to_string();
+    let last = net.net().task(v.last).primitive.to_string();
     assert!(last == "Dive" || last == "Work", "{last}");
     // The trace is a firing sequence of the net, ending where nothing is enabled, and the
     // last tracked start on it is the one reported.
-    let mut m = InputMarking::Begin.marking(&net.net, &net.interface);
+    let mut m = InputMarking::Begin.marking(net.net(), &net.interface());
     for &t in &v.trace {
         assert!(
-            m.enables(&net.net, t),
+            m.enables(net.net(), t),
             "{} not enabled",
-            net.net.transition_name(t)
+            net.net().transition_name(t)
         );
-        m.fire(&net.net, t).expect("a 1-safe firing");
+        m.fire(net.net(), t).expect("a 1-safe firing");
     }
     assert_eq!(m, v.marking);
-    assert!(net.net.transitions().all(|(t, _)| !m.enables(&net.net, t)));
+    assert!(
+        net.net()
+            .transitions()
+            .all(|(t, _)| !m.enables(net.net(), t))
+    );
     let last_start = v
         .trace
         .iter()
         .rev()
         .find_map(|&t| {
-            net.net
+            net.net()
                 .transition(t)
                 .action
                 .filter(|a| a.verb == Verb::Enable)
@@ -83,7 +87,7 @@ fn a_failure_path_that_does_not_surface_is_a_counterexample_that_replays() {
     let net = mission(&["Beacon"]);
     let r = check(&net, &["Surface"]);
     let v = r.violation.expect("a counterexample");
-    assert_eq!(&*net.net.task(v.last).primitive, "Beacon");
+    assert_eq!(&*net.net().task(v.last).primitive, "Beacon");
     // Allowing it too makes it hold.
     assert!(check(&net, &["Surface", "Beacon"]).holds());
 }
@@ -91,11 +95,11 @@ fn a_failure_path_that_does_not_surface_is_a_counterexample_that_replays() {
 #[test]
 fn a_path_that_starts_no_tracked_task_is_fine_and_the_bound_is_no_verdict() {
     let net = mission(&["Surface"]);
-    let init = InputMarking::Begin.marking(&net.net, &net.interface);
+    let init = InputMarking::Begin.marking(net.net(), &net.interface());
     let none = |_: &Task| false;
-    let r = check_final_action(&net.net, &init, &none, &none, 100_000).expect("explores");
+    let r = check_final_action(net.net(), &init, &none, &none, 100_000).expect("explores");
     assert!(r.holds(), "nothing tracked: nothing can end wrong");
     let all = |_: &Task| true;
-    let r = check_final_action(&net.net, &init, &all, &none, 3).expect("explores");
+    let r = check_final_action(net.net(), &init, &all, &none, 3).expect("explores");
     assert!(r.truncated && !r.holds());
 }

@@ -6,6 +6,7 @@ mod common;
 
 use petri::net::{Net, PlaceId, TransitionId};
 use petri::operators::{Operator, with_abstract_children};
+use petri::raw::RawNet;
 use petri::template::abstract_child;
 use petri::verify::InputMarking;
 use petri::{Interface, PrimitiveKind, VerifyOptions, verify};
@@ -57,13 +58,13 @@ fn with(
     pre: &[PlaceId],
     post: &[PlaceId],
 ) -> Net {
-    let mut m = net.clone();
+    let mut m = RawNet::from(net.clone());
     if side == 0 {
         m.replace_arcs(t, arcs, post);
     } else {
         m.replace_arcs(t, pre, arcs);
     }
-    m
+    m.into_net()
 }
 
 fn run(name: &str, net: &Net, iface: &Interface) -> (usize, usize) {
@@ -116,7 +117,7 @@ fn most_mutants_are_caught_with_valid_counterexamples() {
             3
         };
         let net = with_abstract_children(op, n, &child).expect("builds");
-        add(run(op.name(), &net.net, &net.interface));
+        add(run(op.name(), net.net(), &net.interface()));
     }
     let frac = total.1 as f64 / total.0 as f64;
     eprintln!(

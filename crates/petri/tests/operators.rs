@@ -67,10 +67,10 @@ fn pinned_state_counts_of_reference_models() {
             .into_iter()
             .enumerate()
         {
-            let init = input.marking(&net.net, &net.interface);
-            let ss = explore(&net.net, &init, &ExploreOptions::default()).expect("explores");
+            let init = input.marking(net.net(), &net.interface());
+            let ss = explore(net.net(), &init, &ExploreOptions::default()).expect("explores");
             assert_eq!(ss.len(), want[k], "{} n={n} from {input}", op.name());
-            let r = reference_counts(&net.net, &init, 1_000_000).expect("reference");
+            let r = reference_counts(net.net(), &init, 1_000_000).expect("reference");
             assert_eq!(
                 (r.states, r.edges, r.dead),
                 (ss.len(), ss.edge_count, ss.dead.len()),

@@ -30,9 +30,9 @@ impl Env {
     /// Picks an event some waiting transition accepts (or, one time in eight, a stale one).
     fn pick(&mut self, net: &CertifiedNet, p: &Player) -> Option<Input> {
         let waiting: Vec<(TaskId, Cow<'static, str>)> = net
-            .net
+            .net()
             .transitions()
-            .filter(|(t, _)| p.marking().enables(&net.net, *t))
+            .filter(|(t, _)| p.marking().enables(net.net(), *t))
             .filter_map(|(_, tr)| match &tr.trigger {
                 Trigger::Event { task, event } => Some((*task, event.clone())),
                 Trigger::Internal => None,
@@ -57,7 +57,7 @@ fn run(
     seed: u64,
     steps: usize,
 ) -> (Vec<TraceEntry>, Vec<(u64, Input)>, Option<Outcome>) {
-    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let mut p = Player::new(net).expect("player");
     let mut env = Env { state: seed };
     p.start(0).expect("start");
     let mut inputs = Vec::new();
@@ -81,7 +81,7 @@ fn same_inputs_same_trace_and_replay_reproduces_it() {
         let (again, _, _) = run(&net, seed, 400);
         assert_eq!(trace, again, "deterministic for seed {seed}");
         // Replaying only the recorded inputs reproduces the whole trace.
-        let mut p = Player::new(&net.net, net.interface).expect("player");
+        let mut p = Player::new(&net).expect("player");
         p.start(0).expect("start");
         for (t, i) in inputs {
             p.input(t, i).expect("input");
@@ -93,7 +93,7 @@ fn same_inputs_same_trace_and_replay_reproduces_it() {
 #[test]
 fn stale_events_are_dropped_and_change_nothing() {
     let net = generated_mission(13).expect("builds");
-    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let mut p = Player::new(&net).expect("player");
     p.start(0).expect("start");
     let before = p.marking().clone();
     let acts = p
@@ -114,7 +114,7 @@ fn stale_events_are_dropped_and_change_nothing() {
 #[test]
 fn operator_abort_disables_every_running_primitive() {
     let net = generated_mission(13).expect("builds");
-    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let mut p = Player::new(&net).expect("player");
     let started = p.start(0).expect("start");
     let enabled: HashSet<TaskId> = started
         .iter()
@@ -175,7 +175,7 @@ fn executive_timer_fires_the_catch_block() {
         .try_catch_do(Source::label("try"), work, t, abort)
         .expect("builds");
     let net = b.finish(root).expect("builds");
-    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let mut p = Player::new(&net).expect("player");
     p.start(0).expect("start");
     assert_eq!(p.next_timer(), Some(600_000_000_000));
     assert!(
@@ -185,7 +185,7 @@ fn executive_timer_fires_the_catch_block() {
     let acts = p.advance(600_000_000_000).expect("advance");
     let names: Vec<(String, Verb)> = acts
         .iter()
-        .map(|a| (net.net.task(a.task).primitive.to_string(), a.verb))
+        .map(|a| (net.net().task(a.task).primitive.to_string(), a.verb))
         .collect();
     assert_eq!(
         names,
@@ -209,7 +209,7 @@ fn executive_timer_fires_the_catch_block() {
 #[test]
 fn pause_queues_inputs_until_resume() {
     let net = generated_mission(13).expect("builds");
-    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let mut p = Player::new(&net).expect("player");
     p.start(0).expect("start");
     p.input(
         1,
@@ -250,12 +250,12 @@ fn every_marking_the_player_reaches_was_explored_by_the_verifier() {
         let mut b = NetBuilder::new();
         let root = common::build(&mut b, &t);
         let net = b.finish(root).expect("builds");
-        if !net.certificate.is_proved() {
+        if !net.certificate().is_proved() {
             continue; // an eventless loop: the player would spin
         }
-        let init = petri::verify::InputMarking::Begin.marking(&net.net, &net.interface);
+        let init = petri::verify::InputMarking::Begin.marking(net.net(), &net.interface());
         let Ok(ss) = explore(
-            &net.net,
+            net.net(),
             &init,
             &ExploreOptions {
                 max_states: 200_000,
@@ -275,7 +275,7 @@ fn every_marking_the_player_reaches_was_explored_by_the_verifier() {
             w.resize(ss.words(), 0);
             w
         };
-        let mut p = Player::new(&net.net, net.interface).expect("player");
+        let mut p = Player::new(&net).expect("player");
         let mut env = Env {
             state: checked as u64 + 7,
         };
@@ -314,7 +314,7 @@ fn pause_e1_pause_e2_resume_keeps_e2_for_the_next_resume() {
     // Two events the mission accepts one after the other, from an unpaused run.
     let (reference, inputs, _) = run(&net, 3, 2);
     assert_eq!(inputs.len(), 2, "{inputs:?}");
-    let mut p = Player::new(&net.net, net.interface).expect("player");
+    let mut p = Player::new(&net).expect("player");
     p.start(0).expect("start");
     p.input(1, op(Command::Pause)).expect("pause");
     p.input(2, inputs[0].1.clone()).expect("E1");
@@ -348,7 +348,7 @@ fn pauses_and_resumes_anywhere_lose_no_input() {
             inputs.insert(at, (0, op(Command::Abort)));
         }
         // The unpaused reference with the abort in place.
-        let mut r = Player::new(&net.net, net.interface).expect("player");
+        let mut r = Player::new(&net).expect("player");
         r.start(0).expect("start");
         for (k, (_, i)) in inputs.iter().enumerate() {
             r.input(k as u64 + 1, i.clone()).expect("input");
@@ -361,7 +361,7 @@ fn pauses_and_resumes_anywhere_lose_no_input() {
         let mut rng = Env {
             state: case * 7919 + 1,
         };
-        let mut p = Player::new(&net.net, net.interface).expect("player");
+        let mut p = Player::new(&net).expect("player");
         p.start(0).expect("start");
         let mut now = 1;
         for (_, i) in &inputs {
@@ -376,6 +376,7 @@ fn pauses_and_resumes_anywhere_lose_no_input() {
             }
             p.input(now, i.clone()).expect("input");
             now += 1;
+            assert_replays(&net, &p, case);
         }
         while p.is_paused() {
             p.input(now, op(Command::Resume)).expect("resume");
@@ -383,5 +384,134 @@ fn pauses_and_resumes_anywhere_lose_no_input() {
         }
         assert_eq!(p.queued(), 0, "case {case}");
         assert_eq!(fired(p.trace()), want, "case {case}: {inputs:?}");
+        assert_replays(&net, &p, case);
     }
+}
+
+/// The reference replay: the player's trace replayed on `Marking::fire` from Begin (each
+/// `Fired` entry fired there, which must be enabled; an accepted operator Abort puts the
+/// root's Abort token) reaches the player's marking.
+fn assert_replays(net: &CertifiedNet, p: &Player, case: u64) {
+    let mut m = petri::verify::InputMarking::Begin.marking(net.net(), &net.interface());
+    for (k, e) in p.trace().iter().enumerate() {
+        match e {
+            TraceEntry::Fired { transition, .. } => {
+                if let Err(e) = m.fire(net.net(), *transition) {
+                    panic!("case {case}: entry {k} of the player is not enabled: {e:?}")
+                }
+            }
+            TraceEntry::Aborted { .. } => {
+                assert!(
+                    m.insert(net.interface().abort),
+                    "case {case}: a second Abort"
+                )
+            }
+            _ => {}
+        }
+    }
+    assert!(
+        &m == p.marking(),
+        "case {case}: Marking::fire reaches another marking than the player"
+    );
+}
+
+#[test]
+fn any_interleaving_of_inputs_timers_and_commands_replays_on_marking_fire() {
+    // Events (some stale), Pause, Resume, Abort and executive timers (time jumps past the
+    // missions' Timeout(600)) in random order: after every step the player's trace replays
+    // on `Marking::fire` to its marking, each input that arrives while paused is queued
+    // (none is lost), and once resumed the queue is empty.
+    let mut stats = (0, 0, 0, 0);
+    for case in 0..150u64 {
+        let net = generated_mission(13 * (1 + (case % 3) as usize)).expect("builds");
+        let mut env = Env {
+            state: case * 104_729 + 3,
+        };
+        let mut p = Player::new(&net).expect("player");
+        p.start(0).expect("start");
+        let mut now: u64 = 1;
+        for _ in 0..120 {
+            if p.finished().is_some() {
+                break;
+            }
+            let before = p.queued();
+            let paused = p.is_paused();
+            let roll = env.next() % 16;
+            let input = match roll {
+                0 | 1 => Some(op(Command::Pause)),
+                2 | 3 => Some(op(Command::Resume)),
+                4 if env.next().is_multiple_of(3) => Some(op(Command::Abort)),
+                5 => {
+                    now += 700_000_000_000;
+                    p.advance(now).expect("timers");
+                    None
+                }
+                _ => {
+                    // Mostly answers that let the mission go on, so that it lives long enough
+                    // to meet pauses, timers and aborts.
+                    let mut i = env.pick(&net, &p);
+                    for _ in 0..6 {
+                        match &i {
+                            Some(Input::Event { event, .. }) if event == "fail" => {
+                                i = env.pick(&net, &p)
+                            }
+                            _ => break,
+                        }
+                    }
+                    i
+                }
+            };
+            if let Some(i) = input {
+                let resume = matches!(
+                    i,
+                    Input::Operator {
+                        command: Command::Resume
+                    }
+                );
+                p.input(now, i).expect("input");
+                if paused && !resume {
+                    assert_eq!(p.queued(), before + 1, "case {case}: queued while paused");
+                }
+            }
+            now += 1_000_000;
+            assert_replays(&net, &p, case);
+        }
+        while p.is_paused() {
+            p.input(now, op(Command::Resume)).expect("resume");
+            now += 1;
+        }
+        p.advance(now).expect("timers");
+        assert_eq!(p.queued(), 0, "case {case}");
+        assert_replays(&net, &p, case);
+        stats.0 += p.trace().len();
+        stats.1 += p
+            .trace()
+            .iter()
+            .filter(|e| matches!(e, TraceEntry::TimerExpired { .. }))
+            .count();
+        stats.2 += p
+            .trace()
+            .iter()
+            .filter(|e| matches!(e, TraceEntry::Aborted { .. }))
+            .count();
+        stats.3 += p
+            .trace()
+            .iter()
+            .filter(|e| {
+                matches!(
+                    e,
+                    TraceEntry::Input {
+                        input: Input::Operator {
+                            command: Command::Pause
+                        },
+                        ..
+                    }
+                )
+            })
+            .count();
+    }
+    // The campaign reaches what it is meant to exercise.
+    let (entries, timers, aborts, pauses) = stats;
+    eprintln!("{entries} trace entries, {timers} timers expired, {aborts} aborts, {pauses} pauses");
+    assert!(timers >= 20 && aborts >= 20 && pauses >= 100, "{stats:?}");
 }

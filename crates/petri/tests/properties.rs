@@ -15,10 +15,10 @@ proptest! {
         let mut b = NetBuilder::new();
         let root = build(&mut b, &t);
         let net = b.finish(root).expect("same builder");
-        let r = verify(&net.net, &net.interface, &VerifyOptions { max_states: 400_000 });
+        let r = verify(net.net(), &net.interface(), &VerifyOptions { max_states: 400_000 });
         prop_assume!(r.inconclusive.is_none());
-        if std::env::var("PROP_STATS").is_ok() { eprintln!("states {} places {} proved {}", r.states(), net.net.place_count(), net.certificate.is_proved()); }
-        common::check_replays(&net.net, &net.interface, &r);
+        if std::env::var("PROP_STATS").is_ok() { eprintln!("states {} places {} proved {}", r.states(), net.net().place_count(), net.certificate().is_proved()); }
+        common::check_replays(net.net(), &net.interface(), &r);
         // Every property holds by construction, except where an eventless loop was composed:
         // then the player may spin, and (when no block inside the loop can take an Abort)
         // the Abort cannot be obeyed either.
@@ -29,26 +29,26 @@ proptest! {
         }
         // The certificate is sound: when it says proved, there is no livelock. (It may also
         // refuse an eventless loop that can never be reached.)
-        if net.certificate.is_proved() {
+        if net.certificate().is_proved() {
             prop_assert!(!livelock, "{}", r.render_violations());
         }
         if livelock {
-            prop_assert!(!net.certificate.is_proved());
+            prop_assert!(!net.certificate().is_proved());
         }
         // The fast explorer agrees with the reference search on both input markings.
         for input in [petri::verify::InputMarking::Begin, petri::verify::InputMarking::BeginAbort] {
-            let init = input.marking(&net.net, &net.interface);
-            if let Some(want) = petri::explore::reference_counts(&net.net, &init, 50_000) {
-                let ss = petri::explore::explore(&net.net, &init, &petri::explore::ExploreOptions::default()).expect("explores");
+            let init = input.marking(net.net(), &net.interface());
+            if let Some(want) = petri::explore::reference_counts(net.net(), &init, 50_000) {
+                let ss = petri::explore::explore(net.net(), &init, &petri::explore::ExploreOptions::default()).expect("explores");
                 let got = petri::explore::GraphCounts { states: ss.len(), edges: ss.edge_count, dead: ss.dead.len() };
                 prop_assert_eq!(got, want);
-                common::assert_search_modes_agree(&net.net, &init);
+                common::assert_search_modes_agree(net.net(), &init);
             }
         }
         // The certificate's facts agree with the exploration's.
-        let facts = petri::verify::instant_facts(&net.net, &net.interface);
-        if net.certificate.is_proved() {
-            prop_assert_eq!(facts, net.facts);
+        let facts = petri::verify::instant_facts(net.net(), &net.interface());
+        if net.certificate().is_proved() {
+            prop_assert_eq!(facts, net.facts());
         }
     }
 }

@@ -39,9 +39,9 @@ fn the_benchmark_shape_is_explored_whole_without_edges() {
     for n in [2, 3, 4] {
         let net = parallel_and_of_sequences(n, 3).expect("builds");
         for input in [InputMarking::Begin, InputMarking::BeginAbort] {
-            let init = input.marking(&net.net, &net.interface);
-            let ss = explore(&net.net, &init, &without_edges()).expect("explores");
-            let want = reference_counts(&net.net, &init, 1_000_000).expect("reference");
+            let init = input.marking(net.net(), &net.interface());
+            let ss = explore(net.net(), &init, &without_edges()).expect("explores");
+            let want = reference_counts(net.net(), &init, 1_000_000).expect("reference");
             assert_eq!(
                 (ss.len(), ss.edge_count, ss.dead.len()),
                 (want.states, want.edges, want.dead),
@@ -49,7 +49,7 @@ fn the_benchmark_shape_is_explored_whole_without_edges() {
             );
             // The skip does happen: fewer lookups than firings (all of them with edges).
             let with_edges =
-                explore(&net.net, &init, &ExploreOptions::default()).expect("explores");
+                explore(net.net(), &init, &ExploreOptions::default()).expect("explores");
             assert_eq!(
                 with_edges.lookups, with_edges.edge_count,
                 "N={n} from {input}"
@@ -60,7 +60,7 @@ fn the_benchmark_shape_is_explored_whole_without_edges() {
                 ss.lookups,
                 ss.edge_count
             );
-            common::assert_search_modes_agree(&net.net, &init);
+            common::assert_search_modes_agree(net.net(), &init);
         }
     }
 }
@@ -96,13 +96,13 @@ fn a_successor_whose_commuted_path_is_unsafe_is_still_found() {
 #[test]
 fn a_table_that_grows_in_place_loses_nothing() {
     let net = parallel_and_of_sequences(5, 3).expect("builds");
-    let init = InputMarking::Begin.marking(&net.net, &net.interface);
-    let want = reference_counts(&net.net, &init, 1_000_000).expect("reference");
+    let init = InputMarking::Begin.marking(net.net(), &net.interface());
+    let want = reference_counts(net.net(), &init, 1_000_000).expect("reference");
     assert_eq!(
         (want.states, want.edges, want.dead),
         (645_583, 4_796_233, 2)
     );
-    for (opts, ss, counts) in both_modes(&net.net, &init) {
+    for (opts, ss, counts) in both_modes(net.net(), &init) {
         assert_eq!(
             counts,
             (want.states, want.edges, want.dead),

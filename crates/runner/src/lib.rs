@@ -726,7 +726,7 @@ pub(crate) fn drive(
     )?;
     let t0 = now_of(driver);
     let mut rounds = Rounds {
-        net: &net.net,
+        net: net.net(),
         state: report::Builder::new(t0),
         seen: 0,
         faults_seen: 0,

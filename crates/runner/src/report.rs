@@ -455,6 +455,12 @@ impl Builder {
                     },
                 }]
             }
+            TraceEntry::Aborted { at } => vec![Record {
+                t: *at,
+                kind: RecordKind::Notice {
+                    text: "the operator aborted the mission".into(),
+                },
+            }],
             TraceEntry::Dropped { at, input } => match event_of(input) {
                 Some((task, event)) => vec![Record {
                     t: *at,

@@ -1,0 +1,4 @@
+// There is no default, empty-handed "proved" certificate.
+fn main() {
+    let _proved = petri::Certificate::default();
+}
