@@ -13,7 +13,7 @@
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use aal::{ActionMsg, ArchitectureLink, EventMsg, ExecutiveLink, Incoming, verb};
+use aal::{ActionMsg, ArchitectureLink, EventMsg, ExecutiveLink, Incoming, Verb};
 use blackboard::{Domain, PREFIX_ENV};
 use petri::net::TaskId;
 use petri::player::Player;
@@ -148,7 +148,7 @@ fn architecture(samples: usize) {
             link.heartbeat().expect("heartbeat");
         }
         while let Some(a) = link.try_recv().expect("recv") {
-            if a.verb != verb::ENABLE {
+            if a.kind() != Ok(Verb::Enable) {
                 continue;
             }
             let now = clock.now();

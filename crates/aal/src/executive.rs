@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use mcl::Catalog;
 use petri::CertifiedNet;
-use petri::net::{Action, Arg, Net, TaskId, Verb};
+use petri::net::{Action, Arg, Net, TaskId, TaskOutcome, Verb};
 use petri::player::{Input, Outcome, Player, PlayerError};
 use runtime::{Clock, Nanos};
 
@@ -267,10 +267,8 @@ impl<'n> Executive<'n> {
                         // A primitive that cannot start on a dead architecture fails at once.
                         Err(Error::PeerDead(_)) => {
                             if action.verb == Verb::Enable {
-                                self.pending.push_back(Input::Event {
-                                    task: action.task,
-                                    event: "fail".into(),
-                                });
+                                self.pending
+                                    .push_back(Input::outcome(action.task, TaskOutcome::Fail));
                             }
                         }
                         Err(e) => return Err(e.into()),

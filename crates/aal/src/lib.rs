@@ -39,6 +39,7 @@ pub use messages::{
     ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,
     OperatorMsg, TEXT_LEN, Text, arg_kind, operator, verb,
 };
+pub use petri::net::{TaskOutcome, Verb};
 
 use petri::net::{Net, TaskId};
 use petri::player::Input;
@@ -117,9 +118,6 @@ pub fn fault_events(
         .iter()
         .filter(|&&t| bindings.route(t) == Route::Architecture(architecture))
         .filter(|&&t| t.index() < net.tasks().len())
-        .map(|&task| Input::Event {
-            task,
-            event: std::borrow::Cow::Borrowed("fail"),
-        })
+        .map(|&task| Input::outcome(task, TaskOutcome::Fail))
         .collect()
 }

@@ -3,7 +3,7 @@
 use std::borrow::Cow;
 
 use iceoryx2::prelude::ZeroCopySend;
-use petri::net::{Action, Arg, Net, TaskId, Verb};
+use petri::net::{Action, Arg, Net, TaskId, TaskOutcome, Verb};
 use petri::player::Input;
 
 use crate::Error;
@@ -147,6 +147,15 @@ pub mod verb {
     pub const EXECUTE: u8 = 3;
 }
 
+/// The wire code of a verb.
+fn verb_code(v: Verb) -> u8 {
+    match v {
+        Verb::Enable => verb::ENABLE,
+        Verb::Disable => verb::DISABLE,
+        Verb::Execute => verb::EXECUTE,
+    }
+}
+
 /// An action: enable or disable a primitive instance, or run a command.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
@@ -170,7 +179,7 @@ pub struct ActionMsg {
 
 impl ActionMsg {
     /// An action for task `task` of `primitive` with these arguments (at most [`MAX_ARGS`]).
-    pub fn new(task: u32, verb: u8, primitive: &str, args: &[ArgMsg]) -> Result<Self, Error> {
+    pub fn new(task: u32, verb: Verb, primitive: &str, args: &[ArgMsg]) -> Result<Self, Error> {
         if args.len() > MAX_ARGS {
             return Err(Error::TooManyArgs {
                 primitive: primitive.to_owned(),
@@ -179,7 +188,7 @@ impl ActionMsg {
         }
         let mut msg = Self {
             task,
-            verb,
+            verb: verb_code(verb),
             primitive: Name::new(primitive)?,
             nargs: args.len() as u8,
             ..Self::default()
@@ -194,11 +203,7 @@ impl ActionMsg {
         let mut msg = ActionMsg {
             stamp,
             task: action.task.0,
-            verb: match action.verb {
-                Verb::Enable => verb::ENABLE,
-                Verb::Disable => verb::DISABLE,
-                Verb::Execute => verb::EXECUTE,
-            },
+            verb: verb_code(action.verb),
             primitive: Name::new(&task.primitive)?,
             ..ActionMsg::default()
         };
@@ -223,6 +228,17 @@ impl ActionMsg {
         }
         msg.nargs = task.args.len() as u8;
         Ok(msg)
+    }
+
+    /// The verb, or the unknown code a peer sent (an architecture must report it, not
+    /// ignore it: it answers with a `fail` whose reason names the code).
+    pub fn kind(&self) -> Result<Verb, u8> {
+        match self.verb {
+            verb::ENABLE => Ok(Verb::Enable),
+            verb::DISABLE => Ok(Verb::Disable),
+            verb::EXECUTE => Ok(Verb::Execute),
+            other => Err(other),
+        }
     }
 
     /// The arguments.
@@ -286,13 +302,12 @@ impl EventMsg {
         })
     }
 
-    /// Event `event` about `task` when the caller knows the name fits (`ok`, `fail`): never
-    /// fails; a longer name or reason is cut to its field.
-    pub fn outcome(task: TaskId, event: &str, reason: &str, stamp: u64) -> Self {
+    /// `task` ended with `outcome`; `reason` says why (cut to [`TEXT_LEN`] bytes).
+    pub fn outcome(task: TaskId, outcome: TaskOutcome, reason: &str, stamp: u64) -> Self {
         Self {
             stamp,
             task: task.0,
-            event: Name::truncated(event),
+            event: Name::truncated(outcome.event()),
             reason: Text::truncated(reason),
             ..Self::default()
         }
@@ -300,10 +315,9 @@ impl EventMsg {
 
     /// The player's input for this event.
     pub fn to_input(&self) -> Input {
-        let event = match self.event.as_str() {
-            "ok" => Cow::Borrowed("ok"),
-            "fail" => Cow::Borrowed("fail"),
-            other => Cow::Owned(other.to_owned()),
+        let event = match TaskOutcome::from_event(self.event.as_str()) {
+            Some(o) => Cow::Borrowed(o.event()),
+            None => Cow::Owned(self.event.as_str().to_owned()),
         };
         Input::Event {
             task: TaskId(self.task),

@@ -8,11 +8,11 @@ use std::time::{Duration, Instant};
 
 use aal::{
     ActionMsg, ArchitectureLink, BindError, EventMsg, ExecutiveLink, Fault, Incoming, Provider,
-    Route, bind, fault_events, verb,
+    Route, Verb, bind, fault_events,
 };
 use blackboard::Domain;
 use mcl::Catalog;
-use petri::net::{Action, Arg, TaskId, Verb};
+use petri::net::{Action, Arg, TaskId};
 use petri::player::{Input, Player};
 
 fn mission() -> (petri::CertifiedNet, Catalog) {
@@ -108,7 +108,7 @@ fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
     };
     let msg = ActionMsg::from_action(net.net(), &action, 42).expect("fits");
     assert_eq!(msg.primitive.as_str(), "Goto");
-    assert_eq!(msg.verb, verb::ENABLE);
+    assert_eq!(msg.kind(), Ok(Verb::Enable));
     assert_eq!(msg.stamp, 42);
     let args: Vec<Arg> = msg.args().collect();
     assert_eq!(args, task.args);
@@ -193,12 +193,12 @@ fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
 
     let mut action = ActionMsg::default();
     action.task = 7;
-    action.verb = verb::ENABLE;
+    action.verb = aal::verb::ENABLE;
     action.primitive = aal::Name::new("Goto").expect("name");
     exec.dispatch(0, action).expect("dispatch");
     assert!(arch.wait(Duration::from_secs(5)).expect("wait"), "woken");
     let got = arch.try_recv().expect("recv").expect("an action");
-    assert_eq!((got.task, got.verb, got.seq), (7, verb::ENABLE, 1));
+    assert_eq!((got.task, got.kind(), got.seq), (7, Ok(Verb::Enable), 1));
     assert_eq!(got.primitive.as_str(), "Goto");
     assert!(arch.try_recv().expect("recv").is_none());
 
@@ -256,7 +256,7 @@ fn child_architecture() {
     while Instant::now() < end {
         link.wait(Duration::from_millis(10)).expect("wait");
         while let Some(a) = link.try_recv().expect("recv") {
-            if a.verb == verb::ENABLE {
+            if a.kind() == Ok(Verb::Enable) {
                 link.send(EventMsg::new(TaskId(a.task), "ok", "", a.stamp).expect("event"))
                     .expect("send");
             }
@@ -286,7 +286,7 @@ fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitiv
     // A round trip across processes.
     let mut action = ActionMsg::default();
     action.task = 3;
-    action.verb = verb::ENABLE;
+    action.verb = aal::verb::ENABLE;
     exec.dispatch(0, action).expect("dispatch");
     let ev = wait_incoming(&mut exec, "the echo", |i| {
         matches!(i, Incoming::Event { .. })

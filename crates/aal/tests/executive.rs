@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use aal::{
     ActionMsg, ArchitectureLink, EventMsg, ExecError, Executive, ExecutiveLink, Fault, FaultPolicy,
-    Notice, OperatorLink, verb,
+    Notice, OperatorLink, Verb,
 };
 use blackboard::Domain;
 use mcl::Catalog;
@@ -50,7 +50,7 @@ fn architecture(
             link.wait(Duration::from_millis(5)).expect("wait");
             while let Some(a) = link.try_recv().expect("recv") {
                 s.lock().expect("seen").push(a);
-                if a.verb == verb::ENABLE && answer(&a) {
+                if a.kind() == Ok(Verb::Enable) && answer(&a) {
                     link.send(EventMsg::new(TaskId(a.task), "ok", "", 0).expect("event"))
                         .expect("send");
                 }
@@ -73,11 +73,16 @@ fn executive<'n>(domain: &Domain, net: &'n CertifiedNet) -> Result<Executive<'n>
     )
 }
 
-fn names(seen: &Seen) -> Vec<(String, u8)> {
+fn names(seen: &Seen) -> Vec<(String, Verb)> {
     seen.lock()
         .expect("seen")
         .iter()
-        .map(|a| (a.primitive.as_str().to_owned(), a.verb))
+        .map(|a| {
+            (
+                a.primitive.as_str().to_owned(),
+                a.kind().expect("a known verb"),
+            )
+        })
         .collect()
 }
 
@@ -105,7 +110,7 @@ fn a_mission_runs_to_ok_event_driven() {
     // and disabled at the end.
     let enables: Vec<&str> = got
         .iter()
-        .filter(|(_, v)| *v == verb::ENABLE)
+        .filter(|(_, v)| *v == Verb::Enable)
         .map(|(n, _)| n.as_str())
         .collect();
     assert_eq!(enables.iter().filter(|n| **n == "WaterLeakage").count(), 1);
@@ -115,7 +120,7 @@ fn a_mission_runs_to_ok_event_driven() {
         .filter(|n| *n != "WaterLeakage")
         .collect();
     assert_eq!(body, vec!["Goto", "Surface"]);
-    assert!(got.contains(&("WaterLeakage".into(), verb::DISABLE)));
+    assert!(got.contains(&("WaterLeakage".into(), Verb::Disable)));
     // The Goto carried its arguments.
     let goto = seen
         .lock()
@@ -165,9 +170,9 @@ fn the_operator_aborts_through_the_mission_and_every_primitive_is_disabled() {
     h.join().expect("architecture");
     let got = names(&seen);
     for p in ["Goto", "WaterLeakage"] {
-        assert!(got.contains(&(p.into(), verb::ENABLE)), "{got:?}");
+        assert!(got.contains(&(p.into(), Verb::Enable)), "{got:?}");
         assert!(
-            got.contains(&(p.into(), verb::DISABLE)),
+            got.contains(&(p.into(), Verb::Disable)),
             "{p} not disabled: {got:?}"
         );
     }

@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 
-use aal::{ActionMsg, ArgMsg, verb};
+use aal::{ActionMsg, ArgMsg, Verb};
 use arm::{ArmArchitecture, ArmIo, ArmModel, ArmPrimitiveParams, ArmReading, VehiclePose};
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
     };
     let on = ActionMsg::new(
         1,
-        verb::EXECUTE,
+        Verb::Execute,
         "Manipulator",
         &[ArgMsg::symbol("ON").expect("s")],
     )
@@ -65,7 +65,7 @@ fn bench(c: &mut Criterion) {
                 task += 1;
                 let a = ActionMsg::new(
                     task,
-                    verb::ENABLE,
+                    Verb::Enable,
                     "ReachTarget",
                     &[ArgMsg::number(12.0), ArgMsg::number(-4.0)],
                 )

@@ -1,6 +1,6 @@
 //! The arm architecture: the catalog's `arm` primitives run from the executive's actions.
 
-use aal::{ActionMsg, EventMsg, verb};
+use aal::{ActionMsg, EventMsg, TaskOutcome, Verb};
 use nalgebra::{Matrix3, Vector3};
 use petri::net::TaskId;
 use serde::{Deserialize, Serialize};
@@ -228,15 +228,25 @@ impl ArmArchitecture {
 
     /// Applies an action; returns the events it causes at once.
     pub fn handle(&mut self, now: Nanos, a: &ActionMsg, io: &mut dyn ArmIo) -> Vec<EventMsg> {
-        let fail = |why: &str| vec![EventMsg::outcome(TaskId(a.task), "fail", why, now)];
+        let fail = |why: &str| {
+            vec![EventMsg::outcome(
+                TaskId(a.task),
+                TaskOutcome::Fail,
+                why,
+                now,
+            )]
+        };
         let name = a.primitive.as_str();
-        match a.verb {
-            verb::DISABLE => {
+        match a.kind() {
+            Ok(Verb::Disable) => {
                 self.active.retain(|i| i.task != a.task);
                 Vec::new()
             }
-            verb::EXECUTE => {
-                if name == "Manipulator" {
+            Ok(Verb::Execute) => {
+                if name != "Manipulator" {
+                    return fail(&format!("the arm has no command {name}"));
+                }
+                {
                     match a.text_arg(0).as_deref() {
                         // On (again): the arm folds to its park pose until a primitive
                         // moves it (the vehicle may move, the tool must be clear of the
@@ -250,12 +260,17 @@ impl ArmArchitecture {
                             io.set_joint_velocities(&[0.0; 4]);
                             io.set_jaw_velocity(0.0);
                         }
-                        _ => {}
+                        other => {
+                            return fail(&format!(
+                                "Manipulator takes ON or OFF, not {}",
+                                other.unwrap_or("nothing")
+                            ));
+                        }
                     }
                 }
                 Vec::new()
             }
-            verb::ENABLE => {
+            Ok(Verb::Enable) => {
                 if !self.on && name != "LostTargetContact" && name != "ForceAbove" {
                     return fail("the manipulator is off");
                 }
@@ -308,7 +323,11 @@ impl ArmArchitecture {
                 });
                 Vec::new()
             }
-            _ => Vec::new(),
+            // A code this architecture does not speak (a newer or broken executive): reported
+            // as a failure of the task with the reason, never ignored.
+            Err(code) => fail(&format!(
+                "unknown verb code {code} for {name}: the arm architecture speaks enable, disable and execute"
+            )),
         }
     }
 
@@ -336,7 +355,7 @@ impl ArmArchitecture {
         let timed_out =
             |inst: &Instance| now.saturating_sub(inst.started) > (p.timeout * 1e9) as u64;
         for inst in &mut self.active {
-            let outcome: Option<(&str, String)> = match &mut inst.kind {
+            let outcome: Option<(TaskOutcome, String)> = match &mut inst.kind {
                 Kind::Reshape { opening, rotation } => {
                     let yaw = vehicle.map_or(0.0, |v| v.rpy[2]);
                     let mut t = q;
@@ -347,9 +366,9 @@ impl ArmArchitecture {
                     let e = *opening - r.opening;
                     jaw_speed = Some((2.0 * e).clamp(-p.jaw[2], p.jaw[2]));
                     if e.abs() < 0.005 && (q[3] - t[3]).abs() < 0.02 {
-                        Some(("ok", String::new()))
+                        Some((TaskOutcome::Ok, String::new()))
                     } else if timed_out(inst) {
-                        Some(("fail", "timeout".into()))
+                        Some((TaskOutcome::Fail, "timeout".into()))
                     } else {
                         None
                     }
@@ -366,7 +385,10 @@ impl ArmArchitecture {
                         jaw_speed = Some((2.0 * (o - r.opening)).clamp(-p.jaw[2], p.jaw[2]));
                     }
                     match vehicle.and_then(|v| v.altitude.map(|a| (v, a))) {
-                        None => Some(("fail", "no navigation or altitude for the target".into())),
+                        None => Some((
+                            TaskOutcome::Fail,
+                            "no navigation or altitude for the target".into(),
+                        )),
                         Some((v, altitude)) => {
                             // The target in the body frame, from the navigation (recomputed every
                             // step: this compensates the vehicle's station-keeping motion).
@@ -395,7 +417,7 @@ impl ArmArchitecture {
                                 Err(e) => {
                                     let since = *unreachable.get_or_insert(now);
                                     (now.saturating_sub(since) >= (p.reach_patience * 1e9) as u64)
-                                        .then(|| ("fail", e.to_string()))
+                                        .then(|| (TaskOutcome::Fail, e.to_string()))
                                 }
                                 Ok(sol) => {
                                     *unreachable = None;
@@ -410,10 +432,10 @@ impl ArmArchitecture {
                                             *pregrasp = false;
                                             None
                                         } else {
-                                            Some(("ok", String::new()))
+                                            Some((TaskOutcome::Ok, String::new()))
                                         }
                                     } else if timed_out(inst) {
-                                        Some(("fail", "timeout".into()))
+                                        Some((TaskOutcome::Fail, "timeout".into()))
                                     } else {
                                         None
                                     }
@@ -426,13 +448,13 @@ impl ArmArchitecture {
                     jaw_speed = Some(-p.jaw[2]);
                     if r.contact == [true, true] {
                         let since = *firm_since.get_or_insert(now);
-                        (now - since > 500_000_000).then(|| ("ok", String::new()))
+                        (now - since > 500_000_000).then(|| (TaskOutcome::Ok, String::new()))
                     } else {
                         *firm_since = None;
                         if r.opening <= p.jaw[0] + 0.005 {
-                            Some(("fail", "nothing between the jaws".into()))
+                            Some((TaskOutcome::Fail, "nothing between the jaws".into()))
                         } else if timed_out(inst) {
-                            Some(("fail", "timeout".into()))
+                            Some((TaskOutcome::Fail, "timeout".into()))
                         } else {
                             None
                         }
@@ -445,11 +467,11 @@ impl ArmArchitecture {
                     joint_target = Some(t);
                     let reached = q.iter().zip(&t).take(3).all(|(a, b)| (a - b).abs() < 0.03);
                     if r.contact != [true, true] {
-                        Some(("fail", "object lost".into()))
+                        Some((TaskOutcome::Fail, "object lost".into()))
                     } else if reached {
-                        Some(("ok", String::new()))
+                        Some((TaskOutcome::Ok, String::new()))
                     } else if timed_out(inst) {
-                        Some(("fail", "timeout".into()))
+                        Some((TaskOutcome::Fail, "timeout".into()))
                     } else {
                         None
                     }
@@ -457,7 +479,7 @@ impl ArmArchitecture {
                 Kind::ForceAbove { limit, above } => {
                     let f = r.force.iter().map(|x| x * x).sum::<f64>().sqrt();
                     *above = if f > *limit { *above + 1 } else { 0 };
-                    (*above >= 3).then(|| ("ok", format!("wrist force {f:.1} N")))
+                    (*above >= 3).then(|| (TaskOutcome::Ok, format!("wrist force {f:.1} N")))
                 }
                 Kind::LostContact { had } => {
                     let both = r.contact == [true, true];
@@ -465,7 +487,7 @@ impl ArmArchitecture {
                         *had = true;
                         None
                     } else if *had {
-                        Some(("ok", String::new()))
+                        Some((TaskOutcome::Ok, String::new()))
                     } else {
                         None
                     }

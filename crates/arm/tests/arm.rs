@@ -2,7 +2,7 @@
 //! the manipulation primitives in the simulator (reshape, reach, grasp, take; a slip is
 //! reported by LostTargetContact).
 
-use aal::{ActionMsg, ArgMsg, EventMsg, verb};
+use aal::{ActionMsg, ArgMsg, EventMsg, Verb};
 use arm::{ArmArchitecture, ArmModel, ArmPrimitiveParams, IkError, VehiclePose};
 use bridge::SimDrivers;
 use nalgebra::Vector3;
@@ -114,18 +114,18 @@ impl Rig {
         };
         // Let the navigator settle, then hold station and altitude.
         rig.vehicle(
-            verb::EXECUTE,
+            Verb::Execute,
             "Vehicle",
             &[ArgMsg::symbol("ON").expect("short")],
         );
         rig.run(1.0);
-        rig.vehicle(verb::ENABLE, "StationKeeping", &[]);
-        rig.vehicle(verb::ENABLE, "KeepAltitude", &[ArgMsg::number(altitude)]);
+        rig.vehicle(Verb::Enable, "StationKeeping", &[]);
+        rig.vehicle(Verb::Enable, "KeepAltitude", &[ArgMsg::number(altitude)]);
         rig.run(2.0);
         rig
     }
 
-    fn vehicle(&mut self, v: u8, primitive: &str, args: &[ArgMsg]) {
+    fn vehicle(&mut self, v: Verb, primitive: &str, args: &[ArgMsg]) {
         self.next += 1;
         let a = ActionMsg::new(self.next, v, primitive, args).expect("fits");
         let now = self.drivers.sim.time_ns();
@@ -133,7 +133,7 @@ impl Rig {
         assert!(ev.is_empty(), "{ev:?}");
     }
 
-    fn send(&mut self, v: u8, primitive: &str, args: &[ArgMsg]) -> u32 {
+    fn send(&mut self, v: Verb, primitive: &str, args: &[ArgMsg]) -> u32 {
         self.next += 1;
         let a = ActionMsg::new(self.next, v, primitive, args).expect("fits");
         let now = self.drivers.sim.time_ns();
@@ -167,7 +167,7 @@ impl Rig {
 
     /// Enables `primitive` and waits up to `limit` s for its ok; returns the task.
     fn expect_ok(&mut self, primitive: &str, args: &[ArgMsg], limit: f64) -> u32 {
-        let task = self.send(verb::ENABLE, primitive, args);
+        let task = self.send(Verb::Enable, primitive, args);
         let e = self
             .until(task, limit)
             .unwrap_or_else(|| panic!("{primitive} did not end"));
@@ -178,7 +178,7 @@ impl Rig {
     /// `Manipulator(ON)`, `ReshapeHand` for the object, `ReachTarget` over it: both ok.
     fn reach_the_object(&mut self) {
         self.send(
-            verb::EXECUTE,
+            Verb::Execute,
             "Manipulator",
             &[ArgMsg::symbol("ON").expect("short")],
         );
@@ -217,14 +217,14 @@ fn text(s: &str) -> ArgMsg {
 fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
     let mut r = Rig::new();
     assert_eq!(r.drivers.sim.sim().jaw_contacts(), [false, false]);
-    let refused = r.send(verb::ENABLE, "Grasp", &[]);
+    let refused = r.send(Verb::Enable, "Grasp", &[]);
     let e = r.until(refused, 1.0).expect("refused");
     assert_eq!(
         (e.event.as_str(), e.reason.as_str()),
         ("fail", "the manipulator is off")
     );
     r.reach_the_object();
-    let lost = r.send(verb::ENABLE, "LostTargetContact", &[]);
+    let lost = r.send(Verb::Enable, "LostTargetContact", &[]);
     r.expect_ok("Grasp", &[], 20.0);
     assert!(r.drivers.sim.sim().holds_object(), "the simulator holds it");
     r.expect_ok("TakeObject", &[], 40.0);
@@ -249,9 +249,9 @@ fn the_arm_reshapes_reaches_grasps_and_takes_the_object() {
 fn a_slip_while_taking_the_object_is_seen_by_lost_target_contact() {
     let mut r = Rig::new();
     r.reach_the_object();
-    let lost = r.send(verb::ENABLE, "LostTargetContact", &[]);
+    let lost = r.send(Verb::Enable, "LostTargetContact", &[]);
     r.expect_ok("Grasp", &[], 20.0);
-    let take = r.send(verb::ENABLE, "TakeObject", &[]);
+    let take = r.send(Verb::Enable, "TakeObject", &[]);
     r.run(1.5);
     // The slip fault, while the object is being lifted.
     assert!(r.drivers.sim.sim_mut().slip_object());
@@ -268,20 +268,20 @@ fn a_slip_while_taking_the_object_is_seen_by_lost_target_contact() {
 fn force_above_sees_the_object_s_weight_and_not_the_noise() {
     let mut r = Rig::new();
     r.send(
-        verb::EXECUTE,
+        Verb::Execute,
         "Manipulator",
         &[ArgMsg::symbol("ON").expect("short")],
     );
     // Reaching moves the arm through the water: drag and noise (σ 0.25 N) stay under 8 N.
-    let early = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(8.0)]);
+    let early = r.send(Verb::Enable, "ForceAbove", &[ArgMsg::number(8.0)]);
     r.reach_the_object();
     assert!(r.events.iter().all(|e| e.task != early), "{:?}", r.events);
-    let stop = ActionMsg::new(early, verb::DISABLE, "ForceAbove", &[]).expect("fits");
+    let stop = ActionMsg::new(early, Verb::Disable, "ForceAbove", &[]).expect("fits");
     let now = r.drivers.sim.time_ns();
     r.arch.handle(now, &stop, &mut r.drivers.arm());
     r.expect_ok("Grasp", &[], 20.0);
-    let low = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(8.0)]);
-    let high = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(40.0)]);
+    let low = r.send(Verb::Enable, "ForceAbove", &[ArgMsg::number(8.0)]);
+    let high = r.send(Verb::Enable, "ForceAbove", &[ArgMsg::number(40.0)]);
     r.expect_ok("TakeObject", &[], 40.0);
     r.run(1.0);
     // Lifted, the wrist carries the object's 12.7 N wet weight.
@@ -289,7 +289,7 @@ fn force_above_sees_the_object_s_weight_and_not_the_noise() {
     assert_eq!(e.event.as_str(), "ok");
     assert!(e.reason.as_str().starts_with("wrist force"), "{e:?}");
     assert!(r.events.iter().all(|e| e.task != high), "{:?}", r.events);
-    let bad = r.send(verb::ENABLE, "ForceAbove", &[ArgMsg::number(-1.0)]);
+    let bad = r.send(Verb::Enable, "ForceAbove", &[ArgMsg::number(-1.0)]);
     let e = r.until(bad, 1.0).expect("refused");
     assert_eq!(e.event.as_str(), "fail");
 }
@@ -328,4 +328,35 @@ fn the_wrist_turns_the_fingers_to_the_heading_asked_for() {
         }
     }
     assert!(worst_naive > 0.1, "the tool leans: {worst_naive}");
+}
+
+#[test]
+fn unknown_verbs_and_commands_fail_with_the_reason() {
+    let mut r = Rig::new();
+    let mut odd = ActionMsg::new(900, Verb::Enable, "Grasp", &[]).expect("fits");
+    odd.verb = 0;
+    let cases = [
+        (odd, "unknown verb code 0"),
+        (
+            ActionMsg::new(901, Verb::Execute, "Hand", &[]).expect("fits"),
+            "no command Hand",
+        ),
+        (
+            ActionMsg::new(
+                902,
+                Verb::Execute,
+                "Manipulator",
+                &[ArgMsg::symbol("UP").expect("short")],
+            )
+            .expect("fits"),
+            "ON or OFF, not UP",
+        ),
+    ];
+    for (a, why) in cases {
+        let now = r.drivers.sim.time_ns();
+        let ev = r.arch.handle(now, &a, &mut r.drivers.arm());
+        assert_eq!(ev.len(), 1, "{a:?}: {ev:?}");
+        assert_eq!((ev[0].task, ev[0].event.as_str()), (a.task, "fail"));
+        assert!(ev[0].reason.as_str().contains(why), "{:?}", ev[0].reason);
+    }
 }

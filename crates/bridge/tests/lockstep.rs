@@ -5,7 +5,7 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use aal::{ActionMsg, ArchitectureLink, ArgMsg, EventMsg, ExecutiveLink, Incoming, verb};
+use aal::{ActionMsg, ArchitectureLink, ArgMsg, EventMsg, ExecutiveLink, Incoming, Verb};
 use blackboard::{BoardReader, Domain, Freshness, ProducerBuilder};
 use bridge::{SharedSim, SharedVehicleIo, SimDrivers, SimTask};
 use runtime::Lockstep;
@@ -81,7 +81,7 @@ fn wait(exec: &mut ExecutiveLink, lockstep: &mut Lockstep, task: u32, limit_s: u
     panic!("task {task} did not report in {limit_s} s");
 }
 
-fn action(task: u32, v: u8, name: &str, args: &[ArgMsg]) -> ActionMsg {
+fn action(task: u32, v: Verb, name: &str, args: &[ArgMsg]) -> ActionMsg {
     ActionMsg::new(task, v, name, args).expect("fits")
 }
 
@@ -109,11 +109,11 @@ fn the_vehicle_task_runs_an_action_from_the_executive_in_lockstep() {
     );
 
     let on = [ArgMsg::symbol("ON").expect("short")];
-    exec.dispatch(0, action(1, verb::EXECUTE, "Vehicle", &on))
+    exec.dispatch(0, action(1, Verb::Execute, "Vehicle", &on))
         .expect("dispatch");
     exec.dispatch(
         0,
-        action(2, verb::ENABLE, "AchieveAltitude", &[ArgMsg::number(3.0)]),
+        action(2, Verb::Enable, "AchieveAltitude", &[ArgMsg::number(3.0)]),
     )
     .expect("dispatch");
     let e = wait(&mut exec, &mut lockstep, 2, 200);
@@ -192,12 +192,12 @@ fn both_architectures_take_the_object_through_the_aal_in_lockstep() {
     exec.providers(Duration::from_secs(5)).expect("hellos");
 
     let on = [ArgMsg::symbol("ON").expect("short")];
-    let vehicle_actions: [(u32, u8, &str, Vec<ArgMsg>); 3] = [
-        (1, verb::EXECUTE, "Vehicle", on.to_vec()),
-        (2, verb::ENABLE, "StationKeeping", vec![]),
+    let vehicle_actions: [(u32, Verb, &str, Vec<ArgMsg>); 3] = [
+        (1, Verb::Execute, "Vehicle", on.to_vec()),
+        (2, Verb::Enable, "StationKeeping", vec![]),
         (
             3,
-            verb::ENABLE,
+            Verb::Enable,
             "KeepAltitude",
             vec![ArgMsg::number(altitude)],
         ),
@@ -206,7 +206,7 @@ fn both_architectures_take_the_object_through_the_aal_in_lockstep() {
         exec.dispatch(0, action(task, v, name, &args))
             .expect("dispatch");
     }
-    exec.dispatch(1, action(4, verb::EXECUTE, "Manipulator", &on))
+    exec.dispatch(1, action(4, Verb::Execute, "Manipulator", &on))
         .expect("dispatch");
     lockstep.run_until(lockstep.now() + 2_000_000_000);
     let steps: [(u32, &str, Vec<ArgMsg>, u64); 4] = [
@@ -229,11 +229,11 @@ fn both_architectures_take_the_object_through_the_aal_in_lockstep() {
         (8, "TakeObject", vec![], 40),
     ];
     for (task, name, args, limit) in steps {
-        exec.dispatch(1, action(task, verb::ENABLE, name, &args))
+        exec.dispatch(1, action(task, Verb::Enable, name, &args))
             .expect("dispatch");
         let e = wait(&mut exec, &mut lockstep, task, limit);
         assert_eq!(e.event.as_str(), "ok", "{name}: {e:?}");
-        exec.dispatch(1, action(task, verb::DISABLE, name, &[]))
+        exec.dispatch(1, action(task, Verb::Disable, name, &[]))
             .expect("dispatch");
     }
     let s = sim.lock().expect("sim");

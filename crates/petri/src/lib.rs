@@ -24,7 +24,8 @@ pub use builder::{
 };
 pub use marking::Marking;
 pub use net::{
-    Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TransitionId, Trigger, Verb,
+    Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TaskOutcome, TransitionId, Trigger,
+    Verb,
 };
 pub use template::{CertifiedTemplate, Facts, PrimitiveKind, Template, TemplateBuilder};
 pub use verify::{Property, Report, VerifyOptions, verify};

@@ -166,6 +166,42 @@ pub enum Verb {
     Execute,
 }
 
+/// How a task's primitive ended, as its architecture reports it: the two events every
+/// action and condition template waits for. Written once here, so a misspelt outcome does not
+/// compile (events of a template's own, like a timer's `expired`, stay names).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskOutcome {
+    /// It did what it was asked.
+    Ok,
+    /// It could not (the architecture gives the reason alongside).
+    Fail,
+}
+
+impl TaskOutcome {
+    /// The event's name in nets and on the wire.
+    pub const fn event(self) -> &'static str {
+        match self {
+            TaskOutcome::Ok => "ok",
+            TaskOutcome::Fail => "fail",
+        }
+    }
+    /// The outcome an event name stands for, if it is one.
+    pub fn from_event(event: &str) -> Option<Self> {
+        match event {
+            "ok" => Some(TaskOutcome::Ok),
+            "fail" => Some(TaskOutcome::Fail),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for TaskOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.event())
+    }
+}
+
 /// An action dispatched when a transition fires.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Action {

@@ -21,7 +21,9 @@ use serde::Serialize;
 
 use crate::builder::CertifiedNet;
 use crate::marking::Marking;
-use crate::net::{Action, Arg, Interface, Net, PlaceId, TaskId, TransitionId, Trigger};
+use crate::net::{
+    Action, Arg, Interface, Net, PlaceId, TaskId, TaskOutcome, TransitionId, Trigger,
+};
 
 /// Nanoseconds on the caller's clock.
 pub type Nanos = u64;
@@ -30,7 +32,8 @@ pub type Nanos = u64;
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Input {
-    /// An event from an architecture: `task` reports `event` (`ok`, `fail`, ...).
+    /// An event from an architecture: `task` reports `event` (a [`TaskOutcome`]'s, or a
+    /// template's own such as a timer's `expired`).
     Event {
         /// The task instance.
         task: TaskId,
@@ -42,6 +45,16 @@ pub enum Input {
         /// Which.
         command: Command,
     },
+}
+
+impl Input {
+    /// `task` ended with `outcome`.
+    pub fn outcome(task: TaskId, outcome: TaskOutcome) -> Self {
+        Input::Event {
+            task,
+            event: Cow::Borrowed(outcome.event()),
+        }
+    }
 }
 
 /// Operator commands.
@@ -107,6 +120,15 @@ pub enum TraceEntry {
         /// Which.
         action: Action,
     },
+    /// An event no transition of the net takes, in any marking: a misspelt event, a task
+    /// id that is not in the mission, an architecture that does not match the catalog. It
+    /// changes nothing; it is recorded so that it is reported, never silently lost.
+    Unexpected {
+        /// When.
+        at: Nanos,
+        /// What.
+        input: Input,
+    },
     /// An input no enabled transition was waiting for; dropped.
     Dropped {
         /// When.
@@ -123,8 +145,11 @@ pub struct PlayerStats {
     pub firings: u64,
     /// Actions dispatched.
     pub actions: u64,
-    /// Inputs dropped because nothing waited for them.
+    /// Inputs dropped because nothing waited for them now (stale events, an Abort after
+    /// the end).
     pub dropped: u64,
+    /// Events that no transition of the net takes at all (see [`TraceEntry::Unexpected`]).
+    pub unexpected: u64,
 }
 
 /// Why the player could not be built.
@@ -455,9 +480,21 @@ impl<'n> Player<'n> {
                 self.fire(now, TransitionId(t))?;
                 self.settle(now)
             }
-            None => {
+            // Known to the net but awaited by nobody now: a stale event (a completion that
+            // raced a disable), dropped.
+            None if self.slots.contains_key(&(task, event.clone())) => {
                 self.stats.dropped += 1;
                 self.log(TraceEntry::Dropped {
+                    at: now,
+                    input: Input::Event { task, event },
+                });
+                Ok(())
+            }
+            // No transition of the net ever takes it: a misspelt event, a task id that is not
+            // in the mission, an architecture that does not match the catalog.
+            None => {
+                self.stats.unexpected += 1;
+                self.log(TraceEntry::Unexpected {
                     at: now,
                     input: Input::Event { task, event },
                 });

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::net::{
     Action, Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Task, TaskId,
-    Trigger, Verb,
+    TaskOutcome, Trigger, Verb,
 };
 use crate::verify::{self, Report, VerifyOptions};
 
@@ -68,12 +68,14 @@ impl PrimitiveKind {
         let i = b.interface();
         // Kinds that run between Begin and their end: `begin` enables the primitive, `abort`
         // disables it and acknowledges; they differ only in how they end on their own.
+        const OK: &str = TaskOutcome::Ok.event();
+        const FAIL: &str = TaskOutcome::Fail.event();
         let endings: &[(&'static str, &'static str, Option<Verb>, PlaceId)] = match self {
             PrimitiveKind::Action | PrimitiveKind::Condition => &[
-                ("ok", "ok", Some(Verb::Disable), i.ok),
-                ("fail", "fail", Some(Verb::Disable), i.fail),
+                (OK, OK, Some(Verb::Disable), i.ok),
+                (FAIL, FAIL, Some(Verb::Disable), i.fail),
             ],
-            PrimitiveKind::Behaviour => &[("fail", "fail", Some(Verb::Disable), i.fail)],
+            PrimitiveKind::Behaviour => &[(FAIL, FAIL, Some(Verb::Disable), i.fail)],
             PrimitiveKind::Timer => &[("expired", "expired", None, i.ok)],
             _ => &[],
         };

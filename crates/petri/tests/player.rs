@@ -8,7 +8,7 @@ use std::borrow::Cow;
 use std::collections::HashSet;
 
 use petri::explore::{ExploreOptions, explore};
-use petri::net::{Trigger, Verb};
+use petri::net::{TaskOutcome, Trigger, Verb};
 use petri::player::{Command, Input, Outcome, Player, TraceEntry};
 use petri::shapes::generated_mission;
 use petri::{Arg, CertifiedNet, NetBuilder, PrimitiveKind, Source, TaskId};
@@ -100,7 +100,8 @@ fn stale_events_are_dropped_and_change_nothing() {
         .input(
             5,
             Input::Event {
-                task: TaskId(3),
+                // SearchObject: an action, not begun before Goto and Lights.
+                task: TaskId(4),
                 event: Cow::Borrowed("ok"),
             },
         )
@@ -109,6 +110,46 @@ fn stale_events_are_dropped_and_change_nothing() {
     assert_eq!(p.marking(), &before);
     assert_eq!(p.stats().dropped, 1);
     assert!(matches!(p.trace().last(), Some(TraceEntry::Dropped { .. })));
+}
+
+#[test]
+fn events_no_transition_takes_are_reported_as_unexpected() {
+    // A misspelt outcome, `ok` from a behaviour (which only ever fails), a task that is not
+    // in the mission: none changes the marking, each is recorded and counted apart from the
+    // stale events, so the run reports it instead of hanging silently.
+    let net = generated_mission(13).expect("builds");
+    let mut p = Player::new(&net).expect("player");
+    p.start(0).expect("start");
+    let before = p.marking().clone();
+    let behaviour = net
+        .net()
+        .tasks()
+        .iter()
+        .position(|t| &*t.template == "behaviour")
+        .expect("a behaviour") as u32;
+    let odd = [
+        (TaskId(3), "okk"),
+        (TaskId(behaviour), TaskOutcome::Ok.event()),
+        (TaskId(9_999), TaskOutcome::Fail.event()),
+    ];
+    for (k, (task, event)) in odd.iter().enumerate() {
+        let input = Input::Event {
+            task: *task,
+            event: Cow::Owned(event.to_string()),
+        };
+        assert!(p.input(k as u64 + 1, input).expect("input").is_empty());
+        assert!(
+            matches!(p.trace().last(), Some(TraceEntry::Unexpected { input: Input::Event { event: e, .. }, .. }) if e == event),
+            "{:?}",
+            p.trace().last()
+        );
+    }
+    assert_eq!(p.marking(), &before);
+    assert_eq!((p.stats().unexpected, p.stats().dropped), (3, 0));
+    // A known outcome nobody waits for now stays a stale one.
+    p.input(9, Input::outcome(TaskId(4), TaskOutcome::Ok))
+        .expect("input");
+    assert_eq!((p.stats().unexpected, p.stats().dropped), (3, 1));
 }
 
 #[test]

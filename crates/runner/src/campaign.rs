@@ -25,6 +25,7 @@ use std::time::Instant;
 
 use mcl::Catalog;
 use petri::CertifiedNet;
+use petri::net::TaskOutcome;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -382,7 +383,9 @@ fn last_failure(report: &Report) -> String {
         .timeline
         .iter()
         .filter_map(|s| match &s.ended {
-            SpanEnd::Event { event, reason } if event == "fail" => Some((s.end, s, reason)),
+            SpanEnd::Event { event, reason } if event == TaskOutcome::Fail.event() => {
+                Some((s.end, s, reason))
+            }
             _ => None,
         })
         .max_by(|a, b| a.0.total_cmp(&b.0))

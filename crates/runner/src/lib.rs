@@ -385,7 +385,9 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
 
 /// `Goto(12, -4)`.
 pub fn call(net: &Net, task: TaskId) -> String {
-    let t = net.task(task);
+    let Some(t) = net.tasks().get(task.index()) else {
+        return format!("task {} (not in the mission)", task.0);
+    };
     let args: Vec<String> = t.args.iter().map(ToString::to_string).collect();
     format!("{}({})", t.primitive, args.join(", "))
 }

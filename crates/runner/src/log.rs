@@ -538,7 +538,11 @@ impl Observer for McapLog {
         if let Some(line) = r.line() {
             // foxglove.Log levels: 2 info, 3 warning, 4 error.
             let level = match &r.kind {
-                RecordKind::Event { event, .. } if event == "fail" => 3,
+                RecordKind::Event { event, .. }
+                    if event == petri::net::TaskOutcome::Fail.event() =>
+                {
+                    3
+                }
                 RecordKind::Fault { .. } => 4,
                 RecordKind::End { outcome } if *outcome != crate::RunOutcome::Ok => 4,
                 _ => 2,

@@ -247,8 +247,8 @@ impl Report {
         }
         let _ = writeln!(
             s,
-            "\nexecutive: {} firings, {} actions, {} dropped inputs",
-            self.player.firings, self.player.actions, self.player.dropped
+            "\nexecutive: {} firings, {} actions, {} dropped inputs, {} unexpected events",
+            self.player.firings, self.player.actions, self.player.dropped, self.player.unexpected
         );
         let us = |ns: u64| ns as f64 * 1e-3;
         for t in &self.tasks {
@@ -461,6 +461,18 @@ impl Builder {
                     text: "the operator aborted the mission".into(),
                 },
             }],
+            TraceEntry::Unexpected { at, input } => match event_of(input) {
+                Some((task, event)) => vec![Record {
+                    t: *at,
+                    kind: RecordKind::Notice {
+                        text: format!(
+                            "unexpected event `{event}` of {}: no transition of the mission takes it (a misspelt event, or an architecture that does not match the catalog)",
+                            call(net, task)
+                        ),
+                    },
+                }],
+                None => Vec::new(),
+            },
             TraceEntry::Dropped { at, input } => match event_of(input) {
                 Some((task, event)) => vec![Record {
                     t: *at,
@@ -542,4 +554,56 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
         .map(|(x, y)| (x - y).powi(2))
         .sum::<f64>()
         .sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use petri::player::Input;
+
+    #[test]
+    fn unexpected_events_become_notices_even_for_tasks_not_in_the_mission() {
+        let net = petri::shapes::generated_mission(13).expect("builds");
+        let mut b = Builder::new(0);
+        for (task, event) in [(TaskId(4), "okk"), (TaskId(9_999), "ok")] {
+            let entry = TraceEntry::Unexpected {
+                at: 5,
+                input: Input::Event {
+                    task,
+                    event: event.to_string().into(),
+                },
+            };
+            // The arrival is recorded too, without a panic for a task the net lacks.
+            let arrived = b.trace(
+                net.net(),
+                &TraceEntry::Input {
+                    at: 5,
+                    input: Input::Event {
+                        task,
+                        event: event.to_string().into(),
+                    },
+                },
+            );
+            assert_eq!(arrived.len(), 1);
+            let records = b.trace(net.net(), &entry);
+            let [
+                Record {
+                    kind: RecordKind::Notice { text },
+                    ..
+                },
+            ] = records.as_slice()
+            else {
+                panic!("{records:?}")
+            };
+            assert!(
+                text.contains(&format!("unexpected event `{event}`")),
+                "{text}"
+            );
+            if task.0 == 9_999 {
+                assert!(text.contains("task 9999 (not in the mission)"), "{text}");
+            } else {
+                assert!(text.contains("SearchObject()"), "{text}");
+            }
+        }
+    }
 }

@@ -5,7 +5,7 @@
 
 use std::hint::black_box;
 
-use aal::{ActionMsg, ArgMsg, verb};
+use aal::{ActionMsg, ArgMsg, Verb};
 use criterion::{Criterion, criterion_group, criterion_main};
 use vehicle::{
     Allocator, ControlParams, Controller, Measurement, Mode, Navigator, NavigatorParams,
@@ -97,9 +97,9 @@ fn bench(c: &mut Criterion) {
         (5, "LowBattery", vec![ArgMsg::number(20.0)]),
     ] {
         let v = if task == 1 {
-            verb::EXECUTE
+            Verb::Execute
         } else {
-            verb::ENABLE
+            Verb::Enable
         };
         let a = ActionMsg::new(task, v, name, &args).expect("fits");
         arch.handle(io.t, &a, &mut io);

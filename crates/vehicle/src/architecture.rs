@@ -10,7 +10,7 @@
 //! no force. Monitors (`HeartBeat`, `LowBattery`, `WaterLeakage`) claim nothing. Commands
 //! (`Vehicle`, `Mode`, `Lights`) act at once.
 
-use aal::{ActionMsg, EventMsg, verb};
+use aal::{ActionMsg, EventMsg, TaskOutcome, Verb};
 use petri::net::TaskId;
 use serde::{Deserialize, Serialize};
 
@@ -448,14 +448,21 @@ impl VehicleArchitecture {
     /// Applies an action from the executive. Returns the events it causes at once (a
     /// primitive that cannot start fails with the reason).
     pub fn handle(&mut self, now: Nanos, a: &ActionMsg, io: &mut dyn VehicleIo) -> Vec<EventMsg> {
-        let fail = |why: &str| vec![EventMsg::outcome(TaskId(a.task), "fail", why, now)];
+        let fail = |why: &str| {
+            vec![EventMsg::outcome(
+                TaskId(a.task),
+                TaskOutcome::Fail,
+                why,
+                now,
+            )]
+        };
         let name = a.primitive.as_str();
-        match a.verb {
-            verb::DISABLE => {
+        match a.kind() {
+            Ok(Verb::Disable) => {
                 self.active.retain(|i| i.task != a.task);
                 Vec::new()
             }
-            verb::EXECUTE => {
+            Ok(Verb::Execute) => {
                 match (name, a.text_arg(0).as_deref()) {
                     ("Vehicle", Some("ON")) => self.on = true,
                     ("Vehicle", Some("OFF")) => {
@@ -468,13 +475,21 @@ impl VehicleArchitecture {
                     }
                     ("Mode", Some(m)) => match Mode::from_symbol(m) {
                         Some(mode) => self.nav.set_mode(mode),
-                        None => return Vec::new(),
+                        None => return fail(&format!("unknown navigation mode {m}")),
                     },
-                    _ => {}
+                    // A command the vehicle does not run (or with an argument it does not
+                    // know): the executive reports the failure; the command's own net does not
+                    // wait for it, so it is counted as an unexpected event.
+                    (other, arg) => {
+                        return fail(&format!(
+                            "the vehicle has no command {other}({})",
+                            arg.unwrap_or_default()
+                        ));
+                    }
                 }
                 Vec::new()
             }
-            verb::ENABLE => {
+            Ok(Verb::Enable) => {
                 let p = &self.params;
                 let nav = self.last_nav;
                 let kind = match name {
@@ -558,7 +573,11 @@ impl VehicleArchitecture {
                 });
                 Vec::new()
             }
-            _ => Vec::new(),
+            // A code this architecture does not speak (a newer or broken executive): reported
+            // as a failure of the task with the reason, never ignored.
+            Err(code) => fail(&format!(
+                "unknown verb code {code} for {name}: the vehicle architecture speaks enable, disable and execute"
+            )),
         }
     }
 
@@ -625,7 +644,7 @@ impl VehicleArchitecture {
             let order = inst.order;
             let here = [nav.position[0], nav.position[1]];
             let depth_for = |alt: f64| nav.altitude.map(|a| nav.position[2] + a - alt);
-            let outcome: Option<(&'static str, String)> = match &mut inst.kind {
+            let outcome: Option<(TaskOutcome, String)> = match &mut inst.kind {
                 Kind::AchieveAltitude { target, since } => {
                     match depth_for(*target) {
                         Some(d) => vertical = claim(vertical, order, Setpoint::Position(d)),
@@ -642,9 +661,9 @@ impl VehicleArchitecture {
                     }
                     let timeout = now.saturating_sub(inst.started) > secs(p.slack * 3.0);
                     if since.is_some_and(|s| now - s >= secs(p.altitude_tolerance[1])) {
-                        Some(("ok", String::new()))
+                        Some((TaskOutcome::Ok, String::new()))
                     } else if timeout {
-                        Some(("fail", "timeout".into()))
+                        Some((TaskOutcome::Fail, "timeout".into()))
                     } else {
                         None
                     }
@@ -657,7 +676,7 @@ impl VehicleArchitecture {
                     }
                     let seen = senses.altitude_seen.unwrap_or(inst.started);
                     (now.saturating_sub(seen) > secs(p.altitude_lost))
-                        .then(|| ("fail", "altitude lost".to_string()))
+                        .then(|| (TaskOutcome::Fail, "altitude lost".to_string()))
                 }
                 Kind::Goto { target, deadline } => {
                     let heading = (target[1] - here[1]).atan2(target[0] - here[0]);
@@ -682,11 +701,11 @@ impl VehicleArchitecture {
                     };
                     horizontal = claim_h(horizontal, order, point, yaw);
                     if lost {
-                        Some(("fail", "lost navigation".into()))
+                        Some((TaskOutcome::Fail, "lost navigation".into()))
                     } else if d < p.position_tolerance {
-                        Some(("ok", String::new()))
+                        Some((TaskOutcome::Ok, String::new()))
                     } else if now > *deadline {
-                        Some(("fail", "timeout".into()))
+                        Some((TaskOutcome::Fail, "timeout".into()))
                     } else {
                         None
                     }
@@ -710,7 +729,7 @@ impl VehicleArchitecture {
                                 > secs(p.altitude_lost))
                             .then(|| {
                                 (
-                                    "fail",
+                                    TaskOutcome::Fail,
                                     "no altitude: the camera's footprint is unknown".into(),
                                 )
                             });
@@ -789,28 +808,28 @@ impl VehicleArchitecture {
                         (p.work_point.is_none() || d < p.work_tolerance, d, target)
                     });
                     match placed {
-                        Some((true, _, _)) => Some(("ok", String::new())),
+                        Some((true, _, _)) => Some((TaskOutcome::Ok, String::new())),
                         Some((false, d, target))
                             if now.saturating_sub(*found_at) > secs(p.place_time) =>
                         {
                             Some((
-                                "fail",
+                                TaskOutcome::Fail,
                                 format!(
                                     "found the target at ({:.2}, {:.2}) but could not place it at the work point: {d:.2} m off after {:.0} s",
                                     target[0], target[1], p.place_time
                                 ),
                             ))
                         }
-                        _ if lost => Some(("fail", "lost navigation".into())),
+                        _ if lost => Some((TaskOutcome::Fail, "lost navigation".into())),
                         None if *along >= path.length() => Some((
-                            "fail",
+                            TaskOutcome::Fail,
                             format!(
                                 "no matching target within {:.1} m of ({:.1}, {:.1}): the search pattern is done",
                                 radius, centre[0], centre[1]
                             ),
                         )),
                         None if now > *deadline => Some((
-                            "fail",
+                            TaskOutcome::Fail,
                             format!(
                                 "timeout: the search pattern around ({:.1}, {:.1}) was not flown in time ({:.0} of {:.0} m)",
                                 centre[0],
@@ -825,19 +844,19 @@ impl VehicleArchitecture {
                 Kind::StationKeeping { hold } => {
                     let (pos, yaw) = *hold.get_or_insert((here, nav.rpy[2]));
                     horizontal = claim_h(horizontal, order, pos, Setpoint::Position(yaw));
-                    lost.then(|| ("fail", "lost navigation".to_string()))
+                    lost.then(|| (TaskOutcome::Fail, "lost navigation".to_string()))
                 }
                 Kind::Surface { hold } => {
                     let pos = *hold.get_or_insert(here);
                     horizontal = claim_h(horizontal, order, pos, Setpoint::Position(nav.rpy[2]));
                     vertical = claim(vertical, order, Setpoint::Position(0.0));
-                    (nav.position[2] < p.surface_depth).then(|| ("ok", String::new()))
+                    (nav.position[2] < p.surface_depth).then(|| (TaskOutcome::Ok, String::new()))
                 }
                 Kind::HeartBeat { deadline } => {
                     if senses.last_usbl_arrival.is_some_and(|t| t >= inst.started) {
-                        Some(("ok", String::new()))
+                        Some((TaskOutcome::Ok, String::new()))
                     } else if now >= *deadline {
-                        Some(("fail", "no USBL fix".into()))
+                        Some((TaskOutcome::Fail, "no USBL fix".into()))
                     } else {
                         None
                     }
@@ -845,8 +864,8 @@ impl VehicleArchitecture {
                 Kind::LowBattery { level } => senses
                     .battery
                     .is_some_and(|b| b < *level)
-                    .then(|| ("ok", String::new())),
-                Kind::WaterLeakage => senses.leak.then(|| ("ok", String::new())),
+                    .then(|| (TaskOutcome::Ok, String::new())),
+                Kind::WaterLeakage => senses.leak.then(|| (TaskOutcome::Ok, String::new())),
             };
             if let Some((e, why)) = outcome {
                 events.push(EventMsg::outcome(TaskId(inst.task), e, &why, now));

@@ -2,7 +2,7 @@
 //! it reaches its goal under noise and current and reports ok; it fails with the right reason
 //! when it cannot; it stops when disabled.
 
-use aal::{ActionMsg, ArgMsg, EventMsg, verb};
+use aal::{ActionMsg, ArgMsg, EventMsg, Verb};
 use bridge::SimDrivers;
 use sim::{Scenario, Simulation, VehicleParams};
 use vehicle::{
@@ -36,7 +36,7 @@ fn rig(scenario: Scenario, params: PrimitiveParams) -> Rig {
     }
 }
 
-fn action(task: u32, v: u8, primitive: &str, args: &[ArgMsg]) -> ActionMsg {
+fn action(task: u32, v: Verb, primitive: &str, args: &[ArgMsg]) -> ActionMsg {
     ActionMsg::new(task, v, primitive, args).expect("fits")
 }
 
@@ -53,14 +53,14 @@ fn txt(s: &str) -> ArgMsg {
 }
 
 impl Rig {
-    fn send(&mut self, v: u8, primitive: &str, args: &[ArgMsg]) -> u32 {
+    fn send(&mut self, v: Verb, primitive: &str, args: &[ArgMsg]) -> u32 {
         self.next_task += 1;
         let t = self.next_task;
         self.send_to(t, v, primitive, args);
         t
     }
 
-    fn send_to(&mut self, task: u32, v: u8, primitive: &str, args: &[ArgMsg]) {
+    fn send_to(&mut self, task: u32, v: Verb, primitive: &str, args: &[ArgMsg]) {
         let now = self.io.sim.time_ns();
         let a = action(task, v, primitive, args);
         let ev = self.arch.handle(now, &a, &mut self.io.vehicle());
@@ -105,9 +105,9 @@ fn scenario() -> Scenario {
 #[test]
 fn the_search_phase_of_the_mission_reaches_each_goal() {
     let mut r = rig(scenario(), PrimitiveParams::default());
-    r.send(verb::EXECUTE, "Vehicle", &[sym("ON")]);
-    r.send(verb::EXECUTE, "Mode", &[sym("USBL")]);
-    let alt = r.send(verb::ENABLE, "AchieveAltitude", &[num(3.0)]);
+    r.send(Verb::Execute, "Vehicle", &[sym("ON")]);
+    r.send(Verb::Execute, "Mode", &[sym("USBL")]);
+    let alt = r.send(Verb::Enable, "AchieveAltitude", &[num(3.0)]);
     let e = r.until(alt, 180.0).expect("AchieveAltitude ended");
     expect_ok("AchieveAltitude", &e);
     let depth = r.truth().position[2];
@@ -116,10 +116,10 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
         "altitude {}",
         12.0 - depth
     );
-    r.send_to(alt, verb::DISABLE, "AchieveAltitude", &[]);
+    r.send_to(alt, Verb::Disable, "AchieveAltitude", &[]);
 
-    let keep = r.send(verb::ENABLE, "KeepAltitude", &[num(3.0)]);
-    let goto = r.send(verb::ENABLE, "Goto", &[num(10.0), num(-4.0)]);
+    let keep = r.send(Verb::Enable, "KeepAltitude", &[num(3.0)]);
+    let goto = r.send(Verb::Enable, "Goto", &[num(10.0), num(-4.0)]);
     let e = r.until(goto, 240.0).expect("Goto ended");
     expect_ok("Goto", &e);
     let p = r.truth().position;
@@ -132,11 +132,11 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
         "KeepAltitude held: altitude {}",
         12.0 - p[2]
     );
-    r.send_to(goto, verb::DISABLE, "Goto", &[]);
+    r.send_to(goto, Verb::Disable, "Goto", &[]);
 
-    r.send(verb::EXECUTE, "Lights", &[sym("ON")]);
+    r.send(Verb::Execute, "Lights", &[sym("ON")]);
     let search = r.send(
-        verb::ENABLE,
+        Verb::Enable,
         "SearchObject",
         &[txt("width=103;height=161;orientation=-15.2551")],
     );
@@ -146,16 +146,16 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
     let p = r.truth().position;
     let d = ((p[0] + 0.3 - 12.0).powi(2) + (p[1] + 4.0).powi(2)).sqrt();
     assert!(d < 2.5, "found it from {d} m away");
-    r.send_to(search, verb::DISABLE, "SearchObject", &[]);
-    let station = r.send(verb::ENABLE, "StationKeeping", &[]);
+    r.send_to(search, Verb::Disable, "SearchObject", &[]);
+    let station = r.send(Verb::Enable, "StationKeeping", &[]);
     assert!(
         r.until(station, 20.0).is_none(),
         "station keeping runs until disabled"
     );
-    r.send_to(station, verb::DISABLE, "StationKeeping", &[]);
-    r.send_to(keep, verb::DISABLE, "KeepAltitude", &[]);
+    r.send_to(station, Verb::Disable, "StationKeeping", &[]);
+    r.send_to(keep, Verb::Disable, "KeepAltitude", &[]);
 
-    let surface = r.send(verb::ENABLE, "Surface", &[]);
+    let surface = r.send(Verb::Enable, "Surface", &[]);
     let e = r.until(surface, 180.0).expect("Surface ended");
     expect_ok("Surface", &e);
     assert!(r.truth().position[2] < 0.6);
@@ -167,10 +167,10 @@ fn primitives_fail_with_their_reason_and_stop_when_disabled() {
     let mut s = scenario();
     s.start = [10.0, -4.0, 8.0];
     let mut r = rig(s, PrimitiveParams::default());
-    r.send(verb::EXECUTE, "Vehicle", &[sym("ON")]);
-    r.send(verb::EXECUTE, "Lights", &[sym("ON")]);
+    r.send(Verb::Execute, "Vehicle", &[sym("ON")]);
+    r.send(Verb::Execute, "Lights", &[sym("ON")]);
     let search = r.send(
-        verb::ENABLE,
+        Verb::Enable,
         "SearchObject",
         &[txt("width=100;height=600;orientation=0"), num(0.5)],
     );
@@ -184,16 +184,16 @@ fn primitives_fail_with_their_reason_and_stop_when_disabled() {
     );
 
     // Bad arguments are refused at once, with the signature.
-    let a = action(99, verb::ENABLE, "Goto", &[num(1.0)]);
+    let a = action(99, Verb::Enable, "Goto", &[num(1.0)]);
     let now = r.io.sim.time_ns();
     let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
     assert_eq!(ev.len(), 1);
     assert!(ev[0].reason.as_str().contains("Goto(x, y)"), "{ev:?}");
 
     // Disabled mid-way: the Goto stops driving, the thrusters fall idle, no event.
-    let goto = r.send(verb::ENABLE, "Goto", &[num(40.0), num(-4.0)]);
+    let goto = r.send(Verb::Enable, "Goto", &[num(40.0), num(-4.0)]);
     assert!(r.until(goto, 5.0).is_none());
-    r.send_to(goto, verb::DISABLE, "Goto", &[]);
+    r.send_to(goto, Verb::Disable, "Goto", &[]);
     assert!(r.until(goto, 1.0).is_none());
     let thrust: f64 =
         r.io.sim
@@ -217,8 +217,8 @@ fn primitives_fail_with_their_reason_and_stop_when_disabled() {
         },
     ];
     let mut r = rig(s, PrimitiveParams::default());
-    let hb = r.send(verb::ENABLE, "HeartBeat", &[num(5.0)]);
-    let leak = r.send(verb::ENABLE, "WaterLeakage", &[]);
+    let hb = r.send(Verb::Enable, "HeartBeat", &[num(5.0)]);
+    let leak = r.send(Verb::Enable, "WaterLeakage", &[]);
     let e = r.until(hb, 10.0).expect("heartbeat ended");
     assert_eq!(
         (e.event.as_str(), e.reason.as_str()),
@@ -233,11 +233,44 @@ fn primitives_fail_with_their_reason_and_stop_when_disabled() {
     s.seabed_depth = 80.0;
     s.start = [0.0, 0.0, 5.0];
     let mut r = rig(s, PrimitiveParams::default());
-    r.send(verb::EXECUTE, "Vehicle", &[sym("ON")]);
-    let keep = r.send(verb::ENABLE, "KeepAltitude", &[num(3.0)]);
+    r.send(Verb::Execute, "Vehicle", &[sym("ON")]);
+    let keep = r.send(Verb::Enable, "KeepAltitude", &[num(3.0)]);
     let e = r.until(keep, 10.0).expect("ended");
     assert_eq!(
         (e.event.as_str(), e.reason.as_str()),
         ("fail", "altitude lost")
     );
+}
+
+#[test]
+fn unknown_verbs_and_commands_fail_with_the_reason() {
+    // What the vehicle cannot do is answered with a `fail` naming why, never ignored: a verb
+    // code it does not speak, a command it does not have, an argument a command does not take.
+    let mut r = rig(scenario(), PrimitiveParams::default());
+    let now = r.io.sim.time_ns();
+    let mut odd = action(1, Verb::Enable, "Goto", &[num(1.0), num(2.0)]);
+    odd.verb = 9;
+    assert_eq!(odd.kind(), Err(9));
+    let cases = [
+        (odd, "unknown verb code 9"),
+        (
+            action(2, Verb::Execute, "Sonar", &[sym("ON")]),
+            "no command Sonar(ON)",
+        ),
+        (
+            action(3, Verb::Execute, "Lights", &[sym("DIM")]),
+            "no command Lights(DIM)",
+        ),
+        (
+            action(4, Verb::Execute, "Mode", &[sym("GPS2")]),
+            "unknown navigation mode GPS2",
+        ),
+    ];
+    for (a, why) in cases {
+        let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
+        assert_eq!(ev.len(), 1, "{a:?}: {ev:?}");
+        assert_eq!((ev[0].task, ev[0].event.as_str()), (a.task, "fail"));
+        assert!(ev[0].reason.as_str().contains(why), "{:?}", ev[0].reason);
+    }
+    assert!(r.arch.active_tasks().is_empty(), "nothing started");
 }
