@@ -1,6 +1,10 @@
 //! The AAL over real iceoryx2 services: bindings against the catalog, actions and events in
 //! one process and across processes, a killed architecture reported as dead.
+//!
+//! `harness = false` (libtest-mimic): run with a child role, `main` is the architecture process of the cross-process test; otherwise it
+//! runs the tests in its list (a `#[test]` attribute does nothing here).
 
+use libtest_mimic::Trial;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Child;
@@ -37,7 +41,6 @@ fn provider(name: &str, catalog: &Catalog, subsystem: mcl::catalog::Subsystem) -
     }
 }
 
-#[test]
 fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise() {
     use mcl::catalog::Subsystem;
     let (net, catalog) = mission();
@@ -92,7 +95,6 @@ fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full
     assert!(matches!(err, BindError::Ambiguous { ref primitive, .. } if primitive == "Goto"));
 }
 
-#[test]
 fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
     let (net, _) = mission();
     let (id, task) = net
@@ -177,7 +179,6 @@ fn wait_incoming(
     }
 }
 
-#[test]
 fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
     let domain = Domain::isolated("aal1");
     let arch_node = domain.node("vehicle").expect("node");
@@ -244,11 +245,7 @@ fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
 }
 
 /// The architecture process: announces `Goto`, answers every enable with `ok`.
-#[test]
 fn child_architecture() {
-    if Domain::child_role().as_deref() != Some("vehicle") {
-        return;
-    }
     let domain = Domain::from_env().expect("domain");
     let node = domain.node("vehicle").expect("node");
     let mut link = ArchitectureLink::connect(node, "vehicle", &["Goto"]).expect("link");
@@ -267,12 +264,11 @@ fn child_architecture() {
 
 fn spawn_child(domain: &Domain) -> Child {
     domain
-        .child_test("child_architecture", "vehicle")
+        .child("vehicle")
         .and_then(|mut c| c.spawn())
         .expect("spawn")
 }
 
-#[test]
 fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives() {
     let domain = Domain::isolated("aal2");
     let mut child = spawn_child(&domain);
@@ -332,4 +328,29 @@ fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitiv
         };
         assert_eq!(b.route(*task), Route::Architecture(0));
     }
+}
+
+fn trial(name: &str, test: fn()) -> Trial {
+    Trial::test(name, move || {
+        test();
+        Ok(())
+    })
+}
+
+fn main() {
+    // A child process of one of the tests: play its role, nothing else.
+    if let Some(role) = Domain::child_role() {
+        match role.as_str() {
+            "vehicle" => child_architecture(),
+            other => panic!("no child role {other} in this test binary"),
+        }
+        return;
+    }
+    let tests = vec![
+        trial("a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise", a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise),
+        trial("actions_carry_the_resolved_arguments_and_refuse_unbound_ones", actions_carry_the_resolved_arguments_and_refuse_unbound_ones),
+        trial("actions_and_events_flow_in_one_process_and_silence_is_a_fault", actions_and_events_flow_in_one_process_and_silence_is_a_fault),
+        trial("a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives", a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives),
+    ];
+    libtest_mimic::run(&libtest_mimic::Arguments::from_args(), tests).exit();
 }

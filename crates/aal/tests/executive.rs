@@ -1,7 +1,11 @@
 //! The executive loop over real iceoryx2 services: a mission runs to its end, the operator
 //! aborts it through its own structure, a crashed architecture fails its primitives, and a
 //! mission that needs what nobody provides never starts.
+//!
+//! `harness = false` (libtest-mimic): run with a child role, `main` is the vehicle process of the crash test; otherwise it
+//! runs the tests in its list (a `#[test]` attribute does nothing here).
 
+use libtest_mimic::Trial;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -86,7 +90,6 @@ fn names(seen: &Seen) -> Vec<(String, Verb)> {
         .collect()
 }
 
-#[test]
 fn a_mission_runs_to_ok_event_driven() {
     let domain = Domain::isolated("exec1");
     let net = compile(MISSION);
@@ -135,7 +138,6 @@ fn a_mission_runs_to_ok_event_driven() {
     );
 }
 
-#[test]
 fn the_operator_aborts_through_the_mission_and_every_primitive_is_disabled() {
     let domain = Domain::isolated("exec2");
     let net = compile(MISSION);
@@ -179,7 +181,6 @@ fn the_operator_aborts_through_the_mission_and_every_primitive_is_disabled() {
     assert!(exec.player().active_tasks().is_empty());
 }
 
-#[test]
 fn a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts() {
     let domain = Domain::isolated("exec3");
     let net = compile("mission { Goto(1.0, 2.0); Grasp() }");
@@ -198,11 +199,7 @@ fn a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts() 
 }
 
 /// A vehicle process that starts its primitives and never ends them (it will be killed).
-#[test]
 fn child_vehicle() {
-    if Domain::child_role().as_deref() != Some("vehicle") {
-        return;
-    }
     let domain = Domain::from_env().expect("domain");
     let node = domain.node("vehicle").expect("node");
     let link = ArchitectureLink::connect(node, "vehicle", &["Goto", "Surface", "WaterLeakage"])
@@ -215,12 +212,11 @@ fn child_vehicle() {
     }
 }
 
-#[test]
 fn a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told() {
     let domain = Domain::isolated("exec4");
     let net = compile(MISSION);
     let mut child = domain
-        .child_test("child_vehicle", "vehicle")
+        .child("vehicle")
         .and_then(|mut c| c.spawn())
         .expect("spawn");
     let mut exec = executive(&domain, &net).expect("binds");
@@ -244,4 +240,41 @@ fn a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told(
         "{notices:?}"
     );
     assert!(exec.player().active_tasks().is_empty());
+}
+
+fn trial(name: &str, test: fn()) -> Trial {
+    Trial::test(name, move || {
+        test();
+        Ok(())
+    })
+}
+
+fn main() {
+    // A child process of one of the tests: play its role, nothing else.
+    if let Some(role) = Domain::child_role() {
+        match role.as_str() {
+            "vehicle" => child_vehicle(),
+            other => panic!("no child role {other} in this test binary"),
+        }
+        return;
+    }
+    let tests = vec![
+        trial(
+            "a_mission_runs_to_ok_event_driven",
+            a_mission_runs_to_ok_event_driven,
+        ),
+        trial(
+            "the_operator_aborts_through_the_mission_and_every_primitive_is_disabled",
+            the_operator_aborts_through_the_mission_and_every_primitive_is_disabled,
+        ),
+        trial(
+            "a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts",
+            a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts,
+        ),
+        trial(
+            "a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told",
+            a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told,
+        ),
+    ];
+    libtest_mimic::run(&libtest_mimic::Arguments::from_args(), tests).exit();
 }

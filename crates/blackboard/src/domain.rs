@@ -12,7 +12,7 @@ use crate::{Error, Ipc};
 /// The environment variable that carries a domain's prefix to a child process.
 pub const PREFIX_ENV: &str = "RAUVI_IOX2_PREFIX";
 
-/// The environment variable that tells a test binary re-run by [`Domain::child_test`] which
+/// The environment variable that tells a test binary re-run by [`Domain::child`] which
 /// role to play.
 pub const ROLE_ENV: &str = "RAUVI_TEST_ROLE";
 
@@ -78,20 +78,20 @@ impl Domain {
         format!("rv{tag}_{pid}_{n}_")
     }
 
-    /// A command that runs test `test` of the current test binary again, as a child process
-    /// in this domain, playing `role` (see [`Domain::child_role`]): how the cross-process
-    /// tests start writers and architectures that they can then kill. Its standard output is
-    /// discarded.
-    pub fn child_test(&self, test: &str, role: &str) -> std::io::Result<std::process::Command> {
+    /// A command that runs the current executable again as a child process in this domain,
+    /// playing `role` (see [`Domain::child_role`]): how the cross-process tests start writers
+    /// and architectures that they can then kill. Those test binaries are `harness = false`:
+    /// their `main` plays the role when one is given, and runs the tests otherwise, so a
+    /// child is never counted as a test. Its standard output is discarded.
+    pub fn child(&self, role: &str) -> std::io::Result<std::process::Command> {
         let mut cmd = std::process::Command::new(std::env::current_exe()?);
-        cmd.args(["--exact", test, "--nocapture", "--test-threads=1"])
-            .env(ROLE_ENV, role)
+        cmd.env(ROLE_ENV, role)
             .env(PREFIX_ENV, &self.prefix)
             .stdout(std::process::Stdio::null());
         Ok(cmd)
     }
 
-    /// The role this process was given by [`Domain::child_test`], if it is such a child.
+    /// The role this process was given by [`Domain::child`], if it is such a child.
     pub fn child_role() -> Option<String> {
         std::env::var(ROLE_ENV).ok()
     }

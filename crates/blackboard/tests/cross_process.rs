@@ -1,11 +1,15 @@
 //! A writer and a reader in separate processes: the reader sees the writer killed
 //! (SIGKILL, no cleanup) and follows a restarted writer (around iceoryx2#2008).
 //!
-//! The writer is this test binary run again by `Domain::child_test` as role `writer`: the
-//! `child_writer` test does nothing in a process without that role.
+//! The writer is this test binary run again by `Domain::child` as role `writer`. The binary
+//! is `harness = false` (libtest-mimic): `main` plays the role when it is given one and runs
+//! the tests otherwise, so the child is not a test. A new test must be added to `main`'s list
+//! (a `#[test]` attribute does nothing here).
 
 use std::process::Child;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use libtest_mimic::Trial;
 
 use blackboard::{
     BoardReader, Domain, Error, Freshness, Key, ProducerBuilder, WriterState, ZeroCopySend,
@@ -28,11 +32,7 @@ fn wall_ns() -> u64 {
 }
 
 /// The writer process: publishes a counter every millisecond until killed (or 60 s).
-#[test]
 fn child_writer() {
-    if Domain::child_role().as_deref() != Some("writer") {
-        return;
-    }
     let domain = Domain::from_env().expect("iceoryx2 setup");
     let node = domain.node("writer").expect("iceoryx2 setup");
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -72,7 +72,7 @@ fn child_writer() {
 
 fn spawn_writer(domain: &Domain) -> Child {
     domain
-        .child_test("child_writer", "writer")
+        .child("writer")
         .and_then(|mut c| c.spawn())
         .expect("spawn the writer")
 }
@@ -96,7 +96,6 @@ impl Drop for KillOnDrop {
     }
 }
 
-#[test]
 fn reader_detects_a_killed_writer_and_follows_its_restart() {
     let domain = Domain::isolated("xproc");
     let node = domain.node("reader").expect("iceoryx2 setup");
@@ -152,7 +151,6 @@ fn reader_detects_a_killed_writer_and_follows_its_restart() {
     assert_eq!(r.freshness(), Freshness::Fresh);
 }
 
-#[test]
 fn a_reader_started_after_the_writer_died_sees_it_gone() {
     let domain = Domain::isolated("late");
     let node = domain.node("reader").expect("iceoryx2 setup");
@@ -172,4 +170,33 @@ fn a_reader_started_after_the_writer_died_sees_it_gone() {
     assert_eq!(r.writer(), WriterState::Gone);
     assert_eq!(r.freshness(), Freshness::Stale);
     assert!(r.value().count > 0, "the last value is still there");
+}
+
+fn trial(name: &str, test: fn()) -> Trial {
+    Trial::test(name, move || {
+        test();
+        Ok(())
+    })
+}
+
+fn main() {
+    // A child process of one of the tests: play its role, nothing else.
+    if let Some(role) = Domain::child_role() {
+        match role.as_str() {
+            "writer" => child_writer(),
+            other => panic!("no child role {other} in this test binary"),
+        }
+        return;
+    }
+    let tests = vec![
+        trial(
+            "reader_detects_a_killed_writer_and_follows_its_restart",
+            reader_detects_a_killed_writer_and_follows_its_restart,
+        ),
+        trial(
+            "a_reader_started_after_the_writer_died_sees_it_gone",
+            a_reader_started_after_the_writer_died_sees_it_gone,
+        ),
+    ];
+    libtest_mimic::run(&libtest_mimic::Arguments::from_args(), tests).exit();
 }
