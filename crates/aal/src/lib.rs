@@ -86,20 +86,24 @@ pub enum Error {
     #[error("the {0} architecture is dead: its actions cannot be delivered")]
     PeerDead(String),
     /// Something iceoryx2 refused.
-    #[error("iceoryx2: {what}: {detail}")]
+    #[error("iceoryx2: {what}: {source}")]
     Iox {
         /// What was being done.
         what: &'static str,
-        /// iceoryx2's error.
-        detail: String,
+        /// iceoryx2's error, kept as the source.
+        #[source]
+        source: blackboard::IoxError,
     },
 }
 
 impl Error {
-    pub(crate) fn iox(what: &'static str, e: impl std::fmt::Debug) -> Self {
+    pub(crate) fn iox<E: std::error::Error + Send + Sync + 'static>(
+        what: &'static str,
+        e: E,
+    ) -> Self {
         Error::Iox {
             what,
-            detail: format!("{e:?}"),
+            source: blackboard::IoxError::new(e),
         }
     }
 }

@@ -122,16 +122,16 @@ fn check_architecture(architecture: &str) -> Result<(), Error> {
     }
 }
 
-fn port_err(e: impl std::fmt::Debug) -> Error {
+fn port_err(e: impl std::error::Error + Send + Sync + 'static) -> Error {
     Error::iox("creating a port", e)
 }
 
 fn services(node: &Node<Ipc>, architecture: &str) -> Result<Services, Error> {
     check_architecture(architecture)?;
-    fn pubsub_err(e: impl std::fmt::Debug) -> Error {
+    fn pubsub_err(e: impl std::error::Error + Send + Sync + 'static) -> Error {
         Error::iox("opening a publish-subscribe service", e)
     }
-    fn event_err(e: impl std::fmt::Debug) -> Error {
+    fn event_err(e: impl std::error::Error + Send + Sync + 'static) -> Error {
         Error::iox("opening an event service", e)
     }
     Ok(Services {

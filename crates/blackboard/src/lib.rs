@@ -157,24 +157,75 @@ pub enum Error {
         "producer `{0}` has no free generation: {MAX_GENERATIONS} old ones are still held by readers"
     )]
     Generations(String),
+    /// A second writer for one entry of a producer.
+    #[error("entry `{key}` of producer `{producer}` already has its writer")]
+    EntryTaken {
+        /// The producer.
+        producer: String,
+        /// The entry.
+        key: &'static str,
+    },
     /// Something iceoryx2 refused.
-    #[error("iceoryx2: {what}: {detail}")]
+    #[error("iceoryx2: {what}: {source}")]
     Iox {
         /// What was being done.
         what: &'static str,
-        /// iceoryx2's error.
-        detail: String,
+        /// iceoryx2's error, kept as the source.
+        #[source]
+        source: IoxError,
     },
 }
 
 impl Error {
-    fn iox(what: &'static str, e: impl std::fmt::Debug) -> Self {
+    fn iox<E: std::error::Error + Send + Sync + 'static>(what: &'static str, e: E) -> Self {
         Error::Iox {
             what,
-            detail: format!("{e:?}"),
+            source: IoxError::new(e),
         }
     }
 }
+
+/// An error iceoryx2 returned, kept whole as the source of ours (`Error::source` reaches it
+/// and what caused it). Cheap to clone; two are equal when they say the same.
+#[derive(Clone)]
+pub struct IoxError(std::sync::Arc<dyn std::error::Error + Send + Sync>);
+
+impl IoxError {
+    /// Wraps iceoryx2's error.
+    pub fn new<E: std::error::Error + Send + Sync + 'static>(e: E) -> Self {
+        Self(std::sync::Arc::new(e))
+    }
+    /// iceoryx2's error.
+    pub fn inner(&self) -> &(dyn std::error::Error + Send + Sync + 'static) {
+        &*self.0
+    }
+}
+
+impl std::fmt::Debug for IoxError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(&*self.0, f)
+    }
+}
+
+impl std::fmt::Display for IoxError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(&*self.0, f)
+    }
+}
+
+impl std::error::Error for IoxError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
+impl PartialEq for IoxError {
+    fn eq(&self, other: &Self) -> bool {
+        self.to_string() == other.to_string()
+    }
+}
+
+impl Eq for IoxError {}
 
 fn service_name(producer: &str, generation: u32) -> Result<ServiceName, Error> {
     ServiceName::new(&format!("rauvi/bb/{producer}/g{generation}"))
@@ -389,10 +440,10 @@ impl Producer {
             ty: std::any::type_name::<T>(),
         };
         if self.claimed.contains(&key.id) {
-            return Err(Error::iox(
-                "taking an entry writer",
-                format!("entry `{}` already has its writer", key.name),
-            ));
+            return Err(Error::EntryTaken {
+                producer: self.inner.producer.clone(),
+                key: key.name,
+            });
         }
         let handle = self
             .inner

@@ -211,3 +211,25 @@ fn isolated_domains_do_not_see_each_other_and_clean_up() {
         .collect();
     assert!(left.is_empty(), "left in /dev/shm: {left:?}");
 }
+
+#[test]
+fn iceoryx2_errors_are_kept_as_the_source() {
+    let domain = Domain::isolated("source");
+    // A node name iceoryx2 refuses: our error says what was done, its source is iceoryx2's.
+    let err = domain.node(&"n".repeat(4096)).expect_err("must be refused");
+    assert!(
+        matches!(
+            err,
+            Error::Iox {
+                what: "node name",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let source = std::error::Error::source(&err).expect("iceoryx2's error is the source");
+    assert!(
+        err.to_string().ends_with(&source.to_string()),
+        "{err} / {source}"
+    );
+}

@@ -19,16 +19,17 @@ use crate::{SharedSim, arm_reading, lock, measurement};
 
 /// Why the transport failed.
 #[derive(Debug, thiserror::Error)]
-#[error("iceoryx2: {what}: {detail}")]
+#[error("iceoryx2: {what}: {source}")]
 pub struct IpcError {
     what: &'static str,
-    detail: String,
+    #[source]
+    source: blackboard::IoxError,
 }
 
-fn err(what: &'static str) -> impl Fn(&dyn std::fmt::Debug) -> IpcError {
+fn err<E: std::error::Error + Send + Sync + 'static>(what: &'static str) -> impl Fn(E) -> IpcError {
     move |e| IpcError {
         what,
-        detail: format!("{e:?}"),
+        source: blackboard::IoxError::new(e),
     }
 }
 
@@ -212,7 +213,7 @@ struct Services {
 }
 
 fn services(node: &Node<Ipc>) -> Result<Services, IpcError> {
-    let name = |n: &str| ServiceName::new(n).map_err(|e| err("service name")(&e));
+    let name = |n: &str| ServiceName::new(n).map_err(err("service name"));
     Ok(Services {
         readings: node
             .service_builder(&name("rauvi/sim/readings")?)
@@ -222,7 +223,7 @@ fn services(node: &Node<Ipc>) -> Result<Services, IpcError> {
             .max_subscribers(8)
             .max_publishers(2)
             .open_or_create()
-            .map_err(|e| err("opening rauvi/sim/readings")(&e))?,
+            .map_err(err("opening rauvi/sim/readings"))?,
         commands: node
             .service_builder(&name("rauvi/sim/commands")?)
             .publish_subscribe::<CommandMsg>()
@@ -231,7 +232,7 @@ fn services(node: &Node<Ipc>) -> Result<Services, IpcError> {
             .max_subscribers(2)
             .max_publishers(8)
             .open_or_create()
-            .map_err(|e| err("opening rauvi/sim/commands")(&e))?,
+            .map_err(err("opening rauvi/sim/commands"))?,
     })
 }
 
@@ -263,12 +264,12 @@ impl SimNodeTask {
                 .readings
                 .publisher_builder()
                 .create()
-                .map_err(|e| err("a readings publisher")(&e))?,
+                .map_err(err("a readings publisher"))?,
             commands: s
                 .commands
                 .subscriber_builder()
                 .create()
-                .map_err(|e| err("a commands subscriber")(&e))?,
+                .map_err(err("a commands subscriber"))?,
             sim,
             period,
             steps: 0,
@@ -350,12 +351,12 @@ impl Wire {
                 .readings
                 .subscriber_builder()
                 .create()
-                .map_err(|e| err("a readings subscriber")(&e))?,
+                .map_err(err("a readings subscriber"))?,
             commands: s
                 .commands
                 .publisher_builder()
                 .create()
-                .map_err(|e| err("a commands publisher")(&e))?,
+                .map_err(err("a commands publisher"))?,
             clock,
             _services: s,
             _node: node,

@@ -39,7 +39,7 @@ mod run;
     version,
     about = "Mission executive for intervention AUVs: compile, verify and run MCL missions",
     long_about = None,
-    after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --require-final Surface,AbortMission\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 100\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot\n  rauvi-cli inspect object_recovery.mcap\n\nParameters come from MISSION's .params.toml next to it unless --params is given.\nExit codes: 0 ok / proved, 1 a property fails or the mission failed, 2 bad input or usage;\n`run` also 3 aborted, 4 time limit, 5 ok through the safety measures, 130 interrupted."
+    after_help = epilogue("Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --require-final Surface,AbortMission\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 100\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot\n  rauvi-cli inspect object_recovery.mcap\n\nParameters come from MISSION's .params.toml next to it unless --params is given.", &Exit::ALL)
 )]
 struct Cli {
     #[command(subcommand)]
@@ -77,7 +77,7 @@ enum Format {
 enum Command {
     /// Compile a mission into its Petri net.
     #[command(
-        after_help = "Example:\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot"
+        after_help = epilogue("Example:\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot", &CHECKS)
     )]
     Compile {
         #[command(flatten)]
@@ -92,7 +92,7 @@ enum Command {
     /// Prove a mission deadlock-free and properly terminating (by construction), and report
     /// what leaves each loop; --exhaustive also explores the whole state space.
     #[command(
-        after_help = "Examples:\n  rauvi-cli verify missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --exhaustive --max-states 2000000\n\nExit codes: 0 proved, 1 a property fails, 2 bad input or usage."
+        after_help = epilogue("Examples:\n  rauvi-cli verify missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --exhaustive --max-states 2000000", &CHECKS)
     )]
     Verify {
         #[command(flatten)]
@@ -115,7 +115,7 @@ enum Command {
     /// Turn the HMI's intervention XML (Fig. 4: target and grasp points in mosaic pixels)
     /// into a concrete mission from a template, through a georeference of the mosaic.
     #[command(
-        after_help = "Example:\n  rauvi-cli instantiate --hmi missions/hmi/fig4_object_recovery.xml \\\n    --template missions/object_recovery.mcl --georef missions/hmi/mosaic_georef.toml \\\n    --params missions/object_recovery.params.toml -o mission.mcl\n\nThe HMI defines OBJECT_X, OBJECT_Y, OBJECT_CHARACTERISTICS and HAND_CHARACTERISTICS;\n--params and --param give the others (--param wins over both)."
+        after_help = epilogue("Example:\n  rauvi-cli instantiate --hmi missions/hmi/fig4_object_recovery.xml \\\n    --template missions/object_recovery.mcl --georef missions/hmi/mosaic_georef.toml \\\n    --params missions/object_recovery.params.toml -o mission.mcl\n\nThe HMI defines OBJECT_X, OBJECT_Y, OBJECT_CHARACTERISTICS and HAND_CHARACTERISTICS;\n--params and --param give the others (--param wins over both).", &CHECKS)
     )]
     Instantiate {
         /// The HMI's XML file.
@@ -154,30 +154,30 @@ enum Command {
     /// Run a mission against the built-in simulator (lockstep simulated time): the
     /// executive, the vehicle and arm architectures, the blackboard and the physics together.
     #[command(
-        after_help = "Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n  rauvi-cli run missions/object_recovery.mcl --realtime\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.\nExit codes: 0 the mission ended ok, 5 it ended ok through its safety measures (a catch block ran),\n1 it failed, 3 the operator aborted it, 4 still running at --limit, 130 interrupted (Ctrl-C), 2 bad input."
+        after_help = epilogue("Examples:\n  rauvi-cli run missions/object_recovery.mcl\n  rauvi-cli run missions/object_recovery.mcl --scenario missions/scenarios/water_leak.toml --seed 7\n  rauvi-cli run missions/object_recovery.mcl --realtime\n\nParameters come from --params FILE, or else from MISSION's .params.toml next to it, and --param.", &Exit::ALL)
     )]
     Run(run::RunArgs),
     /// Run a mission over many worlds drawn from ranges (seed, current, the object's offset
     /// and heading, seabed depth, sensor noise, faults), in parallel: success rate, outcomes
     /// by reason, duration, energy, the worst worlds and the command that reproduces each.
     #[command(
-        after_help = "Examples:\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 100 --seed 1\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 50 --vary current=0.5 --vary offset=1:4\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 20 --vary faults=0.5 --out camp/\n\nDefaults: seed always; current 0-0.3 m/s from any direction; object 0-3 m from where the mission\nexpects it, any heading; depth and noise as the scenario has them; no faults (docs/campaign.md).\nEach world that does not succeed gets DIR/world-K.toml (its scenario) and DIR/world-K.mcap.\nExit codes: 0 done (success rate at least --min-success), 1 below it, 2 bad input."
+        after_help = epilogue("Examples:\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 100 --seed 1\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 50 --vary current=0.5 --vary offset=1:4\n  rauvi-cli campaign missions/object_recovery.mcl --worlds 20 --vary faults=0.5 --out camp/\n\nDefaults: seed always; current 0-0.3 m/s from any direction; object 0-3 m from where the mission\nexpects it, any heading; depth and noise as the scenario has them; no faults (docs/campaign.md).\nEach world that does not succeed gets DIR/world-K.toml (its scenario) and DIR/world-K.mcap.", &CHECKS)
     )]
     Campaign(campaign::CampaignArgs),
     /// Run one part of a distributed mission over iceoryx2: the architectures' computer, or
     /// the Mission Control System.
     #[command(
-        after_help = "Example (two terminals):\n  rauvi-cli node architectures --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_\n\nBoth run on wall-clock time. `node mcs` takes the options of `run`; its exit codes are run's."
+        after_help = epilogue("Example (two terminals):\n  rauvi-cli node architectures --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_\n\nBoth run on wall-clock time. `node mcs` takes the options of `run`.", &Exit::ALL)
     )]
     Node {
         #[command(subcommand)]
         part: run::NodeCmd,
     },
     /// Summarise a run from its MCAP log: channels, message counts, the outcome.
-    #[command(after_help = "Example:\n  rauvi-cli inspect object_recovery.mcap --lines")]
+    #[command(after_help = epilogue("Example:\n  rauvi-cli inspect object_recovery.mcap --lines", &CHECKS))]
     Inspect(inspect::InspectArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
-    #[command(after_help = "Example:\n  rauvi-cli catalog --catalog my_primitives.toml")]
+    #[command(after_help = epilogue("Example:\n  rauvi-cli catalog --catalog my_primitives.toml", &[Exit::Ok, Exit::BadInput]))]
     Catalog {
         /// An extra catalog (TOML) merged over the built-in one (repeatable).
         #[arg(long = "catalog", value_name = "FILE")]
@@ -211,6 +211,51 @@ enum Exit {
     /// Interrupted (Ctrl-C).
     Interrupted = 130,
 }
+
+impl Exit {
+    const ALL: [Exit; 7] = [
+        Exit::Ok,
+        Exit::Failed,
+        Exit::BadInput,
+        Exit::Aborted,
+        Exit::TimeLimit,
+        Exit::SafetyMeasures,
+        Exit::Interrupted,
+    ];
+
+    /// What the code means, for `--help`.
+    fn meaning(self) -> &'static str {
+        match self {
+            Exit::Ok => "done: the mission ended ok, or it is proved",
+            Exit::Failed => {
+                "a property fails, or the mission failed (campaign: below --min-success)"
+            }
+            Exit::BadInput => "bad input or usage",
+            Exit::Aborted => "the operator aborted the mission",
+            Exit::TimeLimit => "still running at --limit",
+            Exit::SafetyMeasures => {
+                "the mission ended ok through its safety measures (a catch block ran)"
+            }
+            Exit::Interrupted => "interrupted (Ctrl-C)",
+        }
+    }
+}
+
+/// A command's `--help` epilogue: `text`, then the exit codes it can end with, written from
+/// [`Exit`] so that the list and the codes cannot disagree.
+fn epilogue(text: &str, codes: &[Exit]) -> String {
+    let mut s = format!("{text}\n\nExit codes:");
+    for &c in codes {
+        s.push_str(&format!("\n  {:>3}  {}", c as u8, c.meaning()));
+    }
+    s
+}
+
+/// What the parts of a distributed run other than `mcs` end with (they run until stopped).
+const PARTS: [Exit; 3] = [Exit::Ok, Exit::BadInput, Exit::Interrupted];
+
+/// What `compile`, `verify`, `instantiate`, `inspect` and `catalog` end with.
+const CHECKS: [Exit; 3] = [Exit::Ok, Exit::Failed, Exit::BadInput];
 
 impl<E: std::fmt::Display> From<E> for Fail {
     fn from(e: E) -> Self {

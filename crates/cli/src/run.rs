@@ -412,29 +412,29 @@ pub enum NodeCmd {
     /// The architectures' computer in one process: the simulator, the vehicle and the arm
     /// architectures on wall-clock deadlines, until Ctrl-C.
     #[command(
-        after_help = "Example (two terminals):\n  rauvi-cli node architectures --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_"
+        after_help = crate::epilogue("Example (two terminals):\n  rauvi-cli node architectures --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_", &crate::PARTS)
     )]
     Architectures(WorldArgs),
     /// The simulator alone: physics, sensors, faults; readings and commands over iceoryx2.
     #[command(
-        after_help = "Example (four terminals, one part each):\n  rauvi-cli node sim --domain demo_ --scenario missions/scenarios/water_leak.toml\n  rauvi-cli node vehicle --domain demo_\n  rauvi-cli node arm --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_"
+        after_help = crate::epilogue("Example (four terminals, one part each):\n  rauvi-cli node sim --domain demo_ --scenario missions/scenarios/water_leak.toml\n  rauvi-cli node vehicle --domain demo_\n  rauvi-cli node arm --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_", &crate::PARTS)
     )]
     Sim(WorldArgs),
     /// The vehicle architecture alone, its drivers over iceoryx2 to `node sim`.
     #[command(
-        after_help = "Example:\n  rauvi-cli node vehicle --domain demo_   (with `node sim --domain demo_` running)"
+        after_help = crate::epilogue("Example:\n  rauvi-cli node vehicle --domain demo_   (with `node sim --domain demo_` running)", &crate::PARTS)
     )]
     Vehicle(WorldArgs),
     /// The arm architecture alone, its drivers over iceoryx2 to `node sim`.
     #[command(
-        after_help = "Example:\n  rauvi-cli node arm --domain demo_   (with `node sim --domain demo_` running)"
+        after_help = crate::epilogue("Example:\n  rauvi-cli node arm --domain demo_   (with `node sim --domain demo_` running)", &crate::PARTS)
     )]
     Arm(WorldArgs),
     /// The Mission Control System: runs MISSION against the architectures of the same
     /// domain (`node architectures`, or `node sim`, `node vehicle` and `node arm`), on
     /// wall-clock time.
     #[command(
-        after_help = "Example:\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_ --wait 60\n\nExit codes: as `rauvi-cli run` (0 ok, 5 ok through the safety measures, 1 failed, 3 aborted,\n4 time limit, 130 interrupted, 2 bad input or no architectures)."
+        after_help = crate::epilogue("Example:\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_ --wait 60\n\nNo architectures within --wait is bad input (2).", &crate::Exit::ALL)
     )]
     Mcs {
         #[command(flatten)]

@@ -247,6 +247,46 @@ fn version_and_help_have_examples() {
         let o = cli(&[sub, "--help"]);
         assert!(text(&o.stdout).contains("Example"), "{sub}");
     }
+    // Every command's help lists its exit codes, from the one exit-code type.
+    let subs: &[&[&str]] = &[
+        &[],
+        &["compile"],
+        &["verify"],
+        &["instantiate"],
+        &["run"],
+        &["campaign"],
+        &["inspect"],
+        &["catalog"],
+        &["node"],
+        &["node", "architectures"],
+        &["node", "sim"],
+        &["node", "vehicle"],
+        &["node", "arm"],
+        &["node", "mcs"],
+    ];
+    for sub in subs {
+        let args: Vec<&str> = sub.iter().copied().chain(["--help"]).collect();
+        let help = text(&cli(&args).stdout);
+        let codes = help
+            .split("Exit codes:")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{sub:?}: {help}"));
+        assert!(
+            codes.contains("  2  bad input or usage"),
+            "{sub:?}: {codes}"
+        );
+    }
+    let run = text(&cli(&["run", "--help"]).stdout);
+    for code in [
+        "0  done",
+        "1  a property fails",
+        "3  the operator",
+        "4  still running",
+        "5  the mission ended ok through",
+        "130  interrupted",
+    ] {
+        assert!(run.contains(code), "run --help lacks {code}: {run}");
+    }
 }
 
 #[test]
