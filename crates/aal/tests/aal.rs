@@ -1,10 +1,10 @@
 //! The AAL over real iceoryx2 services: bindings against the catalog, actions and events in
 //! one process and across processes, a killed architecture reported as dead.
 //!
-//! `harness = false` (libtest-mimic): run with a child role, `main` is the architecture process of the cross-process test; otherwise it
-//! runs the tests in its list (a `#[test]` attribute does nothing here).
+//! `harness = false`, with `blackboard::harness::main`: given a child role, the binary is
+//! the architecture process of the cross-process test; otherwise it runs the tests in
+//! `main`'s list.
 
-use libtest_mimic::Trial;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Child;
@@ -330,27 +330,14 @@ fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitiv
     }
 }
 
-fn trial(name: &str, test: fn()) -> Trial {
-    Trial::test(name, move || {
-        test();
-        Ok(())
-    })
-}
-
 fn main() {
-    // A child process of one of the tests: play its role, nothing else.
-    if let Some(role) = Domain::child_role() {
-        match role.as_str() {
-            "vehicle" => child_architecture(),
-            other => panic!("no child role {other} in this test binary"),
-        }
-        return;
-    }
-    let tests = vec![
-        trial("a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise", a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise),
-        trial("actions_carry_the_resolved_arguments_and_refuse_unbound_ones", actions_carry_the_resolved_arguments_and_refuse_unbound_ones),
-        trial("actions_and_events_flow_in_one_process_and_silence_is_a_fault", actions_and_events_flow_in_one_process_and_silence_is_a_fault),
-        trial("a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives", a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives),
-    ];
-    libtest_mimic::run(&libtest_mimic::Arguments::from_args(), tests).exit();
+    blackboard::harness::main(
+        &[("vehicle", child_architecture)],
+        &[
+            ("a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise", a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise),
+            ("actions_carry_the_resolved_arguments_and_refuse_unbound_ones", actions_carry_the_resolved_arguments_and_refuse_unbound_ones),
+            ("actions_and_events_flow_in_one_process_and_silence_is_a_fault", actions_and_events_flow_in_one_process_and_silence_is_a_fault),
+            ("a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives", a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives),
+        ],
+    )
 }

@@ -2,10 +2,9 @@
 //! aborts it through its own structure, a crashed architecture fails its primitives, and a
 //! mission that needs what nobody provides never starts.
 //!
-//! `harness = false` (libtest-mimic): run with a child role, `main` is the vehicle process of the crash test; otherwise it
-//! runs the tests in its list (a `#[test]` attribute does nothing here).
+//! `harness = false`, with `blackboard::harness::main`: given a child role, the binary is
+//! the vehicle process of the crash test; otherwise it runs the tests in `main`'s list.
 
-use libtest_mimic::Trial;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -242,39 +241,26 @@ fn a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told(
     assert!(exec.player().active_tasks().is_empty());
 }
 
-fn trial(name: &str, test: fn()) -> Trial {
-    Trial::test(name, move || {
-        test();
-        Ok(())
-    })
-}
-
 fn main() {
-    // A child process of one of the tests: play its role, nothing else.
-    if let Some(role) = Domain::child_role() {
-        match role.as_str() {
-            "vehicle" => child_vehicle(),
-            other => panic!("no child role {other} in this test binary"),
-        }
-        return;
-    }
-    let tests = vec![
-        trial(
-            "a_mission_runs_to_ok_event_driven",
-            a_mission_runs_to_ok_event_driven,
-        ),
-        trial(
-            "the_operator_aborts_through_the_mission_and_every_primitive_is_disabled",
-            the_operator_aborts_through_the_mission_and_every_primitive_is_disabled,
-        ),
-        trial(
-            "a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts",
-            a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts,
-        ),
-        trial(
-            "a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told",
-            a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told,
-        ),
-    ];
-    libtest_mimic::run(&libtest_mimic::Arguments::from_args(), tests).exit();
+    blackboard::harness::main(
+        &[("vehicle", child_vehicle)],
+        &[
+            (
+                "a_mission_runs_to_ok_event_driven",
+                a_mission_runs_to_ok_event_driven,
+            ),
+            (
+                "the_operator_aborts_through_the_mission_and_every_primitive_is_disabled",
+                the_operator_aborts_through_the_mission_and_every_primitive_is_disabled,
+            ),
+            (
+                "a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts",
+                a_mission_needing_a_missing_primitive_or_an_unbound_parameter_never_starts,
+            ),
+            (
+                "a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told",
+                a_crashed_architecture_fails_its_running_primitives_and_the_operator_is_told,
+            ),
+        ],
+    )
 }

@@ -23,6 +23,8 @@
 #![deny(unsafe_code)]
 
 mod domain;
+#[cfg(feature = "test-harness")]
+pub mod harness;
 pub mod schema;
 
 use std::marker::PhantomData;

@@ -1,15 +1,11 @@
 //! A writer and a reader in separate processes: the reader sees the writer killed
 //! (SIGKILL, no cleanup) and follows a restarted writer (around iceoryx2#2008).
 //!
-//! The writer is this test binary run again by `Domain::child` as role `writer`. The binary
-//! is `harness = false` (libtest-mimic): `main` plays the role when it is given one and runs
-//! the tests otherwise, so the child is not a test. A new test must be added to `main`'s list
-//! (a `#[test]` attribute does nothing here).
+//! The writer is this test binary run again by `Domain::child` as role `writer`; the binary
+//! is `harness = false` with `blackboard::harness::main`, so the writer is not a test.
 
 use std::process::Child;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-
-use libtest_mimic::Trial;
 
 use blackboard::{
     BoardReader, Domain, Error, Freshness, Key, ProducerBuilder, WriterState, ZeroCopySend,
@@ -172,31 +168,18 @@ fn a_reader_started_after_the_writer_died_sees_it_gone() {
     assert!(r.value().count > 0, "the last value is still there");
 }
 
-fn trial(name: &str, test: fn()) -> Trial {
-    Trial::test(name, move || {
-        test();
-        Ok(())
-    })
-}
-
 fn main() {
-    // A child process of one of the tests: play its role, nothing else.
-    if let Some(role) = Domain::child_role() {
-        match role.as_str() {
-            "writer" => child_writer(),
-            other => panic!("no child role {other} in this test binary"),
-        }
-        return;
-    }
-    let tests = vec![
-        trial(
-            "reader_detects_a_killed_writer_and_follows_its_restart",
-            reader_detects_a_killed_writer_and_follows_its_restart,
-        ),
-        trial(
-            "a_reader_started_after_the_writer_died_sees_it_gone",
-            a_reader_started_after_the_writer_died_sees_it_gone,
-        ),
-    ];
-    libtest_mimic::run(&libtest_mimic::Arguments::from_args(), tests).exit();
+    blackboard::harness::main(
+        &[("writer", child_writer)],
+        &[
+            (
+                "reader_detects_a_killed_writer_and_follows_its_restart",
+                reader_detects_a_killed_writer_and_follows_its_restart,
+            ),
+            (
+                "a_reader_started_after_the_writer_died_sees_it_gone",
+                a_reader_started_after_the_writer_died_sees_it_gone,
+            ),
+        ],
+    )
 }

@@ -77,7 +77,7 @@ enum Format {
 enum Command {
     /// Compile a mission into its Petri net.
     #[command(
-        after_help = epilogue("Example:\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot", &CHECKS)
+        after_help = epilogue("Example:\n  rauvi-cli compile missions/object_recovery.mcl --format dot -o mission.dot", &MAKES)
     )]
     Compile {
         #[command(flatten)]
@@ -115,7 +115,7 @@ enum Command {
     /// Turn the HMI's intervention XML (Fig. 4: target and grasp points in mosaic pixels)
     /// into a concrete mission from a template, through a georeference of the mosaic.
     #[command(
-        after_help = epilogue("Example:\n  rauvi-cli instantiate --hmi missions/hmi/fig4_object_recovery.xml \\\n    --template missions/object_recovery.mcl --georef missions/hmi/mosaic_georef.toml \\\n    --params missions/object_recovery.params.toml -o mission.mcl\n\nThe HMI defines OBJECT_X, OBJECT_Y, OBJECT_CHARACTERISTICS and HAND_CHARACTERISTICS;\n--params and --param give the others (--param wins over both).", &CHECKS)
+        after_help = epilogue("Example:\n  rauvi-cli instantiate --hmi missions/hmi/fig4_object_recovery.xml \\\n    --template missions/object_recovery.mcl --georef missions/hmi/mosaic_georef.toml \\\n    --params missions/object_recovery.params.toml -o mission.mcl\n\nThe HMI defines OBJECT_X, OBJECT_Y, OBJECT_CHARACTERISTICS and HAND_CHARACTERISTICS;\n--params and --param give the others (--param wins over both).", &MAKES)
     )]
     Instantiate {
         /// The HMI's XML file.
@@ -177,7 +177,7 @@ enum Command {
     #[command(after_help = epilogue("Example:\n  rauvi-cli inspect object_recovery.mcap --lines", &CHECKS))]
     Inspect(inspect::InspectArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
-    #[command(after_help = epilogue("Example:\n  rauvi-cli catalog --catalog my_primitives.toml", &[Exit::Ok, Exit::BadInput]))]
+    #[command(after_help = epilogue("Example:\n  rauvi-cli catalog --catalog my_primitives.toml", &MAKES))]
     Catalog {
         /// An extra catalog (TOML) merged over the built-in one (repeatable).
         #[arg(long = "catalog", value_name = "FILE")]
@@ -226,9 +226,9 @@ impl Exit {
     /// What the code means, for `--help`.
     fn meaning(self) -> &'static str {
         match self {
-            Exit::Ok => "done: the mission ended ok, or it is proved",
+            Exit::Ok => "done: the mission ended ok, it is proved, or the command did its work",
             Exit::Failed => {
-                "a property fails, or the mission failed (campaign: below --min-success)"
+                "a property fails, the mission failed, a campaign is below --min-success, or a log ends early"
             }
             Exit::BadInput => "bad input or usage",
             Exit::Aborted => "the operator aborted the mission",
@@ -251,10 +251,11 @@ fn epilogue(text: &str, codes: &[Exit]) -> String {
     s
 }
 
-/// What the parts of a distributed run other than `mcs` end with (they run until stopped).
-const PARTS: [Exit; 3] = [Exit::Ok, Exit::BadInput, Exit::Interrupted];
+/// What commands that produce something end with (`compile`, `instantiate`, `catalog`, and
+/// the parts of a distributed run other than `mcs`, which end 0 when stopped with Ctrl-C).
+const MAKES: [Exit; 2] = [Exit::Ok, Exit::BadInput];
 
-/// What `compile`, `verify`, `instantiate`, `inspect` and `catalog` end with.
+/// What commands that check something end with (`verify`, `campaign`, `inspect`).
 const CHECKS: [Exit; 3] = [Exit::Ok, Exit::Failed, Exit::BadInput];
 
 impl<E: std::fmt::Display> From<E> for Fail {

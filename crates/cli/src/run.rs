@@ -412,22 +412,22 @@ pub enum NodeCmd {
     /// The architectures' computer in one process: the simulator, the vehicle and the arm
     /// architectures on wall-clock deadlines, until Ctrl-C.
     #[command(
-        after_help = crate::epilogue("Example (two terminals):\n  rauvi-cli node architectures --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_", &crate::PARTS)
+        after_help = crate::epilogue("Example (two terminals):\n  rauvi-cli node architectures --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_", &crate::MAKES)
     )]
     Architectures(WorldArgs),
     /// The simulator alone: physics, sensors, faults; readings and commands over iceoryx2.
     #[command(
-        after_help = crate::epilogue("Example (four terminals, one part each):\n  rauvi-cli node sim --domain demo_ --scenario missions/scenarios/water_leak.toml\n  rauvi-cli node vehicle --domain demo_\n  rauvi-cli node arm --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_", &crate::PARTS)
+        after_help = crate::epilogue("Example (four terminals, one part each):\n  rauvi-cli node sim --domain demo_ --scenario missions/scenarios/water_leak.toml\n  rauvi-cli node vehicle --domain demo_\n  rauvi-cli node arm --domain demo_\n  rauvi-cli node mcs missions/object_recovery.mcl --domain demo_", &crate::MAKES)
     )]
     Sim(WorldArgs),
     /// The vehicle architecture alone, its drivers over iceoryx2 to `node sim`.
     #[command(
-        after_help = crate::epilogue("Example:\n  rauvi-cli node vehicle --domain demo_   (with `node sim --domain demo_` running)", &crate::PARTS)
+        after_help = crate::epilogue("Example:\n  rauvi-cli node vehicle --domain demo_   (with `node sim --domain demo_` running)", &crate::MAKES)
     )]
     Vehicle(WorldArgs),
     /// The arm architecture alone, its drivers over iceoryx2 to `node sim`.
     #[command(
-        after_help = crate::epilogue("Example:\n  rauvi-cli node arm --domain demo_   (with `node sim --domain demo_` running)", &crate::PARTS)
+        after_help = crate::epilogue("Example:\n  rauvi-cli node arm --domain demo_   (with `node sim --domain demo_` running)", &crate::MAKES)
     )]
     Arm(WorldArgs),
     /// The Mission Control System: runs MISSION against the architectures of the same
