@@ -82,6 +82,16 @@ pub fn allocator(p: &VehicleParams) -> Allocator {
     )
 }
 
+/// The vehicle architecture's model of the simulated camera: its mount, image size and field
+/// of view, from the same description the simulator renders detections with.
+pub fn camera_model(c: &sim::CameraParams) -> vehicle::CameraModel {
+    vehicle::CameraModel {
+        position: c.position,
+        resolution: c.resolution,
+        hfov: c.hfov,
+    }
+}
+
 /// The arm architecture's kinematic model of the simulated arm: its DH table and mount, from
 /// the same description the simulator builds the arm from. `None` when the mount is rotated
 /// (the model's base frame is the body frame, translated).

@@ -449,7 +449,11 @@ pub(crate) fn vehicle_task<Io: vehicle::VehicleIo + Send + 'static>(
         ),
         Controller::new(ControlParams::default()),
         bridge::allocator(&config.vehicle.vehicle),
-        config.vehicle_primitives.clone(),
+        PrimitiveParams {
+            // The camera the simulator renders with, from the one vehicle description.
+            camera: bridge::camera_model(&config.vehicle.vehicle.camera),
+            ..config.vehicle_primitives.clone()
+        },
     );
     let task = VehicleTask::new(varch, vlink, io, config.vehicle_period, Some(nav_writer))
         .with_target(target_writer);

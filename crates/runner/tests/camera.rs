@@ -1,29 +1,28 @@
-//! The vehicle's camera model agrees with the simulator's camera: a detection placed on the
-//! seabed with `CameraModel::on_seabed` lands where the object is.
+//! The vehicle's camera model is the simulator's camera, from one vehicle description: a
+//! detection placed on the seabed with `CameraModel::on_seabed` lands where the object is,
+//! for the Girona 500's camera and for another mount, image size and field of view.
 
-use sim::{Reading, Scenario, SensorParams, Simulation, VehicleParams};
+use sim::{CameraParams, Reading, Scenario, Simulation, VehicleParams};
 use vehicle::CameraModel;
 
 #[test]
 fn the_camera_model_is_the_simulators_camera() {
-    let c = CameraModel::default();
-    let s = SensorParams::default();
-    assert_eq!(c.position, sim::scenario::CAMERA_POSITION);
-    assert_eq!(c.resolution, s.camera_resolution);
-    assert!((c.hfov - s.camera_hfov).abs() < 1e-12);
+    // The architecture's default (its unit tests') is the built-in vehicle's camera.
+    assert_eq!(
+        bridge::camera_model(&VehicleParams::girona500().camera),
+        CameraModel::default()
+    );
 }
 
-#[test]
-fn a_detection_is_placed_where_the_object_is() {
+/// How far from the object each detection of a simulated `camera` is placed by `model`, the
+/// vehicle tilted (roll 0.08, pitch 0.1, yaw 0.4 rad) with the object 0.3 m forward of the
+/// camera and 0.2 m to starboard (a model that ignored roll and pitch was 0.17 m off, seen).
+fn placement_errors(camera: &CameraParams, model: &CameraModel) -> Vec<f64> {
     let mut scenario = Scenario::default_scenario().expect("default");
     let object = scenario.object.clone().expect("object");
     let altitude = 1.3;
-    // The vehicle tilted (roll 0.08, pitch 0.1, yaw 0.4 rad), the object 0.3 m forward of
-    // the camera and 0.2 m to starboard: a model that ignored roll and pitch was 0.17 m off
-    // (seen).
-    let camera = CameraModel::default().position;
     let rpy: [f64; 3] = [0.08, 0.1, 0.4];
-    let (fwd, stb) = (camera[0] + 0.3, 0.2);
+    let (fwd, stb) = (camera.position[0] + 0.3, camera.position[1] + 0.2);
     let (c, s) = (rpy[2].cos(), rpy[2].sin());
     let start = [
         object.position[0] - (c * fwd - s * stb),
@@ -32,11 +31,13 @@ fn a_detection_is_placed_where_the_object_is() {
     ];
     scenario.start = start;
     scenario.current = [0.0; 3];
-    let mut sim = Simulation::new(scenario, VehicleParams::girona500(), None).expect("sim");
+    let mut vehicle = VehicleParams::girona500();
+    vehicle.camera = camera.clone();
+    let mut sim = Simulation::new(scenario, vehicle, None).expect("sim");
     sim.sim_mut().set_vehicle(start, rpy, [0.0; 3], [0.0; 3]);
     sim.set_lights(true);
     let seabed = sim.scenario().seabed_depth;
-    let mut placed = Vec::new();
+    let mut errors = Vec::new();
     for _ in 0..500 {
         let truth = sim.sim().vehicle();
         let readings = sim.step().to_vec();
@@ -45,20 +46,39 @@ fn a_detection_is_placed_where_the_object_is() {
                 detection: Some(d), ..
             } = r
             {
-                let world = CameraModel::default()
+                let p = model
                     .on_seabed(d.centroid, truth.position, truth.rpy, seabed)
                     .expect("the ray meets the seabed");
-                placed.push(world);
+                errors.push((p[0] - object.position[0]).hypot(p[1] - object.position[1]));
             }
         }
     }
-    assert!(placed.len() > 5, "{} detections", placed.len());
-    for p in &placed {
-        let e = (p[0] - object.position[0]).hypot(p[1] - object.position[1]);
-        assert!(
-            e < 0.05,
-            "placed at {p:?}, the object is at {:?}: {e:.3} m",
-            object.position
-        );
+    assert!(errors.len() > 5, "{} detections", errors.len());
+    errors
+}
+
+#[test]
+fn a_detection_is_placed_where_the_object_is() {
+    let camera = VehicleParams::girona500().camera;
+    for e in placement_errors(&camera, &bridge::camera_model(&camera)) {
+        assert!(e < 0.05, "placed {e:.3} m from the object");
     }
+}
+
+#[test]
+fn another_camera_in_the_description_moves_the_simulator_and_the_model_together() {
+    // Mounted further forward and to starboard, a larger image, a 50° field of view.
+    let camera = CameraParams {
+        position: [0.45, 0.05, 0.45],
+        resolution: [800.0, 600.0],
+        hfov: 50f64.to_radians(),
+    };
+    for e in placement_errors(&camera, &bridge::camera_model(&camera)) {
+        assert!(e < 0.05, "placed {e:.3} m from the object");
+    }
+    // The built-in model on that camera's detections is off: both must follow the
+    // description.
+    let wrong = placement_errors(&camera, &CameraModel::default());
+    let mean = wrong.iter().sum::<f64>() / wrong.len() as f64;
+    assert!(mean > 0.1, "the built-in model is only {mean:.3} m off");
 }

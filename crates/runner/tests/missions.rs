@@ -38,6 +38,21 @@ fn root() -> &'static Path {
 /// (`missions/scenarios/NAME.toml`), with the shipped parameters, the scenario's, then
 /// `params`.
 fn run_with(mission: &str, scenario: &str, params: &[(&str, &str)]) -> (Report, Lines) {
+    run_on(
+        VehicleDescription::girona500_arm5e(),
+        mission,
+        scenario,
+        params,
+    )
+}
+
+/// [`run_with`] for the vehicle `description`.
+fn run_on(
+    description: VehicleDescription,
+    mission: &str,
+    scenario: &str,
+    params: &[(&str, &str)],
+) -> (Report, Lines) {
     let catalog = mcl::Catalog::builtin().expect("catalog");
     let path = root().join(format!("missions/scenarios/{scenario}.toml"));
     let text = std::fs::read_to_string(&path).expect("scenario file");
@@ -51,7 +66,7 @@ fn run_with(mission: &str, scenario: &str, params: &[(&str, &str)]) -> (Report, 
     let src = std::fs::read_to_string(root().join(mission)).expect("mission");
     let compiled = mcl::compile_source(&src, &catalog, &binds).expect("compiles");
     let domain = Domain::isolated(scenario);
-    let config = RunConfig::new(file.scenario, VehicleDescription::girona500_arm5e());
+    let config = RunConfig::new(file.scenario, description);
     let mut lines = Lines::default();
     let report = runner::run(&compiled.net, &catalog, &domain, &config, &mut lines).expect("runs");
     for l in &lines.lines {
@@ -158,6 +173,22 @@ fn nominal() {
         report.navigation_error
     );
     assert!(lines.lines.iter().any(|l| l.contains("mission ok")));
+}
+
+#[test]
+fn the_vehicle_finds_and_takes_the_object_with_another_camera_in_its_description() {
+    // A narrower camera mounted elsewhere: the simulator renders with it and the vehicle
+    // architecture places detections and spaces its search with it (one description).
+    let mut d = VehicleDescription::girona500_arm5e();
+    d.vehicle.camera = sim::CameraParams {
+        position: [0.4, 0.05, 0.45],
+        resolution: [800.0, 600.0],
+        hfov: 55f64.to_radians(),
+    };
+    let (report, _) = run_on(d, "missions/object_recovery.mcl", "nominal", &[]);
+    assert_eq!(report.outcome, RunOutcome::Ok);
+    assert!(report.final_state.object_held, "{:?}", report.final_state);
+    assert!(ended_with(&report, "SearchObject", "ok"));
 }
 
 #[test]

@@ -46,7 +46,8 @@ pub(crate) mod groups {
 pub use arm::{Arm, ArmParams, JointParams};
 pub use grasp::{JawParams, ObjectParams};
 pub use params::{
-    Buoyancy, GIRONA500_TOML, ThrusterParams, VehicleDescription, VehicleParams, WaterParams,
+    Buoyancy, CameraParams, GIRONA500_TOML, ThrusterParams, VehicleDescription, VehicleParams,
+    WaterParams,
 };
 pub use scenario::{BatteryParams, DEFAULT_SCENARIO, FaultKind, FaultSpec, Scenario, Simulation};
 pub use sensors::{Reading, SensorParams, Sensors};

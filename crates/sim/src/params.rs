@@ -72,6 +72,35 @@ pub struct VehicleParams {
     pub surface_heave_damping: f64,
     /// Thrusters.
     pub thrusters: Vec<ThrusterParams>,
+    /// The downward camera (the Girona 500's if absent).
+    #[serde(default)]
+    pub camera: CameraParams,
+}
+
+/// The downward-looking pinhole camera as mounted on the vehicle: the simulator renders its
+/// detections from it and the vehicle architecture places them on the seabed with the same
+/// figures (`bridge::camera_model`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraParams {
+    /// Its position in the body frame (m); its optical axis is the body's z (down), the
+    /// image's u starboard, v aft.
+    pub position: [f64; 3],
+    /// Image size (px): width, height.
+    pub resolution: [f64; 2],
+    /// Horizontal field of view (rad).
+    pub hfov: f64,
+}
+
+impl Default for CameraParams {
+    /// The Girona 500's camera: under the hull, forward of the centre, 640 × 480, 70°.
+    fn default() -> Self {
+        Self {
+            position: [0.3, 0.0, 0.5],
+            resolution: [640.0, 480.0],
+            hfov: 70f64.to_radians(),
+        }
+    }
 }
 
 /// The world.
@@ -129,6 +158,7 @@ impl VehicleParams {
                 thruster("heave_stern", [-0.5827, 0.0, -0.3137], [0.0, 0.0, 1.0]),
                 thruster("sway", [-0.0627, 0.0307, -0.021], [0.0, 1.0, 0.0]),
             ],
+            camera: CameraParams::default(),
         }
     }
 
@@ -182,6 +212,16 @@ impl VehicleParams {
         }
         if !(self.surface_heave_damping.is_finite() && self.surface_heave_damping >= 0.0) {
             return bad("surface_heave_damping", "must be ≥ 0");
+        }
+        let c = &self.camera;
+        if !finite(&c.position) {
+            return bad("camera.position", "must be finite");
+        }
+        if !finite(&c.resolution) || c.resolution.iter().any(|&r| r < 1.0) {
+            return bad("camera.resolution", "must be two sizes of at least 1 px");
+        }
+        if !(c.hfov.is_finite() && c.hfov > 0.0 && c.hfov < std::f64::consts::PI) {
+            return bad("camera.hfov", "must be between 0 and π rad");
         }
         for (i, t) in self.thrusters.iter().enumerate() {
             let field = format!("thrusters[{i}] ({})", t.name);

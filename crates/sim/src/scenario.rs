@@ -8,7 +8,7 @@ use rapier3d_f64::math::Vector;
 
 use crate::arm::ArmParams;
 use crate::grasp::{JawParams, ObjectParams};
-use crate::params::{VehicleParams, WaterParams};
+use crate::params::{CameraParams, VehicleParams, WaterParams};
 use crate::sensors::{ArmTruth, Environment, Reading, SensorParams, Sensors, TargetView};
 use crate::world::{Sim, WorldConfig};
 
@@ -247,6 +247,8 @@ pub struct Simulation {
     lights: bool,
     /// A slip waiting for the object to be held and lifted this high (m).
     slip_armed: Option<f64>,
+    /// The vehicle's camera (its mount, for the target's view).
+    camera: CameraParams,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -258,10 +260,6 @@ impl std::fmt::Debug for Simulation {
 }
 
 const WATER_TEMPERATURE: f64 = 14.0;
-
-/// The downward camera's position in the body frame (m): under the hull, forward of the
-/// centre; its optical axis is the body's z (down).
-pub const CAMERA_POSITION: [f64; 3] = [0.3, 0.0, 0.5];
 
 impl Simulation {
     /// Builds the world of `scenario` for `vehicle` (with `arm`, if any).
@@ -281,6 +279,7 @@ impl Simulation {
                 });
             }
         }
+        let camera = vehicle.camera.clone();
         let sim = Sim::new(
             vehicle,
             WaterParams::default(),
@@ -300,7 +299,8 @@ impl Simulation {
         let mut pending = scenario.faults.clone();
         pending.sort_by(|a, b| a.at.total_cmp(&b.at));
         Ok(Self {
-            sensors: Sensors::new(scenario.sensors.clone(), scenario.seed),
+            sensors: Sensors::new(scenario.sensors.clone(), camera.clone(), scenario.seed),
+            camera,
             charge_wh: scenario.battery.capacity_wh * scenario.battery.initial,
             drain: 1.0,
             leak: false,
@@ -435,7 +435,7 @@ impl Simulation {
         let object = self.sim.object_pose()?;
         let size = self.sim.object_params()?.size;
         let vehicle = self.sim.vehicle_pose();
-        let body = vehicle.inverse() * object.translation - Vector::from(CAMERA_POSITION);
+        let body = vehicle.inverse() * object.translation - Vector::from(self.camera.position);
         let (yaw_o, _, _) = object.rotation.to_euler(rapier3d_f64::glamx::EulerRot::ZYX);
         let (yaw_v, _, _) = vehicle
             .rotation

@@ -10,6 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+use crate::params::CameraParams;
 use crate::world::VehicleTruth;
 
 /// Rates, ranges and noise (σ, one standard deviation).
@@ -56,10 +57,6 @@ pub struct SensorParams {
     pub safety_rate: f64,
     /// Camera frame rate (Hz).
     pub camera_rate: f64,
-    /// Image size (px).
-    pub camera_resolution: [f64; 2],
-    /// Horizontal field of view (rad).
-    pub camera_hfov: f64,
     /// Farthest a target is seen (m; turbidity).
     pub camera_range: f64,
     /// Deeper than this the camera needs the lights (m).
@@ -99,8 +96,6 @@ impl Default for SensorParams {
             altimeter_range: 50.0,
             safety_rate: 1.0,
             camera_rate: 10.0,
-            camera_resolution: [640.0, 480.0],
-            camera_hfov: 70f64.to_radians(),
             camera_range: 6.0,
             daylight_depth: 5.0,
             camera_sigma: [2.0, 0.03, 2f64.to_radians()],
@@ -276,6 +271,7 @@ const N_SENSORS: usize = 8;
 #[derive(Debug)]
 pub struct Sensors {
     params: SensorParams,
+    camera: CameraParams,
     rngs: Vec<ChaCha8Rng>,
     next: [u64; N_SENSORS],
     in_flight: Vec<Reading>,
@@ -301,8 +297,8 @@ fn gauss(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
 }
 
 impl Sensors {
-    /// The suite, seeded.
-    pub fn new(params: SensorParams, seed: u64) -> Self {
+    /// The suite, seeded, with the vehicle's `camera`.
+    pub fn new(params: SensorParams, camera: CameraParams, seed: u64) -> Self {
         let rngs: Vec<ChaCha8Rng> = (0..N_SENSORS as u64)
             .map(|i| {
                 let mut r = ChaCha8Rng::seed_from_u64(seed);
@@ -317,6 +313,7 @@ impl Sensors {
         let heading_bias = gauss(&mut bias, params.heading_bias_sigma);
         Self {
             params,
+            camera,
             rngs,
             next: [0; N_SENSORS],
             in_flight: Vec::new(),
@@ -461,7 +458,10 @@ impl Sensors {
                 }),
                 6 => {
                     let lit = env.lights || truth.position[2] < p.daylight_depth;
-                    let detection = env.target.filter(|_| lit).and_then(|t| detect(p, &t, rng));
+                    let detection = env
+                        .target
+                        .filter(|_| lit)
+                        .and_then(|t| detect(p, &self.camera, &t, rng));
                     out.push(Reading::Camera {
                         stamp: now,
                         detection,
@@ -493,13 +493,18 @@ impl Sensors {
 }
 
 /// The pinhole camera: the target's detection, if it is in the image and in range.
-fn detect(p: &SensorParams, t: &TargetView, rng: &mut ChaCha8Rng) -> Option<Detection> {
+fn detect(
+    p: &SensorParams,
+    camera: &CameraParams,
+    t: &TargetView,
+    rng: &mut ChaCha8Rng,
+) -> Option<Detection> {
     let [x, y, z] = t.position;
     if z < 0.2 || z > p.camera_range {
         return None;
     }
-    let [w, h] = p.camera_resolution;
-    let f = (w / 2.0) / (p.camera_hfov / 2.0).tan();
+    let [w, h] = camera.resolution;
+    let f = (w / 2.0) / (camera.hfov / 2.0).tan();
     let u = w / 2.0 + f * x / z;
     let v = h / 2.0 + f * y / z;
     if !(0.0..w).contains(&u) || !(0.0..h).contains(&v) {

@@ -292,7 +292,7 @@ fn above_object(altitude: f64, lights: bool, offset: [f64; 2]) -> Vec<Reading> {
         .object
         .clone()
         .expect("the default scenario has an object");
-    let cam = sim::scenario::CAMERA_POSITION;
+    let cam = VehicleParams::girona500().camera.position;
     // The camera `altitude` m above the object's top, offset in the world.
     s.start = [
         o.position[0] - cam[0] + offset[0],
@@ -328,8 +328,8 @@ fn the_camera_sees_the_lit_target_below_with_its_size_and_orientation() {
     assert_eq!(frames, 10, "10 Hz");
     let d = detections(&r);
     assert_eq!(d.len(), 10, "seen in every frame");
-    let p = sim::SensorParams::default();
-    let f = 320.0 / (p.camera_hfov / 2.0).tan();
+    let p = VehicleParams::girona500().camera;
+    let f = 320.0 / (p.hfov / 2.0).tan();
     let z = 3.0 + 0.05; // to the object's centre
     let mean = |k: usize, g: fn(&sim::sensors::Detection) -> [f64; 2]| {
         d.iter().map(|x| g(x)[k]).sum::<f64>() / d.len() as f64

@@ -211,4 +211,21 @@ fn the_shipped_vehicle_file_is_the_built_in_default() {
         .expect_err("limits")
         .to_string();
     assert!(err.contains("shoulder"), "{err}");
+    // The camera: a field of view of 0 or 180° and an empty image are refused, by field.
+    for (from, to, field) in [
+        ("hfov = 1.2217304763960306", "hfov = 0.0", "camera.hfov"),
+        ("hfov = 1.2217304763960306", "hfov = 3.2", "camera.hfov"),
+        (
+            "resolution = [640.0, 480.0]",
+            "resolution = [640.0, 0.0]",
+            "camera.resolution",
+        ),
+    ] {
+        let bad = GIRONA500_TOML.replace(from, to);
+        assert_ne!(bad, GIRONA500_TOML, "{from}");
+        let err = VehicleDescription::from_toml(&bad)
+            .expect_err("bad camera")
+            .to_string();
+        assert!(err.contains(field), "{err}");
+    }
 }

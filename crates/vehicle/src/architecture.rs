@@ -93,7 +93,10 @@ pub struct PrimitiveParams {
     /// Within this horizontal distance (m) of the place that puts the target at the work
     /// point, `SearchObject` reports ok.
     pub work_tolerance: f64,
-    /// The downward camera, to place a detection on the seabed.
+    /// The downward camera, to place a detection on the seabed. Not read from a parameter
+    /// file: a run takes it from the vehicle description the simulator renders with
+    /// (`bridge::camera_model`), so the two cannot disagree.
+    #[serde(skip)]
     pub camera: CameraModel,
     /// Height of a target's centre above the seabed (m; half the object's height): a
     /// detection is placed where the camera's ray meets that plane.
