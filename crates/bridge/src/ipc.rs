@@ -37,7 +37,7 @@ fn err<E: std::error::Error + Send + Sync + 'static>(what: &'static str) -> impl
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct ReadingMsg {
-    /// 1 DVL, 2 depth, 3 AHRS, 4 USBL, 5 altimeter, 6 camera, 7 arm, 8 safety.
+    /// 1 DVL, 2 depth, 3 AHRS, 4 USBL, 5 altimeter, 6 camera, 7 arm, 8 safety, 9 GPS.
     pub kind: u32,
     /// Flags: bit 0 DVL valid / altitude present / detection present / leak; bits 1–2 the
     /// jaws' contacts.
@@ -119,6 +119,10 @@ impl From<&Reading> for ReadingMsg {
                 put(&[battery, temperature]);
                 (8, u32::from(leak), stamp, 0)
             }
+            Reading::Gps { stamp, position } => {
+                put(&position);
+                (9, 0, stamp, 0)
+            }
         };
         m.kind = kind;
         m.flags = flags;
@@ -176,6 +180,10 @@ impl ReadingMsg {
                 battery: v[0],
                 leak: bit(0),
                 temperature: v[1],
+            },
+            9 => Reading::Gps {
+                stamp,
+                position: [v[0], v[1]],
             },
             _ => return None,
         })
@@ -449,6 +457,10 @@ mod tests {
                 stamp: 4,
                 arrival: 5,
                 position: [1.0, 2.0, 3.0],
+            },
+            Reading::Gps {
+                stamp: 5,
+                position: [-3.5, 7.25],
             },
             Reading::Altimeter {
                 stamp: 6,

@@ -23,6 +23,7 @@ pub fn measurement(r: &Reading) -> Option<Measurement> {
         Reading::Usbl {
             stamp, position, ..
         } => Measurement::Usbl { stamp, position },
+        Reading::Gps { stamp, position } => Measurement::Gps { stamp, position },
         Reading::Altimeter { stamp, altitude } => Measurement::Altitude { stamp, altitude },
         Reading::Safety {
             stamp,

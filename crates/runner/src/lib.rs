@@ -440,13 +440,9 @@ pub(crate) fn vehicle_task<Io: vehicle::VehicleIo + Send + 'static>(
     let nav_writer = producer.writer(NAV)?;
     let target_writer = producer.writer(TARGET)?;
     let varch = VehicleArchitecture::new(
-        // The launch position is known (GPS at the surface).
-        Navigator::new(
-            NavigatorParams::default(),
-            Mode::Usbl,
-            config.scenario.start,
-            0.1,
-        ),
+        // The navigator learns where it is from its own GPS fix at the surface (a sensor
+        // reading with its noise), never from the scenario's true start.
+        Navigator::awaiting_fix(NavigatorParams::default(), Mode::Usbl),
         Controller::new(ControlParams::default()),
         bridge::allocator(&config.vehicle.vehicle),
         PrimitiveParams {

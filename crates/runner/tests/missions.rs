@@ -167,11 +167,12 @@ fn nominal() {
             .all(|s| matches!(&s.ended, SpanEnd::Event { event, .. } if event == "ok")),
         "{surfaces:?}"
     );
-    assert!(
-        report.navigation_error.max < 0.5,
-        "{:?}",
-        report.navigation_error
-    );
+    // The navigator starts from its GPS fix at the surface (σ 0.5 m per axis), not from the
+    // truth: the largest error is that fix's, before the first USBL fixes correct it; over
+    // the mission and at its end the error is the USBL's.
+    let n = &report.navigation_error;
+    assert!(n.max < 2.0, "{n:?}");
+    assert!(n.mean < 0.05 && n.last < 0.05, "{n:?}");
     assert!(lines.lines.iter().any(|l| l.contains("mission ok")));
 }
 

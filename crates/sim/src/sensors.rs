@@ -47,6 +47,12 @@ pub struct SensorParams {
     pub sound_speed: f64,
     /// Processing delay of a fix, on top of the travel time (s).
     pub usbl_latency: f64,
+    /// GPS rate (Hz); a fix only while the antenna is out of the water.
+    pub gps_rate: f64,
+    /// GPS horizontal σ per axis (m; an SBAS-corrected receiver).
+    pub gps_sigma: f64,
+    /// Shallower than this (m) the antenna is out of the water.
+    pub gps_depth: f64,
     /// Altimeter (echo sounder) rate (Hz), σ (m), maximum range (m).
     pub altimeter_rate: f64,
     /// Altimeter σ (m).
@@ -91,6 +97,9 @@ impl Default for SensorParams {
             usbl_dropout: 0.05,
             sound_speed: 1500.0,
             usbl_latency: 0.2,
+            gps_rate: 1.0,
+            gps_sigma: 0.5,
+            gps_depth: 0.5,
             altimeter_rate: 5.0,
             altimeter_sigma: 0.02,
             altimeter_range: 50.0,
@@ -159,6 +168,13 @@ pub enum Reading {
         /// The detection (the same quantities as the HMI's target description).
         detection: Option<Detection>,
     },
+    /// A GPS fix of the antenna (north, east; m), only at the surface.
+    Gps {
+        /// When.
+        stamp: u64,
+        /// North, east.
+        position: [f64; 2],
+    },
     /// Joint encoders, jaws, wrist force.
     Arm {
         /// When.
@@ -197,6 +213,7 @@ impl Reading {
             | Reading::Ahrs { stamp, .. }
             | Reading::Altimeter { stamp, .. }
             | Reading::Camera { stamp, .. }
+            | Reading::Gps { stamp, .. }
             | Reading::Arm { stamp, .. }
             | Reading::Safety { stamp, .. } => stamp,
         }
@@ -265,7 +282,7 @@ pub struct Environment {
     pub arm: Option<ArmTruth>,
 }
 
-const N_SENSORS: usize = 8;
+const N_SENSORS: usize = 9;
 
 /// The sensor suite.
 #[derive(Debug)]
@@ -361,6 +378,7 @@ impl Sensors {
             period_ns(p.safety_rate),
             period_ns(p.camera_rate),
             period_ns(p.arm_rate),
+            period_ns(p.gps_rate),
         ];
         let altitude = env.altitude;
         for (i, &period) in periods.iter().enumerate() {
@@ -466,6 +484,16 @@ impl Sensors {
                         stamp: now,
                         detection,
                     });
+                }
+                8 => {
+                    // Draw first: the noise sequence does not depend on the dives.
+                    let (n, e) = (gauss(rng, p.gps_sigma), gauss(rng, p.gps_sigma));
+                    if truth.position[2] < p.gps_depth {
+                        out.push(Reading::Gps {
+                            stamp: now,
+                            position: [truth.position[0] + n, truth.position[1] + e],
+                        });
+                    }
                 }
                 _ => {
                     if let Some(a) = env.arm {

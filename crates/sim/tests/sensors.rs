@@ -426,3 +426,41 @@ fn the_whole_world_is_deterministic() {
         assert_eq!(format!("{x:?}"), format!("{y:?}"));
     }
 }
+
+#[test]
+fn gps_fixes_come_only_at_the_surface_with_their_noise() {
+    let fixes = |depth: f64| {
+        let mut s = Scenario::default_scenario().expect("default");
+        s.start = [3.0, -2.0, depth];
+        s.current = [0.0; 3];
+        let mut sim = Simulation::new(s, VehicleParams::girona500(), None).expect("valid");
+        let mut out = Vec::new();
+        // 20 s of 1 Hz fixes, the vehicle floating where it is.
+        for _ in 0..10_000 {
+            let truth = sim.sim().vehicle().position;
+            for r in sim.step().to_vec() {
+                if let sim::Reading::Gps { position, .. } = r {
+                    out.push((position, truth));
+                }
+            }
+        }
+        out
+    };
+    let surface = fixes(0.3);
+    assert!(
+        (19..=21).contains(&surface.len()),
+        "{} fixes",
+        surface.len()
+    );
+    let sigma = sim::SensorParams::default().gps_sigma;
+    let errs: Vec<f64> = surface
+        .iter()
+        .flat_map(|(f, t)| [f[0] - t[0], f[1] - t[1]])
+        .collect();
+    let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+    assert!(
+        rms > 0.5 * sigma && rms < 1.6 * sigma,
+        "rms {rms} for σ {sigma}"
+    );
+    assert!(fixes(5.0).is_empty(), "a fix under 5 m of water");
+}

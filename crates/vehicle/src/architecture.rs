@@ -76,8 +76,11 @@ pub struct PrimitiveParams {
     /// (90°) accepts any heading: a mosaic's orientation is not the object's once it has
     /// been moved, and the arm turns the jaws to the heading the camera sees.
     pub match_tolerance: [f64; 2],
-    /// Navigation is lost when a position σ exceeds this (m).
+    /// Navigation is lost when a position σ exceeds this (m), once it has had a fix.
     pub max_position_sigma: f64,
+    /// Before the navigator's first absolute fix (GPS at the surface, or USBL), a primitive
+    /// that needs the position waits for one this long (s), then fails `no position fix`.
+    pub fix_wait: f64,
     /// Camera detections in a row that confirm a target.
     pub confirmations: u32,
     /// Where `SearchObject` leaves a confirmed target, in the body frame (m forward,
@@ -188,6 +191,7 @@ impl Default for PrimitiveParams {
             place_time: 90.0,
             match_tolerance: [0.3, 90f64.to_radians()],
             max_position_sigma: 5.0,
+            fix_wait: 60.0,
             confirmations: 3,
             work_point: Some([0.85, -0.05]),
             align_with_target: true,
@@ -638,7 +642,10 @@ impl VehicleArchitecture {
         let mut vertical: Option<(u64, Setpoint)> = None;
         let mut horizontal: Option<(u64, [f64; 2], Setpoint)> = None;
         let p = self.params.clone();
-        let lost = nav.position_sigma[0].max(nav.position_sigma[1]) > p.max_position_sigma;
+        // Lost: it had a fix and its σ has grown past the limit. Before the first fix the
+        // position is unknown, not lost (below).
+        let lost =
+            nav.valid && nav.position_sigma[0].max(nav.position_sigma[1]) > p.max_position_sigma;
         let senses = self.senses;
         let detection = self.detection;
         let track = self.track;
@@ -647,6 +654,26 @@ impl VehicleArchitecture {
             let order = inst.order;
             let here = [nav.position[0], nav.position[1]];
             let depth_for = |alt: f64| nav.altitude.map(|a| nav.position[2] + a - alt);
+            // No fix yet: what moves in the plane waits (it neither drives on a position it
+            // does not have nor holds one it would capture wrong) for at most `fix_wait`.
+            if !nav.valid
+                && matches!(
+                    inst.kind,
+                    Kind::Goto { .. } | Kind::SearchObject { .. } | Kind::StationKeeping { .. }
+                )
+            {
+                if now.saturating_sub(inst.started) > secs(p.fix_wait) {
+                    let why = "no position fix (GPS at the surface, or USBL)";
+                    events.push(EventMsg::outcome(
+                        TaskId(inst.task),
+                        TaskOutcome::Fail,
+                        why,
+                        now,
+                    ));
+                    ended.push(inst.task);
+                }
+                continue;
+            }
             let outcome: Option<(TaskOutcome, String)> = match &mut inst.kind {
                 Kind::AchieveAltitude { target, since } => {
                     match depth_for(*target) {
@@ -850,8 +877,12 @@ impl VehicleArchitecture {
                     lost.then(|| (TaskOutcome::Fail, "lost navigation".to_string()))
                 }
                 Kind::Surface { hold } => {
-                    let pos = *hold.get_or_insert(here);
-                    horizontal = claim_h(horizontal, order, pos, Setpoint::Position(nav.rpy[2]));
+                    // Rising needs no position: without a fix it rises without holding one.
+                    if nav.valid {
+                        let pos = *hold.get_or_insert(here);
+                        horizontal =
+                            claim_h(horizontal, order, pos, Setpoint::Position(nav.rpy[2]));
+                    }
                     vertical = claim(vertical, order, Setpoint::Position(0.0));
                     (nav.position[2] < p.surface_depth).then(|| (TaskOutcome::Ok, String::new()))
                 }

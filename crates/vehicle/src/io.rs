@@ -37,6 +37,13 @@ pub enum Measurement {
         /// NED position.
         position: [f64; 3],
     },
+    /// A GPS fix at the surface: north, east (m, the mission frame).
+    Gps {
+        /// When.
+        stamp: Nanos,
+        /// North, east.
+        position: [f64; 2],
+    },
     /// Altitude above the seabed (m); `None` out of range.
     Altitude {
         /// When.
@@ -84,6 +91,7 @@ impl Measurement {
             | Measurement::Depth { stamp, .. }
             | Measurement::Ahrs { stamp, .. }
             | Measurement::Usbl { stamp, .. }
+            | Measurement::Gps { stamp, .. }
             | Measurement::Altitude { stamp, .. }
             | Measurement::Safety { stamp, .. }
             | Measurement::Camera { stamp, .. } => stamp,

@@ -55,10 +55,14 @@ pub struct NavigatorParams {
     pub depth_sigma: f64,
     /// USBL σ at 1 m range (m) and per metre of range (m/m).
     pub usbl_sigma: [f64; 2],
+    /// GPS horizontal σ per axis (m).
+    pub gps_sigma: f64,
     /// How long measurements are kept for late fixes (s).
     pub history: f64,
     /// χ² gate (3 DOF: 16.27 is 99.9 %).
     pub gate_3dof: f64,
+    /// χ² gate (2 DOF: 13.82 is 99.9 %).
+    pub gate_2dof: f64,
     /// χ² gate (1 DOF: 10.83 is 99.9 %).
     pub gate_1dof: f64,
 }
@@ -71,8 +75,10 @@ impl Default for NavigatorParams {
             dvl_sigma: 0.01,
             depth_sigma: 0.05,
             usbl_sigma: [0.05, 0.002],
+            gps_sigma: 0.5,
             history: 10.0,
             gate_3dof: 16.27,
+            gate_2dof: 13.82,
             gate_1dof: 10.83,
         }
     }
@@ -142,6 +148,8 @@ pub struct Navigator {
     rates: [f64; 3],
     altitude: Option<f64>,
     started: bool,
+    /// The position has had an absolute fix (the start given, a GPS or USBL fix applied).
+    fixed: bool,
     /// Events with the state before each.
     history: VecDeque<(Snapshot, Event)>,
     stats: NavStats,
@@ -176,9 +184,21 @@ impl Navigator {
             rates: [0.0; 3],
             altitude: None,
             started: false,
+            fixed: true,
             history: VecDeque::new(),
             stats: NavStats::default(),
         }
+    }
+
+    /// A navigator that does not know where it is until its first absolute fix: a GPS fix
+    /// at the surface (or a USBL fix). Until then its estimate is not valid and its position
+    /// σ is 10 km, so the primitives that need a position fail with `lost navigation`
+    /// rather than use one. This is how a run starts: the architectures never see the
+    /// simulator's truth.
+    pub fn awaiting_fix(params: NavigatorParams, mode: Mode) -> Self {
+        let mut n = Self::new(params, mode, [0.0; 3], 1e4);
+        n.fixed = false;
+        n
     }
 
     /// Switches mode.
@@ -218,7 +238,10 @@ impl Navigator {
                     self.late(m);
                 }
             }
-            Measurement::Dvl { stamp, .. } | Measurement::Depth { stamp, .. } => {
+            // GPS is used in either mode: it is the vehicle's own fix at the surface.
+            Measurement::Dvl { stamp, .. }
+            | Measurement::Depth { stamp, .. }
+            | Measurement::Gps { stamp, .. } => {
                 self.propagate_to(stamp.max(self.time));
                 self.record_and_apply(m);
             }
@@ -241,7 +264,7 @@ impl Navigator {
             ],
             altitude: self.altitude,
             mode: self.mode,
-            valid: self.started,
+            valid: self.started && self.fixed,
         }
     }
 
@@ -352,7 +375,7 @@ impl Navigator {
                     .copy_from(&Matrix3::identity());
                 let r = Matrix3::identity() * self.params.dvl_sigma.powi(2);
                 let z = Vector3::from(velocity);
-                self.correct3(h, r, z);
+                self.correct(h, r, z);
             }
             Measurement::Usbl { position, .. } => {
                 let range = Vector3::new(self.x[0], self.x[1], self.x[2]).norm();
@@ -360,7 +383,19 @@ impl Navigator {
                 let mut h = SMatrix::<f64, 3, 6>::zeros();
                 h.fixed_view_mut::<3, 3>(0, 0)
                     .copy_from(&Matrix3::identity());
-                self.correct3(h, Matrix3::identity() * s * s, Vector3::from(position));
+                if self.correct(h, Matrix3::identity() * s * s, Vector3::from(position)) {
+                    self.fixed = true;
+                }
+            }
+            Measurement::Gps { position, .. } => {
+                // Before the first fix the prior σ is 10 km: the fix sets the position.
+                let mut h = SMatrix::<f64, 2, 6>::zeros();
+                h[(0, 0)] = 1.0;
+                h[(1, 1)] = 1.0;
+                let r = SMatrix::<f64, 2, 2>::identity() * self.params.gps_sigma.powi(2);
+                if self.correct(h, r, nalgebra::Vector2::from(position)) {
+                    self.fixed = true;
+                }
             }
             Measurement::Depth { depth, .. } => {
                 let y = depth - self.x[2];
@@ -385,17 +420,29 @@ impl Navigator {
         }
     }
 
-    fn correct3(&mut self, h: SMatrix<f64, 3, 6>, r: Matrix3<f64>, z: Vector3<f64>) {
+    /// A Kalman correction with measurement `z = h·x + noise(r)`, gated at 99.9 % for its
+    /// dimension; whether it was applied.
+    fn correct<const D: usize>(
+        &mut self,
+        h: SMatrix<f64, D, 6>,
+        r: SMatrix<f64, D, D>,
+        z: SVector<f64, D>,
+    ) -> bool {
+        let gate = match D {
+            1 => self.params.gate_1dof,
+            2 => self.params.gate_2dof,
+            _ => self.params.gate_3dof,
+        };
         let y = z - h * self.x;
         let s = h * self.p * h.transpose() + r;
         let Some(s_inv) = s.try_inverse() else {
             self.stats.rejected += 1;
-            return;
+            return false;
         };
         let d2 = (y.transpose() * s_inv * y)[0];
-        if d2 > self.params.gate_3dof {
+        if d2 > gate {
             self.stats.rejected += 1;
-            return;
+            return false;
         }
         let k = self.p * h.transpose() * s_inv;
         self.x += k * y;
@@ -403,5 +450,6 @@ impl Navigator {
         let i_kh = M6::identity() - k * h;
         self.p = i_kh * self.p * i_kh.transpose() + k * r * k.transpose();
         self.stats.applied += 1;
+        true
     }
 }

@@ -172,3 +172,33 @@ fn the_allocator_maps_each_axis_and_scales_when_saturated() {
     assert!((cmds[0] - 1.0).abs() < 1e-12 && (cmds[1] + 0.5).abs() < 1e-12);
     assert_eq!(cmds[3], 1.0, "saturated");
 }
+
+#[test]
+fn a_navigator_awaiting_its_fix_is_not_valid_until_gps_gives_one() {
+    let mut nav = Navigator::awaiting_fix(NavigatorParams::default(), Mode::DeadReckoning);
+    nav.measure(Measurement::Ahrs {
+        stamp: 1,
+        rpy: [0.0; 3],
+        rates: [0.0; 3],
+    });
+    let before = nav.estimate(1_000);
+    assert!(!before.valid, "no fix yet");
+    assert!(before.position_sigma[0] > 1000.0, "{before:?}");
+    // The first GPS fix sets the horizontal position with its σ, in dead reckoning too.
+    nav.measure(Measurement::Gps {
+        stamp: 2_000,
+        position: [12.0, -4.0],
+    });
+    let after = nav.estimate(3_000);
+    assert!(after.valid);
+    assert!((after.position[0] - 12.0).abs() < 1e-3 && (after.position[1] + 4.0).abs() < 1e-3);
+    assert!((after.position_sigma[0] - 0.5).abs() < 0.01, "{after:?}");
+    // A later fix 30 m away is an outlier: gated out, counted.
+    let rejected = nav.stats().rejected;
+    nav.measure(Measurement::Gps {
+        stamp: 4_000,
+        position: [42.0, -4.0],
+    });
+    assert_eq!(nav.stats().rejected, rejected + 1);
+    assert!((nav.estimate(5_000).position[0] - 12.0).abs() < 0.01);
+}

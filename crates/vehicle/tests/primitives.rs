@@ -274,3 +274,40 @@ fn unknown_verbs_and_commands_fail_with_the_reason() {
     }
     assert!(r.arch.active_tasks().is_empty(), "nothing started");
 }
+
+#[test]
+fn without_a_position_fix_goto_waits_then_fails_and_surface_still_rises() {
+    // Started 10 m deep with no USBL fix ever (every fix lost) and no GPS under water: the
+    // navigator never learns where it is.
+    let mut s = scenario();
+    s.start = [0.0, 0.0, 10.0];
+    s.current = [0.0; 3];
+    s.sensors.usbl_dropout = 1.0;
+    let p = VehicleParams::girona500();
+    let alloc = bridge::allocator(&p);
+    let mut r = Rig {
+        io: SimDrivers::new(Simulation::new(s, p, None).expect("valid")),
+        arch: VehicleArchitecture::new(
+            Navigator::awaiting_fix(NavigatorParams::default(), Mode::Usbl),
+            Controller::new(ControlParams::default()),
+            alloc,
+            PrimitiveParams::default(),
+        ),
+        next_task: 0,
+        events: Vec::new(),
+    };
+    r.send(Verb::Execute, "Vehicle", &[sym("ON")]);
+    let goto = r.send(Verb::Enable, "Goto", &[num(5.0), num(0.0)]);
+    let e = r.until(goto, 90.0).expect("Goto ended");
+    assert_eq!(e.event.as_str(), "fail");
+    assert!(e.reason.as_str().contains("no position fix"), "{e:?}");
+    // It waited for the fix, it did not drive on a position it does not have.
+    assert!(e.stamp as f64 * 1e-9 > 60.0, "{e:?}");
+    let moved = r.truth().position;
+    assert!(moved[0].hypot(moved[1]) < 1.0, "drove to {moved:?}");
+    // Surfacing needs no position.
+    r.send_to(goto, Verb::Disable, "Goto", &[]);
+    let up = r.send(Verb::Enable, "Surface", &[]);
+    let e = r.until(up, 120.0).expect("Surface ended");
+    expect_ok("Surface", &e);
+}
