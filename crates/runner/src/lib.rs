@@ -414,12 +414,12 @@ pub(crate) fn executive_side(
 
 /// The simulation of `config`.
 pub(crate) fn simulation(config: &RunConfig) -> Result<SharedSim, RunError> {
-    let arm_params = config.vehicle.arm.clone().ok_or(RunError::NoArm)?;
-    let simulation = Simulation::new(
-        config.scenario.clone(),
-        config.vehicle.vehicle.clone(),
-        Some(arm_params),
-    )?;
+    if config.vehicle.arm.is_none() {
+        return Err(RunError::NoArm);
+    }
+    // The vehicle, its camera, arm and jaws as described (the architectures' models come
+    // from the same description).
+    let simulation = Simulation::of(config.scenario.clone(), &config.vehicle)?;
     Ok(Arc::new(Mutex::new(SimDrivers::new(simulation))))
 }
 

@@ -262,11 +262,37 @@ impl std::fmt::Debug for Simulation {
 const WATER_TEMPERATURE: f64 = 14.0;
 
 impl Simulation {
-    /// Builds the world of `scenario` for `vehicle` (with `arm`, if any).
+    /// Builds the world of `scenario` for `vehicle` (with `arm`, if any, and the default
+    /// jaws on it).
     pub fn new(
         scenario: Scenario,
         vehicle: VehicleParams,
         arm: Option<ArmParams>,
+    ) -> Result<Self, Error> {
+        let jaws = arm.as_ref().map(|_| JawParams::default());
+        Self::build(scenario, vehicle, arm, jaws)
+    }
+
+    /// Builds the world of `scenario` for the vehicle `description`: its vehicle, camera,
+    /// arm and jaws, the one description the architectures' models also come from.
+    pub fn of(scenario: Scenario, description: &crate::VehicleDescription) -> Result<Self, Error> {
+        let jaws = description
+            .arm
+            .as_ref()
+            .map(|_| description.jaws.clone().unwrap_or_default());
+        Self::build(
+            scenario,
+            description.vehicle.clone(),
+            description.arm.clone(),
+            jaws,
+        )
+    }
+
+    fn build(
+        scenario: Scenario,
+        vehicle: VehicleParams,
+        arm: Option<ArmParams>,
+        jaws: Option<JawParams>,
     ) -> Result<Self, Error> {
         scenario.validate()?;
         for (i, f) in scenario.faults.iter().enumerate() {
@@ -289,7 +315,7 @@ impl Simulation {
                 current: scenario.current,
                 position: scenario.start,
                 rpy: [0.0, 0.0, scenario.start_yaw],
-                jaws: arm.as_ref().map(|_| JawParams::default()),
+                jaws,
                 arm,
                 object: scenario.object.clone(),
                 obstacles: scenario.obstacles.clone(),

@@ -229,3 +229,23 @@ fn the_shipped_vehicle_file_is_the_built_in_default() {
         assert!(err.contains(field), "{err}");
     }
 }
+
+#[test]
+fn the_simulation_of_a_description_builds_its_jaws() {
+    use sim::{Scenario, Simulation, VehicleDescription};
+    let mut d = VehicleDescription::girona500_arm5e();
+    let mut jaws = d.jaws.clone().expect("jaws");
+    jaws.initial_opening = 0.12;
+    d.jaws = Some(jaws);
+    let s = Simulation::of(Scenario::default_scenario().expect("default"), &d).expect("valid");
+    let opening = s.sim().jaw_opening().expect("jaws");
+    assert!((opening - 0.12).abs() < 0.005, "opening {opening}");
+    // The built-in jaws open 0.2 m: the description's are the ones built.
+    let built_in = Simulation::of(
+        Scenario::default_scenario().expect("default"),
+        &VehicleDescription::girona500_arm5e(),
+    )
+    .expect("valid");
+    let o = built_in.sim().jaw_opening().expect("jaws");
+    assert!((o - 0.2).abs() < 0.005, "opening {o}");
+}
