@@ -32,6 +32,7 @@ macro_rules! say_part {
 mod campaign;
 mod inspect;
 mod run;
+mod survey;
 
 #[derive(Parser)]
 #[command(
@@ -176,6 +177,12 @@ enum Command {
     /// Summarise a run from its MCAP log: channels, message counts, the outcome.
     #[command(after_help = epilogue("Example:\n  rauvi-cli inspect object_recovery.mcap --lines", &CHECKS))]
     Inspect(inspect::InspectArgs),
+    /// Write the seabed's ground-truth ortho-image (seabed.png) and its georeference
+    /// (georef.toml) for a scenario: what the survey's mosaic is compared with.
+    #[command(
+        after_help = epilogue("Examples:\n  rauvi-cli seabed -o seabed\n  rauvi-cli seabed --scenario missions/scenarios/nominal.toml --area 6,-10,18,2 -o seabed", &MAKES)
+    )]
+    Seabed(survey::SeabedArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
     #[command(after_help = epilogue("Example:\n  rauvi-cli catalog --catalog my_primitives.toml", &MAKES))]
     Catalog {
@@ -518,6 +525,7 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
         Command::Campaign(args) => campaign::campaign(args),
         Command::Node { part } => run::node(part),
         Command::Inspect(args) => inspect::inspect(&args),
+        Command::Seabed(args) => survey::seabed(args),
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;
             if json {

@@ -66,7 +66,7 @@ pub struct Intervention {
 }
 
 /// How mosaic pixels map to the mission frame (north, east in metres).
-#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Georef {
     /// North of pixel (0, 0), m.

@@ -72,6 +72,7 @@ fn another_camera_in_the_description_moves_the_simulator_and_the_model_together(
         position: [0.45, 0.05, 0.45],
         resolution: [800.0, 600.0],
         hfov: 50f64.to_radians(),
+        ..sim::CameraParams::default()
     };
     for e in placement_errors(&camera, &bridge::camera_model(&camera)) {
         assert!(e < 0.05, "placed {e:.3} m from the object");

@@ -185,6 +185,7 @@ fn the_vehicle_finds_and_takes_the_object_with_another_camera_in_its_description
         position: [0.4, 0.05, 0.45],
         resolution: [800.0, 600.0],
         hfov: 55f64.to_radians(),
+        ..sim::CameraParams::default()
     };
     let (report, _) = run_on(d, "missions/object_recovery.mcl", "nominal", &[]);
     assert_eq!(report.outcome, RunOutcome::Ok);

@@ -15,7 +15,9 @@ pub mod arm;
 pub mod grasp;
 pub mod hydro;
 pub mod params;
+pub mod render;
 pub mod scenario;
+pub mod seabed;
 pub mod sensors;
 mod world;
 
@@ -49,6 +51,7 @@ pub use params::{
     Buoyancy, CameraParams, GIRONA500_TOML, ThrusterParams, VehicleDescription, VehicleParams,
     WaterParams,
 };
+pub use render::{Frame, Optics, Renderer};
 pub use scenario::{BatteryParams, DEFAULT_SCENARIO, FaultKind, FaultSpec, Scenario, Simulation};
 pub use sensors::{Reading, SensorParams, Sensors};
 pub use world::{Obstacle, Sim, VehicleTruth, WorldConfig};

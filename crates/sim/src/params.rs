@@ -90,15 +90,44 @@ pub struct CameraParams {
     pub resolution: [f64; 2],
     /// Horizontal field of view (rad).
     pub hfov: f64,
+    /// Radial distortion k1, k2 of normalised image coordinates (none by default).
+    #[serde(default)]
+    pub distortion: [f64; 2],
+    /// Frames per second while it records images (Hz).
+    #[serde(default = "default_image_rate")]
+    pub rate: f64,
+    /// Sensor noise, σ in grey levels of 8 bits.
+    #[serde(default = "default_image_noise")]
+    pub noise: f64,
+    /// The lights' cone: half power at this angle off the optical axis (rad).
+    #[serde(default = "default_light_half_angle")]
+    pub light_half_angle: f64,
+}
+
+fn default_image_rate() -> f64 {
+    2.0
+}
+
+fn default_image_noise() -> f64 {
+    2.0
+}
+
+fn default_light_half_angle() -> f64 {
+    40f64.to_radians()
 }
 
 impl Default for CameraParams {
-    /// The Girona 500's camera: under the hull, forward of the centre, 640 × 480, 70°.
+    /// The Girona 500's camera: under the hull, forward of the centre, 640 × 480, 70°,
+    /// 2 images a second.
     fn default() -> Self {
         Self {
             position: [0.3, 0.0, 0.5],
             resolution: [640.0, 480.0],
             hfov: 70f64.to_radians(),
+            distortion: [0.0, 0.0],
+            rate: default_image_rate(),
+            noise: default_image_noise(),
+            light_half_angle: default_light_half_angle(),
         }
     }
 }
@@ -222,6 +251,21 @@ impl VehicleParams {
         }
         if !(c.hfov.is_finite() && c.hfov > 0.0 && c.hfov < std::f64::consts::PI) {
             return bad("camera.hfov", "must be between 0 and π rad");
+        }
+        if c.resolution.iter().any(|&r| r > 8192.0 || r.fract() != 0.0) {
+            return bad("camera.resolution", "must be whole pixels, at most 8192");
+        }
+        if !finite(&c.distortion) || c.distortion.iter().any(|k| k.abs() > 1.0) {
+            return bad("camera.distortion", "must be two coefficients within ±1");
+        }
+        if !(c.rate.is_finite() && c.rate > 0.0 && c.rate <= 30.0) {
+            return bad("camera.rate", "must be a rate in (0, 30] Hz");
+        }
+        if !(c.noise.is_finite() && c.noise >= 0.0) {
+            return bad("camera.noise", "must be ≥ 0 (grey levels)");
+        }
+        if !(c.light_half_angle.is_finite() && c.light_half_angle > 0.0) {
+            return bad("camera.light_half_angle", "must be a positive angle (rad)");
         }
         for (i, t) in self.thrusters.iter().enumerate() {
             let field = format!("thrusters[{i}] ({})", t.name);

@@ -9,6 +9,8 @@ use rapier3d_f64::math::Vector;
 use crate::arm::ArmParams;
 use crate::grasp::{JawParams, ObjectParams};
 use crate::params::{CameraParams, VehicleParams, WaterParams};
+use crate::render::{Body, Frame, Optics, Renderer};
+use crate::seabed::Seabed;
 use crate::sensors::{ArmTruth, Environment, Reading, SensorParams, Sensors, TargetView};
 use crate::world::{Sim, WorldConfig};
 
@@ -140,6 +142,9 @@ pub struct Scenario {
     /// Faults, in any order.
     #[serde(default)]
     pub faults: Vec<FaultSpec>,
+    /// The water's optics (what the camera sees).
+    #[serde(default)]
+    pub optics: Optics,
 }
 
 fn default_rate() -> f64 {
@@ -158,6 +163,58 @@ impl Scenario {
         })?;
         s.validate()?;
         Ok(s)
+    }
+
+    /// The area the scenario takes place in: north `[min, max]`, east `[min, max]` (m), the
+    /// start, the recovery point, the object and the obstacles with `margin` m around them.
+    pub fn area(&self, margin: f64) -> ([f64; 2], [f64; 2]) {
+        let mut pts = vec![
+            [self.start[0], self.start[1]],
+            [self.recovery[0], self.recovery[1]],
+        ];
+        pts.extend(self.object.iter().map(|o| o.position));
+        pts.extend(
+            self.obstacles
+                .iter()
+                .map(|o| [o.position[0], o.position[1]]),
+        );
+        let (mut n, mut e) = (
+            [f64::INFINITY, f64::NEG_INFINITY],
+            [f64::INFINITY, f64::NEG_INFINITY],
+        );
+        for p in pts {
+            n = [n[0].min(p[0]), n[1].max(p[0])];
+            e = [e[0].min(p[1]), e[1].max(p[1])];
+        }
+        (
+            [(n[0] - margin).floor(), (n[1] + margin).ceil()],
+            [(e[0] - margin).floor(), (e[1] + margin).ceil()],
+        )
+    }
+
+    /// The object and the obstacles as they lie at the start, seen from above.
+    pub fn footprints(
+        &self,
+    ) -> (
+        Option<crate::seabed::Footprint>,
+        Vec<crate::seabed::Footprint>,
+    ) {
+        use crate::seabed::Footprint;
+        (
+            self.object.as_ref().map(|o| Footprint {
+                centre: o.position,
+                yaw: o.yaw,
+                size: [o.size[0], o.size[1]],
+            }),
+            self.obstacles
+                .iter()
+                .map(|o| Footprint {
+                    centre: [o.position[0], o.position[1]],
+                    yaw: o.yaw,
+                    size: [o.size[0], o.size[1]],
+                })
+                .collect(),
+        )
     }
 
     /// The built-in default.
@@ -249,6 +306,15 @@ pub struct Simulation {
     slip_armed: Option<f64>,
     /// The vehicle's camera (its mount, for the target's view).
     camera: CameraParams,
+    /// The seabed's appearance and the camera's renderer.
+    seabed: Seabed,
+    renderer: Renderer,
+    /// The camera records images (from `next_frame` on, every `frame_period`).
+    recording: bool,
+    next_frame: u64,
+    frame_period: u64,
+    frame_seq: u32,
+    frames: Vec<Frame>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -326,6 +392,13 @@ impl Simulation {
         pending.sort_by(|a, b| a.at.total_cmp(&b.at));
         Ok(Self {
             sensors: Sensors::new(scenario.sensors.clone(), camera.clone(), scenario.seed),
+            seabed: Seabed::new(scenario.seed),
+            renderer: Renderer::new(&camera, scenario.optics.clone(), scenario.seed),
+            recording: false,
+            next_frame: 0,
+            frame_period: (1e9 / camera.rate).round() as u64,
+            frame_seq: 0,
+            frames: Vec::new(),
             camera,
             charge_wh: scenario.battery.capacity_wh * scenario.battery.initial,
             drain: 1.0,
@@ -381,6 +454,81 @@ impl Simulation {
     /// Whether the lights are on.
     pub fn lights(&self) -> bool {
         self.lights
+    }
+
+    /// Starts or stops recording images (at the camera's rate, the first one at once).
+    pub fn set_recording(&mut self, on: bool) {
+        if on && !self.recording {
+            self.next_frame = self.sim.time_ns();
+        }
+        self.recording = on;
+    }
+
+    /// Whether the camera records images.
+    pub fn recording(&self) -> bool {
+        self.recording
+    }
+
+    /// The images recorded since the last call, in order.
+    pub fn take_frames(&mut self) -> Vec<Frame> {
+        std::mem::take(&mut self.frames)
+    }
+
+    /// The bodies the camera can see: the object where the physics has it, the obstacles.
+    pub fn bodies(&self) -> Vec<Body> {
+        let mut bodies: Vec<Body> = self
+            .scenario
+            .obstacles
+            .iter()
+            .map(|o| {
+                let (s, c) = (o.yaw / 2.0).sin_cos();
+                Body {
+                    centre: o.position,
+                    quaternion: [c, 0.0, 0.0, s],
+                    size: o.size,
+                    object: false,
+                }
+            })
+            .collect();
+        if let (Some(p), Some(o)) = (self.sim.object_pose(), self.sim.object_params()) {
+            let q = p.rotation;
+            bodies.push(Body {
+                centre: p.translation.to_array(),
+                quaternion: [q.w, q.x, q.y, q.z],
+                size: o.size,
+                object: true,
+            });
+        }
+        bodies
+    }
+
+    /// The image the camera sees now (whether or not it records), numbered `seq`.
+    pub fn render(&mut self, seq: u32) -> Frame {
+        let t = self.sim.vehicle();
+        let pose = camera::Pose {
+            position: t.position,
+            rpy: t.rpy,
+        };
+        let bodies = self.bodies();
+        self.renderer.render(
+            &mut self.seabed,
+            self.scenario.seabed_depth,
+            &pose,
+            &bodies,
+            self.lights,
+            seq,
+            self.sim.time_ns(),
+        )
+    }
+
+    /// The seabed's appearance.
+    pub fn seabed_mut(&mut self) -> &mut Seabed {
+        &mut self.seabed
+    }
+
+    /// The camera's renderer.
+    pub fn renderer(&self) -> &Renderer {
+        &self.renderer
     }
 
     /// One physics step, then faults, safety models and sensors. Returns the readings that
@@ -450,6 +598,13 @@ impl Simulation {
                 None
             },
         };
+        if self.recording && now >= self.next_frame {
+            let seq = self.frame_seq;
+            let frame = self.render(seq);
+            self.frames.push(frame);
+            self.frame_seq += 1;
+            self.next_frame = now + self.frame_period;
+        }
         let truth = self.sim.vehicle();
         self.readings.clear();
         self.sensors.sample(now, &truth, &env, &mut self.readings);

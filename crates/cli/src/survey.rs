@@ -1,0 +1,140 @@
+//! `rauvi-cli seabed`: the ground truth of the survey stage (the seabed's ortho-image and its
+//! georeference).
+
+use std::path::{Path, PathBuf};
+
+use crate::{Exit, Fail};
+
+/// Arguments of `seabed`.
+#[derive(clap::Args)]
+pub struct SeabedArgs {
+    /// The scenario (TOML); the built-in nominal scenario if absent.
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
+    /// Seed of the world (overrides the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The area: NORTH_MIN,EAST_MIN,NORTH_MAX,EAST_MAX (m); the scenario's start, recovery
+    /// point, object and obstacles with 8 m around them if absent.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "N0,E0,N1,E1",
+        allow_hyphen_values = true
+    )]
+    pub area: Vec<f64>,
+    /// Pixel size (m); the texture's own 5 mm if absent.
+    #[arg(long, value_name = "M")]
+    pub metres_per_pixel: Option<f64>,
+    /// Output directory (created): seabed.png and georef.toml.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+/// The most pixels an ortho-image may have (a 40 m × 40 m area at 5 mm).
+const MAX_PIXELS: f64 = 64e6;
+
+/// Writes `bytes` to `path` through a temporary file in the same directory, so that a
+/// reader never sees half a file.
+pub(crate) fn write_whole(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
+    let tmp = path.with_extension("partial");
+    let io = |e: std::io::Error| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot write {}: {e}", path.display()),
+        )
+    };
+    std::fs::write(&tmp, bytes).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// A georeference file (the keys of `missions/hmi/mosaic_georef.toml`).
+pub(crate) fn georef_toml(what: &str, origin: [f64; 2], metres_per_pixel: f64) -> String {
+    let g = mcl::hmi::Georef {
+        origin_north: origin[0],
+        origin_east: origin[1],
+        metres_per_pixel,
+        rotation_deg: 0.0,
+    };
+    format!(
+        "# Georeference of {what}: the centre of pixel (0, 0) (x right, y down) is at\n\
+         # origin_north, origin_east (m, mission frame); north is up (rotation_deg = 0).\n{}",
+        toml::to_string(&g).unwrap_or_default()
+    )
+}
+
+/// Encodes a PNG.
+pub(crate) fn png(image: &image::GrayImage) -> Result<Vec<u8>, Fail> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| Fail(Exit::BadInput, format!("cannot encode the image: {e}")))?;
+    Ok(out.into_inner())
+}
+
+/// `rauvi-cli seabed`.
+pub fn seabed(a: SeabedArgs) -> Result<Exit, Fail> {
+    let file = crate::run::scenario_file(a.scenario.as_deref(), a.seed)?;
+    let scenario = file.scenario;
+    let (north, east) = match a.area.as_slice() {
+        [] => scenario.area(8.0),
+        [n0, e0, n1, e1]
+            if n1 > n0 && e1 > e0 && [n0, e0, n1, e1].iter().all(|x| x.is_finite()) =>
+        {
+            ([*n0, *n1], [*e0, *e1])
+        }
+        _ => {
+            return Err(Fail(
+                Exit::BadInput,
+                "--area needs NORTH_MIN,EAST_MIN,NORTH_MAX,EAST_MAX with the maxima above the minima".into(),
+            ));
+        }
+    };
+    let m = a.metres_per_pixel.unwrap_or(sim::seabed::TEXEL);
+    if !(m.is_finite() && m > 0.0) {
+        return Err(Fail(
+            Exit::BadInput,
+            "--metres-per-pixel must be a positive size".into(),
+        ));
+    }
+    let pixels = (north[1] - north[0]) * (east[1] - east[0]) / (m * m);
+    if pixels > MAX_PIXELS {
+        return Err(Fail(
+            Exit::BadInput,
+            format!(
+                "the area is {:.0} × {:.0} m: {:.0} Mpx at {m} m per pixel, more than {:.0} Mpx; \
+                 give a smaller --area or a larger --metres-per-pixel",
+                north[1] - north[0],
+                east[1] - east[0],
+                pixels / 1e6,
+                MAX_PIXELS / 1e6
+            ),
+        ));
+    }
+    let (object, obstacles) = scenario.footprints();
+    let mut bed = sim::seabed::Seabed::new(scenario.seed);
+    let ortho = bed.ortho(north, east, m, object.as_ref(), &obstacles);
+    let bytes = png(&ortho.image)?;
+    std::fs::create_dir_all(&a.output).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot create {}: {e}", a.output.display()),
+        )
+    })?;
+    write_whole(&a.output.join("seabed.png"), &bytes)?;
+    write_whole(
+        &a.output.join("georef.toml"),
+        georef_toml("the seabed's ground-truth ortho-image", ortho.origin, m).as_bytes(),
+    )?;
+    say!(
+        "seabed: {} × {} px at {m} m per pixel, north {}..{} m, east {}..{} m → {}",
+        ortho.image.width(),
+        ortho.image.height(),
+        north[0],
+        north[1],
+        east[0],
+        east[1],
+        a.output.display()
+    );
+    Ok(Exit::Ok)
+}
