@@ -194,7 +194,7 @@ impl ReadingMsg {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct CommandMsg {
-    /// 1 thrusters, 2 arm joint velocities, 3 jaw velocity, 4 lights.
+    /// 1 thrusters, 2 arm joint velocities, 3 jaw velocity, 4 lights, 5 camera recording.
     pub kind: u32,
     /// How many values.
     pub count: u32,
@@ -302,6 +302,10 @@ fn apply(sim: &mut Simulation, c: &CommandMsg) {
             sim.set_lights(v.first().is_some_and(|x| *x > 0.5));
             Ok(())
         }
+        5 => {
+            sim.set_recording(v.first().is_some_and(|x| *x > 0.5));
+            Ok(())
+        }
         _ => Ok(()),
     };
 }
@@ -407,6 +411,9 @@ impl vehicle::VehicleIo for WireVehicleIo {
     }
     fn set_lights(&mut self, on: bool) {
         self.0.send(4, &[if on { 1.0 } else { 0.0 }]);
+    }
+    fn set_camera(&mut self, on: bool) {
+        self.0.send(5, &[if on { 1.0 } else { 0.0 }]);
     }
 }
 

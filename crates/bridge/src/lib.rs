@@ -129,6 +129,8 @@ pub struct SimDrivers {
     arm_inbox: Vec<arm::ArmReading>,
     /// Every reading, kept for an observer (a log) when tapped.
     tapped: Option<Vec<Reading>>,
+    /// The camera's images, kept when tapped.
+    frames: Vec<sim::Frame>,
 }
 
 impl SimDrivers {
@@ -143,7 +145,13 @@ impl SimDrivers {
             vehicle_inbox: Vec::new(),
             arm_inbox: Vec::new(),
             tapped: None,
+            frames: Vec::new(),
         }
+    }
+
+    /// The camera's images since the last call (none unless tapped).
+    pub fn take_frames(&mut self) -> Vec<sim::Frame> {
+        std::mem::take(&mut self.frames)
     }
 
     /// From now on, keeps a copy of every reading for [`SimDrivers::take_tapped`].
@@ -187,6 +195,9 @@ impl SimDrivers {
                 .extend(readings.iter().filter_map(arm_reading));
             if let Some(t) = &mut self.tapped {
                 t.extend_from_slice(readings);
+                self.frames.extend(self.sim.take_frames());
+            } else {
+                drop(self.sim.take_frames());
             }
         }
     }
@@ -218,6 +229,9 @@ impl vehicle::VehicleIo for VehicleDriver<'_> {
     }
     fn set_lights(&mut self, on: bool) {
         self.0.sim.set_lights(on);
+    }
+    fn set_camera(&mut self, on: bool) {
+        self.0.sim.set_recording(on);
     }
 }
 
@@ -288,6 +302,9 @@ impl vehicle::VehicleIo for SharedVehicleIo {
     }
     fn set_lights(&mut self, on: bool) {
         lock(&self.0).vehicle().set_lights(on);
+    }
+    fn set_camera(&mut self, on: bool) {
+        lock(&self.0).vehicle().set_camera(on);
     }
 }
 

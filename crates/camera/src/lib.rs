@@ -179,10 +179,16 @@ mod tests {
             position: [10.0, 5.0, 8.0],
             rpy: [0.0, 0.0, 0.0],
         };
-        let centre = c.to_seabed(&pose, 11.5, [320.0, 240.0]).expect("sees the seabed");
+        let centre = c
+            .to_seabed(&pose, 11.5, [320.0, 240.0])
+            .expect("sees the seabed");
         assert!((centre[0] - 10.3).abs() < 1e-9 && (centre[1] - 5.0).abs() < 1e-9);
-        let top = c.to_seabed(&pose, 11.5, [320.0, 0.0]).expect("sees the seabed");
-        let right = c.to_seabed(&pose, 11.5, [640.0, 240.0]).expect("sees the seabed");
+        let top = c
+            .to_seabed(&pose, 11.5, [320.0, 0.0])
+            .expect("sees the seabed");
+        let right = c
+            .to_seabed(&pose, 11.5, [640.0, 240.0])
+            .expect("sees the seabed");
         assert!(top[0] > centre[0] && (top[1] - centre[1]).abs() < 1e-9);
         assert!(right[1] > centre[1] && (right[0] - centre[0]).abs() < 1e-9);
         // 3 m below the camera the image is 2·3·tan(35°) wide.

@@ -355,6 +355,22 @@ pub trait Observer {
     }
     /// A sensor reading, as the simulator produced it (only if it wants them).
     fn reading(&mut self, _reading: &sim::Reading) {}
+    /// A camera image with the navigation at its time (only if it wants readings).
+    fn image(&mut self, _image: &ImageSample) {}
+}
+
+/// A camera image as the log keeps it: the image, the vehicle's navigation estimate at its
+/// stamp (interpolated between the blackboard's records around it) and the camera's
+/// geometry.
+#[derive(Clone, Debug)]
+pub struct ImageSample {
+    /// The image (with the true pose, for observers).
+    pub frame: sim::Frame,
+    /// The estimate at the image's stamp; `None` when the navigation had no fresh record
+    /// then.
+    pub nav: Option<NavRecord>,
+    /// The camera (intrinsics, mount).
+    pub camera: camera::Camera,
 }
 
 /// An observer that ignores everything.
@@ -379,6 +395,14 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         }
         if self.1.wants_readings() {
             self.1.reading(r);
+        }
+    }
+    fn image(&mut self, i: &ImageSample) {
+        if self.0.wants_readings() {
+            self.0.image(i);
+        }
+        if self.1.wants_readings() {
+            self.1.image(i);
         }
     }
 }
@@ -508,9 +532,85 @@ struct Rounds<'a> {
     faults_seen: usize,
     next_sample: Nanos,
     sample_period: Nanos,
+    /// The camera, for the images' samples.
+    camera: camera::Camera,
+    /// Images waiting for the navigation record after their stamp.
+    frames: Vec<sim::Frame>,
+    /// The last two navigation records (stamp, record), older first.
+    navs: Vec<(Nanos, NavRecord)>,
+}
+
+/// The record between `a` and `b` at `t` (positions and velocities linear, angles along
+/// the shorter way).
+fn interpolate(a: &(Nanos, NavRecord), b: &(Nanos, NavRecord), t: Nanos) -> NavRecord {
+    let span = b.0.saturating_sub(a.0);
+    if span == 0 {
+        return b.1;
+    }
+    let f = (t.saturating_sub(a.0) as f64 / span as f64).clamp(0.0, 1.0);
+    let lerp = |x: f64, y: f64| x + f * (y - x);
+    let angle = |x: f64, y: f64| {
+        let d =
+            (y - x + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        x + f * d
+    };
+    let mut r = b.1;
+    for k in 0..3 {
+        r.position[k] = lerp(a.1.position[k], b.1.position[k]);
+        r.velocity[k] = lerp(a.1.velocity[k], b.1.velocity[k]);
+        r.rpy[k] = angle(a.1.rpy[k], b.1.rpy[k]);
+        r.position_sigma[k] = lerp(a.1.position_sigma[k], b.1.position_sigma[k]);
+    }
+    r.altitude = lerp(a.1.altitude, b.1.altitude);
+    r
 }
 
 impl Rounds<'_> {
+    /// The images whose navigation is known (a record at or after their stamp), or all of
+    /// them at the end, to the observer.
+    fn images(
+        &mut self,
+        view: &dyn WorldView,
+        nav_reader: &BoardReader<NavRecord>,
+        now: Nanos,
+        finished: bool,
+        observer: &mut dyn Observer,
+    ) {
+        self.frames.extend(view.take_frames());
+        let read = nav_reader.read(now);
+        if let Some(n) = read.fresh() {
+            let stamp = read.header().stamp;
+            if self.navs.last().is_none_or(|(t, _)| *t < stamp) {
+                self.navs.push((stamp, *n));
+                if self.navs.len() > 2 {
+                    self.navs.remove(0);
+                }
+            }
+        }
+        let newest = self.navs.last().map(|(t, _)| *t);
+        let mut kept = Vec::new();
+        for frame in std::mem::take(&mut self.frames) {
+            let known = newest.is_some_and(|t| t >= frame.stamp);
+            if !known && !finished {
+                kept.push(frame);
+                continue;
+            }
+            let nav = match self.navs.as_slice() {
+                [a, b] if a.0 <= frame.stamp => Some(interpolate(a, b, frame.stamp)),
+                [.., b] if finished || b.0 == frame.stamp => Some(b.1),
+                // The record before the image is older than the last two.
+                [a, ..] => Some(a.1),
+                [] => None,
+            };
+            observer.image(&ImageSample {
+                frame,
+                nav,
+                camera: self.camera,
+            });
+        }
+        self.frames = kept;
+    }
+
     fn observe(
         &mut self,
         exec: &mut Executive<'_>,
@@ -552,6 +652,7 @@ impl Rounds<'_> {
         for r in view.take_readings() {
             observer.reading(&r);
         }
+        self.images(view, nav_reader, now, finished, observer);
         let faults = view.faults();
         for (at, fault) in faults.iter().skip(self.faults_seen) {
             observer.record(&Record {
@@ -734,6 +835,9 @@ pub(crate) fn drive(
         faults_seen: 0,
         next_sample: t0,
         sample_period: config.sample_period,
+        camera: sim::render::camera_of(&config.vehicle.vehicle.camera),
+        frames: Vec::new(),
+        navs: Vec::new(),
     };
     exec.start(t0)?;
     // Saturating: a limit beyond the clock's range is no limit, never an overflow.
@@ -801,6 +905,10 @@ pub(crate) trait WorldView {
     fn take_readings(&self) -> Vec<sim::Reading> {
         Vec::new()
     }
+    /// The camera's images since the last call, if the world keeps them.
+    fn take_frames(&self) -> Vec<sim::Frame> {
+        Vec::new()
+    }
 }
 
 impl WorldView for SharedSim {
@@ -840,6 +948,10 @@ impl WorldView for SharedSim {
 
     fn take_readings(&self) -> Vec<sim::Reading> {
         lock(self).take_tapped()
+    }
+
+    fn take_frames(&self) -> Vec<sim::Frame> {
+        lock(self).take_frames()
     }
 }
 

@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
+use base64::Engine as _;
 use runtime::Nanos;
 use serde_json::{Value, json};
 
@@ -69,6 +70,10 @@ enum Topic {
     Tasks,
     Report,
     Sensor(u8),
+    Image,
+    Calibration,
+    ImageNavigation,
+    ImageTruth,
 }
 
 /// The simulator's sensors, by the `sensor` tag of their readings, in `Topic::Sensor` order.
@@ -83,7 +88,7 @@ const SENSORS: [&str; 8] = [
     "safety",
 ];
 
-const TOPICS: [(Topic, &str, &str); 22] = [
+const TOPICS: [(Topic, &str, &str); 26] = [
     (Topic::Tf, "/tf", "foxglove.FrameTransform"),
     (Topic::TruthPath, "/vehicle/path", "foxglove.PosesInFrame"),
     (
@@ -110,13 +115,41 @@ const TOPICS: [(Topic, &str, &str); 22] = [
     (Topic::Sensor(5), "/sensors/camera", "rauvi.Camera"),
     (Topic::Sensor(6), "/sensors/arm", "rauvi.ArmSensors"),
     (Topic::Sensor(7), "/sensors/safety", "rauvi.Safety"),
+    (Topic::Image, IMAGE_TOPIC, "foxglove.CompressedImage"),
+    (
+        Topic::Calibration,
+        "/camera/calibration",
+        "foxglove.CameraCalibration",
+    ),
+    (
+        Topic::ImageNavigation,
+        IMAGE_NAVIGATION_TOPIC,
+        "rauvi.ImageNavigation",
+    ),
+    (Topic::ImageTruth, IMAGE_TRUTH_TOPIC, "rauvi.ImageTruth"),
 ];
+
+/// The camera's images (`foxglove.CompressedImage`, JPEG).
+pub const IMAGE_TOPIC: &str = "/camera/image";
+/// Each image's navigation estimate and the camera's geometry (`rauvi.ImageNavigation`).
+pub const IMAGE_NAVIGATION_TOPIC: &str = "/camera/navigation";
+/// Each image's true pose (`rauvi.ImageTruth`), for observers and tests.
+pub const IMAGE_TRUTH_TOPIC: &str = "/camera/truth";
+/// JPEG quality of the logged images.
+pub const JPEG_QUALITY: u8 = 92;
 
 enum Msg {
     Data {
         topic: Topic,
         t: Nanos,
         data: Vec<u8>,
+    },
+    /// An image to encode (in the writer's thread) and log.
+    Image {
+        t: Nanos,
+        width: u32,
+        height: u32,
+        pixels: Vec<u8>,
     },
     Flush,
 }
@@ -373,6 +406,42 @@ fn write_loop(
                 )
                 .map_err(mc)?;
             }
+            Msg::Image {
+                t,
+                width,
+                height,
+                pixels,
+            } => {
+                let Some(img) = image::GrayImage::from_raw(width, height, pixels) else {
+                    continue;
+                };
+                let mut jpeg = Vec::new();
+                let encoded =
+                    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, JPEG_QUALITY)
+                        .encode_image(&img);
+                if encoded.is_err() {
+                    continue;
+                }
+                let v = json!({
+                    "timestamp": time(t),
+                    "frame_id": "camera",
+                    "format": "jpeg",
+                    "data": base64::engine::general_purpose::STANDARD.encode(&jpeg),
+                });
+                let channel_id = ids[&Topic::Image];
+                let s = seq.entry(channel_id).or_insert(0);
+                *s += 1;
+                w.write_to_known_channel(
+                    &mcap::records::MessageHeader {
+                        channel_id,
+                        sequence: *s,
+                        log_time: t,
+                        publish_time: t,
+                    },
+                    v.to_string().as_bytes(),
+                )
+                .map_err(mc)?;
+            }
             Msg::Flush => w.flush().map_err(mc)?,
         }
     }
@@ -523,6 +592,78 @@ impl Observer for McapLog {
         self.send(Topic::Sensor(k as u8), t, &v);
     }
 
+    fn image(&mut self, i: &crate::ImageSample) {
+        let f = &i.frame;
+        let t = f.stamp;
+        let k = &i.camera.intrinsics;
+        // The camera frame (x right = starboard, y down = aft, z the optical axis) is the
+        // body frame turned 90° about z, at the mount.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        self.send(
+            Topic::Tf,
+            t,
+            &transform(t, "vehicle", "camera", i.camera.mount, [h, 0.0, 0.0, h]),
+        );
+        let km = k.k_matrix();
+        self.send(
+            Topic::Calibration,
+            t,
+            &json!({
+                "timestamp": time(t),
+                "frame_id": "camera",
+                "width": k.width,
+                "height": k.height,
+                "distortion_model": "plumb_bob",
+                "D": [k.k[0], k.k[1], 0.0, 0.0, 0.0],
+                "K": km,
+                "R": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                "P": [km[0], km[1], km[2], 0.0, km[3], km[4], km[5], 0.0, km[6], km[7], km[8], 0.0],
+            }),
+        );
+        if let Some(tx) = &self.tx
+            && tx
+                .send(Msg::Image {
+                    t,
+                    width: f.width,
+                    height: f.height,
+                    pixels: f.pixels.clone(),
+                })
+                .is_err()
+        {
+            self.tx = None;
+        }
+        self.send(
+            Topic::ImageNavigation,
+            t,
+            &json!({
+                "timestamp": time(t),
+                "stamp": t,
+                "seq": f.seq,
+                "camera": i.camera,
+                "navigation": i.nav.map(|n| json!({
+                    "position": n.position,
+                    "rpy": n.rpy,
+                    "position_sigma": n.position_sigma,
+                    "altitude": if n.altitude.is_finite() { json!(n.altitude) } else { Value::Null },
+                    "usbl": n.usbl == 1,
+                    "valid": n.valid == 1,
+                })),
+            }),
+        );
+        self.send(
+            Topic::ImageTruth,
+            t,
+            &json!({
+                "timestamp": time(t),
+                "stamp": t,
+                "seq": f.seq,
+                "position": f.truth.position,
+                "rpy": f.truth.rpy,
+                "lights": f.lights,
+            }),
+        );
+    }
+
     fn record(&mut self, r: &Record) {
         let t = r.t;
         if let RecordKind::Marking { places } = &r.kind {
@@ -627,6 +768,29 @@ fn schema_of(name: &str) -> Value {
                 },
             });
             obj(name, json!({ "deletions": any, "entities": arr(&entity) }))
+        }
+        "foxglove.CompressedImage" => obj(
+            name,
+            json!({
+                "timestamp": time_s,
+                "frame_id": { "type": "string" },
+                "data": { "type": "string", "contentEncoding": "base64" },
+                "format": { "type": "string" },
+            }),
+        ),
+        "foxglove.CameraCalibration" => {
+            let nums = arr(&num);
+            obj(
+                name,
+                json!({
+                    "timestamp": time_s,
+                    "frame_id": { "type": "string" },
+                    "width": { "type": "integer", "minimum": 0 },
+                    "height": { "type": "integer", "minimum": 0 },
+                    "distortion_model": { "type": "string" },
+                    "D": nums, "K": nums, "R": nums, "P": nums,
+                }),
+            )
         }
         "foxglove.Log" => obj(
             name,

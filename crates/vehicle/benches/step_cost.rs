@@ -58,6 +58,7 @@ impl VehicleIo for Fake {
         black_box(c);
     }
     fn set_lights(&mut self, _: bool) {}
+    fn set_camera(&mut self, _: bool) {}
 }
 
 fn bench(c: &mut Criterion) {

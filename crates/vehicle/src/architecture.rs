@@ -23,11 +23,13 @@ pub const PRIMITIVES: &[&str] = &[
     "Vehicle",
     "Mode",
     "Lights",
+    "Camera",
     "HeartBeat",
     "AchieveAltitude",
     "KeepAltitude",
     "Goto",
     "SearchObject",
+    "Survey",
     "StationKeeping",
     "Surface",
     "LowBattery",
@@ -96,6 +98,11 @@ pub struct PrimitiveParams {
     /// Within this horizontal distance (m) of the place that puts the target at the work
     /// point, `SearchObject` reports ok.
     pub work_tolerance: f64,
+    /// `Survey`'s speed along its tracks (m/s).
+    pub survey_speed: f64,
+    /// `Survey` refuses an area whose pattern would take the battery below this state of
+    /// charge (0..1) at the rate it has drained so far.
+    pub survey_reserve: f64,
     /// The downward camera, to place a detection on the seabed. Not read from a parameter
     /// file: a run takes it from the vehicle description the simulator renders with
     /// (`bridge::camera_model`), so the two cannot disagree.
@@ -198,6 +205,8 @@ impl Default for PrimitiveParams {
             work_tolerance: 0.03,
             camera: CameraModel::default(),
             target_height: 0.05,
+            survey_speed: 0.3,
+            survey_reserve: 0.25,
             track_gate: 0.3,
             track_window: 30,
         }
@@ -285,6 +294,14 @@ enum Kind {
         found_at: Nanos,
         deadline: Nanos,
     },
+    Survey {
+        /// The pattern, and how far along it the path's point is (m).
+        path: Path,
+        along: f64,
+        /// The path's start was reached (the approach is over).
+        started: bool,
+        deadline: Nanos,
+    },
     StationKeeping {
         hold: Option<([f64; 2], f64)>,
     },
@@ -312,6 +329,8 @@ struct Instance {
 #[derive(Clone, Copy, Debug, Default)]
 struct Senses {
     battery: Option<f64>,
+    /// The first battery reading (when, state of charge): the drain rate so far.
+    battery_first: Option<(Nanos, f64)>,
     leak: bool,
     last_usbl_arrival: Option<Nanos>,
     target: Option<CameraTarget>,
@@ -430,6 +449,62 @@ impl VehicleArchitecture {
         }
     }
 
+    /// `Survey(north_min, east_min, north_max, east_max, altitude, overlap)`: the lawnmower
+    /// over the rectangle whose tracks are the camera's footprint at `altitude` less
+    /// `overlap` apart, or why it cannot be flown.
+    fn plan_survey(&self, now: Nanos, a: &ActionMsg) -> Result<Kind, String> {
+        let p = &self.params;
+        let args: Option<Vec<f64>> = (0..6).map(|i| a.number_arg(i)).collect();
+        let usage = "bad arguments: Survey(north_min, east_min, north_max, east_max, altitude > 0, overlap in [0, 0.9])";
+        let Some(&[n0, e0, n1, e1, altitude, overlap]) = args.as_deref() else {
+            return Err(usage.into());
+        };
+        if ![n0, e0, n1, e1, altitude, overlap]
+            .iter()
+            .all(|x| x.is_finite())
+            || altitude <= 0.0
+            || !(0.0..=0.9).contains(&overlap)
+        {
+            return Err(usage.into());
+        }
+        if !(n1 > n0 && e1 > e0) {
+            return Err(format!(
+                "empty survey area: north {n0}..{n1}, east {e0}..{e1} (the maxima must be above the minima)"
+            ));
+        }
+        let footprint = p.camera.footprint(altitude);
+        let path = Path::lawnmower([n0, e0], [n1, e1], footprint, overlap);
+        let here = self
+            .last_nav
+            .map_or([n0, e0], |n| [n.position[0], n.position[1]]);
+        let approach = (here[0] - path.at(0.0)[0]).hypot(here[1] - path.at(0.0)[1]);
+        let duration = path.length() / p.survey_speed + approach / p.goto_speed;
+        // The battery: at the rate it has drained so far, would the pattern leave the reserve?
+        if let (Some(level), Some((t0, first))) = (self.senses.battery, self.senses.battery_first) {
+            let elapsed = now.saturating_sub(t0) as f64 * 1e-9;
+            if elapsed > 30.0 && first > level {
+                let rate = (first - level) / elapsed;
+                let after = level - rate * duration;
+                if after < p.survey_reserve {
+                    return Err(format!(
+                        "the survey cannot be flown within the battery: its {:.0} m pattern takes about {:.0} s, which at {:.3} %/s would leave {:.0} % (the reserve is {:.0} %)",
+                        path.length(),
+                        duration,
+                        rate * 100.0,
+                        after * 100.0,
+                        p.survey_reserve * 100.0
+                    ));
+                }
+            }
+        }
+        Ok(Kind::Survey {
+            path,
+            along: 0.0,
+            started: false,
+            deadline: now + secs(approach / p.min_progress + p.slack),
+        })
+    }
+
     /// The last navigation estimate.
     pub fn navigation(&self) -> Option<NavState> {
         self.last_nav
@@ -480,6 +555,7 @@ impl VehicleArchitecture {
                         self.lights = s == "ON";
                         io.set_lights(self.lights);
                     }
+                    ("Camera", Some(s @ ("ON" | "OFF"))) => io.set_camera(s == "ON"),
                     ("Mode", Some(m)) => match Mode::from_symbol(m) {
                         Some(mode) => self.nav.set_mode(mode),
                         None => return fail(&format!("unknown navigation mode {m}")),
@@ -549,6 +625,10 @@ impl VehicleArchitecture {
                             },
                         }
                     }
+                    "Survey" => match self.plan_survey(now, a) {
+                        Ok(kind) => kind,
+                        Err(why) => return fail(&why),
+                    },
                     "StationKeeping" => Kind::StationKeeping { hold: None },
                     "Surface" | "AbortMission" => Kind::Surface { hold: None },
                     "HeartBeat" => match a.number_arg(0) {
@@ -594,8 +674,14 @@ impl VehicleArchitecture {
         io.measurements(&mut self.inbox);
         for m in self.inbox.drain(..) {
             match m {
-                Measurement::Safety { battery, leak, .. } => {
+                Measurement::Safety {
+                    battery,
+                    leak,
+                    stamp,
+                    ..
+                } => {
                     self.senses.battery = Some(battery);
+                    self.senses.battery_first.get_or_insert((stamp, battery));
                     self.senses.leak |= leak;
                 }
                 Measurement::Usbl { .. } => self.senses.last_usbl_arrival = Some(now),
@@ -659,7 +745,10 @@ impl VehicleArchitecture {
             if !nav.valid
                 && matches!(
                     inst.kind,
-                    Kind::Goto { .. } | Kind::SearchObject { .. } | Kind::StationKeeping { .. }
+                    Kind::Goto { .. }
+                        | Kind::SearchObject { .. }
+                        | Kind::Survey { .. }
+                        | Kind::StationKeeping { .. }
                 )
             {
                 if now.saturating_sub(inst.started) > secs(p.fix_wait) {
@@ -871,6 +960,70 @@ impl VehicleArchitecture {
                         _ => None,
                     }
                 }
+                Kind::Survey {
+                    path,
+                    along,
+                    started,
+                    deadline,
+                } => {
+                    let start = path.at(0.0);
+                    let to_start = (start[0] - here[0]).hypot(start[1] - here[1]);
+                    if !*started && to_start < p.position_tolerance {
+                        // On the first track: the pattern's time starts now.
+                        *started = true;
+                        *deadline = now
+                            + secs(path.length() / p.survey_speed * p.search_time_factor + p.slack);
+                    }
+                    if *started {
+                        let point = path.at(*along);
+                        if (point[0] - here[0]).hypot(point[1] - here[1]) < p.search_lead {
+                            *along = (*along + p.survey_speed * dt).min(path.length());
+                        }
+                        let wp = path.at(*along);
+                        // Along the track: the image's width lies across it.
+                        let yaw = path.direction(*along);
+                        horizontal = claim_h(horizontal, order, wp, Setpoint::Position(yaw));
+                    } else {
+                        // The approach, as Goto flies it.
+                        let heading = (start[1] - here[1]).atan2(start[0] - here[0]);
+                        let reach = p.goto_speed / p.goto_gain;
+                        let k = (reach / to_start.max(1e-9)).min(1.0);
+                        let point = [
+                            here[0] + k * (start[0] - here[0]),
+                            here[1] + k * (start[1] - here[1]),
+                        ];
+                        let yaw = if to_start > 1.0 {
+                            heading
+                        } else {
+                            path.direction(0.0)
+                        };
+                        horizontal = claim_h(horizontal, order, point, Setpoint::Position(yaw));
+                    }
+                    let end = path.at(path.length());
+                    if lost {
+                        Some((TaskOutcome::Fail, "lost navigation".into()))
+                    } else if *started
+                        && *along >= path.length()
+                        && (end[0] - here[0]).hypot(end[1] - here[1]) < p.position_tolerance
+                    {
+                        Some((TaskOutcome::Ok, String::new()))
+                    } else if now > *deadline {
+                        Some((
+                            TaskOutcome::Fail,
+                            if *started {
+                                format!(
+                                    "timeout: {:.0} of the pattern's {:.0} m flown",
+                                    along,
+                                    path.length()
+                                )
+                            } else {
+                                format!("timeout: the pattern's start is {to_start:.1} m away")
+                            },
+                        ))
+                    } else {
+                        None
+                    }
+                }
                 Kind::StationKeeping { hold } => {
                     let (pos, yaw) = *hold.get_or_insert((here, nav.rpy[2]));
                     horizontal = claim_h(horizontal, order, pos, Setpoint::Position(yaw));
@@ -1007,6 +1160,66 @@ impl Path {
     pub fn search(centre: [f64; 2], radius: f64, footprint: [f64; 2], overlap: f64) -> Self {
         let pitch = footprint[0].min(footprint[1]) * (1.0 - overlap.clamp(0.0, 0.9));
         Self::spiral(centre, pitch, radius + pitch / 2.0)
+    }
+
+    /// `Survey`'s pattern over the rectangle from `min` to `max` (north, east; m): tracks
+    /// along its longer side, `footprint` (along, across the body; m) less `overlap` apart
+    /// across it, the first half a spacing in from the edge so that the footprint reaches
+    /// `overlap`/2 of its width beyond each edge; each track runs from edge to edge (the
+    /// footprint's length beyond the ends); points at most 5 cm apart.
+    pub fn lawnmower(min: [f64; 2], max: [f64; 2], footprint: [f64; 2], overlap: f64) -> Self {
+        let size = [max[0] - min[0], max[1] - min[1]];
+        // Tracks along `long` (0 north, 1 east), stepping across `short`.
+        let (long, short) = if size[0] >= size[1] { (0, 1) } else { (1, 0) };
+        let spacing = (footprint[1] * (1.0 - overlap.clamp(0.0, 0.9))).max(0.05);
+        let tracks = (size[short] / spacing).ceil().max(1.0) as usize;
+        let spacing = size[short] / tracks as f64;
+        let mut corners = Vec::with_capacity(2 * tracks);
+        for k in 0..tracks {
+            let across = min[short] + spacing * (k as f64 + 0.5);
+            let (a, b) = if k % 2 == 0 {
+                (min[long], max[long])
+            } else {
+                (max[long], min[long])
+            };
+            for along in [a, b] {
+                let mut p = [0.0; 2];
+                p[long] = along;
+                p[short] = across;
+                corners.push(p);
+            }
+        }
+        Self::polyline(&corners, 0.05)
+    }
+
+    /// Straight segments through `corners`, points at most `step` m apart.
+    fn polyline(corners: &[[f64; 2]], step: f64) -> Self {
+        let mut points = vec![corners[0]];
+        let mut lengths = vec![0.0];
+        for w in corners.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let d = (b[0] - a[0]).hypot(b[1] - a[1]);
+            let n = (d / step).ceil().max(1.0) as usize;
+            for i in 1..=n {
+                let t = i as f64 / n as f64;
+                points.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+                lengths.push(lengths[lengths.len() - 1] + d / n as f64);
+            }
+        }
+        Self { points, lengths }
+    }
+
+    /// The heading of the path `s` m along it (rad; the last segment's beyond its end).
+    pub fn direction(&self, s: f64) -> f64 {
+        let i = self
+            .lengths
+            .partition_point(|&l| l <= s)
+            .clamp(1, self.points.len().max(2) - 1);
+        if self.points.len() < 2 {
+            return 0.0;
+        }
+        let (a, b) = (self.points[i - 1], self.points[i]);
+        (b[1] - a[1]).atan2(b[0] - a[0])
     }
 
     /// Its length (m).

@@ -109,4 +109,6 @@ pub trait VehicleIo {
     fn set_thrusters(&mut self, commands: &[f64]);
     /// Switches the camera lights.
     fn set_lights(&mut self, on: bool);
+    /// Starts or stops recording images with the downward camera.
+    fn set_camera(&mut self, on: bool);
 }
