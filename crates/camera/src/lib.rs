@@ -151,6 +151,29 @@ impl Camera {
         self.intrinsics.project(camera_of(b))
     }
 
+    /// The map from a flat seabed at depth `seabed` to the camera frame for a vehicle at
+    /// `pose`: `M·(north, east, 1)` is the direction (camera frame, not normalised) of that
+    /// seabed point, so `Intrinsics::project` of it is its pixel. A homography: apply it with
+    /// [`apply`].
+    pub fn seabed_homography(&self, pose: &Pose, seabed: f64) -> [[f64; 3]; 3] {
+        let r = pose.rotation();
+        let o = Vector3::from(pose.position) + r * Vector3::from(self.mount);
+        let rt = r.inverse();
+        let cols = [
+            rt * Vector3::x(),
+            rt * Vector3::y(),
+            rt * (Vector3::new(0.0, 0.0, seabed) - o),
+        ];
+        let mut m = [[0.0; 3]; 3];
+        for (j, c) in cols.iter().enumerate() {
+            let cam = camera_of(*c);
+            for i in 0..3 {
+                m[i][j] = cam[i];
+            }
+        }
+        m
+    }
+
     /// The footprint on a flat seabed `altitude` below the vehicle's origin, looking
     /// straight down (m): along the body's x (the image's height) and y (its width).
     pub fn footprint(&self, altitude: f64) -> [f64; 2] {
@@ -158,6 +181,15 @@ impl Camera {
         let i = &self.intrinsics;
         [z * i.height as f64 / i.f, z * i.width as f64 / i.f]
     }
+}
+
+/// `m·(x, y, 1)`.
+pub fn apply(m: &[[f64; 3]; 3], x: f64, y: f64) -> [f64; 3] {
+    [
+        m[0][0] * x + m[0][1] * y + m[0][2],
+        m[1][0] * x + m[1][1] * y + m[1][2],
+        m[2][0] * x + m[2][1] * y + m[2][2],
+    ]
 }
 
 #[cfg(test)]
@@ -209,6 +241,9 @@ mod tests {
             let g = c.to_seabed(&pose, 12.0, [u, v]).expect("sees the seabed");
             let p = c.to_pixel(&pose, [g[0], g[1], 12.0]).expect("sees the seabed");
             prop_assert!((p[0] - u).abs() < 1e-6 && (p[1] - v).abs() < 1e-6, "{p:?} for {u}, {v}");
+            let h = c.seabed_homography(&pose, 12.0);
+            let q = c.intrinsics.project(apply(&h, g[0], g[1])).expect("in front");
+            prop_assert!((q[0] - u).abs() < 1e-6 && (q[1] - v).abs() < 1e-6, "{q:?} for {u}, {v}");
         }
     }
 }

@@ -183,6 +183,13 @@ enum Command {
         after_help = epilogue("Examples:\n  rauvi-cli seabed -o seabed\n  rauvi-cli seabed --scenario missions/scenarios/nominal.toml --area 6,-10,18,2 -o seabed", &MAKES)
     )]
     Seabed(survey::SeabedArgs),
+    /// Build the survey's photo-mosaic from its log: mosaic.png, georef.toml (its pixels in
+    /// the mission frame) and report.json (images, pairs tried and accepted, inliers,
+    /// residuals, images placed by the navigation only and why).
+    #[command(
+        after_help = epilogue("Example:\n  rauvi-cli run missions/survey.mcl --log survey.mcap\n  rauvi-cli mosaic survey.mcap -o mosaic\n\nExit code 1: the log holds nothing a mosaic can be built from.", &CHECKS)
+    )]
+    Mosaic(survey::MosaicArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
     #[command(after_help = epilogue("Example:\n  rauvi-cli catalog --catalog my_primitives.toml", &MAKES))]
     Catalog {
@@ -526,6 +533,7 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
         Command::Node { part } => run::node(part),
         Command::Inspect(args) => inspect::inspect(&args),
         Command::Seabed(args) => survey::seabed(args),
+        Command::Mosaic(args) => survey::mosaic(args),
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;
             if json {

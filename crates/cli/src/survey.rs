@@ -1,6 +1,7 @@
 //! `rauvi-cli seabed`: the ground truth of the survey stage (the seabed's ortho-image and its
 //! georeference).
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use crate::{Exit, Fail};
@@ -134,6 +135,176 @@ pub fn seabed(a: SeabedArgs) -> Result<Exit, Fail> {
         north[1],
         east[0],
         east[1],
+        a.output.display()
+    );
+    Ok(Exit::Ok)
+}
+
+/// Arguments of `mosaic`.
+#[derive(clap::Args)]
+pub struct MosaicArgs {
+    /// The survey's MCAP log (a run of missions/survey.mcl).
+    pub log: PathBuf,
+    /// Output directory (created): mosaic.png, georef.toml, report.json.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+    /// Pixel size (m); the images' median ground resolution if absent.
+    #[arg(long, value_name = "M")]
+    pub metres_per_pixel: Option<f64>,
+    /// Place the images by the navigation alone (no registration): the baseline.
+    #[arg(long)]
+    pub navigation_only: bool,
+    /// A `rauvi-cli seabed` directory of the same world: the report gives the mosaic's
+    /// PSNR against its seabed.png.
+    #[arg(long, value_name = "DIR")]
+    pub truth: Option<PathBuf>,
+}
+
+/// `rauvi-cli mosaic`.
+pub fn mosaic(a: MosaicArgs) -> Result<Exit, Fail> {
+    let bad = |e: mosaic::Error| Fail(Exit::BadInput, e.to_string());
+    let survey = mosaic::input::read_log(&a.log).map_err(bad)?;
+    if let Some(m) = a.metres_per_pixel
+        && !(m.is_finite() && m > 0.0)
+    {
+        return Err(Fail(
+            Exit::BadInput,
+            "--metres-per-pixel must be a positive size".into(),
+        ));
+    }
+    let truth = match &a.truth {
+        None => None,
+        Some(dir) => {
+            let img = image::open(dir.join("seabed.png"))
+                .map_err(|e| {
+                    Fail(
+                        Exit::BadInput,
+                        format!(
+                            "--truth: cannot read {}: {e}",
+                            dir.join("seabed.png").display()
+                        ),
+                    )
+                })?
+                .to_luma8();
+            let text = std::fs::read_to_string(dir.join("georef.toml")).map_err(|e| {
+                Fail(
+                    Exit::BadInput,
+                    format!(
+                        "--truth: cannot read {}: {e}",
+                        dir.join("georef.toml").display()
+                    ),
+                )
+            })?;
+            let g: mcl::hmi::Georef = toml::from_str(&text).map_err(|e| {
+                Fail(
+                    Exit::BadInput,
+                    format!("--truth: {}: {e}", dir.join("georef.toml").display()),
+                )
+            })?;
+            if g.rotation_deg != 0.0 {
+                return Err(Fail(
+                    Exit::BadInput,
+                    "--truth: only a north-up seabed (rotation_deg = 0) is compared".into(),
+                ));
+            }
+            Some((img, g))
+        }
+    };
+    let options = mosaic::Options {
+        metres_per_pixel: a.metres_per_pixel,
+        navigation_only: a.navigation_only,
+        ..mosaic::Options::default()
+    };
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let b = indicatif::ProgressBar::new(0);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{msg:10} [{bar:40}] {pos}/{len}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let mut progress = |stage: mosaic::Stage, done: usize, total: usize| {
+        if let Some(b) = &bar {
+            b.set_message(match stage {
+                mosaic::Stage::Features => "features",
+                mosaic::Stage::Pairs => "pairs",
+                mosaic::Stage::Blend => "blending",
+            });
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+        }
+    };
+    let m = mosaic::build(&survey, &options, &mut progress)
+        .map_err(|e| Fail(Exit::Failed, e.to_string()))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let mut report = serde_json::to_value(&m.report).unwrap_or_default();
+    if let Some((img, g)) = &truth {
+        let p = mosaic::quality::psnr(&m, img, [g.origin_north, g.origin_east], g.metres_per_pixel);
+        report["psnr_db"] = serde_json::json!(p);
+    }
+    report["georef"] = serde_json::json!({
+        "origin_north": m.origin[0], "origin_east": m.origin[1], "metres_per_pixel": m.metres_per_pixel, "rotation_deg": 0.0,
+    });
+    report["size_px"] = serde_json::json!([m.image.width(), m.image.height()]);
+    let bytes = png(&m.image)?;
+    std::fs::create_dir_all(&a.output).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot create {}: {e}", a.output.display()),
+        )
+    })?;
+    write_whole(&a.output.join("mosaic.png"), &bytes)?;
+    write_whole(
+        &a.output.join("georef.toml"),
+        georef_toml("the survey's mosaic", m.origin, m.metres_per_pixel).as_bytes(),
+    )?;
+    write_whole(
+        &a.output.join("report.json"),
+        serde_json::to_string_pretty(&report)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
+    let r = &m.report;
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    say!(
+        "mosaic: {} × {} px at {} m per pixel from {} key images of {} ({} skipped); {} of {} pairs accepted, {:.0} inliers each on average, residual {:.2} px",
+        m.image.width(),
+        m.image.height(),
+        m.metres_per_pixel,
+        r.key_images.len(),
+        r.images,
+        r.skipped.len(),
+        r.pairs_accepted,
+        r.pairs_tried,
+        r.mean_inliers,
+        r.residual_rms_px
+    );
+    if let Some(c) = r.coverage {
+        say!("coverage of the survey area: {:.1} %", c * 100.0);
+    }
+    if let Some(q) = &r.quality {
+        say!(
+            "against the truth: registration {:.2} px (navigation alone {:.2} px), absolute {:.2} px (navigation alone {:.2} px)",
+            q.registration_rms_px,
+            q.navigation_rms_px,
+            q.absolute_rms_px,
+            q.navigation_absolute_rms_px
+        );
+    }
+    if let Some(p) = report["psnr_db"].as_f64() {
+        say!("PSNR against the seabed: {p:.1} dB");
+    }
+    say!(
+        "time: features {:.2} s, pairs {:.2} s ({:.0} pairs/s), alignment {:.2} s, blending {:.2} s → {}",
+        r.seconds[0],
+        r.seconds[1],
+        r.pairs_per_second,
+        r.seconds[2],
+        r.seconds[3],
         a.output.display()
     );
     Ok(Exit::Ok)

@@ -660,6 +660,7 @@ impl Observer for McapLog {
                 "position": f.truth.position,
                 "rpy": f.truth.rpy,
                 "lights": f.lights,
+                "seabed_depth": self.seabed,
             }),
         );
     }

@@ -171,9 +171,10 @@ impl Renderer {
                 rays.push(Vector3::new(-d[1], d[0], d[2]));
             }
         }
-        // Mid-grey sand (albedo 0.5) straight below at the reference range, lights on: 140.
+        // Mid-grey sand (albedo 0.5) straight below at the reference range, lights on: 120
+        // (the object's bright top, 0.93, at 223: not clipped).
         let t = (-optics.attenuation * LIGHT_REFERENCE).exp();
-        let gain = 140.0 / (0.5 * t * t);
+        let gain = 120.0 / (0.5 * t * t);
         Self {
             camera,
             rays,

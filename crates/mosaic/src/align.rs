@@ -1,0 +1,289 @@
+//! Robust pairwise fits and the global alignment.
+//!
+//! Every image gets a similarity `T_i(g) = c_i + S_i·(g − c_i) + t_i` (`S_i` = `[a −b; b a]`)
+//! that moves the seabed points where its navigation puts them to where they are. A pair of
+//! overlapping images whose matched features agree on one similarity (RANSAC over two-point
+//! samples, then least squares on the inliers) gives equations `T_i(g_i) = T_j(g_j)` for its
+//! inliers; the navigation gives priors `S_i = I`, `t_i = 0` weighted by its σ. All of them
+//! together are one linear least-squares problem (Ferrer et al. 2007; Elibol et al. 2011),
+//! solved by Cholesky on the normal equations.
+
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A similarity `y = [a −b; b a]·x + t`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Similarity {
+    /// Scale × cos(angle).
+    pub a: f64,
+    /// Scale × sin(angle).
+    pub b: f64,
+    /// Translation (m).
+    pub t: [f64; 2],
+}
+
+impl Similarity {
+    /// `y` of `x`.
+    pub fn apply(&self, x: [f64; 2]) -> [f64; 2] {
+        [
+            self.a * x[0] - self.b * x[1] + self.t[0],
+            self.b * x[0] + self.a * x[1] + self.t[1],
+        ]
+    }
+
+    /// The least-squares similarity taking `xs` to `ys` (`None` when degenerate).
+    pub fn fit(xs: &[[f64; 2]], ys: &[[f64; 2]]) -> Option<Self> {
+        let n = xs.len() as f64;
+        if xs.len() < 2 {
+            return None;
+        }
+        let mx = xs
+            .iter()
+            .fold([0.0; 2], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
+        let my = ys
+            .iter()
+            .fold([0.0; 2], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
+        let (mut sxx, mut sa, mut sb) = (0.0, 0.0, 0.0);
+        for (x, y) in xs.iter().zip(ys) {
+            let (dx, dy) = ([x[0] - mx[0], x[1] - mx[1]], [y[0] - my[0], y[1] - my[1]]);
+            sxx += dx[0] * dx[0] + dx[1] * dx[1];
+            sa += dx[0] * dy[0] + dx[1] * dy[1];
+            sb += dx[0] * dy[1] - dx[1] * dy[0];
+        }
+        if sxx < 1e-12 {
+            return None;
+        }
+        let (a, b) = (sa / sxx, sb / sxx);
+        Some(Self {
+            a,
+            b,
+            t: [
+                my[0] - (a * mx[0] - b * mx[1]),
+                my[1] - (b * mx[0] + a * mx[1]),
+            ],
+        })
+    }
+
+    /// Its rotation (rad) and scale.
+    pub fn angle_scale(&self) -> (f64, f64) {
+        (self.b.atan2(self.a), self.a.hypot(self.b))
+    }
+}
+
+/// RANSAC for the similarity taking `xs` to `ys`: `iterations` two-point samples from a
+/// generator seeded `seed`, inliers within `threshold`, refit on the best inlier set and
+/// its inliers counted again. Returns the fit and the inliers' indices.
+pub fn ransac(
+    xs: &[[f64; 2]],
+    ys: &[[f64; 2]],
+    threshold: f64,
+    iterations: usize,
+    seed: u64,
+) -> Option<(Similarity, Vec<usize>)> {
+    let n = xs.len();
+    if n < 2 {
+        return None;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let inliers = |s: &Similarity| -> Vec<usize> {
+        (0..n)
+            .filter(|&k| {
+                let p = s.apply(xs[k]);
+                (p[0] - ys[k][0]).hypot(p[1] - ys[k][1]) < threshold
+            })
+            .collect()
+    };
+    let mut best: Vec<usize> = Vec::new();
+    for _ in 0..iterations {
+        let i = rng.random_range(0..n);
+        let j = rng.random_range(0..n);
+        if i == j {
+            continue;
+        }
+        let Some(s) = Similarity::fit(&[xs[i], xs[j]], &[ys[i], ys[j]]) else {
+            continue;
+        };
+        let inl = inliers(&s);
+        if inl.len() > best.len() {
+            best = inl;
+        }
+    }
+    let pick = |idx: &[usize]| -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
+        (
+            idx.iter().map(|&k| xs[k]).collect(),
+            idx.iter().map(|&k| ys[k]).collect(),
+        )
+    };
+    let (bx, by) = pick(&best);
+    let s = Similarity::fit(&bx, &by)?;
+    let again = inliers(&s);
+    let (ax, ay) = pick(&again);
+    let s = Similarity::fit(&ax, &ay).unwrap_or(s);
+    Some((s, again))
+}
+
+/// One equation set of the global problem: point `gi` of image `i` and `gj` of image `j`
+/// are the same seabed point.
+#[derive(Clone, Copy, Debug)]
+pub struct Link {
+    /// The images.
+    pub i: usize,
+    /// The images.
+    pub j: usize,
+    /// Where each image's navigation puts the point (m).
+    pub gi: [f64; 2],
+    /// Where each image's navigation puts the point (m).
+    pub gj: [f64; 2],
+}
+
+/// The priors of one image: its centre and the σ of its navigation's translation (m),
+/// rotation (rad) and scale.
+#[derive(Clone, Copy, Debug)]
+pub struct Prior {
+    /// The centre the similarity turns about (m).
+    pub centre: [f64; 2],
+    /// σ of the translation (m).
+    pub sigma_t: f64,
+    /// σ of the rotation (rad).
+    pub sigma_r: f64,
+    /// σ of the scale.
+    pub sigma_s: f64,
+}
+
+/// Solves the global alignment: each image's correction (its similarity about its centre,
+/// as `(S, t)` with `T(g) = c + S·(g − c) + t`), from the links (each point's σ `sigma`, m)
+/// and the priors. `None` when the normal equations are singular.
+pub fn solve(priors: &[Prior], links: &[Link], sigma: f64) -> Option<Vec<Similarity>> {
+    let n = priors.len();
+    let mut a = DMatrix::<f64>::zeros(4 * n, 4 * n);
+    let mut rhs = DVector::<f64>::zeros(4 * n);
+    // Unknowns of image k: 4k + (0 a, 1 b, 2 tx, 3 ty).
+    for (k, p) in priors.iter().enumerate() {
+        let w = [
+            1.0 / (p.sigma_s * p.sigma_s),
+            1.0 / (p.sigma_r * p.sigma_r),
+            1.0 / (p.sigma_t * p.sigma_t),
+            1.0 / (p.sigma_t * p.sigma_t),
+        ];
+        for (q, wq) in w.iter().enumerate() {
+            a[(4 * k + q, 4 * k + q)] += wq;
+        }
+        rhs[4 * k] += w[0];
+    }
+    let w = 1.0 / (sigma * sigma);
+    for l in links {
+        let (ci, cj) = (priors[l.i].centre, priors[l.j].centre);
+        let u = [l.gi[0] - ci[0], l.gi[1] - ci[1]];
+        let v = [l.gj[0] - cj[0], l.gj[1] - cj[1]];
+        // Row x: a_i·u.x − b_i·u.y + tx_i − a_j·v.x + b_j·v.y − tx_j = cj.x − ci.x
+        // Row y: b_i·u.x + a_i·u.y + ty_i − b_j·v.x − a_j·v.y − ty_j = cj.y − ci.y
+        let rows: [([(usize, f64); 6], f64); 2] = [
+            (
+                [
+                    (4 * l.i, u[0]),
+                    (4 * l.i + 1, -u[1]),
+                    (4 * l.i + 2, 1.0),
+                    (4 * l.j, -v[0]),
+                    (4 * l.j + 1, v[1]),
+                    (4 * l.j + 2, -1.0),
+                ],
+                cj[0] - ci[0],
+            ),
+            (
+                [
+                    (4 * l.i, u[1]),
+                    (4 * l.i + 1, u[0]),
+                    (4 * l.i + 3, 1.0),
+                    (4 * l.j, -v[1]),
+                    (4 * l.j + 1, -v[0]),
+                    (4 * l.j + 3, -1.0),
+                ],
+                cj[1] - ci[1],
+            ),
+        ];
+        for (row, b) in &rows {
+            for &(p, x) in row {
+                for &(q, y) in row {
+                    a[(p, q)] += w * x * y;
+                }
+                rhs[p] += w * x * b;
+            }
+        }
+    }
+    let chol = a.cholesky()?;
+    let x = chol.solve(&rhs);
+    Some(
+        (0..n)
+            .map(|k| Similarity {
+                a: x[4 * k],
+                b: x[4 * k + 1],
+                t: [x[4 * k + 2], x[4 * k + 3]],
+            })
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ransac_finds_the_similarity_among_outliers() {
+        let truth = Similarity {
+            a: 1.01 * 0.05f64.cos(),
+            b: 1.01 * 0.05f64.sin(),
+            t: [0.3, -0.2],
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let xs: Vec<[f64; 2]> = (0..100)
+            .map(|_| [rng.random_range(0.0..3.0), rng.random_range(0.0..3.0)])
+            .collect();
+        let mut ys: Vec<[f64; 2]> = xs.iter().map(|x| truth.apply(*x)).collect();
+        for y in ys.iter_mut().take(40) {
+            *y = [rng.random_range(0.0..3.0), rng.random_range(0.0..3.0)];
+        }
+        let (s, inl) = ransac(&xs, &ys, 0.01, 200, 7).expect("fit");
+        assert_eq!(inl.len(), 60);
+        assert!((s.a - truth.a).abs() < 1e-9 && (s.t[0] - truth.t[0]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_links_correct_a_drifted_chain_and_the_priors_hold_it() {
+        // Three images in a row; the middle one's navigation is 5 cm off to the east (and
+        // less sure: σ 10 cm against 5 mm). The links (points seen by two images) say so;
+        // the priors of the outer ones hold them.
+        let prior = |c: [f64; 2], sigma_t: f64| Prior {
+            centre: c,
+            sigma_t,
+            sigma_r: 0.02,
+            sigma_s: 0.02,
+        };
+        let priors = [
+            prior([0.0, 0.0], 0.005),
+            prior([1.0, 0.0], 0.1),
+            prior([2.0, 0.0], 0.005),
+        ];
+        let mut links = Vec::new();
+        for k in 0..10 {
+            let p = [0.5 + 0.05 * k as f64, (k % 3) as f64 * 0.3];
+            // Image 1 puts the point 5 cm east of where it is.
+            links.push(Link {
+                i: 0,
+                j: 1,
+                gi: p,
+                gj: [p[0], p[1] + 0.05],
+            });
+            let q = [1.5 + 0.05 * k as f64, (k % 3) as f64 * 0.3];
+            links.push(Link {
+                i: 1,
+                j: 2,
+                gi: [q[0], q[1] + 0.05],
+                gj: q,
+            });
+        }
+        let s = solve(&priors, &links, 0.002).expect("solved");
+        assert!((s[1].t[1] + 0.05).abs() < 2e-3, "{:?}", s[1]);
+        assert!(s[0].t[1].abs() < 2e-3 && s[2].t[1].abs() < 2e-3, "{s:?}");
+    }
+}

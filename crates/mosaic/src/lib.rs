@@ -1,0 +1,686 @@
+//! The survey's photo-mosaic, navigation-aided as the Girona group builds it (Ferrer et al.
+//! 2007; Elibol et al. 2011):
+//!
+//! 1. [`input`]: the images, each with the navigation estimate at its time, out of the log.
+//! 2. Key images: one each time the footprint has moved a share of its length (or the
+//!    heading has turned), so that neighbours overlap by about two thirds.
+//! 3. Each key image rectified onto the seabed by its navigation (north up, the mosaic's
+//!    pixel size), FAST-9 corners and BRIEF descriptors of it ([`features`]).
+//! 4. Candidate pairs from the navigation: images whose footprints overlap (consecutive
+//!    ones and those of neighbouring tracks); features matched near where the navigation
+//!    predicts them; a similarity fitted by RANSAC ([`align`]).
+//! 5. The global alignment: one similarity per image from all accepted pairs with the
+//!    navigation as weighted priors, a linear least-squares problem. An image without an
+//!    accepted pair (a textureless patch) stays where the navigation puts it, and the
+//!    report says so.
+//! 6. Blending: each image corrected for the lights' fall-off (the mean of all images is the
+//!    illumination), feathered towards its borders.
+//!
+//! [`quality`] measures the result against the truth when the log has it.
+
+#![deny(unsafe_code)]
+
+pub mod align;
+pub mod detect;
+pub mod features;
+pub mod input;
+pub mod quality;
+
+use serde::Serialize;
+
+use align::{Link, Prior, Similarity};
+pub use input::{Nav, Shot, Survey, Truth};
+
+/// Why there is no mosaic.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The input cannot be used.
+    #[error("{0}")]
+    Input(String),
+    /// Nothing to build a mosaic from.
+    #[error("no mosaic: {0}")]
+    Empty(String),
+}
+
+/// How the mosaic is built.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// Pixel size (m); the images' median ground resolution, to the millimetre, if `None`.
+    pub metres_per_pixel: Option<f64>,
+    /// A new key image each time the footprint's centre has moved this share of its length.
+    pub key_spacing: f64,
+    /// A pair is accepted with at least this many inliers.
+    pub min_inliers: usize,
+    /// Features are matched within this of where the navigation puts them (m).
+    pub gate: f64,
+    /// Place the images by the navigation alone (the baseline).
+    pub navigation_only: bool,
+    /// Seed of RANSAC and of BRIEF's tests.
+    pub seed: u64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            metres_per_pixel: None,
+            key_spacing: 0.35,
+            min_inliers: 15,
+            gate: 0.3,
+            navigation_only: false,
+            seed: 1,
+        }
+    }
+}
+
+/// An image placed on the seabed by its navigation.
+#[derive(Clone, Debug)]
+pub struct Placement {
+    /// Index in the survey's shots.
+    pub shot: usize,
+    /// The pose and the seabed's depth the navigation gives.
+    pub pose: camera::Pose,
+    /// The seabed's depth under it (m).
+    pub seabed: f64,
+    /// Seabed (north, east, 1) to the camera frame.
+    pub homography: [[f64; 3]; 3],
+    /// Its footprint's bounding box: north `[min, max]`, east `[min, max]` (m).
+    pub bounds: ([f64; 2], [f64; 2]),
+    /// Its footprint's centre (m).
+    pub centre: [f64; 2],
+    /// Its footprint's corners, in order (m).
+    pub corners: [[f64; 2]; 4],
+}
+
+impl Placement {
+    fn new(shot: usize, camera: &camera::Camera, pose: camera::Pose, seabed: f64) -> Option<Self> {
+        let k = &camera.intrinsics;
+        let (w, h) = (k.width as f64, k.height as f64);
+        let corner = |p| camera.to_seabed(&pose, seabed, p);
+        let corners = [
+            corner([0.0, 0.0])?,
+            corner([w, 0.0])?,
+            corner([w, h])?,
+            corner([0.0, h])?,
+        ];
+        let centre = camera.to_seabed(&pose, seabed, [w / 2.0, h / 2.0])?;
+        let mut n = [f64::INFINITY, f64::NEG_INFINITY];
+        let mut e = [f64::INFINITY, f64::NEG_INFINITY];
+        // The border, not only the corners (distortion bends it).
+        for s in 0..=8 {
+            let f = s as f64 / 8.0;
+            for p in [[f * w, 0.0], [f * w, h], [0.0, f * h], [w, f * h]] {
+                let g = camera.to_seabed(&pose, seabed, p)?;
+                n = [n[0].min(g[0]), n[1].max(g[0])];
+                e = [e[0].min(g[1]), e[1].max(g[1])];
+            }
+        }
+        Some(Self {
+            shot,
+            pose,
+            seabed,
+            homography: camera.seabed_homography(&pose, seabed),
+            bounds: (n, e),
+            centre,
+            corners,
+        })
+    }
+
+    /// The image's pixel coordinates of a seabed point, if the image sees it.
+    pub fn pixel(&self, camera: &camera::Camera, north: f64, east: f64) -> Option<[f64; 2]> {
+        let d = camera::apply(&self.homography, north, east);
+        let p = camera.intrinsics.project(d)?;
+        let k = &camera.intrinsics;
+        (p[0] >= 0.5
+            && p[1] >= 0.5
+            && p[0] <= k.width as f64 - 0.5
+            && p[1] <= k.height as f64 - 0.5)
+            .then_some(p)
+    }
+
+    /// The image's grey level at a seabed point (bilinear between pixel centres).
+    pub fn sample(
+        &self,
+        image: &image::GrayImage,
+        camera: &camera::Camera,
+        north: f64,
+        east: f64,
+    ) -> Option<f64> {
+        let p = self.pixel(camera, north, east)?;
+        Some(bilinear(image, p[0] - 0.5, p[1] - 0.5))
+    }
+
+    /// Ground resolution at the centre (m per pixel).
+    fn resolution(&self, camera: &camera::Camera) -> f64 {
+        let k = &camera.intrinsics;
+        let a = camera.to_seabed(&self.pose, self.seabed, [k.cx - 50.0, k.cy]);
+        let b = camera.to_seabed(&self.pose, self.seabed, [k.cx + 50.0, k.cy]);
+        match (a, b) {
+            (Some(a), Some(b)) => (a[0] - b[0]).hypot(a[1] - b[1]) / 100.0,
+            _ => f64::NAN,
+        }
+    }
+}
+
+/// Bilinear interpolation at continuous coordinates of pixel centres (clamped at the edge).
+fn bilinear(image: &image::GrayImage, x: f64, y: f64) -> f64 {
+    let (w, h) = image.dimensions();
+    let x = x.clamp(0.0, w as f64 - 1.0);
+    let y = y.clamp(0.0, h as f64 - 1.0);
+    let (x0, y0) = (x.floor() as u32, y.floor() as u32);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+    let p = |x, y| image.get_pixel(x, y)[0] as f64;
+    let top = p(x0, y0) * (1.0 - fx) + p(x1, y0) * fx;
+    let bottom = p(x0, y1) * (1.0 - fx) + p(x1, y1) * fx;
+    top * (1.0 - fy) + bottom * fy
+}
+
+/// A pair tried.
+#[derive(Clone, Debug, Serialize)]
+pub struct PairReport {
+    /// The images (their numbers in the run).
+    pub images: [u32; 2],
+    /// Matched features.
+    pub matches: usize,
+    /// RANSAC's inliers.
+    pub inliers: usize,
+    /// Accepted for the global alignment.
+    pub accepted: bool,
+    /// RMS distance of the inliers after the global alignment (mosaic px).
+    pub residual_px: Option<f64>,
+}
+
+/// What was done, for `report.json`.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Report {
+    /// Images in the log.
+    pub images: usize,
+    /// Key images used.
+    pub key_images: Vec<u32>,
+    /// Images not used, and why.
+    pub skipped: Vec<(u32, String)>,
+    /// Pixel size (m).
+    pub metres_per_pixel: f64,
+    /// Pairs tried and accepted.
+    pub pairs_tried: usize,
+    /// Pairs accepted.
+    pub pairs_accepted: usize,
+    /// Each pair tried.
+    pub pairs: Vec<PairReport>,
+    /// Mean inliers over the accepted pairs.
+    pub mean_inliers: f64,
+    /// RMS of the accepted pairs' inliers after the global alignment (mosaic px).
+    pub residual_rms_px: f64,
+    /// Key images without an accepted pair: placed by the navigation only.
+    pub navigation_only: Vec<u32>,
+    /// Warnings (images placed by the navigation only, corrupt images, ...).
+    pub warnings: Vec<String>,
+    /// Share of the survey's area the mosaic covers, if the log has the area.
+    pub coverage: Option<f64>,
+    /// Quality against the truth, if the log has it.
+    pub quality: Option<quality::Quality>,
+    /// Seconds per stage: features, pairs, alignment, blending.
+    pub seconds: [f64; 4],
+    /// Pairs matched and fitted per second.
+    pub pairs_per_second: f64,
+}
+
+/// The mosaic.
+#[derive(Clone, Debug)]
+pub struct Mosaic {
+    /// The image, north up; uncovered pixels are 0.
+    pub image: image::GrayImage,
+    /// Which pixels an image covers.
+    pub covered: Vec<bool>,
+    /// North, east of pixel (0, 0)'s centre (m).
+    pub origin: [f64; 2],
+    /// Pixel size (m).
+    pub metres_per_pixel: f64,
+    /// The key images' placements by the navigation and their corrections.
+    pub placements: Vec<(Placement, Similarity)>,
+    /// What was done.
+    pub report: Report,
+}
+
+impl Mosaic {
+    /// The seabed point (north, east) of a continuous pixel position (x right, y down).
+    pub fn to_world(&self, x: f64, y: f64) -> [f64; 2] {
+        [
+            self.origin[0] - y * self.metres_per_pixel,
+            self.origin[1] + x * self.metres_per_pixel,
+        ]
+    }
+
+    /// The pixel position of a seabed point.
+    pub fn to_pixel(&self, north: f64, east: f64) -> [f64; 2] {
+        [
+            (east - self.origin[1]) / self.metres_per_pixel,
+            (self.origin[0] - north) / self.metres_per_pixel,
+        ]
+    }
+}
+
+/// The stages, for a progress bar.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Stage {
+    /// Rectifying and detecting features.
+    Features,
+    /// Matching and fitting pairs.
+    Pairs,
+    /// Blending.
+    Blend,
+}
+
+/// `T(g) = c + S·(g − c) + t`.
+fn corrected(c: [f64; 2], s: &Similarity, g: [f64; 2]) -> [f64; 2] {
+    let d = [g[0] - c[0], g[1] - c[1]];
+    let r = Similarity { t: [0.0; 2], ..*s }.apply(d);
+    [c[0] + r[0] + s.t[0], c[1] + r[1] + s.t[1]]
+}
+
+/// Its inverse.
+fn uncorrected(c: [f64; 2], s: &Similarity, g: [f64; 2]) -> [f64; 2] {
+    let q = s.a * s.a + s.b * s.b;
+    let d = [g[0] - c[0] - s.t[0], g[1] - c[1] - s.t[1]];
+    [
+        c[0] + (s.a * d[0] + s.b * d[1]) / q,
+        c[1] + (-s.b * d[0] + s.a * d[1]) / q,
+    ]
+}
+
+fn area(poly: &[[f64; 2]]) -> f64 {
+    let mut a = 0.0;
+    for k in 0..poly.len() {
+        let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+        a += p[0] * q[1] - q[0] * p[1];
+    }
+    a.abs() / 2.0
+}
+
+/// The overlap of two footprints as a share of the smaller (bounding boxes of the
+/// quadrilaterals, scaled by how much of its box each fills).
+fn overlap(a: &Placement, b: &Placement) -> f64 {
+    let (an, ae) = a.bounds;
+    let (bn, be) = b.bounds;
+    let dn = (an[1].min(bn[1]) - an[0].max(bn[0])).max(0.0);
+    let de = (ae[1].min(be[1]) - ae[0].max(be[0])).max(0.0);
+    let box_area = |n: [f64; 2], e: [f64; 2]| (n[1] - n[0]) * (e[1] - e[0]);
+    let fill = |p: &Placement| area(&p.corners) / box_area(p.bounds.0, p.bounds.1);
+    dn * de * fill(a).min(fill(b)) / area(&a.corners).min(area(&b.corners))
+}
+
+/// Builds the mosaic of `survey`; `progress(stage, done, total)` is told along the way.
+pub fn build(
+    survey: &Survey,
+    options: &Options,
+    progress: &mut dyn FnMut(Stage, usize, usize),
+) -> Result<Mosaic, Error> {
+    let cam = &survey.camera;
+    let mut report = Report {
+        images: survey.shots.len(),
+        warnings: survey.warnings.clone(),
+        ..Report::default()
+    };
+    // Placements by the navigation, then key images.
+    let mut all = Vec::new();
+    for (k, shot) in survey.shots.iter().enumerate() {
+        let why = match shot.nav {
+            None => Some("no navigation at its time".to_string()),
+            Some(n) => match n.seabed_depth() {
+                None => Some("no altitude at its time".into()),
+                Some(d) => match Placement::new(k, cam, n.pose, d) {
+                    None => Some("the camera does not look down at the seabed".into()),
+                    Some(p) => {
+                        let mean = shot.image.as_raw().iter().map(|&x| x as f64).sum::<f64>()
+                            / shot.image.as_raw().len().max(1) as f64;
+                        if mean < 8.0 {
+                            Some(format!(
+                                "too dark (mean grey level {mean:.1}: the lights off?)"
+                            ))
+                        } else {
+                            all.push(p);
+                            None
+                        }
+                    }
+                },
+            },
+        };
+        if let Some(w) = why {
+            report.skipped.push((shot.seq, w));
+        }
+    }
+    if all.is_empty() {
+        return Err(Error::Empty(format!(
+            "none of the {} images has a usable navigation and exposure",
+            survey.shots.len()
+        )));
+    }
+    let mut keys: Vec<Placement> = Vec::new();
+    for p in all {
+        let keep = match keys.last() {
+            None => true,
+            Some(last) => {
+                let len = cam.footprint(p.seabed - p.pose.position[2])[0].max(0.05);
+                let moved = (p.centre[0] - last.centre[0]).hypot(p.centre[1] - last.centre[1]);
+                let turned = (p.pose.rpy[2] - last.pose.rpy[2] + std::f64::consts::PI)
+                    .rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                moved >= options.key_spacing * len || turned.abs() > 0.35
+            }
+        };
+        if keep {
+            keys.push(p);
+        }
+    }
+    report.key_images = keys.iter().map(|p| survey.shots[p.shot].seq).collect();
+    let mut res: Vec<f64> = keys
+        .iter()
+        .map(|p| p.resolution(cam))
+        .filter(|r| r.is_finite())
+        .collect();
+    res.sort_by(f64::total_cmp);
+    let m = options.metres_per_pixel.unwrap_or_else(|| {
+        (res.get(res.len() / 2).copied().unwrap_or(0.005) * 1000.0)
+            .round()
+            .max(1.0)
+            / 1000.0
+    });
+    if !(m.is_finite() && m > 0.0) {
+        return Err(Error::Input(format!(
+            "the pixel size must be positive, not {m}"
+        )));
+    }
+    report.metres_per_pixel = m;
+
+    // The illumination: the mean image (the lights' cone, the vignetting).
+    let illumination = illumination(survey, &keys);
+
+    let t0 = std::time::Instant::now();
+    let pairs_tests = features::test_pairs(options.seed);
+    let mut feats = Vec::with_capacity(keys.len());
+    if !options.navigation_only {
+        for (k, p) in keys.iter().enumerate() {
+            let (rect, mask, origin) = features::rectify(&survey.shots[p.shot].image, cam, p, m);
+            feats.push(features::detect(&rect, &mask, origin, m, &pairs_tests, 4));
+            progress(Stage::Features, k + 1, keys.len());
+        }
+    }
+    let t1 = std::time::Instant::now();
+
+    // Pairs predicted by the navigation.
+    let mut links: Vec<Link> = Vec::new();
+    let mut linked = vec![false; keys.len()];
+    let mut pair_links: Vec<(usize, std::ops::Range<usize>)> = Vec::new();
+    if !options.navigation_only {
+        let mut candidates = Vec::new();
+        for i in 0..keys.len() {
+            for j in i + 1..keys.len() {
+                if overlap(&keys[i], &keys[j]) > 0.2 {
+                    candidates.push((i, j));
+                }
+            }
+        }
+        for (done, &(i, j)) in candidates.iter().enumerate() {
+            let ms = features::matches(&feats[i], &feats[j], options.gate);
+            let xs: Vec<[f64; 2]> = ms.iter().map(|&(a, _)| feats[i].ground[a]).collect();
+            let ys: Vec<[f64; 2]> = ms.iter().map(|&(_, b)| feats[j].ground[b]).collect();
+            let seed = options.seed ^ ((i as u64) << 32 | j as u64);
+            let fit = align::ransac(&xs, &ys, 2.5 * m, 300, seed);
+            let inliers = fit.as_ref().map_or(0, |(_, inl)| inl.len());
+            let sane = fit.as_ref().is_some_and(|(s, _)| {
+                let (angle, scale) = s.angle_scale();
+                angle.abs() < 0.2 && (scale - 1.0).abs() < 0.1
+            });
+            let accepted = sane && inliers >= options.min_inliers;
+            let start = links.len();
+            if let (true, Some((_, inl))) = (accepted, &fit) {
+                // At most 40 inliers per pair, spread over the list.
+                let step = (inl.len() / 40).max(1);
+                for &k in inl.iter().step_by(step) {
+                    links.push(Link {
+                        i,
+                        j,
+                        gi: xs[k],
+                        gj: ys[k],
+                    });
+                }
+                linked[i] = true;
+                linked[j] = true;
+            }
+            pair_links.push((report.pairs.len(), start..links.len()));
+            report.pairs.push(PairReport {
+                images: [
+                    survey.shots[keys[i].shot].seq,
+                    survey.shots[keys[j].shot].seq,
+                ],
+                matches: ms.len(),
+                inliers,
+                accepted,
+                residual_px: None,
+            });
+            progress(Stage::Pairs, done + 1, candidates.len());
+        }
+    }
+    report.pairs_tried = report.pairs.len();
+    report.pairs_accepted = report.pairs.iter().filter(|p| p.accepted).count();
+    report.mean_inliers = if report.pairs_accepted > 0 {
+        report
+            .pairs
+            .iter()
+            .filter(|p| p.accepted)
+            .map(|p| p.inliers as f64)
+            .sum::<f64>()
+            / report.pairs_accepted as f64
+    } else {
+        0.0
+    };
+    let t2 = std::time::Instant::now();
+
+    // The global alignment.
+    let priors: Vec<Prior> = keys
+        .iter()
+        .map(|p| {
+            let s = survey.shots[p.shot].nav.map_or([0.05; 3], |n| n.sigma);
+            Prior {
+                centre: p.centre,
+                sigma_t: s[0].hypot(s[1]).max(0.01),
+                sigma_r: 1f64.to_radians(),
+                sigma_s: 0.02,
+            }
+        })
+        .collect();
+    let corrections = if options.navigation_only {
+        vec![
+            Similarity {
+                a: 1.0,
+                b: 0.0,
+                t: [0.0; 2]
+            };
+            keys.len()
+        ]
+    } else {
+        align::solve(&priors, &links, 1.5 * m)
+            .ok_or_else(|| Error::Empty("the global alignment is singular".into()))?
+    };
+    let mut sq = 0.0;
+    for (r, range) in &pair_links {
+        if range.is_empty() {
+            continue;
+        }
+        let mut e = 0.0;
+        for l in &links[range.clone()] {
+            let a = corrected(keys[l.i].centre, &corrections[l.i], l.gi);
+            let b = corrected(keys[l.j].centre, &corrections[l.j], l.gj);
+            e += ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)) / (m * m);
+        }
+        sq += e;
+        report.pairs[*r].residual_px = Some((e / range.len() as f64).sqrt());
+    }
+    report.residual_rms_px = if links.is_empty() {
+        0.0
+    } else {
+        (sq / links.len() as f64).sqrt()
+    };
+    if !options.navigation_only {
+        for (k, p) in keys.iter().enumerate() {
+            if !linked[k] {
+                report.navigation_only.push(survey.shots[p.shot].seq);
+            }
+        }
+        if !report.navigation_only.is_empty() {
+            report.warnings.push(format!(
+                "{} of {} key images matched no neighbour (a textureless patch?) and are placed by the navigation only: {:?}",
+                report.navigation_only.len(),
+                keys.len(),
+                report.navigation_only
+            ));
+        }
+    }
+    let t3 = std::time::Instant::now();
+
+    let placements: Vec<(Placement, Similarity)> = keys.into_iter().zip(corrections).collect();
+    let (image, covered, origin) = blend(survey, &placements, &illumination, m, progress);
+    let t4 = std::time::Instant::now();
+    report.seconds = [
+        (t1 - t0).as_secs_f64(),
+        (t2 - t1).as_secs_f64(),
+        (t3 - t2).as_secs_f64(),
+        (t4 - t3).as_secs_f64(),
+    ];
+    report.pairs_per_second = report.pairs_tried as f64 / (t2 - t1).as_secs_f64().max(1e-9);
+    let mut mosaic = Mosaic {
+        image,
+        covered,
+        origin,
+        metres_per_pixel: m,
+        placements,
+        report,
+    };
+    mosaic.report.coverage = survey.area.map(|(n, e)| quality::coverage(&mosaic, n, e));
+    mosaic.report.quality = quality::Quality::of(survey, &mosaic);
+    Ok(mosaic)
+}
+
+/// The mean image over the key images, normalised to mean 1: how the lights and the lens
+/// shade every image alike.
+fn illumination(survey: &Survey, keys: &[Placement]) -> Vec<f32> {
+    let k = &survey.camera.intrinsics;
+    let n = (k.width * k.height) as usize;
+    let mut sum = vec![0f64; n];
+    for p in keys {
+        for (s, &v) in sum.iter_mut().zip(survey.shots[p.shot].image.as_raw()) {
+            *s += v as f64;
+        }
+    }
+    // Smoothed: a box filter over 15 px takes out the texture the mean still has.
+    let (w, h) = (k.width as usize, k.height as usize);
+    let mut smooth = vec![0f64; n];
+    let r = 15i64;
+    for y in 0..h {
+        for x in 0..w {
+            let (mut s, mut c) = (0.0, 0.0);
+            for dy in (-r..=r).step_by(5) {
+                for dx in (-r..=r).step_by(5) {
+                    let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+                    if xx >= 0 && yy >= 0 && (xx as usize) < w && (yy as usize) < h {
+                        s += sum[yy as usize * w + xx as usize];
+                        c += 1.0;
+                    }
+                }
+            }
+            smooth[y * w + x] = s / c;
+        }
+    }
+    let mean = smooth.iter().sum::<f64>() / n as f64;
+    smooth
+        .iter()
+        .map(|&s| {
+            if mean > 0.0 {
+                (s / mean).max(0.05) as f32
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
+/// Each image, corrected for the illumination, into the mosaic, feathered towards its
+/// borders. Returns the image, the covered pixels and the origin.
+fn blend(
+    survey: &Survey,
+    placements: &[(Placement, Similarity)],
+    illumination: &[f32],
+    m: f64,
+    progress: &mut dyn FnMut(Stage, usize, usize),
+) -> (image::GrayImage, Vec<bool>, [f64; 2]) {
+    let cam = &survey.camera;
+    let (kw, kh) = (cam.intrinsics.width, cam.intrinsics.height);
+    let mut n = [f64::INFINITY, f64::NEG_INFINITY];
+    let mut e = [f64::INFINITY, f64::NEG_INFINITY];
+    for (p, s) in placements {
+        for c in &p.corners {
+            let g = corrected(p.centre, s, *c);
+            n = [n[0].min(g[0]), n[1].max(g[0])];
+            e = [e[0].min(g[1]), e[1].max(g[1])];
+        }
+    }
+    let origin = [
+        (n[1] / m).ceil() * m - m / 2.0,
+        (e[0] / m).floor() * m + m / 2.0,
+    ];
+    let cols = ((e[1] - e[0]) / m).ceil() as usize + 2;
+    let rows = ((n[1] - n[0]) / m).ceil() as usize + 2;
+    let mut acc = vec![0f32; rows * cols];
+    let mut wsum = vec![0f32; rows * cols];
+    for (done, (p, s)) in placements.iter().enumerate() {
+        let img = &survey.shots[p.shot].image;
+        let (mut pn, mut pe) = (
+            [f64::INFINITY, f64::NEG_INFINITY],
+            [f64::INFINITY, f64::NEG_INFINITY],
+        );
+        for c in &p.corners {
+            let g = corrected(p.centre, s, *c);
+            pn = [pn[0].min(g[0]), pn[1].max(g[0])];
+            pe = [pe[0].min(g[1]), pe[1].max(g[1])];
+        }
+        let r0 = (((origin[0] - pn[1]) / m).floor().max(0.0)) as usize;
+        let r1 = (((origin[0] - pn[0]) / m).ceil() as usize + 1).min(rows);
+        let c0 = (((pe[0] - origin[1]) / m).floor().max(0.0)) as usize;
+        let c1 = (((pe[1] - origin[1]) / m).ceil() as usize + 1).min(cols);
+        for r in r0..r1 {
+            for c in c0..c1 {
+                let g = [origin[0] - r as f64 * m, origin[1] + c as f64 * m];
+                let q = uncorrected(p.centre, s, g);
+                let Some(px) = p.pixel(cam, q[0], q[1]) else {
+                    continue;
+                };
+                let (x, y) = (px[0] - 0.5, px[1] - 0.5);
+                let v = bilinear(img, x, y);
+                let (xi, yi) = (
+                    (x.round() as u32).min(kw - 1),
+                    (y.round() as u32).min(kh - 1),
+                );
+                let light = illumination[(yi * kw + xi) as usize];
+                let border = x
+                    .min(kw as f64 - 1.0 - x)
+                    .min(y)
+                    .min(kh as f64 - 1.0 - y)
+                    .max(0.0)
+                    + 1.0;
+                let w = (border as f32).powi(2);
+                acc[r * cols + c] += w * (v as f32 / light);
+                wsum[r * cols + c] += w;
+            }
+        }
+        progress(Stage::Blend, done + 1, placements.len());
+    }
+    let mut image = image::GrayImage::new(cols as u32, rows as u32);
+    let mut covered = vec![false; rows * cols];
+    for (k, px) in image.pixels_mut().enumerate() {
+        if wsum[k] > 0.0 {
+            px[0] = (acc[k] / wsum[k]).round().clamp(1.0, 255.0) as u8;
+            covered[k] = true;
+        }
+    }
+    (image, covered, origin)
+}
