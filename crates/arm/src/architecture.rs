@@ -86,8 +86,6 @@ pub struct ArmPrimitiveParams {
     pub pregrasp_height: f64,
     /// Height of the grasp point above the seabed (m): the object's half height.
     pub grasp_height: f64,
-    /// Metres per pixel of the HMI's hand characterisation (`length=… px`).
-    pub pixel_size: f64,
     /// Opening margin over the characterised length (fraction).
     pub opening_margin: f64,
     /// Jaw limits (m) and speed (m/s).
@@ -118,7 +116,6 @@ impl Default for ArmPrimitiveParams {
             position_tolerance: 0.01,
             pregrasp_height: 0.15,
             grasp_height: 0.09,
-            pixel_size: 0.0025,
             opening_margin: 0.5,
             jaw: [0.01, 0.3, 0.05],
             stow: [0.0, 0.9, 1.6, 0.0],
@@ -183,16 +180,18 @@ pub struct ArmArchitecture {
     object_heading: Option<f64>,
 }
 
-/// Parses `length=76.53;orientation=-15.2551` (pixels, degrees).
+/// Parses `length=0.19;orientation=-15.2551` (metres, degrees in the mission frame: what
+/// `rauvi-cli instantiate` makes of the HMI's pixels); other keys (`p1=(n,e)`, `p2=...`) are
+/// ignored.
 pub fn hand_characterization(s: &str) -> Option<(f64, f64)> {
     let mut length = None;
     let mut orientation = 0.0;
+    let number = |v: &str| v.trim().replace(',', ".").parse::<f64>().ok();
     for part in s.split(';') {
         let (k, v) = part.split_once('=')?;
-        let v: f64 = v.trim().replace(',', ".").parse().ok()?;
         match k.trim() {
-            "length" => length = Some(v),
-            "orientation" => orientation = v.to_radians(),
+            "length" => length = Some(number(v)?),
+            "orientation" => orientation = number(v)?.to_radians(),
             _ => {}
         }
     }
@@ -279,7 +278,7 @@ impl ArmArchitecture {
                     "ReshapeHand" => match a.text_arg(0).as_deref().and_then(hand_characterization)
                     {
                         Some((length, orientation)) => {
-                            let opening = length * p.pixel_size * (1.0 + p.opening_margin);
+                            let opening = length * (1.0 + p.opening_margin);
                             if opening > p.jaw[1] {
                                 return fail(&format!(
                                     "object too large: needs {opening:.2} m, the jaws open {:.2} m",

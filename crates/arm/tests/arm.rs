@@ -184,7 +184,7 @@ impl Rig {
         );
         self.expect_ok(
             "ReshapeHand",
-            &[text("length=76.53;orientation=-15.2551")],
+            &[text("length=0.19;orientation=-15.2551")],
             20.0,
         );
         let object = self.drivers.sim.scenario().object.clone().expect("object");

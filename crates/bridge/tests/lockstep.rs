@@ -213,7 +213,7 @@ fn both_architectures_take_the_object_through_the_aal_in_lockstep() {
         (
             5,
             "ReshapeHand",
-            vec![ArgMsg::text("length=76.53;orientation=-15.2551").expect("short")],
+            vec![ArgMsg::text("length=0.19;orientation=-15.2551").expect("short")],
             20,
         ),
         (

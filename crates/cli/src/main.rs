@@ -113,10 +113,11 @@ enum Command {
         #[arg(long, value_delimiter = ',', value_name = "PRIMITIVE,...")]
         require_final: Vec<String>,
     },
-    /// Turn the HMI's intervention XML (Fig. 4: target and grasp points in mosaic pixels)
-    /// into a concrete mission from a template, through a georeference of the mosaic.
+    /// Turn the HMI's XML into a concrete mission from a template: an intervention (Fig. 4:
+    /// target and grasp points in mosaic pixels, through a georeference of the mosaic) or a
+    /// survey request (the area, altitude and overlap, in the mission frame).
     #[command(
-        after_help = epilogue("Example:\n  rauvi-cli instantiate --hmi missions/hmi/fig4_object_recovery.xml \\\n    --template missions/object_recovery.mcl --georef missions/hmi/mosaic_georef.toml \\\n    --params missions/object_recovery.params.toml -o mission.mcl\n\nThe HMI defines OBJECT_X, OBJECT_Y, OBJECT_CHARACTERISTICS and HAND_CHARACTERISTICS;\n--params and --param give the others (--param wins over both).", &MAKES)
+        after_help = epilogue("Examples:\n  rauvi-cli instantiate --hmi missions/hmi/object_recovery.xml \\\n    --template missions/object_recovery.mcl --georef missions/hmi/mosaic_georef.toml \\\n    --params missions/object_recovery.params.toml -o mission.mcl\n  rauvi-cli instantiate --hmi missions/hmi/survey.xml --template missions/survey.mcl \\\n    --params missions/survey.params.toml -o survey.mcl\n\nAn intervention defines OBJECT_X, OBJECT_Y, OBJECT_CHARACTERISTICS and HAND_CHARACTERISTICS;\na survey NORTH_MIN, EAST_MIN, NORTH_MAX, EAST_MAX, SURVEY_ALTITUDE and OVERLAP (no georeference);\n--params and --param give the others (--param wins over both).", &MAKES)
     )]
     Instantiate {
         /// The HMI's XML file.
@@ -125,7 +126,8 @@ enum Command {
         /// The mission template (MCL with upper-case parameters).
         #[arg(long, value_name = "MISSION")]
         template: PathBuf,
-        /// Georeference of the mosaic (TOML: origin_north, origin_east, metres_per_pixel, rotation_deg).
+        /// Georeference of the mosaic (TOML: origin_north, origin_east, metres_per_pixel,
+        /// rotation_deg), for an intervention.
         #[arg(long, value_name = "FILE", conflicts_with_all = ["origin", "metres_per_pixel"])]
         georef: Option<PathBuf>,
         /// Mission-frame position of pixel (0, 0): NORTH,EAST in metres.
@@ -190,6 +192,12 @@ enum Command {
         after_help = epilogue("Example:\n  rauvi-cli run missions/survey.mcl --log survey.mcap\n  rauvi-cli mosaic survey.mcap -o mosaic\n\nExit code 1: the log holds nothing a mosaic can be built from.", &CHECKS)
     )]
     Mosaic(survey::MosaicArgs),
+    /// Find the target on a mosaic (the brightest box of about the given size: a stand-in
+    /// for the operator's pick in the HMI) and write the intervention XML (Fig. 4).
+    #[command(
+        after_help = epilogue("Example:\n  rauvi-cli target mosaic --size 0.3,0.19 -o target.xml\n\nExit code 1: no region of that size.", &CHECKS)
+    )]
+    Target(survey::TargetArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
     #[command(after_help = epilogue("Example:\n  rauvi-cli catalog --catalog my_primitives.toml", &MAKES))]
     Catalog {
@@ -447,29 +455,37 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
             params_file,
             output,
         } => {
-            let g = match (georef, origin, metres_per_pixel) {
-                (Some(path), _, _) => {
-                    let text = std::fs::read_to_string(&path).map_err(|e| Fail(Exit::BadInput, format!("cannot read {}: {e}", path.display())))?;
-                    toml::from_str::<mcl::hmi::Georef>(&text).map_err(|e| Fail(Exit::BadInput, format!("georeference {}: {e}", path.display())))?
-                }
-                (None, Some(o), Some(m)) => {
-                    let (n, e) = o.split_once(',').ok_or_else(|| Fail(Exit::BadInput, format!("--origin `{o}`: expected NORTH,EAST")))?;
-                    let p = |v: &str| v.trim().parse::<f64>().map_err(|_| Fail(Exit::BadInput, format!("--origin `{o}`: `{v}` is not a number")));
-                    mcl::hmi::Georef { origin_north: p(n)?, origin_east: p(e)?, metres_per_pixel: m, rotation_deg: rotation }
-                }
-                _ => return Err(Fail(Exit::BadInput, "a georeference is needed: --georef FILE, or --origin NORTH,EAST --metres-per-pixel M [--rotation DEG]".into())),
-            };
-            g.validate()?;
             let xml = std::fs::read_to_string(&hmi).map_err(|e| {
                 Fail(
                     Exit::BadInput,
                     format!("cannot read {}: {e}", hmi.display()),
                 )
             })?;
-            let intervention = mcl::hmi::parse_intervention(&hmi.display().to_string(), &xml)?;
+            let file_name = hmi.display().to_string();
             // Precedence: the parameters file, then the HMI, then --param.
             let mut values = bindings(params_file.as_deref(), &[])?;
-            values.extend(mcl::hmi::bindings(&intervention, &g));
+            let kind = if mcl::hmi::is_survey(&xml) {
+                let survey = mcl::hmi::parse_survey(&file_name, &xml)?;
+                values.extend(mcl::hmi::survey_bindings(&survey));
+                "survey".to_string()
+            } else {
+                let g = match (georef, origin, metres_per_pixel) {
+                    (Some(path), _, _) => {
+                        let text = std::fs::read_to_string(&path).map_err(|e| Fail(Exit::BadInput, format!("cannot read {}: {e}", path.display())))?;
+                        toml::from_str::<mcl::hmi::Georef>(&text).map_err(|e| Fail(Exit::BadInput, format!("georeference {}: {e}", path.display())))?
+                    }
+                    (None, Some(o), Some(m)) => {
+                        let (n, e) = o.split_once(',').ok_or_else(|| Fail(Exit::BadInput, format!("--origin `{o}`: expected NORTH,EAST")))?;
+                        let p = |v: &str| v.trim().parse::<f64>().map_err(|_| Fail(Exit::BadInput, format!("--origin `{o}`: `{v}` is not a number")));
+                        mcl::hmi::Georef { origin_north: p(n)?, origin_east: p(e)?, metres_per_pixel: m, rotation_deg: rotation }
+                    }
+                    _ => return Err(Fail(Exit::BadInput, "a georeference is needed: --georef FILE, or --origin NORTH,EAST --metres-per-pixel M [--rotation DEG]".into())),
+                };
+                g.validate()?;
+                let intervention = mcl::hmi::parse_intervention(&file_name, &xml)?;
+                values.extend(mcl::hmi::bindings(&intervention, &g));
+                intervention.kind
+            };
             values.extend(bindings(None, &params)?);
             let src = std::fs::read_to_string(&template).map_err(|e| {
                 Fail(
@@ -502,7 +518,7 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
             let out = format!(
                 "// Instantiated by rauvi-cli from {} ({}) with template {}.\n{body}",
                 hmi.display(),
-                intervention.kind,
+                kind,
                 template.display()
             );
             let check = mcl::compile_source(&out, &catalog, &BTreeMap::new()).map_err(|d| {
@@ -534,6 +550,7 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
         Command::Inspect(args) => inspect::inspect(&args),
         Command::Seabed(args) => survey::seabed(args),
         Command::Mosaic(args) => survey::mosaic(args),
+        Command::Target(args) => survey::target(args),
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;
             if json {

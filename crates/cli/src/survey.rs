@@ -309,3 +309,99 @@ pub fn mosaic(a: MosaicArgs) -> Result<Exit, Fail> {
     );
     Ok(Exit::Ok)
 }
+
+/// Arguments of `target`.
+#[derive(clap::Args)]
+pub struct TargetArgs {
+    /// A `rauvi-cli mosaic` directory (mosaic.png, georef.toml).
+    pub mosaic: PathBuf,
+    /// The target's expected size: LENGTH,WIDTH (m).
+    #[arg(long, value_delimiter = ',', value_name = "LENGTH,WIDTH")]
+    pub size: Vec<f64>,
+    /// The intervention XML (Fig. 4) to write; standard output if absent.
+    #[arg(short = 'o', long = "output", value_name = "FILE.xml")]
+    pub output: Option<PathBuf>,
+}
+
+/// `rauvi-cli target`: the operator's pick, done by a simple detector (the brightest box of
+/// about the expected size) until the HMI does it.
+pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
+    let [length, width] = a.size[..] else {
+        return Err(Fail(
+            Exit::BadInput,
+            "--size needs LENGTH,WIDTH in metres".into(),
+        ));
+    };
+    if !(length > 0.0 && width > 0.0 && length.is_finite() && width.is_finite()) {
+        return Err(Fail(
+            Exit::BadInput,
+            "--size needs two positive sizes in metres".into(),
+        ));
+    }
+    let path = a.mosaic.join("mosaic.png");
+    let image = image::open(&path)
+        .map_err(|e| {
+            Fail(
+                Exit::BadInput,
+                format!("cannot read {}: {e}", path.display()),
+            )
+        })?
+        .to_luma8();
+    let gpath = a.mosaic.join("georef.toml");
+    let text = std::fs::read_to_string(&gpath).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot read {}: {e}", gpath.display()),
+        )
+    })?;
+    let g: mcl::hmi::Georef = toml::from_str(&text)
+        .map_err(|e| Fail(Exit::BadInput, format!("{}: {e}", gpath.display())))?;
+    g.validate()?;
+    let m = g.metres_per_pixel;
+    let expected = 0.75 * length * width / (m * m);
+    let threshold = mosaic::detect::threshold(&image);
+    let Some(f) = mosaic::detect::bright_box(&image, threshold, expected) else {
+        return Err(Fail(
+            Exit::Failed,
+            format!(
+                "no bright region of about {length} × {width} m (grey level above {threshold}) on {}",
+                path.display()
+            ),
+        ));
+    };
+    // The grasp points: across the long axis through the centroid, the width apart.
+    let a_rad = f.orientation_deg.to_radians();
+    let across = [a_rad.cos(), a_rad.sin()];
+    let half = f.size[1] / 2.0;
+    let p = |s: f64| {
+        (
+            (f.centroid[0] + s * half * across[0]).max(0.0),
+            (f.centroid[1] + s * half * across[1]).max(0.0),
+        )
+    };
+    let r = |x: f64| (x * 100.0).round() / 100.0;
+    let i = mcl::hmi::Intervention {
+        kind: "Object recovery".into(),
+        target_size_px: (r(f.size[1]), r(f.size[0])),
+        target_centroid_px: (r(f.centroid[0]), r(f.centroid[1])),
+        target_orientation_deg: r(f.orientation_deg),
+        grasp_length_px: r(f.size[1]),
+        grasp_points_px: [(r(p(1.0).0), r(p(1.0).1)), (r(p(-1.0).0), r(p(-1.0).1))],
+    };
+    let xml = mcl::hmi::write_intervention(&i);
+    let (n, e) = g.to_world(i.target_centroid_px);
+    eprintln!(
+        "target: {:.0} px region at ({:.1}, {:.1}) px = ({n:.3}, {e:.3}) m, {:.3} × {:.3} m, heading {:.1}°",
+        f.area,
+        f.centroid[0],
+        f.centroid[1],
+        f.size[0] * m,
+        f.size[1] * m,
+        f.orientation_deg
+    );
+    match &a.output {
+        Some(out) => write_whole(out, xml.as_bytes())?,
+        None => say!("{xml}"),
+    }
+    Ok(Exit::Ok)
+}

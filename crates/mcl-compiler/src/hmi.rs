@@ -135,8 +135,8 @@ fn number(file: &str, field: &str, text: &str) -> Result<f64, HmiError> {
     }
 }
 
-/// Reads the HMI's XML.
-pub fn parse_intervention(file: &str, xml: &str) -> Result<Intervention, HmiError> {
+/// The text of every element of an HMI XML, keyed `Parent/Child` (the first of each).
+fn fields(file: &str, xml: &str) -> Result<BTreeMap<String, String>, HmiError> {
     let mut r = Reader::from_str(xml);
     let mut path: Vec<String> = Vec::new();
     let mut fields: BTreeMap<String, String> = BTreeMap::new();
@@ -193,6 +193,12 @@ pub fn parse_intervention(file: &str, xml: &str) -> Result<Intervention, HmiErro
             msg: format!("<{}> is never closed", path.join("/")),
         });
     }
+    Ok(fields)
+}
+
+/// Reads the HMI's XML.
+pub fn parse_intervention(file: &str, xml: &str) -> Result<Intervention, HmiError> {
+    let fields = fields(file, xml)?;
     let get = |field: &str| {
         fields.get(field).cloned().ok_or_else(|| HmiError::Missing {
             file: file.into(),
@@ -303,6 +309,124 @@ pub fn bindings(i: &Intervention, g: &Georef) -> BTreeMap<String, String> {
         ),
     );
     b
+}
+
+/// The HMI's survey request: the area to survey (a rectangle in the mission frame), the
+/// altitude and the overlap between neighbouring tracks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurveyRequest {
+    /// North `[min, max]` (m).
+    pub north: [f64; 2],
+    /// East `[min, max]` (m).
+    pub east: [f64; 2],
+    /// Altitude above the seabed (m).
+    pub altitude: f64,
+    /// Overlap of neighbouring tracks' footprints (0..0.9).
+    pub overlap: f64,
+}
+
+/// Whether an HMI XML is a survey request (it has a `<Survey>` element) rather than an
+/// intervention (Fig. 4).
+pub fn is_survey(xml: &str) -> bool {
+    let mut r = Reader::from_str(xml);
+    loop {
+        match r.read_event() {
+            Ok(Event::Start(e)) | Ok(Event::Empty(e)) if e.local_name().as_ref() == b"Survey" => {
+                return true;
+            }
+            Ok(Event::Eof) | Err(_) => return false,
+            _ => {}
+        }
+    }
+}
+
+/// Reads the HMI's survey XML:
+/// `<Root><Survey><Area><NorthMin/><EastMin/><NorthMax/><EastMax/></Area><Altitude/><Overlap/></Survey></Root>`
+/// (metres in the mission frame; `,` or `.` as decimal separator).
+pub fn parse_survey(file: &str, xml: &str) -> Result<SurveyRequest, HmiError> {
+    let fields = fields(file, xml)?;
+    let num = |field: &str| -> Result<f64, HmiError> {
+        let text = fields.get(field).ok_or_else(|| HmiError::Missing {
+            file: file.into(),
+            field: field.into(),
+        })?;
+        number(file, field, text)
+    };
+    let bad = |field: &str, value: f64, why: &str| HmiError::BadValue {
+        file: file.into(),
+        field: field.into(),
+        value: value.to_string(),
+        why: why.into(),
+    };
+    let north = [num("Area/NorthMin")?, num("Area/NorthMax")?];
+    let east = [num("Area/EastMin")?, num("Area/EastMax")?];
+    if north[1] <= north[0] {
+        return Err(bad(
+            "Area/NorthMax",
+            north[1],
+            "an empty area: NorthMax must be above NorthMin",
+        ));
+    }
+    if east[1] <= east[0] {
+        return Err(bad(
+            "Area/EastMax",
+            east[1],
+            "an empty area: EastMax must be above EastMin",
+        ));
+    }
+    let altitude = num("Survey/Altitude")?;
+    if !(0.1..=50.0).contains(&altitude) {
+        return Err(bad(
+            "Survey/Altitude",
+            altitude,
+            "must be within [0.1, 50] m",
+        ));
+    }
+    let overlap = num("Survey/Overlap")?;
+    if !(0.0..=0.9).contains(&overlap) {
+        return Err(bad("Survey/Overlap", overlap, "must be within [0, 0.9]"));
+    }
+    Ok(SurveyRequest {
+        north,
+        east,
+        altitude,
+        overlap,
+    })
+}
+
+/// The template parameters a survey request defines: `NORTH_MIN`, `EAST_MIN`, `NORTH_MAX`,
+/// `EAST_MAX`, `SURVEY_ALTITUDE`, `OVERLAP`.
+pub fn survey_bindings(s: &SurveyRequest) -> BTreeMap<String, String> {
+    [
+        ("NORTH_MIN", s.north[0]),
+        ("EAST_MIN", s.east[0]),
+        ("NORTH_MAX", s.north[1]),
+        ("EAST_MAX", s.east[1]),
+        ("SURVEY_ALTITUDE", s.altitude),
+        ("OVERLAP", s.overlap),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect()
+}
+
+/// The intervention as the HMI writes it (the XML of Fig. 4).
+pub fn write_intervention(i: &Intervention) -> String {
+    let esc = |t: &str| quick_xml::escape::escape(t).into_owned();
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Root>\n  <Intervention>\n    <Type>{}</Type>\n  </Intervention>\n  <Target>\n    <TargetWidth>{}</TargetWidth>\n    <TargetHeight>{}</TargetHeight>\n    <TargetXCentroid>{}</TargetXCentroid>\n    <TargetYCentroid>{}</TargetYCentroid>\n    <TargetOrientation>{}</TargetOrientation>\n  </Target>\n  <Grasp>\n    <GraspLength>{}</GraspLength>\n    <GraspP1x>{}</GraspP1x>\n    <GraspP1y>{}</GraspP1y>\n    <GraspP2x>{}</GraspP2x>\n    <GraspP2y>{}</GraspP2y>\n  </Grasp>\n</Root>\n",
+        esc(&i.kind),
+        i.target_size_px.0,
+        i.target_size_px.1,
+        i.target_centroid_px.0,
+        i.target_centroid_px.1,
+        i.target_orientation_deg,
+        i.grasp_length_px,
+        i.grasp_points_px[0].0,
+        i.grasp_points_px[0].1,
+        i.grasp_points_px[1].0,
+        i.grasp_points_px[1].1,
+    )
 }
 
 /// Replaces every bound parameter of `src` by its value, keeping comments and layout;

@@ -4,8 +4,6 @@
 
 use serde::Serialize;
 
-use crate::Mosaic;
-
 /// A target found on the mosaic, in its pixels (x right, y down).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Found {
@@ -19,11 +17,29 @@ pub struct Found {
     pub area: usize,
 }
 
-/// The bright region (grey level above `threshold`) of the mosaic whose area is nearest
+/// The threshold between the seabed and a bright target: 1.5 × the median grey level of the
+/// covered (non-zero) pixels.
+pub fn threshold(image: &image::GrayImage) -> u8 {
+    let mut hist = [0usize; 256];
+    for p in image.pixels() {
+        hist[p[0] as usize] += 1;
+    }
+    let covered: usize = hist[1..].iter().sum();
+    let mut seen = 0;
+    for (v, &n) in hist.iter().enumerate().skip(1) {
+        seen += n;
+        if 2 * seen >= covered {
+            return (v as f64 * 1.5).min(250.0) as u8;
+        }
+    }
+    200
+}
+
+/// The bright region (grey level above `threshold`) of the image whose area is nearest
 /// `expected_area` px, within a factor of 3; `None` if there is none.
-pub fn bright_box(mosaic: &Mosaic, threshold: u8, expected_area: f64) -> Option<Found> {
-    let bright = image::GrayImage::from_fn(mosaic.image.width(), mosaic.image.height(), |x, y| {
-        image::Luma([if mosaic.image.get_pixel(x, y)[0] > threshold {
+pub fn bright_box(image: &image::GrayImage, threshold: u8, expected_area: f64) -> Option<Found> {
+    let bright = image::GrayImage::from_fn(image.width(), image.height(), |x, y| {
+        image::Luma([if image.get_pixel(x, y)[0] > threshold {
             255
         } else {
             0
@@ -81,7 +97,7 @@ pub fn bright_box(mosaic: &Mosaic, threshold: u8, expected_area: f64) -> Option<
         a += 180.0;
     }
     Some(Found {
-        centroid: [cx + 0.0, cy],
+        centroid: [cx, cy],
         size: [(12.0 * l1).sqrt(), (12.0 * l2).sqrt()],
         orientation_deg: a,
         area: n as usize,

@@ -11,6 +11,9 @@ use rand_distr::{Distribution, Normal};
 
 use crate::Placement;
 
+/// FAST's threshold (grey levels): low, the strongest corners of each cell are kept.
+const FAST_THRESHOLD: u8 = 8;
+
 /// BRIEF patches are 31 px across; a keypoint needs this much valid image around it.
 const PATCH: i64 = 17;
 
@@ -84,7 +87,7 @@ pub fn detect(
     let valid = |x: i64, y: i64| {
         x >= 0 && y >= 0 && x < w as i64 && y < h as i64 && mask[(y * w as i64 + x) as usize]
     };
-    let corners = imageproc::corners::corners_fast9(rect, 18);
+    let corners = imageproc::corners::corners_fast9(rect, FAST_THRESHOLD);
     const CELL: u32 = 48;
     let (gw, gh) = (w.div_ceil(CELL), h.div_ceil(CELL));
     let mut cells: Vec<Vec<imageproc::corners::Corner>> = vec![Vec::new(); (gw * gh) as usize];

@@ -14,7 +14,8 @@
 //!    accepted pair (a textureless patch) stays where the navigation puts it, and the
 //!    report says so.
 //! 6. Blending: each image corrected for the lights' fall-off (the mean of all images is the
-//!    illumination), feathered towards its borders.
+//!    illumination), feathered steeply towards its borders (the most central view of a point
+//!    dominates).
 //!
 //! [`quality`] measures the result against the truth when the log has it.
 
@@ -591,6 +592,7 @@ fn illumination(survey: &Survey, keys: &[Placement]) -> Vec<f32> {
             smooth[y * w + x] = s / c;
         }
     }
+    // Normalised to its mean: the mosaic keeps the images' mean grey level.
     let mean = smooth.iter().sum::<f64>() / n as f64;
     smooth
         .iter()
@@ -667,7 +669,10 @@ fn blend(
                     .min(kh as f64 - 1.0 - y)
                     .max(0.0)
                     + 1.0;
-                let w = (border as f32).powi(2);
+                // Steeply: where images overlap, the one that sees the point nearest its
+                // centre dominates (what stands off the seabed, seen from different
+                // places, would blur otherwise).
+                let w = ((border / 50.0) as f32).powi(6);
                 acc[r * cols + c] += w * (v as f32 / light);
                 wsum[r * cols + c] += w;
             }

@@ -2,8 +2,9 @@
 //! the camera's mount and intrinsics in the vehicle description, meets the object, an
 //! obstacle or the seabed ([`crate::seabed`]); what it sees is lit by the vehicle's lights
 //! (a cone with a smooth fall-off, only when they are on) and by what daylight reaches the
-//! depth, attenuated along both paths through the water, veiled by backscatter, with the
-//! sensor's noise, quantised to 8 bits. Deterministic: the noise of frame `n` comes from its
+//! depth, attenuated along both paths through the water, veiled by backscatter, exposed
+//! automatically (the mean grey level at [`AUTO_EXPOSURE_MEAN`], the gain within 1/8 and 8
+//! times the nominal one), with the sensor's noise, quantised to 8 bits. Deterministic: the noise of frame `n` comes from its
 //! own stream of the scenario's seed.
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -153,6 +154,8 @@ pub struct Renderer {
     gain: f64,
 }
 
+/// The mean grey level auto-exposure aims at.
+pub const AUTO_EXPOSURE_MEAN: f64 = 90.0;
 /// Reference range of the lights' irradiance (m).
 const LIGHT_REFERENCE: f64 = 2.5;
 /// The most texels one image reads (a camera high above the seabed sees it as dark water
@@ -233,8 +236,8 @@ impl Renderer {
         let ln2 = std::f64::consts::LN_2;
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ (0x1ca3_e7a0_0000_0000 + seq as u64));
         let normal = Normal::new(0.0, self.noise.max(0.0)).ok();
-        let mut pixels = vec![0u8; w * h];
-        for (k, px) in pixels.iter_mut().enumerate() {
+        let mut radiances = vec![0f64; w * h];
+        for (k, out) in radiances.iter_mut().enumerate() {
             let d = (rot * self.rays[k]).normalize();
             // The nearest surface along the ray.
             let mut hit: Option<(f64, f64, Vector3<f64>)> = None;
@@ -274,7 +277,19 @@ impl Renderer {
             } else if lights {
                 radiance = self.optics.backscatter;
             }
-            let mut v = self.gain * radiance;
+            *out = radiance;
+        }
+        // Auto-exposure: the gain that puts the image's mean at AUTO_EXPOSURE_MEAN, within
+        // [1/8, 8] of the nominal gain (mid-grey sand 2.5 m below, lights on, at 120).
+        let mean = radiances.iter().sum::<f64>() / radiances.len().max(1) as f64;
+        let gain = if mean > 0.0 {
+            (AUTO_EXPOSURE_MEAN / mean).clamp(self.gain / 8.0, self.gain * 8.0)
+        } else {
+            self.gain * 8.0
+        };
+        let mut pixels = vec![0u8; w * h];
+        for (px, r) in pixels.iter_mut().zip(&radiances) {
+            let mut v = gain * r;
             if let Some(nd) = &normal {
                 v += nd.sample(&mut rng);
             }

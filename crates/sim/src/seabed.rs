@@ -46,14 +46,16 @@ impl Footprint {
 }
 
 /// The albedo of the object's top face at local coordinates (m from its centre along and
-/// across its long side): bright, with a dark outline and a dark bar across one end (so its
-/// appearance, cropped from a mosaic, is recognisable).
+/// across its long side): bright, with a dark outline and a dark spot towards one end (so
+/// its appearance, cropped from a mosaic, is recognisable, and its bright part is one
+/// region).
 pub fn object_albedo(size: [f64; 2], along: f64, across: f64) -> f32 {
     let (hl, hw) = (size[0] / 2.0, size[1] / 2.0);
     let border = 0.012;
+    let spot = (along - hl * 0.55).hypot(across);
     if hl - along.abs() < border || hw - across.abs() < border {
         OBJECT_OUTLINE
-    } else if (along - hl * 0.6).abs() < 0.015 {
+    } else if spot < 0.2 * hw {
         0.2
     } else {
         OBJECT_ALBEDO

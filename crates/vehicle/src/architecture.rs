@@ -213,7 +213,8 @@ impl Default for PrimitiveParams {
     }
 }
 
-/// A target description from the HMI (`width=…;height=…;orientation=…`, pixels and degrees).
+/// A target description from the HMI (`width=…;height=…;orientation=…`: metres once
+/// instantiated, or pixels — only the aspect is used — and degrees in the mission frame).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Characterization {
     /// Long over short side.
