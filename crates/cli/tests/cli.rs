@@ -332,7 +332,7 @@ fn instantiate_binds_the_hmi_parameters_and_the_result_runs_through_verify() {
     let o = cli(&[
         "instantiate",
         "--hmi",
-        "missions/hmi/fig4_object_recovery.xml",
+        "missions/paper/fig4_object_recovery.xml",
         "--template",
         "missions/object_recovery.mcl",
         "--origin",
@@ -378,7 +378,7 @@ fn instantiate_binds_the_hmi_parameters_and_the_result_runs_through_verify() {
     let o = cli(&[
         "instantiate",
         "--hmi",
-        "missions/hmi/fig4_object_recovery.xml",
+        "missions/paper/fig4_object_recovery.xml",
         "--template",
         "missions/object_recovery.mcl",
     ]);

@@ -3,7 +3,7 @@
 
 use mcl::hmi::{Georef, HmiError, bindings, parse_intervention, substitute};
 
-const FIG4: &str = include_str!("../../../missions/hmi/fig4_object_recovery.xml");
+const FIG4: &str = include_str!("../../../missions/paper/fig4_object_recovery.xml");
 
 fn g(rot: f64) -> Georef {
     Georef {
@@ -95,4 +95,78 @@ fn substitution_keeps_comments_and_quotes_text() {
         out,
         "mission { // go\n  Goto(1.5, Y); SearchObject(\"w=\\\"2\\\"\") }"
     );
+}
+
+#[test]
+fn an_intervention_written_reads_back_the_same() {
+    let i = parse_intervention("fig4.xml", FIG4).expect("reads");
+    let mut j = i.clone();
+    j.kind = "Object recovery <&> test".into();
+    let xml = mcl::hmi::write_intervention(&j);
+    assert_eq!(
+        parse_intervention("written.xml", &xml).expect("reads back"),
+        j
+    );
+    assert!(!mcl::hmi::is_survey(&xml));
+}
+
+const SURVEY: &str = include_str!("../../../missions/hmi/survey.xml");
+
+#[test]
+fn the_survey_request_binds_the_area_altitude_and_overlap() {
+    assert!(mcl::hmi::is_survey(SURVEY));
+    let s = mcl::hmi::parse_survey("survey.xml", SURVEY).expect("reads");
+    assert_eq!(
+        (s.north, s.east, s.altitude, s.overlap),
+        ([8.0, 16.0], [-7.0, -1.0], 2.5, 0.5)
+    );
+    let b = mcl::hmi::survey_bindings(&s);
+    assert_eq!(b["NORTH_MIN"], "8");
+    assert_eq!(b["EAST_MAX"], "-1");
+    assert_eq!(b["SURVEY_ALTITUDE"], "2.5");
+    assert_eq!(b["OVERLAP"], "0.5");
+}
+
+#[test]
+fn a_bad_survey_request_names_the_field_and_why() {
+    let with = |area: &str, alt: &str, overlap: &str| {
+        format!(
+            "<Root><Survey><Area>{area}</Area><Altitude>{alt}</Altitude><Overlap>{overlap}</Overlap></Survey></Root>"
+        )
+    };
+    let ok_area =
+        "<NorthMin>0</NorthMin><EastMin>0</EastMin><NorthMax>4</NorthMax><EastMax>4</EastMax>";
+    for (xml, field, says) in [
+        (
+            with(
+                "<NorthMin>5</NorthMin><EastMin>0</EastMin><NorthMax>5</NorthMax><EastMax>4</EastMax>",
+                "2",
+                "0.5",
+            ),
+            "Area/NorthMax",
+            "empty area",
+        ),
+        (
+            with(
+                "<NorthMin>0</NorthMin><EastMin>3</EastMin><NorthMax>4</NorthMax><EastMax>1</EastMax>",
+                "2",
+                "0.5",
+            ),
+            "Area/EastMax",
+            "empty area",
+        ),
+        (with(ok_area, "0", "0.5"), "Survey/Altitude", "within"),
+        (with(ok_area, "2", "0,95"), "Survey/Overlap", "within"),
+        (with(ok_area, "2", "half"), "Survey/Overlap", "not a number"),
+        (
+            with("<NorthMin>0</NorthMin>", "2", "0.5"),
+            "Area/NorthMax",
+            "",
+        ),
+    ] {
+        let e = mcl::hmi::parse_survey("s.xml", &xml).expect_err("refused");
+        let m = e.to_string();
+        assert!(m.contains(field) && m.contains(says), "{m}");
+    }
+    assert!(mcl::hmi::parse_survey("s.xml", "<Root><Survey>").is_err());
 }

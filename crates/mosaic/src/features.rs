@@ -45,13 +45,16 @@ pub fn test_pairs(seed: u64) -> Vec<TestPair> {
     pairs
 }
 
-/// The image rectified onto the seabed through its placement by the navigation: pixel
-/// `(c, r)` of the result is the seabed point north `top − (r + ½)·m`, east
-/// `left + (c + ½)·m`. Returns the image, its validity mask and `(top, left)`.
+/// The image rectified onto the seabed through its placement by the navigation and
+/// corrected for the illumination (grey level over `illumination` at its pixel, so that its
+/// darker borders keep their contrast): pixel `(c, r)` of the result is the seabed point
+/// north `top − (r + ½)·m`, east `left + (c + ½)·m`. Returns the image, its validity mask
+/// and `(top, left)`.
 pub fn rectify(
     image: &image::GrayImage,
     camera: &camera::Camera,
     p: &Placement,
+    illumination: &[f32],
     m: f64,
 ) -> (image::GrayImage, Vec<bool>, [f64; 2]) {
     let (n, e) = p.bounds;
@@ -64,7 +67,7 @@ pub fn rectify(
         let north = top - (r as f64 + 0.5) * m;
         for c in 0..cols {
             let east = left + (c as f64 + 0.5) * m;
-            if let Some(v) = p.sample(image, camera, north, east) {
+            if let Some(v) = p.sample_corrected(image, camera, illumination, north, east) {
                 out.put_pixel(c, r, image::Luma([v.round().clamp(0.0, 255.0) as u8]));
                 mask[(r * cols + c) as usize] = true;
             }

@@ -242,7 +242,8 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Survey, Error> {
     }
     if shots.is_empty() {
         return Err(Error::Input(format!(
-            "{name}: none of its images could be decoded"
+            "{name}: none of its images can be used: {}",
+            warnings.join("; ")
         )));
     }
     Ok(Survey {

@@ -150,6 +150,30 @@ impl Placement {
         Some(bilinear(image, p[0] - 0.5, p[1] - 0.5))
     }
 
+    /// The grey level at a seabed point corrected for the illumination (the mean image,
+    /// normalised to mean 1, at its pixel).
+    pub fn sample_corrected(
+        &self,
+        image: &image::GrayImage,
+        camera: &camera::Camera,
+        illumination: &[f32],
+        north: f64,
+        east: f64,
+    ) -> Option<f64> {
+        let p = self.pixel(camera, north, east)?;
+        let k = &camera.intrinsics;
+        let (x, y) = (p[0] - 0.5, p[1] - 0.5);
+        let (xi, yi) = (
+            (x.round() as u32).min(k.width - 1),
+            (y.round() as u32).min(k.height - 1),
+        );
+        let light = illumination
+            .get((yi * k.width + xi) as usize)
+            .copied()
+            .unwrap_or(1.0) as f64;
+        Some(bilinear(image, x, y) / light)
+    }
+
     /// Ground resolution at the centre (m per pixel).
     fn resolution(&self, camera: &camera::Camera) -> f64 {
         let k = &camera.intrinsics;
@@ -187,6 +211,9 @@ pub struct PairReport {
     pub inliers: usize,
     /// Accepted for the global alignment.
     pub accepted: bool,
+    /// The fitted similarity from the first image's navigation frame to the second's:
+    /// rotation (degrees), scale, translation north, east (m).
+    pub fit: Option<[f64; 4]>,
     /// RMS distance of the inliers after the global alignment (mosaic px).
     pub residual_px: Option<f64>,
 }
@@ -401,8 +428,9 @@ pub fn build(
     let mut feats = Vec::with_capacity(keys.len());
     if !options.navigation_only {
         for (k, p) in keys.iter().enumerate() {
-            let (rect, mask, origin) = features::rectify(&survey.shots[p.shot].image, cam, p, m);
-            feats.push(features::detect(&rect, &mask, origin, m, &pairs_tests, 4));
+            let (rect, mask, origin) =
+                features::rectify(&survey.shots[p.shot].image, cam, p, &illumination, m);
+            feats.push(features::detect(&rect, &mask, origin, m, &pairs_tests, 10));
             progress(Stage::Features, k + 1, keys.len());
         }
     }
@@ -457,6 +485,10 @@ pub fn build(
                 matches: ms.len(),
                 inliers,
                 accepted,
+                fit: fit.as_ref().map(|(s, _)| {
+                    let (angle, scale) = s.angle_scale();
+                    [angle.to_degrees(), scale, s.t[0], s.t[1]]
+                }),
                 residual_px: None,
             });
             progress(Stage::Pairs, done + 1, candidates.len());

@@ -30,6 +30,9 @@ pub struct Quality {
     pub navigation_absolute_rms_px: f64,
     /// The worst image's registration RMS (px) and its number.
     pub worst: (f64, u32),
+    /// The similarity that best maps the mosaic onto the truth (its overall placement
+    /// error): translation north, east (m), rotation (degrees), scale − 1.
+    pub placement: [f64; 4],
 }
 
 impl Quality {
@@ -105,6 +108,21 @@ impl Quality {
             absolute_rms_px: mean(&rms(&|p| p.0, None)),
             navigation_absolute_rms_px: mean(&rms(&|p| p.1, None)),
             worst,
+            placement: {
+                let (angle, scale) = g_est.angle_scale();
+                // The translation at the mosaic's centre of the points.
+                let n = truth.len() as f64;
+                let c = truth
+                    .iter()
+                    .fold([0.0; 2], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
+                let moved = g_est.apply(c);
+                [
+                    moved[0] - c[0],
+                    moved[1] - c[1],
+                    angle.to_degrees(),
+                    scale - 1.0,
+                ]
+            },
         })
     }
 }

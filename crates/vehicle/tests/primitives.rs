@@ -311,3 +311,155 @@ fn without_a_position_fix_goto_waits_then_fails_and_surface_still_rises() {
     let e = r.until(up, 120.0).expect("Surface ended");
     expect_ok("Surface", &e);
 }
+
+#[test]
+fn survey_flies_its_pattern_with_the_camera_recording_and_refuses_what_it_cannot_fly() {
+    // A 2 m × 3 m area from where the vehicle is, at 2 m altitude, in a current.
+    let mut s = scenario();
+    s.start = [10.0, -4.0, 9.8];
+    let mut r = rig(s.clone(), PrimitiveParams::default());
+    // Keep the images (the drivers drop them unless someone listens).
+    r.io.tap();
+    r.send(Verb::Execute, "Vehicle", &[sym("ON")]);
+    r.send(Verb::Execute, "Camera", &[sym("ON")]);
+    assert!(r.io.sim.recording(), "Camera(ON) starts recording");
+    let keep = r.send(Verb::Enable, "KeepAltitude", &[num(2.0)]);
+    let area = [10.0, -4.5, 13.0, -2.5];
+    let survey = r.send(
+        Verb::Enable,
+        "Survey",
+        &[
+            num(area[0]),
+            num(area[1]),
+            num(area[2]),
+            num(area[3]),
+            num(2.0),
+            num(0.5),
+        ],
+    );
+    // The camera centre's track over the area: it passes within half the track spacing of
+    // every point of the area.
+    let mut seen: Vec<[f64; 2]> = Vec::new();
+    let mut ended = None;
+    for _ in 0..300 {
+        if let Some(e) = r.until(survey, 1.0) {
+            ended = Some(e);
+            break;
+        }
+        let t = r.truth();
+        let yaw = t.rpy[2];
+        seen.push([
+            t.position[0] + 0.3 * yaw.cos(),
+            t.position[1] + 0.3 * yaw.sin(),
+        ]);
+    }
+    let e = ended.expect("Survey ended");
+    expect_ok("Survey", &e);
+    let spacing = 2.0 * 1.5 * 35f64.to_radians().tan() * 0.5;
+    for i in 0..=6 {
+        for j in 0..=4 {
+            let p = [area[0] + 0.5 * i as f64, area[1] + 0.5 * j as f64];
+            let d = seen
+                .iter()
+                .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                d < spacing / 2.0 + 0.25,
+                "({:.1}, {:.1}) is {d:.2} m from the track",
+                p[0],
+                p[1]
+            );
+        }
+    }
+    r.send_to(survey, Verb::Disable, "Survey", &[]);
+    r.send_to(keep, Verb::Disable, "KeepAltitude", &[]);
+    // 2 images a second while it flew.
+    let frames = r.io.take_frames();
+    let flown = e.stamp as f64 * 1e-9;
+    assert!(
+        (frames.len() as f64 - 2.0 * flown).abs() < 3.0,
+        "{} images in {flown:.1} s",
+        frames.len()
+    );
+    r.send(Verb::Execute, "Camera", &[sym("OFF")]);
+    assert!(!r.io.sim.recording());
+
+    // What it refuses, with the reason.
+    let mut r = rig(s, PrimitiveParams::default());
+    let now = r.io.sim.time_ns();
+    for (args, says) in [
+        (
+            vec![num(5.0), num(0.0), num(5.0), num(4.0), num(2.0), num(0.5)],
+            "empty survey area",
+        ),
+        (
+            vec![num(0.0), num(0.0), num(4.0), num(4.0), num(2.0), num(0.95)],
+            "bad arguments",
+        ),
+        (vec![num(0.0), num(0.0), num(4.0)], "bad arguments"),
+    ] {
+        let a = action(99, Verb::Enable, "Survey", &args);
+        let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
+        assert_eq!(ev.len(), 1, "{args:?}");
+        assert!(
+            ev[0].reason.as_str().contains(says),
+            "{}",
+            ev[0].reason.as_str()
+        );
+    }
+    let a = action(98, Verb::Execute, "Camera", &[sym("DIM")]);
+    let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
+    assert!(
+        ev[0].reason.as_str().contains("no command Camera(DIM)"),
+        "{ev:?}"
+    );
+}
+
+#[test]
+fn survey_refuses_an_area_the_battery_cannot_cover() {
+    // The battery drains 40 % in the first minute: a 20 m × 20 m pattern would empty it.
+    let mut s = scenario();
+    s.start = [10.0, -4.0, 9.8];
+    s.battery.initial = 0.9;
+    s.faults.push(sim::FaultSpec {
+        at: 0.0,
+        kind: sim::FaultKind::BatteryDrain { factor: 60.0 },
+    });
+    let mut r = rig(s, PrimitiveParams::default());
+    r.send(Verb::Execute, "Vehicle", &[sym("ON")]);
+    let keep = r.send(Verb::Enable, "KeepAltitude", &[num(2.0)]);
+    let _ = r.until(keep, 60.0);
+    let now = r.io.sim.time_ns();
+    let a = action(
+        77,
+        Verb::Enable,
+        "Survey",
+        &[
+            num(0.0),
+            num(-10.0),
+            num(20.0),
+            num(10.0),
+            num(2.0),
+            num(0.5),
+        ],
+    );
+    let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
+    assert_eq!(ev.len(), 1, "refused at once");
+    let why = ev[0].reason.as_str();
+    assert!(why.contains("cannot be flown within the battery"), "{why}");
+    // A small one fits.
+    let a = action(
+        78,
+        Verb::Enable,
+        "Survey",
+        &[
+            num(10.0),
+            num(-4.0),
+            num(11.0),
+            num(-3.0),
+            num(2.0),
+            num(0.5),
+        ],
+    );
+    assert!(r.arch.handle(now, &a, &mut r.io.vehicle()).is_empty());
+}
