@@ -51,9 +51,11 @@ pub(crate) fn write_whole(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
 
 /// A georeference file (the keys of `missions/hmi/mosaic_georef.toml`).
 pub(crate) fn georef_toml(what: &str, origin: [f64; 2], metres_per_pixel: f64) -> String {
+    // To the micrometre: what a georeference needs, without the float's last digits.
+    let um = |x: f64| (x * 1e6).round() / 1e6;
     let g = mcl::hmi::Georef {
-        origin_north: origin[0],
-        origin_east: origin[1],
+        origin_north: um(origin[0]),
+        origin_east: um(origin[1]),
         metres_per_pixel,
         rotation_deg: 0.0,
     };

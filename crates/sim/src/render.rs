@@ -4,7 +4,8 @@
 //! (a cone with a smooth fall-off, only when they are on) and by what daylight reaches the
 //! depth, attenuated along both paths through the water, veiled by backscatter, exposed
 //! automatically (the mean grey level at [`AUTO_EXPOSURE_MEAN`], the gain within 1/8 and 8
-//! times the nominal one), with the sensor's noise, quantised to 8 bits. Deterministic: the noise of frame `n` comes from its
+//! times the nominal one), with the sensor's noise (amplified with a gain above the
+//! nominal), quantised to 8 bits. Deterministic: the noise of frame `n` comes from its
 //! own stream of the scenario's seed.
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -287,11 +288,13 @@ impl Renderer {
         } else {
             self.gain * 8.0
         };
+        // A gain above the nominal amplifies the sensor's noise too.
+        let amplify = (gain / self.gain).max(1.0).sqrt();
         let mut pixels = vec![0u8; w * h];
         for (px, r) in pixels.iter_mut().zip(&radiances) {
             let mut v = gain * r;
             if let Some(nd) = &normal {
-                v += nd.sample(&mut rng);
+                v += amplify * nd.sample(&mut rng);
             }
             *px = v.round().clamp(0.0, 255.0) as u8;
         }

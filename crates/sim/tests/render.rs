@@ -60,12 +60,14 @@ fn the_lights_light_the_centre_and_without_them_the_image_is_dark() {
     let dark = sim.render(0);
     sim.set_lights(true);
     let lit = sim.render(0);
-    assert!(
-        mean(&lit.pixels) > 3.0 * mean(&dark.pixels),
-        "{} vs {}",
-        mean(&lit.pixels),
-        mean(&dark.pixels)
-    );
+    // Auto-exposure puts both images' mean at 90 (daylight at 12 m is within its range).
+    for f in [&lit, &dark] {
+        assert!(
+            (mean(&f.pixels) - sim::render::AUTO_EXPOSURE_MEAN).abs() < 3.0,
+            "{}",
+            mean(&f.pixels)
+        );
+    }
     // The cone falls off: the corners are darker than the middle.
     let band = |f: &sim::Frame, v0: usize, u0: usize| {
         let mut s = 0.0;
@@ -82,6 +84,23 @@ fn the_lights_light_the_centre_and_without_them_the_image_is_dark() {
         band(&lit, 0, 0),
         band(&lit, 100, 100)
     );
+    // Daylight has no cone: without the lights the corners are as bright as the middle.
+    assert!(
+        band(&dark, 0, 0) > 0.85 * band(&dark, 100, 100),
+        "{} vs {}",
+        band(&dark, 0, 0),
+        band(&dark, 100, 100)
+    );
+    // 40 m down daylight is too weak for the exposure's range: dark without the lights.
+    let mut s = Scenario::default_scenario().expect("default scenario");
+    s.seabed_depth = 40.0;
+    let mut deep = Simulation::of(s, &VehicleDescription::girona500_arm5e()).expect("world");
+    over_object(&mut deep, 0.0);
+    let dark = deep.render(0);
+    deep.set_lights(true);
+    let lit = deep.render(0);
+    assert!(mean(&dark.pixels) < 30.0, "{}", mean(&dark.pixels));
+    assert!((mean(&lit.pixels) - sim::render::AUTO_EXPOSURE_MEAN).abs() < 3.0);
 }
 
 #[test]
