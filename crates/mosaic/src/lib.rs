@@ -58,6 +58,10 @@ pub struct Options {
     pub navigation_only: bool,
     /// Seed of RANSAC and of BRIEF's tests.
     pub seed: u64,
+    /// σ of an image's heading from the navigation (rad): the AHRS's noise.
+    pub heading_sigma: f64,
+    /// σ of an image's scale from the navigation: the altitude's noise over the height.
+    pub scale_sigma: f64,
 }
 
 impl Default for Options {
@@ -69,6 +73,8 @@ impl Default for Options {
             gate: 0.3,
             navigation_only: false,
             seed: 1,
+            heading_sigma: 0.6f64.to_radians(),
+            scale_sigma: 0.012,
         }
     }
 }
@@ -516,9 +522,10 @@ pub fn build(
             let s = survey.shots[p.shot].nav.map_or([0.05; 3], |n| n.sigma);
             Prior {
                 centre: p.centre,
-                sigma_t: s[0].hypot(s[1]).max(0.01),
-                sigma_r: 1f64.to_radians(),
-                sigma_s: 0.02,
+                // Per axis: the larger of the north and east σ.
+                sigma_t: s[0].max(s[1]).max(0.01),
+                sigma_r: options.heading_sigma,
+                sigma_s: options.scale_sigma,
             }
         })
         .collect();
