@@ -7,17 +7,17 @@
     <Type>Object recovery</Type>
   </Intervention>
   <Target>
-    <TargetWidth>42.91</TargetWidth>
-    <TargetHeight>70.9</TargetHeight>
-    <TargetXCentroid>994.47</TargetXCentroid>
-    <TargetYCentroid>1473.96</TargetYCentroid>
-    <TargetOrientation>-15.16</TargetOrientation>
+    <TargetWidth>43.31</TargetWidth>
+    <TargetHeight>71.4</TargetHeight>
+    <TargetXCentroid>999.22</TargetXCentroid>
+    <TargetYCentroid>1482.1</TargetYCentroid>
+    <TargetOrientation>-15.3</TargetOrientation>
   </Target>
   <Grasp>
-    <GraspLength>42.91</GraspLength>
-    <GraspP1x>1015.17</GraspP1x>
-    <GraspP1y>1468.35</GraspP1y>
-    <GraspP2x>973.76</GraspP2x>
-    <GraspP2y>1479.57</GraspP2y>
+    <GraspLength>43.31</GraspLength>
+    <GraspP1x>1020.11</GraspP1x>
+    <GraspP1y>1476.38</GraspP1y>
+    <GraspP2x>978.33</GraspP2x>
+    <GraspP2y>1487.82</GraspP2y>
   </Grasp>
 </Root>

@@ -11,7 +11,9 @@ use rand_distr::{Distribution, Normal};
 
 use crate::Placement;
 
-/// FAST's threshold (grey levels): low, the strongest corners of each cell are kept.
+/// FAST's threshold (grey levels): low, the strongest corners of each cell are kept (a
+/// fixed 12 left a noise-free, smooth image without a pair; 16-to-4 adapted per image was
+/// slower and no better on the default survey).
 const FAST_THRESHOLD: u8 = 8;
 
 /// BRIEF patches are 31 px across; a keypoint needs this much valid image around it.
@@ -63,21 +65,42 @@ pub fn rectify(
     let rows = ((n[1] - n[0]) / m).ceil() as u32;
     let mut out = image::GrayImage::new(cols, rows);
     let mut mask = vec![false; (cols * rows) as usize];
+    // Seabed → camera direction by the navigation's homography; along a row it changes by
+    // a constant step.
+    let h = &p.homography;
+    let step = [h[0][1] * m, h[1][1] * m, h[2][1] * m];
+    let k = &camera.intrinsics;
+    let (w, hh) = (k.width as f64, k.height as f64);
     for r in 0..rows {
         let north = top - (r as f64 + 0.5) * m;
+        let mut d = camera::apply(h, north, left + 0.5 * m);
         for c in 0..cols {
-            let east = left + (c as f64 + 0.5) * m;
-            if let Some(v) = p.sample_corrected(image, camera, illumination, north, east) {
-                out.put_pixel(c, r, image::Luma([v.round().clamp(0.0, 255.0) as u8]));
-                mask[(r * cols + c) as usize] = true;
+            let here = d;
+            d = [d[0] + step[0], d[1] + step[1], d[2] + step[2]];
+            let Some(px) = k.project(here) else { continue };
+            if !(px[0] >= 0.5 && px[1] >= 0.5 && px[0] <= w - 0.5 && px[1] <= hh - 0.5) {
+                continue;
             }
+            let (x, y) = (px[0] - 0.5, px[1] - 0.5);
+            let (xi, yi) = (
+                (x.round() as u32).min(k.width - 1),
+                (y.round() as u32).min(k.height - 1),
+            );
+            let light = illumination
+                .get((yi * k.width + xi) as usize)
+                .copied()
+                .unwrap_or(1.0) as f64;
+            let v = crate::bilinear(image, x, y) / light;
+            out.put_pixel(c, r, image::Luma([v.round().clamp(0.0, 255.0) as u8]));
+            mask[(r * cols + c) as usize] = true;
         }
     }
     (out, mask, [top, left])
 }
 
-/// FAST-9 corners of the rectified image spread over a grid (at most `per_cell` in each
-/// 48-px cell, the strongest), away from the invalid border, with their descriptors.
+/// FAST-9 corners of the rectified image spread over a
+/// grid (at most `per_cell` in each 48-px cell, the strongest), away from the invalid
+/// border, with their descriptors.
 pub fn detect(
     rect: &image::GrayImage,
     mask: &[bool],
@@ -90,9 +113,9 @@ pub fn detect(
     let valid = |x: i64, y: i64| {
         x >= 0 && y >= 0 && x < w as i64 && y < h as i64 && mask[(y * w as i64 + x) as usize]
     };
-    let corners = imageproc::corners::corners_fast9(rect, FAST_THRESHOLD);
     const CELL: u32 = 48;
     let (gw, gh) = (w.div_ceil(CELL), h.div_ceil(CELL));
+    let corners = imageproc::corners::corners_fast9(rect, FAST_THRESHOLD);
     let mut cells: Vec<Vec<imageproc::corners::Corner>> = vec![Vec::new(); (gw * gh) as usize];
     for c in corners {
         let (x, y) = (c.x as i64, c.y as i64);

@@ -180,6 +180,25 @@ impl Placement {
         Some(bilinear(image, x, y) / light)
     }
 
+    /// The map from corrected seabed coordinates (north, east, 1) to the camera frame: the
+    /// inverse of the correction `s` about `c`, then the navigation's homography.
+    pub fn corrected_homography(&self, s: &Similarity) -> [[f64; 3]; 3] {
+        let q = s.a * s.a + s.b * s.b;
+        let inv = [[s.a / q, s.b / q], [-s.b / q, s.a / q]];
+        let c = self.centre;
+        let ct = [c[0] + s.t[0], c[1] + s.t[1]];
+        let b = [
+            c[0] - (inv[0][0] * ct[0] + inv[0][1] * ct[1]),
+            c[1] - (inv[1][0] * ct[0] + inv[1][1] * ct[1]),
+        ];
+        let affine = [
+            [inv[0][0], inv[0][1], b[0]],
+            [inv[1][0], inv[1][1], b[1]],
+            [0.0, 0.0, 1.0],
+        ];
+        mul3(&self.homography, &affine)
+    }
+
     /// Ground resolution at the centre (m per pixel).
     fn resolution(&self, camera: &camera::Camera) -> f64 {
         let k = &camera.intrinsics;
@@ -195,15 +214,28 @@ impl Placement {
 /// Bilinear interpolation at continuous coordinates of pixel centres (clamped at the edge).
 fn bilinear(image: &image::GrayImage, x: f64, y: f64) -> f64 {
     let (w, h) = image.dimensions();
+    let raw = image.as_raw();
     let x = x.clamp(0.0, w as f64 - 1.0);
     let y = y.clamp(0.0, h as f64 - 1.0);
-    let (x0, y0) = (x.floor() as u32, y.floor() as u32);
-    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (x0, y0) = (x as usize, y as usize);
+    let (x1, y1) = ((x0 + 1).min(w as usize - 1), (y0 + 1).min(h as usize - 1));
     let (fx, fy) = (x - x0 as f64, y - y0 as f64);
-    let p = |x, y| image.get_pixel(x, y)[0] as f64;
+    let w = w as usize;
+    let p = |x: usize, y: usize| raw[y * w + x] as f64;
     let top = p(x0, y0) * (1.0 - fx) + p(x1, y0) * fx;
     let bottom = p(x0, y1) * (1.0 - fx) + p(x1, y1) * fx;
     top * (1.0 - fy) + bottom * fy
+}
+
+/// `a·b` of 3 × 3 matrices.
+fn mul3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            m[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    m
 }
 
 /// A pair tried.
@@ -310,16 +342,6 @@ fn corrected(c: [f64; 2], s: &Similarity, g: [f64; 2]) -> [f64; 2] {
     let d = [g[0] - c[0], g[1] - c[1]];
     let r = Similarity { t: [0.0; 2], ..*s }.apply(d);
     [c[0] + r[0] + s.t[0], c[1] + r[1] + s.t[1]]
-}
-
-/// Its inverse.
-fn uncorrected(c: [f64; 2], s: &Similarity, g: [f64; 2]) -> [f64; 2] {
-    let q = s.a * s.a + s.b * s.b;
-    let d = [g[0] - c[0] - s.t[0], g[1] - c[1] - s.t[1]];
-    [
-        c[0] + (s.a * d[0] + s.b * d[1]) / q,
-        c[1] + (-s.b * d[0] + s.a * d[1]) / q,
-    ]
 }
 
 fn area(poly: &[[f64; 2]]) -> f64 {
@@ -688,13 +710,22 @@ fn blend(
         let r1 = (((origin[0] - pn[0]) / m).ceil() as usize + 1).min(rows);
         let c0 = (((pe[0] - origin[1]) / m).floor().max(0.0)) as usize;
         let c1 = (((pe[1] - origin[1]) / m).ceil() as usize + 1).min(cols);
+        // Mosaic pixel → camera direction, one homography; along a row it changes by a
+        // constant step.
+        let h = p.corrected_homography(s);
+        let step = [h[0][1] * m, h[1][1] * m, h[2][1] * m];
+        let (kwf, khf) = (kw as f64, kh as f64);
         for r in r0..r1 {
+            let mut d = camera::apply(&h, origin[0] - r as f64 * m, origin[1] + c0 as f64 * m);
             for c in c0..c1 {
-                let g = [origin[0] - r as f64 * m, origin[1] + c as f64 * m];
-                let q = uncorrected(p.centre, s, g);
-                let Some(px) = p.pixel(cam, q[0], q[1]) else {
+                let here = d;
+                d = [d[0] + step[0], d[1] + step[1], d[2] + step[2]];
+                let Some(px) = cam.intrinsics.project(here) else {
                     continue;
                 };
+                if !(px[0] >= 0.5 && px[1] >= 0.5 && px[0] <= kwf - 0.5 && px[1] <= khf - 0.5) {
+                    continue;
+                }
                 let (x, y) = (px[0] - 0.5, px[1] - 0.5);
                 let v = bilinear(img, x, y);
                 let (xi, yi) = (
