@@ -7,17 +7,17 @@
     <Type>Object recovery</Type>
   </Intervention>
   <Target>
-    <TargetWidth>43.31</TargetWidth>
-    <TargetHeight>71.4</TargetHeight>
-    <TargetXCentroid>999.22</TargetXCentroid>
-    <TargetYCentroid>1482.1</TargetYCentroid>
-    <TargetOrientation>-15.3</TargetOrientation>
+    <TargetWidth>43.29</TargetWidth>
+    <TargetHeight>71.29</TargetHeight>
+    <TargetXCentroid>1000.18</TargetXCentroid>
+    <TargetYCentroid>1482.01</TargetYCentroid>
+    <TargetOrientation>-15.24</TargetOrientation>
   </Target>
   <Grasp>
-    <GraspLength>43.31</GraspLength>
-    <GraspP1x>1020.11</GraspP1x>
-    <GraspP1y>1476.38</GraspP1y>
-    <GraspP2x>978.33</GraspP2x>
-    <GraspP2y>1487.82</GraspP2y>
+    <GraspLength>43.29</GraspLength>
+    <GraspP1x>1021.07</GraspP1x>
+    <GraspP1y>1476.32</GraspP1y>
+    <GraspP2x>979.29</GraspP2x>
+    <GraspP2y>1487.7</GraspP2y>
   </Grasp>
 </Root>

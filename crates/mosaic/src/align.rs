@@ -151,10 +151,29 @@ pub struct Prior {
     pub sigma_s: f64,
 }
 
+/// The navigation's motion between two images (`i` to `j`) as a prior: their corrections'
+/// translations differ by no more than `sigma` (m). Dead reckoning's errors are correlated in
+/// time: between consecutive images it is much better than its absolute σ says.
+#[derive(Clone, Copy, Debug)]
+pub struct Odometry {
+    /// The images.
+    pub i: usize,
+    /// The images.
+    pub j: usize,
+    /// σ of the relative translation (m).
+    pub sigma: f64,
+}
+
 /// Solves the global alignment: each image's correction (its similarity about its centre,
-/// as `(S, t)` with `T(g) = c + S·(g − c) + t`), from the links (each point's σ `sigma`, m)
-/// and the priors. `None` when the normal equations are singular.
-pub fn solve(priors: &[Prior], links: &[Link], sigma: f64) -> Option<Vec<Similarity>> {
+/// as `(S, t)` with `T(g) = c + S·(g − c) + t`), from the links (each point's σ `sigma`, m),
+/// the priors and the navigation's motion between consecutive images. `None` when the
+/// normal equations are singular.
+pub fn solve(
+    priors: &[Prior],
+    odometry: &[Odometry],
+    links: &[Link],
+    sigma: f64,
+) -> Option<Vec<Similarity>> {
     let n = priors.len();
     let mut a = DMatrix::<f64>::zeros(4 * n, 4 * n);
     let mut rhs = DVector::<f64>::zeros(4 * n);
@@ -170,6 +189,16 @@ pub fn solve(priors: &[Prior], links: &[Link], sigma: f64) -> Option<Vec<Similar
             a[(4 * k + q, 4 * k + q)] += wq;
         }
         rhs[4 * k] += w[0];
+    }
+    for o in odometry {
+        let w = 1.0 / (o.sigma * o.sigma);
+        for q in [2, 3] {
+            let (p, r) = (4 * o.i + q, 4 * o.j + q);
+            a[(p, p)] += w;
+            a[(r, r)] += w;
+            a[(p, r)] -= w;
+            a[(r, p)] -= w;
+        }
     }
     let w = 1.0 / (sigma * sigma);
     for l in links {
@@ -282,8 +311,46 @@ mod tests {
                 gj: q,
             });
         }
-        let s = solve(&priors, &links, 0.002).expect("solved");
+        let s = solve(&priors, &[], &links, 0.002).expect("solved");
         assert!((s[1].t[1] + 0.05).abs() < 2e-3, "{:?}", s[1]);
         assert!(s[0].t[1].abs() < 2e-3 && s[2].t[1].abs() < 2e-3, "{s:?}");
+    }
+
+    #[test]
+    fn odometry_carries_a_correction_to_an_image_without_links() {
+        // Image 2 is held (σ 1 mm); the links say image 0 sits 5 cm east of where its
+        // navigation puts it; image 1 has no link, only the navigation's motion from image 0.
+        let prior = |c: [f64; 2], sigma_t: f64| Prior {
+            centre: c,
+            sigma_t,
+            sigma_r: 0.01,
+            sigma_s: 0.01,
+        };
+        let priors = [
+            prior([0.0, 0.0], 0.5),
+            prior([1.0, 0.0], 0.5),
+            prior([0.0, 1.0], 0.001),
+        ];
+        let links: Vec<Link> = (0..10)
+            .map(|k| {
+                let p = [0.1 * k as f64 - 0.5, 0.5 + 0.02 * (k % 3) as f64];
+                Link {
+                    i: 0,
+                    j: 2,
+                    gi: [p[0], p[1] - 0.05],
+                    gj: p,
+                }
+            })
+            .collect();
+        let odometry = [Odometry {
+            i: 0,
+            j: 1,
+            sigma: 0.005,
+        }];
+        let with = solve(&priors, &odometry, &links, 0.002).expect("solved");
+        assert!((with[0].t[1] - 0.05).abs() < 3e-3, "{:?}", with[0]);
+        assert!((with[1].t[1] - with[0].t[1]).abs() < 3e-3, "{:?}", with[1]);
+        let without = solve(&priors, &[], &links, 0.002).expect("solved");
+        assert!(without[1].t[1].abs() < 1e-3, "{:?}", without[1]);
     }
 }

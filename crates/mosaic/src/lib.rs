@@ -249,6 +249,8 @@ pub struct PairReport {
     pub inliers: usize,
     /// Accepted for the global alignment.
     pub accepted: bool,
+    /// Why the global alignment dropped it after all, if it did.
+    pub rejected: Option<String>,
     /// The fitted similarity from the first image's navigation frame to the second's:
     /// rotation (degrees), scale, translation north, east (m).
     pub fit: Option<[f64; 4]>,
@@ -513,6 +515,7 @@ pub fn build(
                 matches: ms.len(),
                 inliers,
                 accepted,
+                rejected: None,
                 fit: fit.as_ref().map(|(s, _)| {
                     let (angle, scale) = s.angle_scale();
                     [angle.to_degrees(), scale, s.t[0], s.t[1]]
@@ -551,38 +554,93 @@ pub fn build(
             }
         })
         .collect();
-    let corrections = if options.navigation_only {
-        vec![
-            Similarity {
-                a: 1.0,
-                b: 0.0,
-                t: [0.0; 2]
-            };
-            keys.len()
-        ]
-    } else {
-        align::solve(&priors, &links, 1.5 * m)
-            .ok_or_else(|| Error::Empty("the global alignment is singular".into()))?
+    // The navigation's motion between consecutive key images: 5 mm plus 1 % of the distance.
+    let odometry: Vec<align::Odometry> = keys
+        .windows(2)
+        .enumerate()
+        .map(|(k, w)| align::Odometry {
+            i: k,
+            j: k + 1,
+            sigma: 0.005
+                + 0.01 * (w[1].centre[0] - w[0].centre[0]).hypot(w[1].centre[1] - w[0].centre[1]),
+        })
+        .collect();
+    // Solved, then solved again without the pairs the solution disagrees with (a wrong fit
+    // that RANSAC accepted bends the mosaic around it): at most three rounds.
+    let residual = |corrections: &[Similarity], range: &std::ops::Range<usize>| -> f64 {
+        let e: f64 = links[range.clone()]
+            .iter()
+            .map(|l| {
+                let a = corrected(keys[l.i].centre, &corrections[l.i], l.gi);
+                let b = corrected(keys[l.j].centre, &corrections[l.j], l.gj);
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)) / (m * m)
+            })
+            .sum();
+        (e / range.len().max(1) as f64).sqrt()
     };
+    let mut active: Vec<bool> = pair_links.iter().map(|(_, r)| !r.is_empty()).collect();
+    let mut corrections = vec![
+        Similarity {
+            a: 1.0,
+            b: 0.0,
+            t: [0.0; 2]
+        };
+        keys.len()
+    ];
+    if !options.navigation_only {
+        for _ in 0..3 {
+            let used: Vec<Link> = pair_links
+                .iter()
+                .zip(&active)
+                .filter(|(_, a)| **a)
+                .flat_map(|((_, r), _)| links[r.clone()].iter().copied())
+                .collect();
+            corrections = align::solve(&priors, &odometry, &used, 1.5 * m)
+                .ok_or_else(|| Error::Empty("the global alignment is singular".into()))?;
+            let mut res: Vec<(usize, f64)> = pair_links
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| active[*k])
+                .map(|(k, (_, r))| (k, residual(&corrections, r)))
+                .collect();
+            let mut sorted: Vec<f64> = res.iter().map(|r| r.1).collect();
+            sorted.sort_by(f64::total_cmp);
+            let median = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+            let limit = (3.0 * median).max(3.0);
+            res.retain(|r| r.1 > limit);
+            if res.is_empty() {
+                break;
+            }
+            for (k, r) in res {
+                active[k] = false;
+                let pr = &mut report.pairs[pair_links[k].0];
+                pr.accepted = false;
+                pr.rejected = Some(format!(
+                    "the global alignment disagrees: {r:.1} px (limit {limit:.1} px)"
+                ));
+            }
+        }
+        linked = vec![false; keys.len()];
+        for ((_, r), a) in pair_links.iter().zip(&active) {
+            if *a && let Some(l) = links.get(r.start) {
+                linked[l.i] = true;
+                linked[l.j] = true;
+            }
+        }
+    }
     let mut sq = 0.0;
-    for (r, range) in &pair_links {
-        if range.is_empty() {
+    let mut n = 0usize;
+    for ((r, range), a) in pair_links.iter().zip(&active) {
+        if !*a {
             continue;
         }
-        let mut e = 0.0;
-        for l in &links[range.clone()] {
-            let a = corrected(keys[l.i].centre, &corrections[l.i], l.gi);
-            let b = corrected(keys[l.j].centre, &corrections[l.j], l.gj);
-            e += ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)) / (m * m);
-        }
-        sq += e;
-        report.pairs[*r].residual_px = Some((e / range.len() as f64).sqrt());
+        let e = residual(&corrections, range);
+        sq += e * e * range.len() as f64;
+        n += range.len();
+        report.pairs[*r].residual_px = Some(e);
     }
-    report.residual_rms_px = if links.is_empty() {
-        0.0
-    } else {
-        (sq / links.len() as f64).sqrt()
-    };
+    report.residual_rms_px = if n == 0 { 0.0 } else { (sq / n as f64).sqrt() };
+    report.pairs_accepted = report.pairs.iter().filter(|p| p.accepted).count();
     if !options.navigation_only {
         for (k, p) in keys.iter().enumerate() {
             if !linked[k] {

@@ -78,8 +78,10 @@ pub fn survey(pattern: Pattern, seed: u64, noise: f64, drift: bool) -> Survey {
                     rpy[2] + if drift { 0.5f64.to_radians() } else { 0.0 },
                 ],
             };
+            // The σ a dead-reckoning filter would give: the random walk's and the bias's.
+            let k = shots.len() as f64;
             let sigma = if drift {
-                0.01 + 0.01 * (shots.len() as f64).sqrt()
+                0.01 + 0.01 * k.sqrt() + 0.005 * k * pattern.image_spacing
             } else {
                 0.01
             };
