@@ -81,16 +81,7 @@ pub fn rectify(
             if !(px[0] >= 0.5 && px[1] >= 0.5 && px[0] <= w - 0.5 && px[1] <= hh - 0.5) {
                 continue;
             }
-            let (x, y) = (px[0] - 0.5, px[1] - 0.5);
-            let (xi, yi) = (
-                (x.round() as u32).min(k.width - 1),
-                (y.round() as u32).min(k.height - 1),
-            );
-            let light = illumination
-                .get((yi * k.width + xi) as usize)
-                .copied()
-                .unwrap_or(1.0) as f64;
-            let v = crate::bilinear(image, x, y) / light;
+            let v = crate::lit_sample(image, k, illumination, px);
             out.put_pixel(c, r, image::Luma([v.round().clamp(0.0, 255.0) as u8]));
             mask[(r * cols + c) as usize] = true;
         }

@@ -167,17 +167,7 @@ impl Placement {
         east: f64,
     ) -> Option<f64> {
         let p = self.pixel(camera, north, east)?;
-        let k = &camera.intrinsics;
-        let (x, y) = (p[0] - 0.5, p[1] - 0.5);
-        let (xi, yi) = (
-            (x.round() as u32).min(k.width - 1),
-            (y.round() as u32).min(k.height - 1),
-        );
-        let light = illumination
-            .get((yi * k.width + xi) as usize)
-            .copied()
-            .unwrap_or(1.0) as f64;
-        Some(bilinear(image, x, y) / light)
+        Some(lit_sample(image, &camera.intrinsics, illumination, p))
     }
 
     /// The map from corrected seabed coordinates (north, east, 1) to the camera frame: the
@@ -225,6 +215,26 @@ fn bilinear(image: &image::GrayImage, x: f64, y: f64) -> f64 {
     let top = p(x0, y0) * (1.0 - fx) + p(x1, y0) * fx;
     let bottom = p(x0, y1) * (1.0 - fx) + p(x1, y1) * fx;
     top * (1.0 - fy) + bottom * fy
+}
+
+/// The grey level at pixel coordinates `p` (bilinear between pixel centres) over the
+/// illumination (normalised to mean 1) at its nearest pixel.
+pub(crate) fn lit_sample(
+    image: &image::GrayImage,
+    k: &camera::Intrinsics,
+    illumination: &[f32],
+    p: [f64; 2],
+) -> f64 {
+    let (x, y) = (p[0] - 0.5, p[1] - 0.5);
+    let (xi, yi) = (
+        (x.round().max(0.0) as u32).min(k.width - 1),
+        (y.round().max(0.0) as u32).min(k.height - 1),
+    );
+    let light = illumination
+        .get((yi * k.width + xi) as usize)
+        .copied()
+        .unwrap_or(1.0) as f64;
+    bilinear(image, x, y) / light
 }
 
 /// `a·b` of 3 × 3 matrices.

@@ -389,23 +389,28 @@ fn write_loop(
         source,
     };
     let mut seq: BTreeMap<u16, u32> = BTreeMap::new();
+    let mut write = |w: &mut mcap::Writer<BufWriter<File>>,
+                     topic: Topic,
+                     t: Nanos,
+                     data: &[u8]|
+     -> Result<(), LogError> {
+        let channel_id = ids[&topic];
+        let s = seq.entry(channel_id).or_insert(0);
+        *s += 1;
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id,
+                sequence: *s,
+                log_time: t,
+                publish_time: t,
+            },
+            data,
+        )
+        .map_err(mc)
+    };
     for msg in rx {
         match msg {
-            Msg::Data { topic, t, data } => {
-                let channel_id = ids[&topic];
-                let s = seq.entry(channel_id).or_insert(0);
-                *s += 1;
-                w.write_to_known_channel(
-                    &mcap::records::MessageHeader {
-                        channel_id,
-                        sequence: *s,
-                        log_time: t,
-                        publish_time: t,
-                    },
-                    &data,
-                )
-                .map_err(mc)?;
-            }
+            Msg::Data { topic, t, data } => write(&mut w, topic, t, &data)?,
             Msg::Image {
                 t,
                 width,
@@ -428,19 +433,7 @@ fn write_loop(
                     "format": "jpeg",
                     "data": base64::engine::general_purpose::STANDARD.encode(&jpeg),
                 });
-                let channel_id = ids[&Topic::Image];
-                let s = seq.entry(channel_id).or_insert(0);
-                *s += 1;
-                w.write_to_known_channel(
-                    &mcap::records::MessageHeader {
-                        channel_id,
-                        sequence: *s,
-                        log_time: t,
-                        publish_time: t,
-                    },
-                    v.to_string().as_bytes(),
-                )
-                .map_err(mc)?;
+                write(&mut w, Topic::Image, t, v.to_string().as_bytes())?;
             }
             Msg::Flush => w.flush().map_err(mc)?,
         }
