@@ -470,10 +470,7 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
                 "survey".to_string()
             } else {
                 let g = match (georef, origin, metres_per_pixel) {
-                    (Some(path), _, _) => {
-                        let text = std::fs::read_to_string(&path).map_err(|e| Fail(Exit::BadInput, format!("cannot read {}: {e}", path.display())))?;
-                        toml::from_str::<mcl::hmi::Georef>(&text).map_err(|e| Fail(Exit::BadInput, format!("georeference {}: {e}", path.display())))?
-                    }
+                    (Some(path), _, _) => survey::read_georef(&path)?,
                     (None, Some(o), Some(m)) => {
                         let (n, e) = o.split_once(',').ok_or_else(|| Fail(Exit::BadInput, format!("--origin `{o}`: expected NORTH,EAST")))?;
                         let p = |v: &str| v.trim().parse::<f64>().map_err(|_| Fail(Exit::BadInput, format!("--origin `{o}`: `{v}` is not a number")));

@@ -66,6 +66,24 @@ pub(crate) fn georef_toml(what: &str, origin: [f64; 2], metres_per_pixel: f64) -
     )
 }
 
+/// Reads and checks a georeference file (the keys of `missions/hmi/mosaic_georef.toml`).
+pub(crate) fn read_georef(path: &Path) -> Result<mcl::hmi::Georef, Fail> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot read {}: {e}", path.display()),
+        )
+    })?;
+    let g: mcl::hmi::Georef = toml::from_str(&text).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("georeference {}: {e}", path.display()),
+        )
+    })?;
+    g.validate()?;
+    Ok(g)
+}
+
 /// Encodes a PNG.
 pub(crate) fn png(image: &image::GrayImage) -> Result<Vec<u8>, Fail> {
     let mut out = std::io::Cursor::new(Vec::new());
@@ -188,21 +206,7 @@ pub fn mosaic(a: MosaicArgs) -> Result<Exit, Fail> {
                     )
                 })?
                 .to_luma8();
-            let text = std::fs::read_to_string(dir.join("georef.toml")).map_err(|e| {
-                Fail(
-                    Exit::BadInput,
-                    format!(
-                        "--truth: cannot read {}: {e}",
-                        dir.join("georef.toml").display()
-                    ),
-                )
-            })?;
-            let g: mcl::hmi::Georef = toml::from_str(&text).map_err(|e| {
-                Fail(
-                    Exit::BadInput,
-                    format!("--truth: {}: {e}", dir.join("georef.toml").display()),
-                )
-            })?;
+            let g = read_georef(&dir.join("georef.toml"))?;
             if g.rotation_deg != 0.0 {
                 return Err(Fail(
                     Exit::BadInput,
@@ -349,16 +353,7 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
             )
         })?
         .to_luma8();
-    let gpath = a.mosaic.join("georef.toml");
-    let text = std::fs::read_to_string(&gpath).map_err(|e| {
-        Fail(
-            Exit::BadInput,
-            format!("cannot read {}: {e}", gpath.display()),
-        )
-    })?;
-    let g: mcl::hmi::Georef = toml::from_str(&text)
-        .map_err(|e| Fail(Exit::BadInput, format!("{}: {e}", gpath.display())))?;
-    g.validate()?;
+    let g = read_georef(&a.mosaic.join("georef.toml"))?;
     let m = g.metres_per_pixel;
     let expected = 0.75 * length * width / (m * m);
     let threshold = mosaic::detect::threshold(&image);

@@ -144,32 +144,6 @@ impl Placement {
             .then_some(p)
     }
 
-    /// The image's grey level at a seabed point (bilinear between pixel centres).
-    pub fn sample(
-        &self,
-        image: &image::GrayImage,
-        camera: &camera::Camera,
-        north: f64,
-        east: f64,
-    ) -> Option<f64> {
-        let p = self.pixel(camera, north, east)?;
-        Some(bilinear(image, p[0] - 0.5, p[1] - 0.5))
-    }
-
-    /// The grey level at a seabed point corrected for the illumination (the mean image,
-    /// normalised to mean 1, at its pixel).
-    pub fn sample_corrected(
-        &self,
-        image: &image::GrayImage,
-        camera: &camera::Camera,
-        illumination: &[f32],
-        north: f64,
-        east: f64,
-    ) -> Option<f64> {
-        let p = self.pixel(camera, north, east)?;
-        Some(lit_sample(image, &camera.intrinsics, illumination, p))
-    }
-
     /// The map from corrected seabed coordinates (north, east, 1) to the camera frame: the
     /// inverse of the correction `s` about `c`, then the navigation's homography.
     pub fn corrected_homography(&self, s: &Similarity) -> [[f64; 3]; 3] {
@@ -536,18 +510,6 @@ pub fn build(
         }
     }
     report.pairs_tried = report.pairs.len();
-    report.pairs_accepted = report.pairs.iter().filter(|p| p.accepted).count();
-    report.mean_inliers = if report.pairs_accepted > 0 {
-        report
-            .pairs
-            .iter()
-            .filter(|p| p.accepted)
-            .map(|p| p.inliers as f64)
-            .sum::<f64>()
-            / report.pairs_accepted as f64
-    } else {
-        0.0
-    };
     let t2 = std::time::Instant::now();
 
     // The global alignment.
@@ -651,6 +613,17 @@ pub fn build(
     }
     report.residual_rms_px = if n == 0 { 0.0 } else { (sq / n as f64).sqrt() };
     report.pairs_accepted = report.pairs.iter().filter(|p| p.accepted).count();
+    report.mean_inliers = if report.pairs_accepted > 0 {
+        report
+            .pairs
+            .iter()
+            .filter(|p| p.accepted)
+            .map(|p| p.inliers as f64)
+            .sum::<f64>()
+            / report.pairs_accepted as f64
+    } else {
+        0.0
+    };
     if !options.navigation_only {
         for (k, p) in keys.iter().enumerate() {
             if !linked[k] {

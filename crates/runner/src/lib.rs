@@ -984,3 +984,30 @@ fn notice_text(notice: &Notice) -> Option<String> {
         Notice::Command { .. } | Notice::Event { .. } => None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_images_navigation_is_interpolated_between_the_records_around_it() {
+        let rec = |n: f64, yaw: f64| NavRecord {
+            position: [n, 2.0 * n, 9.0],
+            rpy: [0.0, 0.0, yaw],
+            altitude: 2.0 + n,
+            ..NavRecord::default()
+        };
+        let pi = std::f64::consts::PI;
+        let a = (1_000, rec(0.0, pi - 0.1));
+        let b = (1_100, rec(1.0, -pi + 0.1));
+        // A quarter of the way: positions a quarter along, the heading across ±π the short
+        // way (0.05 rad past π - 0.1, not through zero).
+        let r = interpolate(&a, &b, 1_025);
+        assert!((r.position[0] - 0.25).abs() < 1e-12 && (r.position[1] - 0.5).abs() < 1e-12);
+        assert!((r.altitude - 2.25).abs() < 1e-12);
+        assert!((r.rpy[2] - (pi - 0.05)).abs() < 1e-12, "{}", r.rpy[2]);
+        // At either end, that record; outside them, clamped.
+        assert_eq!(interpolate(&a, &b, 1_000).position, a.1.position);
+        assert_eq!(interpolate(&a, &b, 1_200).position, b.1.position);
+    }
+}

@@ -141,13 +141,20 @@ impl Default for CameraModel {
 }
 
 impl CameraModel {
+    /// The geometry (`camera::Camera`, the one the simulator renders with and the mosaic
+    /// places images with): a pinhole without distortion at this mount.
+    pub fn camera(&self) -> camera::Camera {
+        let [w, h] = self.resolution;
+        camera::Camera {
+            intrinsics: camera::Intrinsics::from_hfov(w as u32, h as u32, self.hfov, [0.0, 0.0]),
+            mount: self.position,
+        }
+    }
+
     /// The camera's footprint on a flat seabed at `altitude` below the vehicle's origin,
     /// looking straight down (m): along the body's x (the image's height) and y (its width).
     pub fn footprint(&self, altitude: f64) -> [f64; 2] {
-        let z = (altitude - self.position[2]).max(0.05);
-        let [w, h] = self.resolution;
-        let f = (w / 2.0) / (self.hfov / 2.0).tan();
-        [z * h / f, z * w / f]
+        self.camera().footprint(altitude)
     }
 
     /// Where a detection at `centroid` (px) lies on a flat seabed at depth `seabed` (m),
@@ -161,22 +168,8 @@ impl CameraModel {
         rpy: [f64; 3],
         seabed: f64,
     ) -> Option<[f64; 2]> {
-        let [w, h] = self.resolution;
-        let f = (w / 2.0) / (self.hfov / 2.0).tan();
-        // Image u is starboard (body y), v is aft (−body x), the optical axis body z.
-        let ray_body = nalgebra::Vector3::new(
-            -(centroid[1] - h / 2.0) / f,
-            (centroid[0] - w / 2.0) / f,
-            1.0,
-        );
-        let r = nalgebra::Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
-        let ray = r * ray_body;
-        let camera = nalgebra::Vector3::from(position) + r * nalgebra::Vector3::from(self.position);
-        let t = (seabed - camera.z) / ray.z;
-        (ray.z > 1e-6 && t > 0.0).then(|| {
-            let p = camera + ray * t;
-            [p.x, p.y]
-        })
+        self.camera()
+            .to_seabed(&camera::Pose { position, rpy }, seabed, centroid)
     }
 }
 
