@@ -336,6 +336,9 @@ impl std::fmt::Display for Fault {
 }
 
 /// What the executive receives.
+// Events are nearly all of it: boxing the large variant would allocate once per event on the
+// event path instead of moving a few hundred bytes.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Incoming {
     /// An event from architecture number `from`.

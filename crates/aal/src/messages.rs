@@ -10,8 +10,9 @@ use crate::Error;
 
 /// Bytes in a [`Name`].
 pub const NAME_LEN: usize = 32;
-/// Bytes in a [`Text`].
-pub const TEXT_LEN: usize = 96;
+/// Bytes in a [`Text`]: a target characterisation with its appearance cropped from the
+/// mosaic (`…;appearance=16x10:BASE64`, about 280 bytes) fits.
+pub const TEXT_LEN: usize = 320;
 /// Arguments an action carries at most.
 pub const MAX_ARGS: usize = 8;
 /// Primitives an architecture can announce.

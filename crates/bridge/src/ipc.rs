@@ -1,7 +1,9 @@
 //! The simulated drivers over iceoryx2, for a simulator in its own process: the simulator
-//! publishes every sensor reading on `rauvi/sim/readings` and takes the actuator commands
-//! from `rauvi/sim/commands`; the vehicle's and the arm's drivers subscribe to the readings
-//! and publish the commands — what the drivers of a real vehicle would do over its bus.
+//! publishes every sensor reading on `rauvi/sim/readings`, the camera's frames on
+//! `rauvi/sim/images` (zero-copy: a slice of grey levels in shared memory with an
+//! [`ImageHeader`]) and takes the actuator commands from `rauvi/sim/commands`; the vehicle's
+//! and the arm's drivers subscribe to the readings (the vehicle's to the frames too) and
+//! publish the commands — what the drivers of a real vehicle would do over its bus.
 
 use std::sync::Arc;
 
@@ -11,7 +13,6 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubService;
-use sim::sensors::Detection;
 use sim::{Reading, Simulation};
 use vehicle::Measurement;
 
@@ -37,7 +38,8 @@ fn err<E: std::error::Error + Send + Sync + 'static>(what: &'static str) -> impl
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct ReadingMsg {
-    /// 1 DVL, 2 depth, 3 AHRS, 4 USBL, 5 altimeter, 6 camera, 7 arm, 8 safety, 9 GPS.
+    /// 1 DVL, 2 depth, 3 AHRS, 4 USBL, 5 altimeter, 7 arm, 8 safety, 9 GPS (6 was the
+    /// camera's detections from ground truth; frames have their own service).
     pub kind: u32,
     /// Flags: bit 0 DVL valid / altitude present / detection present / leak; bits 1–2 the
     /// jaws' contacts.
@@ -82,18 +84,6 @@ impl From<&Reading> for ReadingMsg {
             Reading::Altimeter { stamp, altitude } => {
                 put(&[altitude.unwrap_or(0.0)]);
                 (5, u32::from(altitude.is_some()), stamp, 0)
-            }
-            Reading::Camera { stamp, detection } => {
-                if let Some(d) = detection {
-                    put(&[
-                        d.centroid[0],
-                        d.centroid[1],
-                        d.size[0],
-                        d.size[1],
-                        d.orientation,
-                    ]);
-                }
-                (6, u32::from(detection.is_some()), stamp, 0)
             }
             Reading::Arm {
                 stamp,
@@ -159,14 +149,6 @@ impl ReadingMsg {
                 stamp,
                 altitude: bit(0).then_some(v[0]),
             },
-            6 => Reading::Camera {
-                stamp,
-                detection: bit(0).then_some(Detection {
-                    centroid: [v[0], v[1]],
-                    size: [v[2], v[3]],
-                    orientation: v[4],
-                }),
-            },
             7 => Reading::Arm {
                 stamp,
                 joints: [v[0], v[1], v[2], v[3]],
@@ -215,10 +197,26 @@ impl CommandMsg {
     }
 }
 
+/// A camera frame's header on the wire; the payload is its `width × height` grey levels.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct ImageHeader {
+    /// When it was exposed (ns).
+    pub stamp: u64,
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+}
+
 struct Services {
     readings: PubSubService<Ipc, ReadingMsg, ()>,
+    images: PubSubService<Ipc, [u8], ImageHeader>,
     commands: PubSubService<Ipc, CommandMsg, ()>,
 }
+
+/// Frames a subscriber holds before the oldest is dropped (the vision reads the latest).
+const IMAGE_BUFFER: usize = 4;
 
 fn services(node: &Node<Ipc>) -> Result<Services, IpcError> {
     let name = |n: &str| ServiceName::new(n).map_err(err("service name"));
@@ -232,6 +230,16 @@ fn services(node: &Node<Ipc>) -> Result<Services, IpcError> {
             .max_publishers(2)
             .open_or_create()
             .map_err(err("opening rauvi/sim/readings"))?,
+        images: node
+            .service_builder(&name("rauvi/sim/images")?)
+            .publish_subscribe::<[u8]>()
+            .user_header::<ImageHeader>()
+            .subscriber_max_buffer_size(IMAGE_BUFFER)
+            .history_size(0)
+            .max_subscribers(8)
+            .max_publishers(2)
+            .open_or_create()
+            .map_err(err("opening rauvi/sim/images"))?,
         commands: node
             .service_builder(&name("rauvi/sim/commands")?)
             .publish_subscribe::<CommandMsg>()
@@ -250,6 +258,7 @@ pub struct SimNodeTask {
     sim: SharedSim,
     period: u64,
     readings: Publisher<Ipc, ReadingMsg, ()>,
+    images: Publisher<Ipc, [u8], ImageHeader>,
     commands: Subscriber<Ipc, CommandMsg, ()>,
     steps: u64,
     /// Transport errors (the simulator goes on).
@@ -273,6 +282,14 @@ impl SimNodeTask {
                 .publisher_builder()
                 .create()
                 .map_err(err("a readings publisher"))?,
+            images: s
+                .images
+                .publisher_builder()
+                // 640 × 480 to begin with; a larger camera's frames grow the segment.
+                .initial_max_slice_len(640 * 480)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(err("an images publisher"))?,
             commands: s
                 .commands
                 .subscriber_builder()
@@ -285,6 +302,22 @@ impl SimNodeTask {
             _services: s,
             _node: node,
         })
+    }
+}
+
+impl SimNodeTask {
+    fn send_image(&self, f: &sim::Frame) -> Result<(), ()> {
+        let mut sample = self
+            .images
+            .loan_slice_uninit(f.pixels.len())
+            .map_err(|_| ())?;
+        *sample.user_header_mut() = ImageHeader {
+            stamp: f.stamp,
+            width: f.width,
+            height: f.height,
+        };
+        sample.write_from_slice(&f.pixels).send().map_err(|_| ())?;
+        Ok(())
     }
 }
 
@@ -337,7 +370,13 @@ impl runtime::Periodic for SimNodeTask {
                 self.errors += 1;
             }
         }
+        let frames = d.take_frames();
         drop(d);
+        for f in frames {
+            if self.send_image(&f).is_err() {
+                self.errors += 1;
+            }
+        }
         self.steps += 1;
         if self.steps.is_multiple_of(100) {
             let _ = self.readings.update_connections();
@@ -346,9 +385,10 @@ impl runtime::Periodic for SimNodeTask {
     }
 }
 
-/// A driver's end of the wire: readings in, commands out.
+/// A driver's end of the wire: readings (and frames, for the vehicle's) in, commands out.
 struct Wire {
     readings: Subscriber<Ipc, ReadingMsg, ()>,
+    images: Option<Subscriber<Ipc, [u8], ImageHeader>>,
     commands: Publisher<Ipc, CommandMsg, ()>,
     clock: Arc<dyn runtime::Clock>,
     _services: Services,
@@ -356,7 +396,11 @@ struct Wire {
 }
 
 impl Wire {
-    fn new(node: Arc<Node<Ipc>>, clock: Arc<dyn runtime::Clock>) -> Result<Self, IpcError> {
+    fn new(
+        node: Arc<Node<Ipc>>,
+        clock: Arc<dyn runtime::Clock>,
+        images: bool,
+    ) -> Result<Self, IpcError> {
         let s = services(&node)?;
         Ok(Self {
             readings: s
@@ -364,6 +408,16 @@ impl Wire {
                 .subscriber_builder()
                 .create()
                 .map_err(err("a readings subscriber"))?,
+            images: if images {
+                Some(
+                    s.images
+                        .subscriber_builder()
+                        .create()
+                        .map_err(err("an images subscriber"))?,
+                )
+            } else {
+                None
+            },
             commands: s
                 .commands
                 .publisher_builder()
@@ -383,6 +437,24 @@ impl Wire {
         }
     }
 
+    /// The frames that arrived, in order (a frame whose size disagrees with its header is
+    /// dropped: the sender's bug).
+    fn images(&self, out: &mut Vec<vehicle::Image>) {
+        let Some(sub) = &self.images else { return };
+        while let Ok(Some(sample)) = sub.receive() {
+            let h = *sample.user_header();
+            let pixels = sample.payload();
+            if pixels.len() as u64 == u64::from(h.width) * u64::from(h.height) {
+                out.push(vehicle::Image {
+                    stamp: h.stamp,
+                    width: h.width,
+                    height: h.height,
+                    pixels: pixels.to_vec(),
+                });
+            }
+        }
+    }
+
     fn send(&self, kind: u32, values: &[f64]) {
         // A lost command is superseded by the next cycle's.
         let _ = self.commands.send_copy(CommandMsg::new(kind, values));
@@ -395,7 +467,7 @@ pub struct WireVehicleIo(Wire);
 impl WireVehicleIo {
     /// Drivers on `node`; `clock` is the run's time base (the simulator's zero).
     pub fn new(node: Arc<Node<Ipc>>, clock: Arc<dyn runtime::Clock>) -> Result<Self, IpcError> {
-        Wire::new(node, clock).map(Self)
+        Wire::new(node, clock, true).map(Self)
     }
 }
 
@@ -415,6 +487,9 @@ impl vehicle::VehicleIo for WireVehicleIo {
     fn set_camera(&mut self, on: bool) {
         self.0.send(5, &[if on { 1.0 } else { 0.0 }]);
     }
+    fn images(&mut self, out: &mut Vec<vehicle::Image>) {
+        self.0.images(out);
+    }
 }
 
 /// The arm's drivers over the wire to a simulator process.
@@ -423,7 +498,7 @@ pub struct WireArmIo(Wire);
 impl WireArmIo {
     /// Drivers on `node`; `clock` is the run's time base.
     pub fn new(node: Arc<Node<Ipc>>, clock: Arc<dyn runtime::Clock>) -> Result<Self, IpcError> {
-        Wire::new(node, clock).map(Self)
+        Wire::new(node, clock, false).map(Self)
     }
 }
 
@@ -476,18 +551,6 @@ mod tests {
             Reading::Altimeter {
                 stamp: 7,
                 altitude: Some(1.25),
-            },
-            Reading::Camera {
-                stamp: 8,
-                detection: Some(Detection {
-                    centroid: [320.0, 100.0],
-                    size: [150.0, 95.0],
-                    orientation: -0.2,
-                }),
-            },
-            Reading::Camera {
-                stamp: 9,
-                detection: None,
             },
             Reading::Arm {
                 stamp: 10,

@@ -7,7 +7,7 @@
 pub mod ipc;
 
 use sim::{Reading, Simulation, VehicleParams};
-use vehicle::{Allocator, CameraTarget, Measurement, ThrusterModel};
+use vehicle::{Allocator, Measurement, ThrusterModel};
 
 /// A reading as the vehicle driver's measurement (`None` for what the vehicle does not read:
 /// the arm's sensors, a DVL without bottom lock).
@@ -35,14 +35,6 @@ pub fn measurement(r: &Reading) -> Option<Measurement> {
             battery,
             leak,
             temperature,
-        },
-        Reading::Camera { stamp, detection } => Measurement::Camera {
-            stamp,
-            target: detection.map(|d| CameraTarget {
-                centroid: d.centroid,
-                size: d.size,
-                orientation: d.orientation,
-            }),
         },
         _ => return None,
     })
@@ -83,13 +75,24 @@ pub fn allocator(p: &VehicleParams) -> Allocator {
     )
 }
 
-/// The vehicle architecture's model of the simulated camera: its mount, image size and field
-/// of view, from the same description the simulator renders detections with.
+/// The vehicle architecture's model of the simulated camera: its mount, image size, field
+/// of view and distortion, from the same description the simulator renders with.
 pub fn camera_model(c: &sim::CameraParams) -> vehicle::CameraModel {
     vehicle::CameraModel {
         position: c.position,
         resolution: c.resolution,
         hfov: c.hfov,
+        distortion: c.distortion,
+    }
+}
+
+/// A rendered frame as the camera driver's image.
+pub fn image(f: &sim::Frame) -> vehicle::Image {
+    vehicle::Image {
+        stamp: f.stamp,
+        width: f.width,
+        height: f.height,
+        pixels: f.pixels.clone(),
     }
 }
 
@@ -126,6 +129,7 @@ pub struct SimDrivers {
     /// The simulation.
     pub sim: Simulation,
     vehicle_inbox: Vec<Measurement>,
+    vehicle_images: Vec<vehicle::Image>,
     arm_inbox: Vec<arm::ArmReading>,
     /// Every reading, kept for an observer (a log) when tapped.
     tapped: Option<Vec<Reading>>,
@@ -143,6 +147,7 @@ impl SimDrivers {
         Self {
             sim,
             vehicle_inbox: Vec::new(),
+            vehicle_images: Vec::new(),
             arm_inbox: Vec::new(),
             tapped: None,
             frames: Vec::new(),
@@ -177,6 +182,7 @@ impl SimDrivers {
     /// drivers are in other processes).
     pub fn clear_inboxes(&mut self) {
         self.vehicle_inbox.clear();
+        self.vehicle_images.clear();
         self.arm_inbox.clear();
     }
 
@@ -195,9 +201,19 @@ impl SimDrivers {
                 .extend(readings.iter().filter_map(arm_reading));
             if let Some(t) = &mut self.tapped {
                 t.extend_from_slice(readings);
-                self.frames.extend(self.sim.take_frames());
-            } else {
-                drop(self.sim.take_frames());
+            }
+            for f in self.sim.take_frames() {
+                if self.tapped.is_some() {
+                    self.vehicle_images.push(image(&f));
+                    self.frames.push(f);
+                } else {
+                    self.vehicle_images.push(vehicle::Image {
+                        stamp: f.stamp,
+                        width: f.width,
+                        height: f.height,
+                        pixels: f.pixels,
+                    });
+                }
             }
         }
     }
@@ -232,6 +248,9 @@ impl vehicle::VehicleIo for VehicleDriver<'_> {
     }
     fn set_camera(&mut self, on: bool) {
         self.0.sim.set_recording(on);
+    }
+    fn images(&mut self, out: &mut Vec<vehicle::Image>) {
+        out.append(&mut self.0.vehicle_images);
     }
 }
 
@@ -305,6 +324,9 @@ impl vehicle::VehicleIo for SharedVehicleIo {
     }
     fn set_camera(&mut self, on: bool) {
         lock(&self.0).vehicle().set_camera(on);
+    }
+    fn images(&mut self, out: &mut Vec<vehicle::Image>) {
+        lock(&self.0).vehicle().images(out);
     }
 }
 

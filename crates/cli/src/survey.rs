@@ -355,20 +355,33 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
         .to_luma8();
     let g = read_georef(&a.mosaic.join("georef.toml"))?;
     let m = g.metres_per_pixel;
-    let expected = 0.75 * length * width / (m * m);
-    let threshold = mosaic::detect::threshold(&image);
-    let Some(f) = mosaic::detect::bright_box(&image, threshold, expected) else {
+    // The vehicle's own detector (`SearchObject` runs it on the camera's frames).
+    let expected = [length.max(width) / m, length.min(width) / m];
+    let found = vision::find(&image, expected, None, &vision::Options::default());
+    let Some(f) = found.first() else {
         return Err(Fail(
             Exit::Failed,
             format!(
-                "no bright region of about {length} × {width} m (grey level above {threshold}) on {}",
+                "no bright region of about {length} × {width} m ({:.0} × {:.0} px) on {}",
+                expected[0],
+                expected[1],
                 path.display()
             ),
         ));
     };
+    if found.len() > 1 {
+        eprintln!(
+            "warning: {} regions of that size on the mosaic; the one nearest the size is taken",
+            found.len()
+        );
+    }
+    let appearance = vision::Appearance::sample(&image, f.centroid, f.axis, f.size);
+    if appearance.is_none() {
+        eprintln!("warning: the target is too near the mosaic's edge to crop its appearance");
+    }
+    let orientation_deg = f.axis.to_degrees();
     // The grasp points: across the long axis through the centroid, the width apart.
-    let a_rad = f.orientation_deg.to_radians();
-    let across = [a_rad.cos(), a_rad.sin()];
+    let across = [f.axis.cos(), f.axis.sin()];
     let half = f.size[1] / 2.0;
     let p = |s: f64| {
         (
@@ -381,20 +394,21 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
         kind: "Object recovery".into(),
         target_size_px: (r(f.size[1]), r(f.size[0])),
         target_centroid_px: (r(f.centroid[0]), r(f.centroid[1])),
-        target_orientation_deg: r(f.orientation_deg),
+        target_orientation_deg: r(orientation_deg),
         grasp_length_px: r(f.size[1]),
         grasp_points_px: [(r(p(1.0).0), r(p(1.0).1)), (r(p(-1.0).0), r(p(-1.0).1))],
+        appearance: appearance.map(|a| a.encode()),
     };
     let xml = mcl::hmi::write_intervention(&i);
     let (n, e) = g.to_world(i.target_centroid_px);
     eprintln!(
-        "target: {:.0} px region at ({:.1}, {:.1}) px = ({n:.3}, {e:.3}) m, {:.3} × {:.3} m, heading {:.1}°",
+        "target: {} px region at ({:.1}, {:.1}) px = ({n:.3}, {e:.3}) m, {:.3} × {:.3} m, heading {:.1}°",
         f.area,
         f.centroid[0],
         f.centroid[1],
         f.size[0] * m,
         f.size[1] * m,
-        f.orientation_deg
+        orientation_deg
     );
     match &a.output {
         Some(out) => write_whole(out, xml.as_bytes())?,

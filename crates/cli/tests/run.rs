@@ -31,7 +31,12 @@ fn tmp(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-const TOPICS: [(&str, &str); 22] = [
+/// The nominal intervention's channels: its visual search's camera frames too.
+const TOPICS: [(&str, &str); 25] = [
+    ("/camera/image", "foxglove.CompressedImage"),
+    ("/camera/calibration", "foxglove.CameraCalibration"),
+    ("/camera/navigation", "rauvi.ImageNavigation"),
+    ("/camera/truth", "rauvi.ImageTruth"),
     ("/tf", "foxglove.FrameTransform"),
     ("/vehicle/path", "foxglove.PosesInFrame"),
     ("/vehicle/estimate_path", "foxglove.PosesInFrame"),
@@ -51,7 +56,6 @@ const TOPICS: [(&str, &str); 22] = [
     ("/sensors/ahrs", "rauvi.Ahrs"),
     ("/sensors/usbl", "rauvi.Usbl"),
     ("/sensors/altimeter", "rauvi.Altimeter"),
-    ("/sensors/camera", "rauvi.Camera"),
     ("/sensors/arm", "rauvi.ArmSensors"),
     ("/sensors/safety", "rauvi.Safety"),
 ];

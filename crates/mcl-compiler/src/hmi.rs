@@ -63,6 +63,11 @@ pub struct Intervention {
     pub grasp_length_px: f64,
     /// Grasp points 1 and 2 (px).
     pub grasp_points_px: [(f64, f64); 2],
+    /// `Target/TargetAppearance` (our extension of Fig. 4, optional): the target's grey
+    /// levels on a grid in its own frame, cropped from the mosaic, as
+    /// `ALONGxACROSS:BASE64` (`vision::Appearance`); `SearchObject` compares the camera's
+    /// candidates with it.
+    pub appearance: Option<String>,
 }
 
 /// How mosaic pixels map to the mission frame (north, east in metres).
@@ -259,11 +264,35 @@ pub fn parse_intervention(file: &str, xml: &str) -> Result<Intervention, HmiErro
             why: "an orientation in degrees lies within [-360, 360]".into(),
         });
     }
+    let appearance = match fields.get("Target/TargetAppearance") {
+        None => None,
+        Some(a) => {
+            let a = a.trim();
+            let shape = a.split_once(':').is_some_and(|(dims, data)| {
+                dims.split_once('x')
+                    .is_some_and(|(m, n)| m.parse::<u8>().is_ok() && n.parse::<u8>().is_ok())
+                    && !data.is_empty()
+                    && data
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '+' || c == '/')
+            });
+            if !shape {
+                return Err(HmiError::BadValue {
+                    file: file.into(),
+                    field: "Target/TargetAppearance".into(),
+                    value: a.chars().take(40).collect(),
+                    why: "an appearance is ALONGxACROSS:BASE64 (rauvi-cli target writes it)".into(),
+                });
+            }
+            Some(a.to_owned())
+        }
+    };
     Ok(Intervention {
         kind,
         target_size_px,
         target_centroid_px,
         target_orientation_deg: orientation,
+        appearance,
         grasp_length_px: positive("Grasp/GraspLength")?,
         grasp_points_px: [
             (grasp1('x')?, grasp1('y')?),
@@ -290,10 +319,13 @@ pub fn bindings(i: &Intervention, g: &Georef) -> BTreeMap<String, String> {
     b.insert(
         "OBJECT_CHARACTERISTICS".into(),
         format!(
-            "width={};height={};orientation={}",
+            "width={};height={};orientation={}{}",
             r(i.target_size_px.0 * m),
             r(i.target_size_px.1 * m),
-            r(yaw)
+            r(yaw),
+            i.appearance
+                .as_ref()
+                .map_or(String::new(), |a| format!(";appearance={a}"))
         ),
     );
     b.insert(
@@ -414,13 +446,17 @@ pub fn survey_bindings(s: &SurveyRequest) -> BTreeMap<String, String> {
 pub fn write_intervention(i: &Intervention) -> String {
     let esc = |t: &str| quick_xml::escape::escape(t).into_owned();
     format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Root>\n  <Intervention>\n    <Type>{}</Type>\n  </Intervention>\n  <Target>\n    <TargetWidth>{}</TargetWidth>\n    <TargetHeight>{}</TargetHeight>\n    <TargetXCentroid>{}</TargetXCentroid>\n    <TargetYCentroid>{}</TargetYCentroid>\n    <TargetOrientation>{}</TargetOrientation>\n  </Target>\n  <Grasp>\n    <GraspLength>{}</GraspLength>\n    <GraspP1x>{}</GraspP1x>\n    <GraspP1y>{}</GraspP1y>\n    <GraspP2x>{}</GraspP2x>\n    <GraspP2y>{}</GraspP2y>\n  </Grasp>\n</Root>\n",
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Root>\n  <Intervention>\n    <Type>{}</Type>\n  </Intervention>\n  <Target>\n    <TargetWidth>{}</TargetWidth>\n    <TargetHeight>{}</TargetHeight>\n    <TargetXCentroid>{}</TargetXCentroid>\n    <TargetYCentroid>{}</TargetYCentroid>\n    <TargetOrientation>{}</TargetOrientation>\n{}  </Target>\n  <Grasp>\n    <GraspLength>{}</GraspLength>\n    <GraspP1x>{}</GraspP1x>\n    <GraspP1y>{}</GraspP1y>\n    <GraspP2x>{}</GraspP2x>\n    <GraspP2y>{}</GraspP2y>\n  </Grasp>\n</Root>\n",
         esc(&i.kind),
         i.target_size_px.0,
         i.target_size_px.1,
         i.target_centroid_px.0,
         i.target_centroid_px.1,
         i.target_orientation_deg,
+        i.appearance.as_ref().map_or(String::new(), |a| format!(
+            "    <TargetAppearance>{}</TargetAppearance>\n",
+            esc(a)
+        )),
         i.grasp_length_px,
         i.grasp_points_px[0].0,
         i.grasp_points_px[0].1,

@@ -108,6 +108,20 @@ fn an_intervention_written_reads_back_the_same() {
         j
     );
     assert!(!mcl::hmi::is_survey(&xml));
+    // With the target's appearance: written, read back, bound into the characterisation.
+    j.appearance = Some("2x2:AAECAw".into());
+    let xml = mcl::hmi::write_intervention(&j);
+    let k = parse_intervention("written.xml", &xml).expect("reads back");
+    assert_eq!(k, j);
+    let b = bindings(&k, &g(0.0));
+    assert!(
+        b["OBJECT_CHARACTERISTICS"].ends_with(";appearance=2x2:AAECAw"),
+        "{b:?}"
+    );
+    // A broken one is refused, naming the field.
+    let bad = xml.replace("2x2:AAECAw", "2x2:AA;EC=Aw");
+    let e = parse_intervention("bad.xml", &bad).expect_err("refused");
+    assert!(e.to_string().contains("Target/TargetAppearance"), "{e}");
 }
 
 const SURVEY: &str = include_str!("../../../missions/hmi/survey.xml");

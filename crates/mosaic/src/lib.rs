@@ -22,7 +22,6 @@
 #![deny(unsafe_code)]
 
 pub mod align;
-pub mod detect;
 pub mod features;
 pub mod input;
 pub mod quality;

@@ -216,7 +216,6 @@ fn scale_noise(s: &mut sim::SensorParams, k: f64) {
         .iter_mut()
         .chain(s.ahrs_sigma.iter_mut())
         .chain(s.usbl_sigma.iter_mut())
-        .chain(s.camera_sigma.iter_mut())
     {
         *v *= k;
     }
@@ -848,7 +847,7 @@ mod tests {
         let mut s = base.clone();
         scale_noise(&mut s, 2.0);
         assert_eq!(s.depth_sigma, 2.0 * base.depth_sigma);
-        assert_eq!(s.camera_sigma[2], 2.0 * base.camera_sigma[2]);
+        assert_eq!(s.ahrs_sigma[1], 2.0 * base.ahrs_sigma[1]);
         assert_eq!(s.usbl_sigma[0], 2.0 * base.usbl_sigma[0]);
         assert_eq!(s.dvl_rate, base.dvl_rate);
     }

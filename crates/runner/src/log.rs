@@ -77,18 +77,9 @@ enum Topic {
 }
 
 /// The simulator's sensors, by the `sensor` tag of their readings, in `Topic::Sensor` order.
-const SENSORS: [&str; 8] = [
-    "dvl",
-    "depth",
-    "ahrs",
-    "usbl",
-    "altimeter",
-    "camera",
-    "arm",
-    "safety",
-];
+const SENSORS: [&str; 7] = ["dvl", "depth", "ahrs", "usbl", "altimeter", "arm", "safety"];
 
-const TOPICS: [(Topic, &str, &str); 26] = [
+const TOPICS: [(Topic, &str, &str); 25] = [
     (Topic::Tf, "/tf", "foxglove.FrameTransform"),
     (Topic::TruthPath, "/vehicle/path", "foxglove.PosesInFrame"),
     (
@@ -112,9 +103,8 @@ const TOPICS: [(Topic, &str, &str); 26] = [
     (Topic::Sensor(2), "/sensors/ahrs", "rauvi.Ahrs"),
     (Topic::Sensor(3), "/sensors/usbl", "rauvi.Usbl"),
     (Topic::Sensor(4), "/sensors/altimeter", "rauvi.Altimeter"),
-    (Topic::Sensor(5), "/sensors/camera", "rauvi.Camera"),
-    (Topic::Sensor(6), "/sensors/arm", "rauvi.ArmSensors"),
-    (Topic::Sensor(7), "/sensors/safety", "rauvi.Safety"),
+    (Topic::Sensor(5), "/sensors/arm", "rauvi.ArmSensors"),
+    (Topic::Sensor(6), "/sensors/safety", "rauvi.Safety"),
     (Topic::Image, IMAGE_TOPIC, "foxglove.CompressedImage"),
     (
         Topic::Calibration,

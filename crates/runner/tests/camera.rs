@@ -1,8 +1,9 @@
-//! The vehicle's camera model is the simulator's camera, from one vehicle description: a
-//! detection placed on the seabed with `CameraModel::on_seabed` lands where the object is,
-//! for the Girona 500's camera and for another mount, image size and field of view.
+//! The vehicle's camera model is the simulator's camera, from one vehicle description: the
+//! object found in the rendered frames by the vision's detector and placed on the seabed with
+//! `CameraModel::on_seabed` lands where the object is, for the Girona 500's camera and for
+//! another mount, image size and field of view.
 
-use sim::{CameraParams, Reading, Scenario, Simulation, VehicleParams};
+use sim::{CameraParams, Scenario, Simulation, VehicleParams};
 use vehicle::CameraModel;
 
 #[test]
@@ -14,15 +15,17 @@ fn the_camera_model_is_the_simulators_camera() {
     );
 }
 
-/// How far from the object each detection of a simulated `camera` is placed by `model`, the
-/// vehicle tilted (roll 0.08, pitch 0.1, yaw 0.4 rad) with the object 0.3 m forward of the
-/// camera and 0.2 m to starboard (a model that ignored roll and pitch was 0.17 m off, seen).
+/// How far from the object each detection in the simulated `camera`'s rendered frames (the
+/// `vision` detector, as `SearchObject` runs it) is placed by `model`, the vehicle tilted
+/// (roll 0.08, pitch 0.1, yaw 0.4 rad) 2.5 m above the seabed with the object 0.2 m forward
+/// of the camera and 0.15 m to starboard, all of it in view (a model that ignored roll and
+/// pitch was 0.17 m off, seen).
 fn placement_errors(camera: &CameraParams, model: &CameraModel) -> Vec<f64> {
     let mut scenario = Scenario::default_scenario().expect("default");
     let object = scenario.object.clone().expect("object");
-    let altitude = 1.3;
+    let altitude = 2.5;
     let rpy: [f64; 3] = [0.08, 0.1, 0.4];
-    let (fwd, stb) = (camera.position[0] + 0.3, camera.position[1] + 0.2);
+    let (fwd, stb) = (camera.position[0] + 0.2, camera.position[1] + 0.15);
     let (c, s) = (rpy[2].cos(), rpy[2].sin());
     let start = [
         object.position[0] - (c * fwd - s * stb),
@@ -32,25 +35,44 @@ fn placement_errors(camera: &CameraParams, model: &CameraModel) -> Vec<f64> {
     scenario.start = start;
     scenario.current = [0.0; 3];
     let mut vehicle = VehicleParams::girona500();
-    vehicle.camera = camera.clone();
+    vehicle.camera = CameraParams {
+        rate: 20.0,
+        ..camera.clone()
+    };
     let mut sim = Simulation::new(scenario, vehicle, None).expect("sim");
     sim.sim_mut().set_vehicle(start, rpy, [0.0; 3], [0.0; 3]);
     sim.set_lights(true);
+    sim.set_recording(true);
     let seabed = sim.scenario().seabed_depth;
+    let top = seabed - object.size[2];
+    let f = camera::Intrinsics::from_hfov(
+        camera.resolution[0] as u32,
+        camera.resolution[1] as u32,
+        camera.hfov,
+        camera.distortion,
+    )
+    .f;
     let mut errors = Vec::new();
-    for _ in 0..500 {
+    for _ in 0..250 {
         let truth = sim.sim().vehicle();
-        let readings = sim.step().to_vec();
-        for r in &readings {
-            if let Reading::Camera {
-                detection: Some(d), ..
-            } = r
-            {
-                let p = model
-                    .on_seabed(d.centroid, truth.position, truth.rpy, seabed)
-                    .expect("the ray meets the seabed");
-                errors.push((p[0] - object.position[0]).hypot(p[1] - object.position[1]));
-            }
+        sim.step();
+        for frame in sim.take_frames() {
+            let image = frame.image().expect("an image");
+            // The expected size from the true range to the top (what the altitude gives).
+            let range =
+                (top - truth.position[2]) / (rpy[0].cos() * rpy[1].cos()) - camera.position[2];
+            let scale = f / range;
+            let found = vision::find(
+                &image,
+                [object.size[0] * scale, object.size[1] * scale],
+                None,
+                &vision::Options::default(),
+            );
+            let Some(d) = found.first() else { continue };
+            let p = model
+                .on_seabed(d.centroid, truth.position, truth.rpy, top)
+                .expect("the ray meets the seabed");
+            errors.push((p[0] - object.position[0]).hypot(p[1] - object.position[1]));
         }
     }
     assert!(errors.len() > 5, "{} detections", errors.len());

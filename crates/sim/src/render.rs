@@ -3,7 +3,7 @@
 //! obstacle or the seabed ([`crate::seabed`]); what it sees is lit by the vehicle's lights
 //! (a cone with a smooth fall-off, only when they are on) and by what daylight reaches the
 //! depth, attenuated along both paths through the water, veiled by backscatter, exposed
-//! automatically (the mean grey level at [`AUTO_EXPOSURE_MEAN`], the gain within 1/8 and 8
+//! automatically (the mean grey level at [`AUTO_EXPOSURE_MEAN`], the gain within 1/64 and 8
 //! times the nominal one), with the sensor's noise (amplified with a gain above the
 //! nominal), quantised to 8 bits. Deterministic: the noise of frame `n` comes from its
 //! own stream of the scenario's seed.
@@ -157,6 +157,8 @@ pub struct Renderer {
 
 /// The mean grey level auto-exposure aims at.
 pub const AUTO_EXPOSURE_MEAN: f64 = 90.0;
+/// The share of an image's pixels the auto-exposure lets clip.
+pub const AUTO_EXPOSURE_CLIP: f64 = 0.005;
 /// Reference range of the lights' irradiance (m).
 const LIGHT_REFERENCE: f64 = 2.5;
 /// The most texels one image reads (a camera high above the seabed sees it as dark water
@@ -281,10 +283,25 @@ impl Renderer {
             *out = radiance;
         }
         // Auto-exposure: the gain that puts the image's mean at AUTO_EXPOSURE_MEAN, within
-        // [1/8, 8] of the nominal gain (mid-grey sand 2.5 m below, lights on, at 120).
+        // [1/64, 8] of the nominal gain (mid-grey sand 2.5 m below, lights on, at 120), and
+        // highlights first: at most AUTO_EXPOSURE_CLIP of the pixels above 250 (close to the
+        // seabed the lights' spot and a bright object were white, lost to the vision).
         let mean = radiances.iter().sum::<f64>() / radiances.len().max(1) as f64;
+        let mut sorted = radiances.clone();
+        let k = ((1.0 - AUTO_EXPOSURE_CLIP) * (sorted.len().max(1) - 1) as f64) as usize;
+        let bright = if sorted.is_empty() {
+            0.0
+        } else {
+            *sorted.select_nth_unstable_by(k, f64::total_cmp).1
+        };
         let gain = if mean > 0.0 {
-            (AUTO_EXPOSURE_MEAN / mean).clamp(self.gain / 8.0, self.gain * 8.0)
+            let g = AUTO_EXPOSURE_MEAN / mean;
+            let g = if bright > 0.0 {
+                g.min(250.0 / bright)
+            } else {
+                g
+            };
+            g.clamp(self.gain / 64.0, self.gain * 8.0)
         } else {
             self.gain * 8.0
         };

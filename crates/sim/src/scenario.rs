@@ -8,10 +8,10 @@ use rapier3d_f64::math::Vector;
 
 use crate::arm::ArmParams;
 use crate::grasp::{JawParams, ObjectParams};
-use crate::params::{CameraParams, VehicleParams, WaterParams};
+use crate::params::{VehicleParams, WaterParams};
 use crate::render::{Body, Frame, Optics, Renderer};
 use crate::seabed::Seabed;
-use crate::sensors::{ArmTruth, Environment, Reading, SensorParams, Sensors, TargetView};
+use crate::sensors::{ArmTruth, Environment, Reading, SensorParams, Sensors};
 use crate::world::{Sim, WorldConfig};
 
 /// The battery and the power it feeds.
@@ -304,8 +304,6 @@ pub struct Simulation {
     lights: bool,
     /// A slip waiting for the object to be held and lifted this high (m).
     slip_armed: Option<f64>,
-    /// The vehicle's camera (its mount, for the target's view).
-    camera: CameraParams,
     /// The seabed's appearance and the camera's renderer.
     seabed: Seabed,
     renderer: Renderer,
@@ -391,7 +389,7 @@ impl Simulation {
         let mut pending = scenario.faults.clone();
         pending.sort_by(|a, b| a.at.total_cmp(&b.at));
         Ok(Self {
-            sensors: Sensors::new(scenario.sensors.clone(), camera.clone(), scenario.seed),
+            sensors: Sensors::new(scenario.sensors.clone(), scenario.seed),
             seabed: Seabed::new(scenario.seed),
             renderer: Renderer::new(&camera, scenario.optics.clone(), scenario.seed),
             recording: false,
@@ -399,7 +397,6 @@ impl Simulation {
             frame_period: (1e9 / camera.rate).round() as u64,
             frame_seq: 0,
             frames: Vec::new(),
-            camera,
             charge_wh: scenario.battery.capacity_wh * scenario.battery.initial,
             drain: 1.0,
             leak: false,
@@ -586,12 +583,6 @@ impl Simulation {
             battery: self.battery(),
             leak: self.leak,
             temperature: self.temperature,
-            lights: self.lights,
-            target: if self.sensors.camera_due(now) {
-                self.target_view()
-            } else {
-                None
-            },
             arm: if self.sensors.arm_due(now) {
                 self.arm_truth()
             } else {
@@ -609,23 +600,6 @@ impl Simulation {
         self.readings.clear();
         self.sensors.sample(now, &truth, &env, &mut self.readings);
         &self.readings
-    }
-
-    /// Where the object is relative to the downward camera.
-    fn target_view(&self) -> Option<TargetView> {
-        let object = self.sim.object_pose()?;
-        let size = self.sim.object_params()?.size;
-        let vehicle = self.sim.vehicle_pose();
-        let body = vehicle.inverse() * object.translation - Vector::from(self.camera.position);
-        let (yaw_o, _, _) = object.rotation.to_euler(rapier3d_f64::glamx::EulerRot::ZYX);
-        let (yaw_v, _, _) = vehicle
-            .rotation
-            .to_euler(rapier3d_f64::glamx::EulerRot::ZYX);
-        Some(TargetView {
-            position: [body.y, -body.x, body.z],
-            yaw: yaw_o - yaw_v,
-            size: [size[0], size[1]],
-        })
     }
 
     fn arm_truth(&self) -> Option<ArmTruth> {

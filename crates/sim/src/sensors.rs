@@ -10,7 +10,6 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::params::CameraParams;
 use crate::world::VehicleTruth;
 
 /// Rates, ranges and noise (σ, one standard deviation).
@@ -61,14 +60,6 @@ pub struct SensorParams {
     pub altimeter_range: f64,
     /// Safety sensors' rate (Hz): battery, leak, temperature.
     pub safety_rate: f64,
-    /// Camera frame rate (Hz).
-    pub camera_rate: f64,
-    /// Farthest a target is seen (m; turbidity).
-    pub camera_range: f64,
-    /// Deeper than this the camera needs the lights (m).
-    pub daylight_depth: f64,
-    /// Detection noise: centroid (px), size (fraction), orientation (rad).
-    pub camera_sigma: [f64; 3],
     /// Arm sensors' rate (Hz): encoders, jaw opening and contact, wrist force/torque.
     pub arm_rate: f64,
     /// Encoder σ (rad).
@@ -104,10 +95,6 @@ impl Default for SensorParams {
             altimeter_sigma: 0.02,
             altimeter_range: 50.0,
             safety_rate: 1.0,
-            camera_rate: 10.0,
-            camera_range: 6.0,
-            daylight_depth: 5.0,
-            camera_sigma: [2.0, 0.03, 2f64.to_radians()],
             arm_rate: 100.0,
             encoder_sigma: 0.001,
             force_sigma: 0.25,
@@ -161,13 +148,6 @@ pub enum Reading {
         /// Altitude.
         altitude: Option<f64>,
     },
-    /// The downward camera: the target, if it sees it.
-    Camera {
-        /// When.
-        stamp: u64,
-        /// The detection (the same quantities as the HMI's target description).
-        detection: Option<Detection>,
-    },
     /// A GPS fix of the antenna (north, east; m), only at the surface.
     Gps {
         /// When.
@@ -212,35 +192,11 @@ impl Reading {
             | Reading::Depth { stamp, .. }
             | Reading::Ahrs { stamp, .. }
             | Reading::Altimeter { stamp, .. }
-            | Reading::Camera { stamp, .. }
             | Reading::Gps { stamp, .. }
             | Reading::Arm { stamp, .. }
             | Reading::Safety { stamp, .. } => stamp,
         }
     }
-}
-
-/// A target in the image.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Detection {
-    /// Centroid (px; u right = starboard, v down = aft).
-    pub centroid: [f64; 2],
-    /// Length and width in the image (px).
-    pub size: [f64; 2],
-    /// Orientation of the long axis in the image (rad, from the image's up = forward, positive
-    /// clockwise = towards starboard).
-    pub orientation: f64,
-}
-
-/// Where the target is relative to the camera (computed by the simulation from ground truth).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TargetView {
-    /// Its centre in the camera frame (x starboard, y aft, z along the optical axis; m).
-    pub position: [f64; 3],
-    /// Its long axis' heading relative to the vehicle's (rad).
-    pub yaw: f64,
-    /// Its length and width (m).
-    pub size: [f64; 2],
 }
 
 /// The arm's true state (computed by the simulation).
@@ -274,10 +230,6 @@ pub struct Environment {
     pub leak: bool,
     /// Internal temperature.
     pub temperature: f64,
-    /// The lights are on.
-    pub lights: bool,
-    /// The target relative to the camera, if there is one.
-    pub target: Option<TargetView>,
     /// The arm, if there is one.
     pub arm: Option<ArmTruth>,
 }
@@ -288,7 +240,6 @@ const N_SENSORS: usize = 9;
 #[derive(Debug)]
 pub struct Sensors {
     params: SensorParams,
-    camera: CameraParams,
     rngs: Vec<ChaCha8Rng>,
     next: [u64; N_SENSORS],
     in_flight: Vec<Reading>,
@@ -314,8 +265,8 @@ fn gauss(rng: &mut ChaCha8Rng, sigma: f64) -> f64 {
 }
 
 impl Sensors {
-    /// The suite, seeded, with the vehicle's `camera`.
-    pub fn new(params: SensorParams, camera: CameraParams, seed: u64) -> Self {
+    /// The suite, seeded. (The camera's images are the renderer's, `crate::render`.)
+    pub fn new(params: SensorParams, seed: u64) -> Self {
         let rngs: Vec<ChaCha8Rng> = (0..N_SENSORS as u64)
             .map(|i| {
                 let mut r = ChaCha8Rng::seed_from_u64(seed);
@@ -330,7 +281,6 @@ impl Sensors {
         let heading_bias = gauss(&mut bias, params.heading_bias_sigma);
         Self {
             params,
-            camera,
             rngs,
             next: [0; N_SENSORS],
             in_flight: Vec::new(),
@@ -342,11 +292,6 @@ impl Sensors {
     /// Whether the DVL or the altimeter samples at `now` (they need the range below).
     pub fn altitude_due(&self, now: u64) -> bool {
         now >= self.next[0] || now >= self.next[4]
-    }
-
-    /// Whether the camera samples at `now` (so that the caller computes its view only then).
-    pub fn camera_due(&self, now: u64) -> bool {
-        now >= self.next[6]
     }
 
     /// Whether the arm's sensors sample at `now`.
@@ -376,7 +321,9 @@ impl Sensors {
             (p.usbl_period * 1e9).round() as u64,
             period_ns(p.altimeter_rate),
             period_ns(p.safety_rate),
-            period_ns(p.camera_rate),
+            // Slot 6 was the camera's detections (the images are rendered now): kept empty so
+            // that the other sensors keep their noise streams.
+            u64::MAX,
             period_ns(p.arm_rate),
             period_ns(p.gps_rate),
         ];
@@ -474,17 +421,6 @@ impl Sensors {
                     leak: env.leak,
                     temperature: env.temperature,
                 }),
-                6 => {
-                    let lit = env.lights || truth.position[2] < p.daylight_depth;
-                    let detection = env
-                        .target
-                        .filter(|_| lit)
-                        .and_then(|t| detect(p, &self.camera, &t, rng));
-                    out.push(Reading::Camera {
-                        stamp: now,
-                        detection,
-                    });
-                }
                 8 => {
                     // Draw first: the noise sequence does not depend on the dives.
                     let (n, e) = (gauss(rng, p.gps_sigma), gauss(rng, p.gps_sigma));
@@ -518,39 +454,6 @@ impl Sensors {
             }
         }
     }
-}
-
-/// The pinhole camera: the target's detection, if it is in the image and in range.
-fn detect(
-    p: &SensorParams,
-    camera: &CameraParams,
-    t: &TargetView,
-    rng: &mut ChaCha8Rng,
-) -> Option<Detection> {
-    let [x, y, z] = t.position;
-    if z < 0.2 || z > p.camera_range {
-        return None;
-    }
-    let [w, h] = camera.resolution;
-    let f = (w / 2.0) / (camera.hfov / 2.0).tan();
-    let u = w / 2.0 + f * x / z;
-    let v = h / 2.0 + f * y / z;
-    if !(0.0..w).contains(&u) || !(0.0..h).contains(&v) {
-        return None;
-    }
-    let [sc, ss, so] = p.camera_sigma;
-    let scale = |m: f64, r: &mut ChaCha8Rng| f * m / z * (1.0 + gauss(r, ss));
-    let length = scale(t.size[0], rng);
-    let width = scale(t.size[1], rng);
-    let orientation = t.yaw + gauss(rng, so);
-    // The long axis has no head: keep the orientation in (−π/2, π/2].
-    let orientation = (orientation + std::f64::consts::FRAC_PI_2).rem_euclid(std::f64::consts::PI)
-        - std::f64::consts::FRAC_PI_2;
-    Some(Detection {
-        centroid: [u + gauss(rng, sc), v + gauss(rng, sc)],
-        size: [length, width],
-        orientation,
-    })
 }
 
 /// Two unit vectors perpendicular to `v` and to each other.

@@ -60,12 +60,17 @@ fn the_lights_light_the_centre_and_without_them_the_image_is_dark() {
     let dark = sim.render(0);
     sim.set_lights(true);
     let lit = sim.render(0);
-    // Auto-exposure puts both images' mean at 90 (daylight at 12 m is within its range).
+    // Auto-exposure puts an image's mean at 90 (daylight at 12 m is within its range) unless
+    // its highlights would clip: at most 0.5 % of the pixels above 250, the mean lower then.
     for f in [&lit, &dark] {
+        let m = mean(&f.pixels);
+        let clipped = f.pixels.iter().filter(|&&p| p > 250).count() as f64 / f.pixels.len() as f64;
+        let bright = f.pixels.iter().filter(|&&p| p > 240).count() as f64 / f.pixels.len() as f64;
+        assert!(clipped <= 0.006, "{clipped}");
         assert!(
-            (mean(&f.pixels) - sim::render::AUTO_EXPOSURE_MEAN).abs() < 3.0,
-            "{}",
-            mean(&f.pixels)
+            (m - sim::render::AUTO_EXPOSURE_MEAN).abs() < 3.0
+                || (m < sim::render::AUTO_EXPOSURE_MEAN && bright >= 0.003),
+            "mean {m}, {bright} of the pixels above 240"
         );
     }
     // The cone falls off: the corners are darker than the middle.
@@ -100,7 +105,7 @@ fn the_lights_light_the_centre_and_without_them_the_image_is_dark() {
     deep.set_lights(true);
     let lit = deep.render(0);
     assert!(mean(&dark.pixels) < 30.0, "{}", mean(&dark.pixels));
-    assert!((mean(&lit.pixels) - sim::render::AUTO_EXPOSURE_MEAN).abs() < 3.0);
+    assert!(mean(&lit.pixels) > 60.0, "{}", mean(&lit.pixels));
 }
 
 #[test]

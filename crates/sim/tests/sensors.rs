@@ -286,69 +286,6 @@ fn scenarios_are_checked_with_the_field_named() {
     assert!(err.to_string().contains("warp"), "{err}");
 }
 
-fn above_object(altitude: f64, lights: bool, offset: [f64; 2]) -> Vec<Reading> {
-    let mut s = Scenario::default_scenario().expect("default");
-    let o = s
-        .object
-        .clone()
-        .expect("the default scenario has an object");
-    let cam = VehicleParams::girona500().camera.position;
-    // The camera `altitude` m above the object's top, offset in the world.
-    s.start = [
-        o.position[0] - cam[0] + offset[0],
-        o.position[1] + offset[1],
-        s.seabed_depth - o.size[2] - altitude - cam[2],
-    ];
-    s.current = [0.0; 3];
-    let mut sim = Simulation::new(s, VehicleParams::girona500(), None).expect("valid");
-    sim.set_lights(lights);
-    let mut out = Vec::new();
-    for _ in 0..500 {
-        out.extend_from_slice(sim.step());
-    }
-    out
-}
-
-fn detections(r: &[Reading]) -> Vec<sim::sensors::Detection> {
-    r.iter()
-        .filter_map(|x| match x {
-            Reading::Camera { detection, .. } => *detection,
-            _ => None,
-        })
-        .collect()
-}
-
-#[test]
-fn the_camera_sees_the_lit_target_below_with_its_size_and_orientation() {
-    let r = above_object(3.0, true, [0.0, 0.0]);
-    let frames = r
-        .iter()
-        .filter(|x| matches!(x, Reading::Camera { .. }))
-        .count();
-    assert_eq!(frames, 10, "10 Hz");
-    let d = detections(&r);
-    assert_eq!(d.len(), 10, "seen in every frame");
-    let p = VehicleParams::girona500().camera;
-    let f = 320.0 / (p.hfov / 2.0).tan();
-    let z = 3.0 + 0.05; // to the object's centre
-    let mean = |k: usize, g: fn(&sim::sensors::Detection) -> [f64; 2]| {
-        d.iter().map(|x| g(x)[k]).sum::<f64>() / d.len() as f64
-    };
-    assert!((mean(0, |x| x.centroid) - 320.0).abs() < 5.0);
-    assert!((mean(1, |x| x.centroid) - 240.0).abs() < 5.0);
-    assert!((mean(0, |x| x.size) - f * 0.3 / z).abs() < 0.05 * f * 0.3 / z);
-    assert!((mean(1, |x| x.size) - f * 0.19 / z).abs() < 0.05 * f * 0.19 / z);
-    let yaw = d.iter().map(|x| x.orientation).sum::<f64>() / d.len() as f64;
-    assert!((yaw - (-0.26625)).abs() < 0.03, "{yaw}");
-    // Dark at 12 m without lights; too far at 8 m; out of the field of view 4 m aside.
-    assert!(detections(&above_object(3.0, false, [0.0, 0.0])).is_empty());
-    assert!(detections(&above_object(8.0, true, [0.0, 0.0])).is_empty());
-    assert!(detections(&above_object(3.0, true, [0.0, 4.0])).is_empty());
-    // Off centre to starboard: the centroid moves right.
-    let side = detections(&above_object(3.0, true, [0.0, -0.5]));
-    assert!(side.iter().all(|x| x.centroid[0] > 340.0), "{side:?}");
-}
-
 #[test]
 fn the_echo_sounder_sees_obstacles_and_the_world_is_solid() {
     let mut s = scenario(); // vehicle at 8 m, seabed at 12 m

@@ -23,6 +23,8 @@ impl VehicleIo for Fake {
     fn now(&self) -> u64 {
         self.t
     }
+    /// No camera here: the vision's cost is `cargo bench -p rauvi-vision`.
+    fn images(&mut self, _out: &mut Vec<vehicle::Image>) {}
     fn measurements(&mut self, out: &mut Vec<Measurement>) {
         self.k += 1;
         let t = self.t;

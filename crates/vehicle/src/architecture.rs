@@ -8,14 +8,21 @@
 //! runs and none holds the vertical, the depth the vertical axis was left at is held (a
 //! vehicle carrying an object would sink otherwise); an axis nobody claims otherwise gets
 //! no force. Monitors (`HeartBeat`, `LowBattery`, `WaterLeakage`) claim nothing. Commands
-//! (`Vehicle`, `Mode`, `Lights`) act at once.
+//! (`Vehicle`, `Mode`, `Lights`, `Camera`) act at once.
+//!
+//! **The visual search**: from a `SearchObject` until the vehicle leaves the target (a
+//! `Goto`, `Survey`, `Surface`, `AbortMission` or `Vehicle(OFF)`), the vehicle looks for
+//! the characterised target in the camera's frames (the camera is on for it whatever
+//! `Camera(…)` said): the `vision` crate's detector on the latest frame, its expected size
+//! in pixels from the altitude, its appearance when the characterisation carries one. The
+//! detections feed `SearchObject` and the fused target the arm aims at.
 
 use aal::{ActionMsg, EventMsg, TaskOutcome, Verb};
 use petri::net::TaskId;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Allocator, ControlParams, Controller, Goal, Setpoint};
-use crate::io::{CameraTarget, Measurement, Nanos, VehicleIo};
+use crate::io::{Image, Measurement, Nanos, VehicleIo};
 use crate::navigator::{Mode, NavState, Navigator};
 
 /// The primitives this architecture provides (the AAL checks missions against it).
@@ -83,8 +90,11 @@ pub struct PrimitiveParams {
     /// Before the navigator's first absolute fix (GPS at the surface, or USBL), a primitive
     /// that needs the position waits for one this long (s), then fails `no position fix`.
     pub fix_wait: f64,
-    /// Camera detections in a row that confirm a target.
+    /// Camera frames showing a target that confirm it (the vehicle stops over a candidate
+    /// until then).
     pub confirmations: u32,
+    /// Frames without the candidate after which `SearchObject` gives it up and flies on.
+    pub candidate_patience: u32,
     /// Where `SearchObject` leaves a confirmed target, in the body frame (m forward,
     /// starboard): the arm's workspace. `None`: report ok at confirmation, wherever the
     /// target is in the image.
@@ -108,8 +118,9 @@ pub struct PrimitiveParams {
     /// (`bridge::camera_model`), so the two cannot disagree.
     #[serde(skip)]
     pub camera: CameraModel,
-    /// Height of a target's centre above the seabed (m; half the object's height): a
-    /// detection is placed where the camera's ray meets that plane.
+    /// Height of the target's top above the seabed (m): the camera sees its top face, so a
+    /// detection's centroid is placed where the camera's ray meets that plane (at the
+    /// image's edge, projecting to the seabed put it 3-4 cm too far out).
     pub target_height: f64,
     /// A detection within this of the tracked target is fused into it (m).
     pub track_gate: f64,
@@ -127,6 +138,20 @@ pub struct CameraModel {
     pub resolution: [f64; 2],
     /// Horizontal field of view (rad).
     pub hfov: f64,
+    /// Radial distortion k1, k2 of normalised coordinates.
+    #[serde(default)]
+    pub distortion: [f64; 2],
+}
+
+/// A target the vehicle's vision found in a camera frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraTarget {
+    /// Centroid (px; u starboard, v aft).
+    pub centroid: [f64; 2],
+    /// Length and width (px).
+    pub size: [f64; 2],
+    /// Orientation of the long axis (rad, relative to the vehicle's heading).
+    pub orientation: f64,
 }
 
 impl Default for CameraModel {
@@ -136,17 +161,23 @@ impl Default for CameraModel {
             position: [0.3, 0.0, 0.5],
             resolution: [640.0, 480.0],
             hfov: 70f64.to_radians(),
+            distortion: [0.0, 0.0],
         }
     }
 }
 
 impl CameraModel {
     /// The geometry (`camera::Camera`, the one the simulator renders with and the mosaic
-    /// places images with): a pinhole without distortion at this mount.
+    /// places images with) at this mount.
     pub fn camera(&self) -> camera::Camera {
         let [w, h] = self.resolution;
         camera::Camera {
-            intrinsics: camera::Intrinsics::from_hfov(w as u32, h as u32, self.hfov, [0.0, 0.0]),
+            intrinsics: camera::Intrinsics::from_hfov(
+                w as u32,
+                h as u32,
+                self.hfov,
+                self.distortion,
+            ),
             mount: self.position,
         }
     }
@@ -193,11 +224,12 @@ impl Default for PrimitiveParams {
             max_position_sigma: 5.0,
             fix_wait: 60.0,
             confirmations: 3,
+            candidate_patience: 6,
             work_point: Some([0.85, -0.05]),
             align_with_target: true,
             work_tolerance: 0.03,
             camera: CameraModel::default(),
-            target_height: 0.05,
+            target_height: 0.1,
             survey_speed: 0.3,
             survey_reserve: 0.25,
             track_gate: 0.3,
@@ -206,39 +238,68 @@ impl Default for PrimitiveParams {
     }
 }
 
-/// A target description from the HMI (`width=…;height=…;orientation=…`: metres once
-/// instantiated, or pixels — only the aspect is used — and degrees in the mission frame).
-#[derive(Copy, Clone, Debug, PartialEq)]
+/// A target description from the HMI: `width=…;height=…;orientation=…[;appearance=…]`,
+/// sizes in metres (`instantiate` converts the HMI's pixels with the mosaic's georeference),
+/// the orientation in degrees in the mission frame, the appearance a grid cropped from the
+/// mosaic (`vision::Appearance`'s text). Other keys (the HMI's grasp points) are ignored.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Characterization {
+    /// Length and width (m; the longer side first).
+    pub size: [f64; 2],
     /// Long over short side.
     pub aspect: f64,
     /// Heading of the long axis in the mission frame (rad).
     pub orientation: f64,
+    /// What the target looks like, if the HMI cropped it from the mosaic.
+    pub appearance: Option<vision::Appearance>,
 }
 
+/// The largest target side `SearchObject` looks for (m): the arm grasps objects, and a
+/// larger number is the HMI's pixels left unconverted.
+pub const MAX_TARGET_SIZE: f64 = 5.0;
+
 impl Characterization {
-    /// Parses `width=103;height=161;orientation=-15.2551` (any order; pixels, degrees).
-    pub fn parse(s: &str) -> Option<Self> {
+    /// Parses `width=0.19;height=0.3;orientation=-15.2551[;appearance=16x10:…]` (any order;
+    /// metres, degrees); the error says what is wrong.
+    pub fn parse(s: &str) -> Result<Self, String> {
         let mut w = None;
         let mut h = None;
         let mut o = None;
-        for part in s.split(';') {
-            let (k, v) = part.split_once('=')?;
-            let v: f64 = v.trim().replace(',', ".").parse().ok()?;
+        let mut appearance = None;
+        for part in s.split(';').filter(|p| !p.trim().is_empty()) {
+            let Some((k, v)) = part.split_once('=') else {
+                return Err(format!("`{part}` is not key=value"));
+            };
+            let number = || {
+                v.trim()
+                    .replace(',', ".")
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("{} = `{}` is not a number", k.trim(), v.trim()))
+            };
             match k.trim() {
-                "width" => w = Some(v),
-                "height" => h = Some(v),
-                "orientation" => o = Some(v.to_radians()),
+                "width" => w = Some(number()?),
+                "height" => h = Some(number()?),
+                "orientation" => o = Some(number()?.to_radians()),
+                "appearance" => {
+                    appearance = Some(vision::Appearance::decode(v).map_err(|e| e.to_string())?);
+                }
                 _ => {}
             }
         }
-        let (w, h) = (w?, h?);
-        if !(w > 0.0 && h > 0.0) {
-            return None;
+        let (Some(w), Some(h)) = (w, h) else {
+            return Err("no width or no height".into());
+        };
+        if !(w > 0.0 && h > 0.0 && w <= MAX_TARGET_SIZE && h <= MAX_TARGET_SIZE) {
+            // The HMI's pixels are converted by `instantiate` with the mosaic's georeference.
+            return Err(format!("{w} x {h} is not metres in (0, {MAX_TARGET_SIZE}]"));
         }
-        Some(Self {
+        Ok(Self {
+            size: [w.max(h), w.min(h)],
             aspect: w.max(h) / w.min(h),
             orientation: o.unwrap_or(0.0),
+            appearance,
         })
     }
 
@@ -281,8 +342,12 @@ enum Kind {
         path: Option<Path>,
         along: f64,
         seen: u32,
-        /// The matching detections in a row, placed in the mission frame (summed).
+        /// The matching detections of the candidate, placed in the mission frame (summed).
         fixes: [f64; 2],
+        /// A target seen but not confirmed yet: where (the latest detection), and the frames
+        /// since that did not show it. The vehicle stops over it until it is confirmed or
+        /// given up.
+        candidate: Option<([f64; 2], u32)>,
         /// Confirmed: the target's position and the heading to hold, and when.
         found: Option<([f64; 2], f64)>,
         found_at: Nanos,
@@ -328,6 +393,8 @@ struct Senses {
     leak: bool,
     last_usbl_arrival: Option<Nanos>,
     target: Option<CameraTarget>,
+    /// The vision looked at a frame this cycle (`target` is its finding).
+    looked: bool,
     altitude_seen: Option<Nanos>,
 }
 
@@ -349,6 +416,14 @@ pub struct VehicleArchitecture {
     depth_hold: Option<f64>,
     /// The last cycle's camera detection.
     detection: Option<Detection>,
+    /// The target the vision looks for (from a `SearchObject` until the vehicle leaves it).
+    looking_for: Option<Characterization>,
+    /// The mission's `Camera(ON)`.
+    recording: bool,
+    /// What the camera was last told.
+    camera_on: bool,
+    /// Frames received this cycle.
+    frames: Vec<Image>,
     /// The detections of one target, fused.
     track: Option<Track>,
 }
@@ -440,6 +515,10 @@ impl VehicleArchitecture {
             depth_hold: None,
             detection: None,
             track: None,
+            looking_for: None,
+            recording: false,
+            camera_on: false,
+            frames: Vec::new(),
         }
     }
 
@@ -516,6 +595,51 @@ impl VehicleArchitecture {
         self.track.map(|t| t.estimate)
     }
 
+    /// The target the vision looks for in the camera's frames, if any.
+    pub fn looking_for(&self) -> Option<&Characterization> {
+        self.looking_for.as_ref()
+    }
+
+    /// The camera on while the mission records or the vision looks for a target.
+    fn switch_camera(&mut self, io: &mut dyn VehicleIo) {
+        let on = self.recording || self.looking_for.is_some();
+        if on != self.camera_on {
+            self.camera_on = on;
+            io.set_camera(on);
+        }
+    }
+
+    /// The target in `frame`, if the vision looks for one and sees it: the best candidate
+    /// of the characterised size at the altitude `nav` gives (the frame is this cycle's, so
+    /// its pose is the estimate's).
+    fn see(&self, frame: Image, nav: &NavState) -> Option<CameraTarget> {
+        let what = self.looking_for.as_ref()?;
+        let altitude = nav.altitude?;
+        let image = vision::GrayImage::from_raw(frame.width, frame.height, frame.pixels)?;
+        let camera = self.params.camera.camera();
+        // The echo sounder measures along the body's z; from the camera down to the
+        // target's top, along the optical axis.
+        let tilt = (nav.rpy[0].cos() * nav.rpy[1].cos()).max(0.5);
+        let range = (altitude * tilt - camera.mount[2] - self.params.target_height) / tilt;
+        if range < 0.1 {
+            return None;
+        }
+        let scale = camera.intrinsics.f / range;
+        let best = vision::find(
+            &image,
+            [what.size[0] * scale, what.size[1] * scale],
+            what.appearance.as_ref(),
+            &vision::Options::default(),
+        )
+        .into_iter()
+        .next()?;
+        Some(CameraTarget {
+            centroid: best.centroid,
+            size: best.size,
+            orientation: best.axis,
+        })
+    }
+
     /// Tasks running now.
     pub fn active_tasks(&self) -> Vec<u32> {
         self.active.iter().map(|i| i.task).collect()
@@ -543,13 +667,17 @@ impl VehicleArchitecture {
                     ("Vehicle", Some("ON")) => self.on = true,
                     ("Vehicle", Some("OFF")) => {
                         self.on = false;
+                        self.looking_for = None;
                         io.set_thrusters(&vec![0.0; self.alloc.len()]);
                     }
                     ("Lights", Some(s @ ("ON" | "OFF"))) => {
                         self.lights = s == "ON";
                         io.set_lights(self.lights);
                     }
-                    ("Camera", Some(s @ ("ON" | "OFF"))) => io.set_camera(s == "ON"),
+                    ("Camera", Some(s @ ("ON" | "OFF"))) => {
+                        self.recording = s == "ON";
+                        self.switch_camera(io);
+                    }
                     ("Mode", Some(m)) => match Mode::from_symbol(m) {
                         Some(mode) => self.nav.set_mode(mode),
                         None => return fail(&format!("unknown navigation mode {m}")),
@@ -594,18 +722,19 @@ impl VehicleArchitecture {
                         _ => return fail("bad arguments: Goto(x, y)"),
                     },
                     "SearchObject" => {
-                        let what = a.text_arg(0).as_deref().and_then(Characterization::parse);
+                        let what = a
+                            .text_arg(0)
+                            .ok_or_else(|| "no characterisation".to_string())
+                            .and_then(|t| Characterization::parse(&t));
                         let radius = a.number_arg(1).unwrap_or(2.0);
                         match what {
-                            None => {
-                                return fail(
-                                    "bad arguments: SearchObject(\"width=…;height=…;orientation=…\", radius)",
-                                );
+                            Err(why) => {
+                                return fail(&format!("bad SearchObject target: {why}"));
                             }
                             _ if !(radius.is_finite() && (0.0..=100.0).contains(&radius)) => {
                                 return fail("bad arguments: SearchObject radius in [0, 100] m");
                             }
-                            Some(what) => Kind::SearchObject {
+                            Ok(what) => Kind::SearchObject {
                                 what,
                                 centre: nav.map_or([0.0; 2], |n| [n.position[0], n.position[1]]),
                                 radius,
@@ -613,6 +742,7 @@ impl VehicleArchitecture {
                                 along: 0.0,
                                 seen: 0,
                                 fixes: [0.0; 2],
+                                candidate: None,
                                 found: None,
                                 found_at: now,
                                 deadline: now,
@@ -646,6 +776,14 @@ impl VehicleArchitecture {
                 // (resetting them at each hand-over let the vehicle drift 5-10 cm
                 // downstream before it settled again).
                 self.active.retain(|i| i.task != a.task);
+                match &kind {
+                    Kind::SearchObject { what, .. } => self.looking_for = Some(what.clone()),
+                    Kind::Goto { .. } | Kind::Survey { .. } | Kind::Surface { .. } => {
+                        self.looking_for = None;
+                    }
+                    _ => {}
+                }
+                self.switch_camera(io);
                 self.active.push(Instance {
                     task: a.task,
                     kind,
@@ -679,7 +817,6 @@ impl VehicleArchitecture {
                     self.senses.leak |= leak;
                 }
                 Measurement::Usbl { .. } => self.senses.last_usbl_arrival = Some(now),
-                Measurement::Camera { target, .. } => self.senses.target = target,
                 Measurement::Altitude {
                     altitude: Some(_), ..
                 } => self.senses.altitude_seen = Some(now),
@@ -689,13 +826,19 @@ impl VehicleArchitecture {
         }
         let nav = self.nav.estimate(now);
         self.last_nav = Some(nav);
+        self.switch_camera(io);
+        io.images(&mut self.frames);
+        // The latest frame only: an older one shows where the vehicle was.
+        let latest = self.frames.drain(..).next_back();
+        if let Some(frame) = latest {
+            self.senses.looked = self.looking_for.is_some();
+            self.senses.target = self.see(frame, &nav);
+        }
         // This cycle's camera detection, placed on the seabed (the arm refines its target
         // with it).
         self.detection = self.senses.target.zip(nav.altitude).and_then(|(t, alt)| {
             // The echo sounder measures along the body's z.
             let seabed = nav.position[2] + alt * nav.rpy[0].cos() * nav.rpy[1].cos();
-            // The ray meets the object's centre above the seabed, not the seabed: at the
-            // image's edge, projecting to the seabed put it 3-4 cm too far out.
             let position = self.params.camera.on_seabed(
                 t.centroid,
                 nav.position,
@@ -831,6 +974,7 @@ impl VehicleArchitecture {
                     along,
                     seen,
                     fixes,
+                    candidate,
                     found,
                     found_at,
                     deadline,
@@ -869,24 +1013,53 @@ impl VehicleArchitecture {
                         .and(detection.map(|d| d.position));
                     let tracked = track.map(|t| t.estimate.position);
                     if found.is_none() {
-                        // The path's point moves on only while the vehicle keeps up.
-                        let point = path.at(*along);
-                        if (point[0] - here[0]).hypot(point[1] - here[1]) < p.search_lead {
-                            *along += p.search_speed * dt;
-                        }
-                        let wp = path.at(*along);
-                        horizontal = claim_h(horizontal, order, wp, Setpoint::Position(yaw));
+                        // A candidate is confirmed by `confirmations` frames that show it
+                        // before `candidate_patience` frames that do not (a cycle without a
+                        // frame changes nothing).
                         match matching {
                             Some(f) => {
                                 *seen += 1;
                                 fixes[0] += f[0];
                                 fixes[1] += f[1];
+                                *candidate = Some((f, 0));
+                            }
+                            None if senses.looked => {
+                                let give_up = match candidate.as_mut() {
+                                    Some((_, misses)) => {
+                                        *misses += 1;
+                                        *misses > p.candidate_patience
+                                    }
+                                    None => true,
+                                };
+                                if give_up {
+                                    *candidate = None;
+                                    *seen = 0;
+                                    *fixes = [0.0; 2];
+                                }
+                            }
+                            None => {}
+                        }
+                        let wp = match candidate {
+                            // Stop with the candidate under the camera: the frames at 2 Hz
+                            // of a vehicle flying on show it whole once or twice.
+                            Some((c, _)) => {
+                                let m = p.camera.position;
+                                let (cy, sy) = (yaw.cos(), yaw.sin());
+                                [
+                                    c[0] - (cy * m[0] - sy * m[1]),
+                                    c[1] - (sy * m[0] + cy * m[1]),
+                                ]
                             }
                             None => {
-                                *seen = 0;
-                                *fixes = [0.0; 2];
+                                // The path's point moves on only while the vehicle keeps up.
+                                let point = path.at(*along);
+                                if (point[0] - here[0]).hypot(point[1] - here[1]) < p.search_lead {
+                                    *along += p.search_speed * dt;
+                                }
+                                path.at(*along)
                             }
-                        }
+                        };
+                        horizontal = claim_h(horizontal, order, wp, Setpoint::Position(yaw));
                         if *seen >= p.confirmations {
                             let n = f64::from(*seen);
                             let mean = [fixes[0] / n, fixes[1] / n];
@@ -934,7 +1107,7 @@ impl VehicleArchitecture {
                             ))
                         }
                         _ if lost => Some((TaskOutcome::Fail, "lost navigation".into())),
-                        None if *along >= path.length() => Some((
+                        None if *along >= path.length() && candidate.is_none() => Some((
                             TaskOutcome::Fail,
                             format!(
                                 "no matching target within {:.1} m of ({:.1}, {:.1}): the search pattern is done",
@@ -1056,6 +1229,7 @@ impl VehicleArchitecture {
         // An ended action stops driving (its disable comes from the executive later).
         self.active.retain(|i| !ended.contains(&i.task));
         self.senses.target = None;
+        self.senses.looked = false;
 
         // A primitive moving in the plane with none holding the vertical holds the depth the
         // vertical axis was left at (carrying an object, the vehicle would otherwise sink).

@@ -62,25 +62,20 @@ pub enum Measurement {
         /// °C.
         temperature: f64,
     },
-    /// A camera frame: the target it sees, if any.
-    Camera {
-        /// When.
-        stamp: Nanos,
-        /// Length and width in pixels, and the long axis' orientation in the image (rad from
-        /// forward, clockwise), if a target is seen.
-        target: Option<CameraTarget>,
-    },
 }
 
-/// A target in the downward camera's image.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CameraTarget {
-    /// Centroid (px; u starboard, v aft).
-    pub centroid: [f64; 2],
-    /// Length and width (px).
-    pub size: [f64; 2],
-    /// Orientation of the long axis (rad, relative to the vehicle's heading).
-    pub orientation: f64,
+/// A frame of the downward camera: 8-bit grey levels, row-major, row 0 forward, column 0 to
+/// port (the image's u starboard, v aft).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Image {
+    /// When it was exposed.
+    pub stamp: Nanos,
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// `width × height` grey levels.
+    pub pixels: Vec<u8>,
 }
 
 impl Measurement {
@@ -93,8 +88,7 @@ impl Measurement {
             | Measurement::Usbl { stamp, .. }
             | Measurement::Gps { stamp, .. }
             | Measurement::Altitude { stamp, .. }
-            | Measurement::Safety { stamp, .. }
-            | Measurement::Camera { stamp, .. } => stamp,
+            | Measurement::Safety { stamp, .. } => stamp,
         }
     }
 }
@@ -109,6 +103,8 @@ pub trait VehicleIo {
     fn set_thrusters(&mut self, commands: &[f64]);
     /// Switches the camera lights.
     fn set_lights(&mut self, on: bool);
-    /// Starts or stops recording images with the downward camera.
+    /// Starts or stops the downward camera's frames (at its rate).
     fn set_camera(&mut self, on: bool);
+    /// The camera's frames that arrived since the last call, in order.
+    fn images(&mut self, out: &mut Vec<Image>);
 }

@@ -8,10 +8,9 @@
 //!   and thruster allocation with saturation.
 //!
 //! - [`architecture`]: the vehicle primitives and monitors of the catalog, enabled and
-//!   disabled by the executive's actions, reporting ok/fail events with reasons.
-//!
-//! Status (issue #6): the vehicle side; the periodic tasks on the blackboard and the arm
-//! architecture come next.
+//!   disabled by the executive's actions, reporting ok/fail events with reasons; the visual
+//!   search on the camera's frames (the `vision` crate's detector).
+//! - [`task`]: the architecture as a periodic task on the blackboard.
 
 #![deny(unsafe_code)]
 
@@ -22,9 +21,10 @@ pub mod navigator;
 pub mod task;
 
 pub use architecture::{
-    CameraModel, Characterization, Detection, PRIMITIVES, PrimitiveParams, VehicleArchitecture,
+    CameraModel, CameraTarget, Characterization, Detection, PRIMITIVES, PrimitiveParams,
+    VehicleArchitecture,
 };
 pub use control::{Allocator, ControlParams, Controller, Goal, Setpoint, ThrusterModel};
-pub use io::{CameraTarget, Measurement, Nanos, VehicleIo};
+pub use io::{Image, Measurement, Nanos, VehicleIo};
 pub use navigator::{Mode, NavState, Navigator, NavigatorParams};
 pub use task::{NAV, NavRecord, TARGET, TargetRecord, VehicleTask};

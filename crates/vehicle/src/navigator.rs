@@ -227,7 +227,7 @@ impl Navigator {
                 self.started = true;
             }
             Measurement::Altitude { altitude, .. } => self.altitude = altitude,
-            Measurement::Safety { .. } | Measurement::Camera { .. } => {}
+            Measurement::Safety { .. } => {}
             Measurement::Usbl { stamp, .. } => {
                 if self.mode == Mode::DeadReckoning {
                     self.stats.ignored += 1;
@@ -415,8 +415,7 @@ impl Navigator {
             }
             Measurement::Ahrs { .. }
             | Measurement::Altitude { .. }
-            | Measurement::Safety { .. }
-            | Measurement::Camera { .. } => {}
+            | Measurement::Safety { .. } => {}
         }
     }
 

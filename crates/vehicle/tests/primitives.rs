@@ -138,7 +138,7 @@ fn the_search_phase_of_the_mission_reaches_each_goal() {
     let search = r.send(
         Verb::Enable,
         "SearchObject",
-        &[txt("width=103;height=161;orientation=-15.2551")],
+        &[txt("width=0.19;height=0.3;orientation=-15.2551")],
     );
     let e = r.until(search, 300.0).expect("SearchObject ended");
     expect_ok("SearchObject", &e);
@@ -172,7 +172,7 @@ fn primitives_fail_with_their_reason_and_stop_when_disabled() {
     let search = r.send(
         Verb::Enable,
         "SearchObject",
-        &[txt("width=100;height=600;orientation=0"), num(0.5)],
+        &[txt("width=0.1;height=0.6;orientation=0"), num(0.5)],
     );
     let e = r.until(search, 60.0).expect("ended");
     assert_eq!(e.event.as_str(), "fail");
@@ -189,6 +189,20 @@ fn primitives_fail_with_their_reason_and_stop_when_disabled() {
     let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
     assert_eq!(ev.len(), 1);
     assert!(ev[0].reason.as_str().contains("Goto(x, y)"), "{ev:?}");
+    // A target in the HMI's pixels, or with a broken appearance: refused with the reason.
+    for (text, why) in [
+        ("width=103;height=161", "103 x 161 is not metres"),
+        (
+            "width=0.2;height=0.3;appearance=4x4:###",
+            "the appearance's data",
+        ),
+        ("width=0.2", "no width or no height"),
+    ] {
+        let a = action(98, Verb::Enable, "SearchObject", &[txt(text)]);
+        let ev = r.arch.handle(now, &a, &mut r.io.vehicle());
+        assert_eq!(ev.len(), 1);
+        assert!(ev[0].reason.as_str().contains(why), "{text}: {ev:?}");
+    }
 
     // Disabled mid-way: the Goto stops driving, the thrusters fall idle, no event.
     let goto = r.send(Verb::Enable, "Goto", &[num(40.0), num(-4.0)]);
