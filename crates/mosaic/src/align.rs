@@ -277,21 +277,26 @@ mod tests {
         assert!((s.a - truth.a).abs() < 1e-9 && (s.t[0] - truth.t[0]).abs() < 1e-9);
     }
 
+    /// A navigation prior at `c`: σ `sigma_t` (m) on the translation, `sigma_rs` on the
+    /// rotation (rad) and the scale.
+    fn prior(c: [f64; 2], sigma_t: f64, sigma_rs: f64) -> Prior {
+        Prior {
+            centre: c,
+            sigma_t,
+            sigma_r: sigma_rs,
+            sigma_s: sigma_rs,
+        }
+    }
+
     #[test]
     fn the_links_correct_a_drifted_chain_and_the_priors_hold_it() {
         // Three images in a row; the middle one's navigation is 5 cm off to the east (and
         // less sure: σ 10 cm against 5 mm). The links (points seen by two images) say so;
         // the priors of the outer ones hold them.
-        let prior = |c: [f64; 2], sigma_t: f64| Prior {
-            centre: c,
-            sigma_t,
-            sigma_r: 0.02,
-            sigma_s: 0.02,
-        };
         let priors = [
-            prior([0.0, 0.0], 0.005),
-            prior([1.0, 0.0], 0.1),
-            prior([2.0, 0.0], 0.005),
+            prior([0.0, 0.0], 0.005, 0.02),
+            prior([1.0, 0.0], 0.1, 0.02),
+            prior([2.0, 0.0], 0.005, 0.02),
         ];
         let mut links = Vec::new();
         for k in 0..10 {
@@ -320,16 +325,10 @@ mod tests {
     fn odometry_carries_a_correction_to_an_image_without_links() {
         // Image 2 is held (σ 1 mm); the links say image 0 sits 5 cm east of where its
         // navigation puts it; image 1 has no link, only the navigation's motion from image 0.
-        let prior = |c: [f64; 2], sigma_t: f64| Prior {
-            centre: c,
-            sigma_t,
-            sigma_r: 0.01,
-            sigma_s: 0.01,
-        };
         let priors = [
-            prior([0.0, 0.0], 0.5),
-            prior([1.0, 0.0], 0.5),
-            prior([0.0, 1.0], 0.001),
+            prior([0.0, 0.0], 0.5, 0.01),
+            prior([1.0, 0.0], 0.5, 0.01),
+            prior([0.0, 1.0], 0.001, 0.01),
         ];
         let links: Vec<Link> = (0..10)
             .map(|k| {

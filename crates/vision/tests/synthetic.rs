@@ -238,3 +238,37 @@ fn a_bright_spot_without_an_edge_or_a_textured_patch_is_not_a_target() {
     let even = draw(&[t], 5, 1.0);
     assert_eq!(find(&even, t.size, None, &Options::default()).len(), 1);
 }
+
+#[test]
+fn an_even_bright_box_that_fades_into_a_halo_has_no_edge() {
+    let t = Drawn {
+        centre: [320.0, 240.0],
+        axis: 0.3,
+        size: [125.0, 80.0],
+        spot: 0.0,
+    };
+    let halo = Drawn {
+        size: [1.6 * 125.0, 1.6 * 80.0],
+        ..t
+    };
+    let base = draw(&[], 6, 1.0);
+    // An even face (180) inside a halo (110) that is not bright against the sand but too
+    // bright for an edge: 180 / 110 < `min_edge_contrast`.
+    let faded = GrayImage::from_fn(640, 480, |x, y| {
+        let (fx, fy) = (f64::from(x), f64::from(y));
+        image::Luma([if target_at(&t, fx, fy).is_some() {
+            180
+        } else if target_at(&halo, fx, fy).is_some() {
+            110
+        } else {
+            base.get_pixel(x, y)[0]
+        }])
+    });
+    assert!(find(&faded, t.size, None, &Options::default()).is_empty());
+    // Without the edge check it passes: the edge is what refused it.
+    let lax = Options {
+        min_edge_contrast: 1.0,
+        ..Options::default()
+    };
+    assert_eq!(find(&faded, t.size, None, &lax).len(), 1);
+}
