@@ -9,18 +9,18 @@
     <Type>Object recovery</Type>
   </Intervention>
   <Target>
-    <TargetWidth>43.74</TargetWidth>
-    <TargetHeight>71.94</TargetHeight>
-    <TargetXCentroid>999.99</TargetXCentroid>
-    <TargetYCentroid>1481.87</TargetYCentroid>
-    <TargetOrientation>-15.44</TargetOrientation>
-    <TargetAppearance>16x10:RUNGREFBQ0ZGSj5CQEFBQkdGSUhCNUdHS0dHSzlFQkWUlJSUlJVGSERIlZWUlZWVS0lDS5SUlJSUlElGP0qUlJOUlJRLRD9IlJSUk5SUSEZARJSTk5OUlEdHPUiUlJSTlJRIRkJLlJR9d5STSUNASpSUS0eUlEs+PkeTk5OSk5NKSEMxVUxPTE1SNERDPzxEQ0FDRUNHPz5BSEE8Q0NBRQ</TargetAppearance>
+    <TargetWidth>43.92</TargetWidth>
+    <TargetHeight>72.19</TargetHeight>
+    <TargetXCentroid>1004.26</TargetXCentroid>
+    <TargetYCentroid>1487.35</TargetYCentroid>
+    <TargetOrientation>-15.23</TargetOrientation>
+    <TargetAppearance>16x10:SEdISEREREhGSkFEQ0JCQ0hHSkxDOEhJTEpMRzdGQ0aRkZKSk5NJSEVKlpaXlpaWSElETJaWlpWVlUhGP0mVlpWVlZVLQ0BIlZWVlJWVSkZBRpWVlZSVlUlHPkiVlZSUlZVHRkJLlZV5fZWURkRBSpWVUFGVlEg9PkSVlZWUlZVKRkMxUk9RSU9RNkREPj1EQ0BCQ0JGPz5ASEE9RERCRQ</TargetAppearance>
   </Target>
   <Grasp>
-    <GraspLength>43.74</GraspLength>
-    <GraspP1x>1021.07</GraspP1x>
-    <GraspP1y>1476.05</GraspP1y>
-    <GraspP2x>978.91</GraspP2x>
-    <GraspP2y>1487.7</GraspP2y>
+    <GraspLength>43.92</GraspLength>
+    <GraspP1x>1025.45</GraspP1x>
+    <GraspP1y>1481.58</GraspP1y>
+    <GraspP2x>983.07</GraspP2x>
+    <GraspP2y>1493.12</GraspP2y>
   </Grasp>
 </Root>

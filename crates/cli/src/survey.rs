@@ -316,14 +316,37 @@ pub fn mosaic(a: MosaicArgs) -> Result<Exit, Fail> {
     Ok(Exit::Ok)
 }
 
+/// `target`'s [`vision::Options::min_edge_contrast`] on a mosaic (the vehicle's is 1.8).
+const MOSAIC_EDGE_CONTRAST: f64 = 1.5;
+/// `target`'s [`vision::Options::max_spread`] on a mosaic (the vehicle's is 0.1).
+const MOSAIC_SPREAD: f64 = 0.2;
+
+/// The views of a mosaic's report.json.
+fn read_views(path: &Path) -> Result<Vec<mosaic::View>, Fail> {
+    let bad = |why: String| Fail(Exit::BadInput, format!("{}: {why}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let views = v.get("views").ok_or_else(|| {
+        bad("no `views` (a mosaic from before they were written? build it again, or give --height 0)".into())
+    })?;
+    serde_json::from_value(views.clone()).map_err(|e| bad(format!("bad `views`: {e}")))
+}
+
 /// Arguments of `target`.
 #[derive(clap::Args)]
 pub struct TargetArgs {
-    /// A `rauvi-cli mosaic` directory (mosaic.png, georef.toml).
+    /// A `rauvi-cli mosaic` directory (mosaic.png, georef.toml, report.json).
     pub mosaic: PathBuf,
     /// The target's expected size: LENGTH,WIDTH (m).
     #[arg(long, value_delimiter = ',', value_name = "LENGTH,WIDTH")]
     pub size: Vec<f64>,
+    /// Height of the target's top above the seabed (m): the mosaic draws it where the
+    /// cameras projected it onto the seabed, further out from their nadirs; the centroid is
+    /// put back under it through the views in report.json. 0: no correction. The default is
+    /// the vehicle's `target_height`.
+    #[arg(long, default_value_t = 0.1, value_name = "M")]
+    pub height: f64,
     /// The intervention XML (Fig. 4) to write; standard output if absent.
     #[arg(short = 'o', long = "output", value_name = "FILE.xml")]
     pub output: Option<PathBuf>,
@@ -344,6 +367,15 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
             "--size needs two positive sizes in metres".into(),
         ));
     }
+    if !(a.height.is_finite() && (0.0..=1.0).contains(&a.height)) {
+        return Err(Fail(
+            Exit::BadInput,
+            format!(
+                "--height {} is not a height in metres within 0..1",
+                a.height
+            ),
+        ));
+    }
     let path = a.mosaic.join("mosaic.png");
     let image = image::open(&path)
         .map_err(|e| {
@@ -355,9 +387,18 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
         .to_luma8();
     let g = read_georef(&a.mosaic.join("georef.toml"))?;
     let m = g.metres_per_pixel;
-    // The vehicle's own detector (`SearchObject` runs it on the camera's frames).
+    // The vehicle's own detector (`SearchObject` runs it on the camera's frames), with a
+    // lower edge contrast and a less even face: on a mosaic the blending's illumination
+    // correction takes some of the contrast, and a seam across the target (its parts from
+    // views exposed differently) or its top from two views at once (10 cm above the seabed,
+    // each view draws it elsewhere) marks the face.
     let expected = [length.max(width) / m, length.min(width) / m];
-    let found = vision::find(&image, expected, None, &vision::Options::default());
+    let options = vision::Options {
+        min_edge_contrast: MOSAIC_EDGE_CONTRAST,
+        max_spread: MOSAIC_SPREAD,
+        ..vision::Options::default()
+    };
+    let found = vision::find(&image, expected, None, &options);
     let Some(f) = found.first() else {
         return Err(Fail(
             Exit::Failed,
@@ -379,6 +420,37 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
     if appearance.is_none() {
         eprintln!("warning: the target is too near the mosaic's edge to crop its appearance");
     }
+    // The centroid put back under the target's top (the parallax of its height).
+    let centroid = if a.height > 0.0 {
+        let views = read_views(&a.mosaic.join("report.json"))?;
+        let drawn = g.to_world((f.centroid[0], f.centroid[1]));
+        match mosaic::above_seabed(&views, [drawn.0, drawn.1], a.height) {
+            Some(q) => {
+                let px = g.to_pixel(q[0], q[1]);
+                eprintln!(
+                    "target: its top {} m up: under ({:.3}, {:.3}) m, {:.1} cm from where the mosaic draws it",
+                    a.height,
+                    q[0],
+                    q[1],
+                    100.0 * (q[0] - drawn.0).hypot(q[1] - drawn.1)
+                );
+                [px.0, px.1]
+            }
+            None => {
+                eprintln!(
+                    "warning: no view in report.json sees the target: its centroid is not corrected for its height"
+                );
+                f.centroid
+            }
+        }
+    } else {
+        f.centroid
+    };
+    let f = vision::Candidate {
+        centroid,
+        ..f.clone()
+    };
+    let f = &f;
     let orientation_deg = f.axis.to_degrees();
     // The grasp points: across the long axis through the centroid, the width apart.
     let across = [f.axis.cos(), f.axis.sin()];

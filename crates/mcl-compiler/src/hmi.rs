@@ -118,6 +118,15 @@ impl Georef {
             self.origin_east + up * s + right * c,
         )
     }
+
+    /// (north, east) to pixel (x right, y down): the inverse of [`Georef::to_world`].
+    pub fn to_pixel(&self, north: f64, east: f64) -> (f64, f64) {
+        let (dn, de) = (north - self.origin_north, east - self.origin_east);
+        let (s, c) = self.rotation_deg.to_radians().sin_cos();
+        let up = dn * c + de * s;
+        let right = -dn * s + de * c;
+        (right / self.metres_per_pixel, -up / self.metres_per_pixel)
+    }
 }
 
 /// Parses a number written with `.` or `,` as decimal separator.

@@ -46,6 +46,21 @@ fn rotation_turns_the_image_axes() {
 }
 
 #[test]
+fn to_pixel_undoes_to_world_at_any_rotation() {
+    for rot in [0.0, 37.5, 90.0, -140.0] {
+        let geo = g(rot);
+        for px in [(0.0, 0.0), (123.4, -56.7), (-3.0, 2048.5)] {
+            let (n, e) = geo.to_world(px);
+            let back = geo.to_pixel(n, e);
+            assert!(
+                (back.0 - px.0).abs() < 1e-9 && (back.1 - px.1).abs() < 1e-9,
+                "{rot}°: {px:?} -> ({n}, {e}) -> {back:?}"
+            );
+        }
+    }
+}
+
+#[test]
 fn bad_input_names_the_field() {
     let cases = [
         (

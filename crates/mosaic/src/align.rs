@@ -135,6 +135,8 @@ pub struct Link {
     pub gi: [f64; 2],
     /// Where each image's navigation puts the point (m).
     pub gj: [f64; 2],
+    /// σ of the point's position in either image (m).
+    pub sigma: f64,
 }
 
 /// The priors of one image: its centre and the σ of its navigation's translation (m),
@@ -148,6 +150,19 @@ pub struct Prior {
     /// σ of the rotation (rad).
     pub sigma_r: f64,
     /// σ of the scale.
+    pub sigma_s: f64,
+}
+
+/// What all images' navigation shares: a heading bias (a compass's, the same for the whole
+/// survey) and a scale bias (the altitude's). Each image's own prior is about the shared
+/// part, and the shared part has a prior of its own, this wide: the overall rotation and
+/// scale of the mosaic then come from the images' positions over the whole area (where the
+/// navigation's fixes are unbiased), not from the mean of the headings, which is the bias.
+#[derive(Clone, Copy, Debug)]
+pub struct Common {
+    /// σ of the heading bias (rad).
+    pub sigma_r: f64,
+    /// σ of the scale bias.
     pub sigma_s: f64,
 }
 
@@ -165,19 +180,27 @@ pub struct Odometry {
 }
 
 /// Solves the global alignment: each image's correction (its similarity about its centre,
-/// as `(S, t)` with `T(g) = c + S·(g − c) + t`), from the links (each point's σ `sigma`, m),
-/// the priors and the navigation's motion between consecutive images. `None` when the
-/// normal equations are singular.
+/// as `(S, t)` with `T(g) = c + S·(g − c) + t`), from the links (each with its σ),
+/// the priors, what the priors share (`common`; `None`: nothing, the priors are about `I`)
+/// and the navigation's motion between consecutive images. `None` when the normal equations
+/// are singular.
 pub fn solve(
     priors: &[Prior],
+    common: Option<Common>,
     odometry: &[Odometry],
     links: &[Link],
-    sigma: f64,
 ) -> Option<Vec<Similarity>> {
     let n = priors.len();
-    let mut a = DMatrix::<f64>::zeros(4 * n, 4 * n);
-    let mut rhs = DVector::<f64>::zeros(4 * n);
-    // Unknowns of image k: 4k + (0 a, 1 b, 2 tx, 3 ty).
+    let size = 4 * n + if common.is_some() { 2 } else { 0 };
+    let mut a = DMatrix::<f64>::zeros(size, size);
+    let mut rhs = DVector::<f64>::zeros(size);
+    // Unknowns of image k: 4k + (0 a, 1 b, 2 tx, 3 ty); the shared scale bias at 4n and
+    // heading bias at 4n + 1, with the priors a_k = 1 + bias_s and b_k = bias_r.
+    let (gs, gr) = (4 * n, 4 * n + 1);
+    if let Some(c) = common {
+        a[(gs, gs)] += 1.0 / (c.sigma_s * c.sigma_s);
+        a[(gr, gr)] += 1.0 / (c.sigma_r * c.sigma_r);
+    }
     for (k, p) in priors.iter().enumerate() {
         let w = [
             1.0 / (p.sigma_s * p.sigma_s),
@@ -189,6 +212,15 @@ pub fn solve(
             a[(4 * k + q, 4 * k + q)] += wq;
         }
         rhs[4 * k] += w[0];
+        if common.is_some() {
+            // (a_k − bias_s − 1)² and (b_k − bias_r)².
+            for (q, g) in [(0, gs), (1, gr)] {
+                a[(4 * k + q, g)] -= w[q];
+                a[(g, 4 * k + q)] -= w[q];
+                a[(g, g)] += w[q];
+            }
+            rhs[gs] -= w[0];
+        }
     }
     for o in odometry {
         let w = 1.0 / (o.sigma * o.sigma);
@@ -200,8 +232,8 @@ pub fn solve(
             a[(r, p)] -= w;
         }
     }
-    let w = 1.0 / (sigma * sigma);
     for l in links {
+        let w = 1.0 / (l.sigma * l.sigma);
         let (ci, cj) = (priors[l.i].centre, priors[l.j].centre);
         let u = [l.gi[0] - ci[0], l.gi[1] - ci[1]];
         let v = [l.gj[0] - cj[0], l.gj[1] - cj[1]];
@@ -307,6 +339,7 @@ mod tests {
                 j: 1,
                 gi: p,
                 gj: [p[0], p[1] + 0.05],
+                sigma: 0.002,
             });
             let q = [1.5 + 0.05 * k as f64, (k % 3) as f64 * 0.3];
             links.push(Link {
@@ -314,9 +347,10 @@ mod tests {
                 j: 2,
                 gi: [q[0], q[1] + 0.05],
                 gj: q,
+                sigma: 0.002,
             });
         }
-        let s = solve(&priors, &[], &links, 0.002).expect("solved");
+        let s = solve(&priors, None, &[], &links).expect("solved");
         assert!((s[1].t[1] + 0.05).abs() < 2e-3, "{:?}", s[1]);
         assert!(s[0].t[1].abs() < 2e-3 && s[2].t[1].abs() < 2e-3, "{s:?}");
     }
@@ -338,6 +372,7 @@ mod tests {
                     j: 2,
                     gi: [p[0], p[1] - 0.05],
                     gj: p,
+                    sigma: 0.002,
                 }
             })
             .collect();
@@ -346,10 +381,78 @@ mod tests {
             j: 1,
             sigma: 0.005,
         }];
-        let with = solve(&priors, &odometry, &links, 0.002).expect("solved");
+        let with = solve(&priors, None, &odometry, &links).expect("solved");
         assert!((with[0].t[1] - 0.05).abs() < 3e-3, "{:?}", with[0]);
         assert!((with[1].t[1] - with[0].t[1]).abs() < 3e-3, "{:?}", with[1]);
-        let without = solve(&priors, &[], &links, 0.002).expect("solved");
+        let without = solve(&priors, None, &[], &links).expect("solved");
         assert!(without[1].t[1].abs() < 1e-3, "{:?}", without[1]);
+    }
+
+    #[test]
+    fn a_heading_bias_all_images_share_does_not_turn_the_mosaic() {
+        // A 4 × 4 grid of images 1 m apart whose navigation has their positions right (σ
+        // 3 cm) and every heading 1° off (σ 0.6° each): the truth is the identity, and the
+        // links between neighbours say so. With the shared bias free, the positions over the
+        // grid decide the rotation; without it the mean of the headings does.
+        let bias = 1f64.to_radians();
+        let c = |k: usize| [(k / 4) as f64, (k % 4) as f64];
+        let priors: Vec<Prior> = (0..16)
+            .map(|k| Prior {
+                centre: c(k),
+                sigma_t: 0.03,
+                sigma_r: 0.6f64.to_radians(),
+                sigma_s: 0.01,
+            })
+            .collect();
+        // The navigation turns each image by the bias about its centre: a point g of image i
+        // is where the navigation puts it, and R(−bias)·(g − c_i) + c_i is where it is.
+        let nav = |k: usize, p: [f64; 2]| {
+            let (s, co) = bias.sin_cos();
+            let d = [p[0] - c(k)[0], p[1] - c(k)[1]];
+            [
+                c(k)[0] + co * d[0] - s * d[1],
+                c(k)[1] + s * d[0] + co * d[1],
+            ]
+        };
+        let mut links = Vec::new();
+        for i in 0..16 {
+            for j in i + 1..16 {
+                let (ci, cj) = (c(i), c(j));
+                if (ci[0] - cj[0]).abs() + (ci[1] - cj[1]).abs() != 1.0 {
+                    continue;
+                }
+                for q in 0..6 {
+                    let m = [(ci[0] + cj[0]) / 2.0, (ci[1] + cj[1]) / 2.0];
+                    let p = [m[0] + 0.05 * q as f64 - 0.12, m[1] + 0.04 * (q % 3) as f64];
+                    links.push(Link {
+                        i,
+                        j,
+                        gi: nav(i, p),
+                        gj: nav(j, p),
+                        sigma: 0.002,
+                    });
+                }
+            }
+        }
+        // The mosaic's rotation: the mean of the corrections' angles, the bias undone at −1°.
+        let turn = |s: &[Similarity]| {
+            s.iter().map(|x| x.angle_scale().0).sum::<f64>() / s.len() as f64 + bias
+        };
+        let common = Common {
+            sigma_r: 3f64.to_radians(),
+            sigma_s: 0.03,
+        };
+        let with = solve(&priors, Some(common), &[], &links).expect("solved");
+        let without = solve(&priors, None, &[], &links).expect("solved");
+        assert!(
+            turn(&with).abs() < 0.15f64.to_radians(),
+            "{}",
+            turn(&with).to_degrees()
+        );
+        assert!(
+            turn(&without).abs() > 0.7f64.to_radians(),
+            "{}",
+            turn(&without).to_degrees()
+        );
     }
 }

@@ -26,7 +26,7 @@ pub mod features;
 pub mod input;
 pub mod quality;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use align::{Link, Prior, Similarity};
 pub use input::{Nav, Shot, Survey, Truth};
@@ -51,6 +51,12 @@ pub struct Options {
     pub key_spacing: f64,
     /// A pair is accepted with at least this many inliers.
     pub min_inliers: usize,
+    /// What a pair's inliers weigh in the global alignment, as this many independent points
+    /// (of σ 1.5 px): their errors are not independent (one fit, one texture, the same
+    /// lighting), and weighed one by one their small shared biases turn and scale the
+    /// mosaic against the navigation (with the true navigation, 0.5 % smaller at 40 points
+    /// a pair, 0.05 % at 4).
+    pub pair_points: f64,
     /// Features are matched within this of where the navigation puts them (m).
     pub gate: f64,
     /// Place the images by the navigation alone (the baseline).
@@ -61,6 +67,12 @@ pub struct Options {
     pub heading_sigma: f64,
     /// σ of an image's scale from the navigation: the altitude's noise over the height.
     pub scale_sigma: f64,
+    /// σ of the heading bias all images share (rad): a compass's, fixed over a survey. The
+    /// images' headings are about it, and the mosaic's overall rotation comes from their
+    /// positions (`None`: no shared bias, the mean heading is the navigation's).
+    pub heading_bias_sigma: Option<f64>,
+    /// σ of the scale bias all images share (the altitude's); used with the heading's.
+    pub scale_bias_sigma: f64,
 }
 
 impl Default for Options {
@@ -69,11 +81,14 @@ impl Default for Options {
             metres_per_pixel: None,
             key_spacing: 0.35,
             min_inliers: 15,
+            pair_points: 4.0,
             gate: 0.3,
             navigation_only: false,
             seed: 1,
             heading_sigma: 0.6f64.to_radians(),
             scale_sigma: 0.012,
+            heading_bias_sigma: Some(3f64.to_radians()),
+            scale_bias_sigma: 0.03,
         }
     }
 }
@@ -241,6 +256,82 @@ pub struct PairReport {
     pub residual_px: Option<f64>,
 }
 
+/// Where a key image saw the seabed from, after the global alignment (`report.json`'s
+/// `views`): what the parallax of a point above the seabed depends on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct View {
+    /// The image's number in the run.
+    pub image: u32,
+    /// The point of the seabed straight below the camera (north, east; m).
+    pub nadir: [f64; 2],
+    /// The camera's height above the seabed (m).
+    pub height: f64,
+    /// The footprint's corners, in order (north, east; m).
+    pub corners: [[f64; 2]; 4],
+}
+
+/// Where a point is that the mosaic draws at `p` (north, east; m) when it stands `height`
+/// above the seabed (an object's top face): each view projects it onto the seabed plane
+/// from its camera, `height / (camera height − height)` of its distance from the nadir
+/// further out, and the blending takes it mostly from the view that sees it nearest the
+/// centre (weights as steep as the blending's: the distance to the footprint's border to
+/// the sixth). `None` when no view sees the point.
+pub fn above_seabed(views: &[View], p: [f64; 2], height: f64) -> Option<[f64; 2]> {
+    let mut q = p;
+    for _ in 0..4 {
+        // The mosaic's point is the weighted mean of the views' projections
+        // n + λ·(q − n), λ = H / (H − h): solve it for q.
+        let (mut w, mut wl, mut wn) = (0.0, 0.0, [0.0; 2]);
+        for v in views {
+            let lambda = v.height / (v.height - height);
+            if !(lambda.is_finite() && lambda > 0.0) {
+                continue;
+            }
+            let seen = [
+                v.nadir[0] + lambda * (q[0] - v.nadir[0]),
+                v.nadir[1] + lambda * (q[1] - v.nadir[1]),
+            ];
+            let Some(border) = inside(&v.corners, seen) else {
+                continue;
+            };
+            let wk = border.powi(6);
+            w += wk;
+            wl += wk * lambda;
+            wn[0] += wk * (1.0 - lambda) * v.nadir[0];
+            wn[1] += wk * (1.0 - lambda) * v.nadir[1];
+        }
+        if w <= 0.0 {
+            return None;
+        }
+        q = [(p[0] - wn[0] / w) / (wl / w), (p[1] - wn[1] / w) / (wl / w)];
+    }
+    Some(q)
+}
+
+/// The distance from `p` to the border of the convex polygon `poly` when `p` is inside.
+fn inside(poly: &[[f64; 2]; 4], p: [f64; 2]) -> Option<f64> {
+    let mut d = f64::INFINITY;
+    let orient = (0..4)
+        .map(|k| poly[k][0] * poly[(k + 1) % 4][1] - poly[(k + 1) % 4][0] * poly[k][1])
+        .sum::<f64>()
+        .signum();
+    for k in 0..4 {
+        let (a, b) = (poly[k], poly[(k + 1) % 4]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = ex.hypot(ey);
+        if len <= 0.0 {
+            return None;
+        }
+        // Signed distance, positive inside.
+        let cross = (ex * (p[1] - a[1]) - ey * (p[0] - a[0])) / len * orient;
+        if cross < 0.0 {
+            return None;
+        }
+        d = d.min(cross);
+    }
+    Some(d)
+}
+
 /// What was done, for `report.json`.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Report {
@@ -274,6 +365,8 @@ pub struct Report {
     pub seconds: [f64; 4],
     /// Pairs matched and fitted per second.
     pub pairs_per_second: f64,
+    /// Each key image's view of the seabed, after the alignment.
+    pub views: Vec<View>,
 }
 
 /// The mosaic.
@@ -476,14 +569,18 @@ pub fn build(
             let accepted = sane && inliers >= options.min_inliers;
             let start = links.len();
             if let (true, Some((_, inl))) = (accepted, &fit) {
-                // At most 40 inliers per pair, spread over the list.
+                // At most 40 inliers per pair, spread over the list, together as heavy as
+                // `pair_points` independent points.
                 let step = (inl.len() / 40).max(1);
+                let used = inl.len().div_ceil(step) as f64;
+                let sigma = 1.5 * m * (used / options.pair_points).max(1.0).sqrt();
                 for &k in inl.iter().step_by(step) {
                     links.push(Link {
                         i,
                         j,
                         gi: xs[k],
                         gj: ys[k],
+                        sigma,
                     });
                 }
                 linked[i] = true;
@@ -525,6 +622,10 @@ pub fn build(
             }
         })
         .collect();
+    let common = options.heading_bias_sigma.map(|r| align::Common {
+        sigma_r: r,
+        sigma_s: options.scale_bias_sigma,
+    });
     // The navigation's motion between consecutive key images: 5 mm plus 1 % of the distance.
     let odometry: Vec<align::Odometry> = keys
         .windows(2)
@@ -566,7 +667,7 @@ pub fn build(
                 .filter(|(_, a)| **a)
                 .flat_map(|((_, r), _)| links[r.clone()].iter().copied())
                 .collect();
-            corrections = align::solve(&priors, &odometry, &used, 1.5 * m)
+            corrections = align::solve(&priors, common, &odometry, &used)
                 .ok_or_else(|| Error::Empty("the global alignment is singular".into()))?;
             let mut res: Vec<(usize, f64)> = pair_links
                 .iter()
@@ -641,6 +742,18 @@ pub fn build(
     let t3 = std::time::Instant::now();
 
     let placements: Vec<(Placement, Similarity)> = keys.into_iter().zip(corrections).collect();
+    report.views = placements
+        .iter()
+        .map(|(p, s)| {
+            let o = cam.ray(&p.pose, [0.0, 0.0]).0;
+            View {
+                image: survey.shots[p.shot].seq,
+                nadir: corrected(p.centre, s, [o[0], o[1]]),
+                height: p.seabed - o[2],
+                corners: p.corners.map(|c| corrected(p.centre, s, c)),
+            }
+        })
+        .collect();
     let (image, covered, origin) = blend(survey, &placements, &illumination, m, progress);
     let t4 = std::time::Instant::now();
     report.seconds = [
@@ -662,6 +775,10 @@ pub fn build(
     mosaic.report.quality = quality::Quality::of(survey, &mosaic);
     Ok(mosaic)
 }
+
+/// The blending's weight of a view at a point: (its distance to the view's border / 50 px)
+/// to this power.
+const BLEND_POWER: i32 = 6;
 
 /// The mean image over the key images, normalised to mean 1: how the lights and the lens
 /// shade every image alike.
@@ -782,7 +899,7 @@ fn blend(
                 // Steeply: where images overlap, the one that sees the point nearest its
                 // centre dominates (what stands off the seabed, seen from different
                 // places, would blur otherwise).
-                let w = ((border / 50.0) as f32).powi(6);
+                let w = ((border / 50.0) as f32).powi(BLEND_POWER);
                 acc[r * cols + c] += w * (v as f32 / light);
                 wsum[r * cols + c] += w;
             }
@@ -798,4 +915,63 @@ fn blend(
         }
     }
     (image, covered, origin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A view from 2 m above the seabed with its nadir at `n` and a 3 × 2 m footprint.
+    fn view(n: [f64; 2]) -> View {
+        View {
+            image: 0,
+            nadir: n,
+            height: 2.0,
+            corners: [
+                [n[0] + 1.5, n[1] - 1.0],
+                [n[0] + 1.5, n[1] + 1.0],
+                [n[0] - 1.5, n[1] + 1.0],
+                [n[0] - 1.5, n[1] - 1.0],
+            ],
+        }
+    }
+
+    #[test]
+    fn a_point_above_the_seabed_is_put_back_under_its_projection() {
+        // A top face 0.1 m up at (0.7, 0.2), seen from a camera whose nadir is the origin:
+        // drawn 0.1 / 1.9 further out on the seabed plane.
+        let v = [view([0.0, 0.0])];
+        let q = [0.7, 0.2];
+        let drawn = [q[0] * 2.0 / 1.9, q[1] * 2.0 / 1.9];
+        let back = above_seabed(&v, drawn, 0.1).expect("seen");
+        assert!(
+            (back[0] - q[0]).abs() < 1e-9 && (back[1] - q[1]).abs() < 1e-9,
+            "{back:?}"
+        );
+        // On the seabed, nothing moves; outside every footprint, nothing is known.
+        assert_eq!(above_seabed(&v, drawn, 0.0), Some(drawn));
+        assert_eq!(above_seabed(&v, [5.0, 0.0], 0.1), None);
+    }
+
+    #[test]
+    fn the_most_central_view_decides() {
+        // Two views: one with the point near its centre, one with it near its border. The
+        // mosaic shows the first's projection (the blending's weights); putting it back
+        // through the second's geometry would miss by centimetres.
+        let near = view([0.6, 0.0]);
+        let far = view([-0.7, 0.5]);
+        let q = [0.65, 0.1];
+        let seen = |v: &View| {
+            let l = v.height / (v.height - 0.1);
+            [
+                v.nadir[0] + l * (q[0] - v.nadir[0]),
+                v.nadir[1] + l * (q[1] - v.nadir[1]),
+            ]
+        };
+        let back = above_seabed(&[near.clone(), far.clone()], seen(&near), 0.1).expect("seen");
+        let off = (back[0] - q[0]).hypot(back[1] - q[1]);
+        assert!(off < 2e-3, "{back:?}: {off} m off");
+        let wrong = above_seabed(&[far], seen(&near), 0.1).expect("seen");
+        assert!((wrong[0] - q[0]).hypot(wrong[1] - q[1]) > 0.02, "{wrong:?}");
+    }
 }

@@ -93,3 +93,24 @@ fn a_textureless_image_falls_back_to_the_navigation_and_is_named() {
         m.report.warnings
     );
 }
+
+#[test]
+fn with_the_true_navigation_the_registration_neither_turns_nor_scales_the_mosaic() {
+    // The navigation is the truth (σ 1 cm): what the pairs share (one texture, one
+    // lighting, one fit) must not add up to an overall rotation or scale. Weighed as 40
+    // independent points a pair, they shrank the mosaic of the default survey by 0.5 %
+    // (this one by 0.1 %, absolute 0.6 px; now 0.01 %, 0.15 px).
+    let s = survey(4, 2.0, false);
+    let q = build(&s, false).report.quality.expect("truth");
+    let [dn, de, rot, scale] = q.placement;
+    eprintln!(
+        "true navigation: placement {:?}, absolute {:.2} px",
+        q.placement, q.absolute_rms_px
+    );
+    assert!(
+        scale.abs() < 3e-4 && rot.abs() < 0.05 && dn.hypot(de) < 0.005,
+        "{:?}",
+        q.placement
+    );
+    assert!(q.absolute_rms_px < 0.4, "{:.2} px", q.absolute_rms_px);
+}

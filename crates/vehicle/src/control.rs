@@ -1,5 +1,7 @@
-//! Controllers: cascaded position → velocity → force loops for surge, sway, heave and yaw
-//! (roll and pitch are passively stable), and the thruster allocation.
+//! Controllers: cascaded position → velocity → force loops for surge, sway, heave and yaw,
+//! a pitch hold on the heave pair (roll is passively stable; pitch is too, but the arm's
+//! drag in a current tilts the vehicle by 10° against its metacentric stiffness alone), and
+//! the thruster allocation.
 
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -129,6 +131,9 @@ pub struct ControlParams {
     pub linear_damping: [f64; 4],
     /// Integral limit (N, N·m).
     pub integral_limit: f64,
+    /// Pitch hold (level) through the heave pair whenever heave is controlled: stiffness
+    /// (N·m/rad), damping (N·m·s/rad), integral gain (N·m/(rad·s)); zeros turn it off.
+    pub pitch: [f64; 3],
 }
 
 impl Default for ControlParams {
@@ -141,6 +146,7 @@ impl Default for ControlParams {
             quadratic_damping: [148.0, 148.0, 148.0, 180.0],
             linear_damping: [0.0, 0.0, 0.0, 130.0],
             integral_limit: 120.0,
+            pitch: [300.0, 100.0, 100.0],
         }
     }
 }
@@ -192,6 +198,8 @@ fn wrap(a: f64) -> f64 {
 pub struct Controller {
     params: ControlParams,
     integral: SVector<f64, 4>,
+    /// The pitch hold's integral (N·m).
+    pitch_integral: f64,
     /// The heading at the last step: the surge and sway integrals, a world-fixed
     /// disturbance seen in the body frame, turn with the vehicle.
     last_yaw: Option<f64>,
@@ -203,6 +211,7 @@ impl Controller {
         Self {
             params,
             integral: SVector::zeros(),
+            pitch_integral: 0.0,
             last_yaw: None,
         }
     }
@@ -210,6 +219,7 @@ impl Controller {
     /// Forgets the integrators (when a new primitive takes over).
     pub fn reset(&mut self) {
         self.integral = SVector::zeros();
+        self.pitch_integral = 0.0;
     }
 
     /// The body wrench (X, Y, Z, K, M, N) for `goal` given the navigation, over `dt` s.
@@ -286,6 +296,17 @@ impl Controller {
             let feedforward = p.linear_damping[k] * r + p.quadratic_damping[k] * r.abs() * r;
             force[k] = feedforward + p.kp_velocity[k] * e + self.integral[k];
         }
-        [force[0], force[1], force[2], 0.0, 0.0, force[3]]
+        // Level, while the heave pair is in use (at the surface it is not).
+        let [kp, kd, ki] = p.pitch;
+        let pitch = if active[2] {
+            let theta = nav.rpy[1];
+            self.pitch_integral =
+                (self.pitch_integral - ki * theta * dt).clamp(-p.integral_limit, p.integral_limit);
+            -kp * theta - kd * nav.rates[1] + self.pitch_integral
+        } else {
+            self.pitch_integral = 0.0;
+            0.0
+        };
+        [force[0], force[1], force[2], 0.0, pitch, force[3]]
     }
 }

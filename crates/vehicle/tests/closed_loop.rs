@@ -20,13 +20,22 @@ struct Run {
 
 impl Run {
     fn new(scenario: Scenario, mode: Mode) -> Self {
+        Self::with(scenario, mode, None, ControlParams::default())
+    }
+
+    fn with(
+        scenario: Scenario,
+        mode: Mode,
+        arm: Option<sim::ArmParams>,
+        control: ControlParams,
+    ) -> Self {
         let start = scenario.start;
         let p = VehicleParams::girona500();
         let alloc = allocator(&p);
         Self {
-            drivers: SimDrivers::new(Simulation::new(scenario, p, None).expect("valid")),
+            drivers: SimDrivers::new(Simulation::new(scenario, p, arm).expect("valid")),
             nav: Navigator::new(NavigatorParams::default(), mode, start, 0.5),
-            ctl: Controller::new(ControlParams::default()),
+            ctl: Controller::new(control),
             alloc,
             inbox: Vec::new(),
         }
@@ -105,6 +114,65 @@ fn station_keeping_holds_position_and_heading_in_a_current() {
     assert!(mean < 0.3 && max < 0.8, "mean {mean}, max {max}");
     assert!(yaw_max < 3f64.to_radians(), "yaw {yaw_max}");
     assert!(depth_max < 0.2, "depth {depth_max}");
+}
+
+/// The largest pitch (rad) while holding station 1.25 m above the seabed in a 0.3 m/s
+/// current from ahead and to port, the arm reaching out and down to 1.2 m below (as it
+/// does for a grasp), with these gains.
+fn pitch_with_the_arm_out(control: ControlParams) -> f64 {
+    let mut s = scenario([0.15, 0.26, 0.0]);
+    s.start = [0.0, 0.0, 10.75];
+    let mut run = Run::with(s, Mode::Usbl, Some(sim::ArmParams::arm5e()), control);
+    let reach = [-0.15, 1.2, 0.55, 0.15];
+    let goal = |_: f64, _: &NavState| Goal {
+        north_east: Some([0.0, 0.0]),
+        horizontal_velocity: [0.0; 2],
+        depth: Setpoint::Position(10.75),
+        yaw: Setpoint::Position(-0.3),
+    };
+    let mut worst = 0.0f64;
+    for k in 0..60 {
+        // The arm's joints driven towards the reach, one second at a time.
+        let q = run.drivers.sim.sim().arm_angles();
+        let speeds: Vec<f64> = q
+            .iter()
+            .zip(reach)
+            .map(|(a, b)| (0.8 * (b - a)).clamp(-0.3, 0.3))
+            .collect();
+        run.drivers
+            .sim
+            .sim_mut()
+            .set_arm_velocities(&speeds)
+            .expect("4 joints");
+        run.run(1.0, goal, |t, _, truth| {
+            if k >= 10 && t > 10.0 {
+                worst = worst.max(truth.rpy[1].abs());
+            }
+        });
+    }
+    worst
+}
+
+#[test]
+fn the_pitch_hold_keeps_the_vehicle_level_with_the_arm_out_in_a_current() {
+    let held = pitch_with_the_arm_out(ControlParams::default());
+    let free = pitch_with_the_arm_out(ControlParams {
+        pitch: [0.0; 3],
+        ..ControlParams::default()
+    });
+    eprintln!(
+        "arm out in a 0.3 m/s current: pitch up to {:.1}° held, {:.1}° without the hold",
+        held.to_degrees(),
+        free.to_degrees()
+    );
+    assert!(held < 2.5f64.to_radians(), "{:.1}°", held.to_degrees());
+    // Without it: 4.1° here (and 11° in a grasp attempt whose jaws met the seabed).
+    assert!(
+        free > 3.5f64.to_radians() && free > 1.5 * held,
+        "{:.1}° against {:.1}°",
+        free.to_degrees(),
+        held.to_degrees()
+    );
 }
 
 /// A ten-minute lawnmower, navigated with USBL and in dead reckoning on the same sensors.

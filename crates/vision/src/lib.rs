@@ -300,6 +300,7 @@ pub fn find(
             if m.n < options.min_fill * size[0] * size[1] {
                 return None;
             }
+            let axis = edge_axis(image, centroid, axis, size).unwrap_or(axis);
             let outside = ring_mean(image, centroid, axis, size)?;
             let mean = m.sv / m.n;
             if mean < options.min_edge_contrast * outside {
@@ -333,6 +334,118 @@ pub fn find(
         .collect();
     out.sort_by(|a, b| b.0.total_cmp(&a.0));
     out.into_iter().map(|(_, c)| c).collect()
+}
+
+/// The box's axis from its long edges: the moments' axis tilts when part of the face is
+/// shaded or cut off by the bright mask (a mosaic's seam across the target, the lights'
+/// fall-off), its straight edges do not. Along scanlines across the moments' axis, each
+/// long edge is where the grey level first falls halfway from the scanline's middle to
+/// the ring outside (subpixel, so shading along the face does not move it); a line fitted
+/// robustly to each edge's points ([`robust_line`]: a scanline may meet an end or a
+/// shaded part instead) gives its direction. `None` (keep the moments') when an edge has fewer than 8 points or the
+/// correction is more than 20°.
+fn edge_axis(image: &GrayImage, centre: [f64; 2], axis: f64, size: [f64; 2]) -> Option<f64> {
+    let (s, c) = axis.sin_cos();
+    let (e1, e2) = ([s, -c], [c, s]);
+    let (hl, hw) = (size[0] / 2.0, size[1] / 2.0);
+    let at = |a: f64, b: f64| {
+        bilinear(
+            image,
+            centre[0] + a * e1[0] + b * e2[0],
+            centre[1] + a * e1[1] + b * e2[1],
+        )
+    };
+    const LINES: usize = 24;
+    let mut slopes = Vec::new();
+    for side in [1.0, -1.0] {
+        let mut pts: Vec<[f64; 2]> = Vec::new();
+        for k in 0..LINES {
+            let a = (k as f64 + 0.5) / LINES as f64 * 1.6 * hl - 0.8 * hl;
+            let (Some(inside), Some(outside)) = (at(a, 0.0), at(a, side * EDGE_MARGIN * hw)) else {
+                continue;
+            };
+            if inside <= outside {
+                continue;
+            }
+            let mid = (inside + outside) / 2.0;
+            // Half-pixel steps out from the middle line.
+            let steps = (2.0 * EDGE_MARGIN * hw).ceil() as usize;
+            let mut prev = inside;
+            for j in 1..=steps {
+                let b = j as f64 * 0.5;
+                let Some(v) = at(a, side * b) else { break };
+                if v < mid {
+                    let f = (prev - mid) / (prev - v).max(1e-9);
+                    pts.push([a, b - 0.5 + 0.5 * f]);
+                    break;
+                }
+                prev = v;
+            }
+        }
+        let fit = robust_line(&pts)?;
+        // The edge at +b leans by atan(slope) from the axis; at −b the sign turns.
+        slopes.push(side * fit.1);
+    }
+    let turn = ((slopes[0] + slopes[1]) / 2.0).atan();
+    if turn.abs() > 20f64.to_radians() {
+        return None;
+    }
+    // b grows along e2 (clockwise of e1): a positive slope turns the axis clockwise.
+    let mut best = axis + turn;
+    let half = std::f64::consts::FRAC_PI_2;
+    if best > half {
+        best -= std::f64::consts::PI;
+    } else if best <= -half {
+        best += std::f64::consts::PI;
+    }
+    Some(best)
+}
+
+/// The line through the most of `pts` within 1 px (every pair tried), fitted again by
+/// least squares on those; `None` under 8 of them.
+fn robust_line(pts: &[[f64; 2]]) -> Option<(f64, f64)> {
+    let mut best: Vec<[f64; 2]> = Vec::new();
+    for (i, p) in pts.iter().enumerate() {
+        for q in &pts[i + 1..] {
+            if (q[0] - p[0]).abs() < 1e-9 {
+                continue;
+            }
+            let c1 = (q[1] - p[1]) / (q[0] - p[0]);
+            let c0 = p[1] - c1 * p[0];
+            let near: Vec<[f64; 2]> = pts
+                .iter()
+                .copied()
+                .filter(|r| (r[1] - (c0 + c1 * r[0])).abs() <= 1.0)
+                .collect();
+            if near.len() > best.len() {
+                best = near;
+            }
+        }
+    }
+    if best.len() < 8 {
+        return None;
+    }
+    line(&best)
+}
+
+/// The least-squares line `y = c0 + c1·x` through `pts` ([x, y]); `None` under 2 points
+/// or when they stand on one x.
+fn line(pts: &[[f64; 2]]) -> Option<(f64, f64)> {
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return None;
+    }
+    let (mx, my) = (
+        pts.iter().map(|p| p[0]).sum::<f64>() / n,
+        pts.iter().map(|p| p[1]).sum::<f64>() / n,
+    );
+    let sxx: f64 = pts.iter().map(|p| (p[0] - mx).powi(2)).sum();
+    if sxx <= 1e-9 {
+        return None;
+    }
+    let sxy: f64 = pts.iter().map(|p| (p[0] - mx) * (p[1] - my)).sum();
+    let c1 = sxy / sxx;
+    Some((my - c1 * mx, c1))
 }
 
 /// The ring [`Options::min_edge_contrast`] looks at: the moment rectangle grown by this.
@@ -388,7 +501,8 @@ pub struct Appearance {
     values: Vec<u8>,
 }
 
-/// The grid's sample points: cell centres, each the mean of 3 × 3 bilinear samples.
+/// The grid's sample points: cell centres, each the mean of 3 × 3 bilinear samples; `None`
+/// when any cell leaves the image.
 fn grid(
     image: &GrayImage,
     centre: [f64; 2],
@@ -396,6 +510,20 @@ fn grid(
     size: [f64; 2],
     cells: [usize; 2],
 ) -> Option<Vec<f64>> {
+    grid_cells(image, centre, axis, size, cells)
+        .into_iter()
+        .collect()
+}
+
+/// [`grid`]'s cells one by one: `None` for a cell partly outside the image or on pixels
+/// without data.
+fn grid_cells(
+    image: &GrayImage,
+    centre: [f64; 2],
+    axis: f64,
+    size: [f64; 2],
+    cells: [usize; 2],
+) -> Vec<Option<f64>> {
     let (s, c) = axis.sin_cos();
     // Along: from up clockwise (sin a, −cos a); across: that turned a right angle clockwise.
     let e1 = [s, -c];
@@ -405,21 +533,26 @@ fn grid(
     let mut out = Vec::with_capacity(na * nc);
     for i in 0..na {
         for j in 0..nc {
-            let mut acc = 0.0;
+            let mut acc = Some(0.0);
             for di in 0..3 {
                 for dj in 0..3 {
                     let a = (i as f64 + (di as f64 + 0.5) / 3.0 - na as f64 / 2.0) * step_a;
                     let b = (j as f64 + (dj as f64 + 0.5) / 3.0 - nc as f64 / 2.0) * step_c;
                     let x = centre[0] + a * e1[0] + b * e2[0];
                     let y = centre[1] + a * e1[1] + b * e2[1];
-                    acc += bilinear(image, x, y)?;
+                    acc = acc.zip(bilinear(image, x, y)).map(|(s, v)| s + v);
                 }
             }
-            out.push(acc / 9.0);
+            out.push(acc.map(|s| s / 9.0));
         }
     }
-    Some(out)
+    out
 }
+
+/// [`Appearance::score`] needs at least this share of the grid's cells in the image (a
+/// target seen near the frame's edge, close below the camera, has part of its margin
+/// outside), and every cell of its interior.
+pub const MIN_COVER: f64 = 0.6;
 
 /// The grey level at (x, y) (pixel centres at integers), `None` outside the image or on a
 /// pixel without data.
@@ -496,7 +629,8 @@ impl Appearance {
 
     /// How much the region at `centre`, `axis`, `size` in `image` looks like this target:
     /// the normalised cross-correlation of the grids, the better of the two directions of
-    /// the axis (in [−1, 1]); `None` when the grid leaves the image.
+    /// the axis (in [−1, 1]), over the cells in the image; `None` when fewer than
+    /// [`MIN_COVER`] of them or not all of the interior's are.
     pub fn score(
         &self,
         image: &GrayImage,
@@ -504,16 +638,28 @@ impl Appearance {
         axis: f64,
         size: [f64; 2],
     ) -> Option<f64> {
-        let g = grid(image, centre, axis, size, [self.along, self.across])?;
-        let t: Vec<f64> = self.values.iter().map(|&v| f64::from(v)).collect();
+        let cells = grid_cells(image, centre, axis, size, [self.along, self.across]);
         let inside = self.interior();
-        let pick = |v: &[f64]| -> Vec<f64> { inside.iter().map(|&i| v[i]).collect() };
-        let (gi, ti) = (pick(&g), pick(&t));
+        let seen = cells.iter().filter(|c| c.is_some()).count();
+        if (seen as f64) < MIN_COVER * cells.len() as f64
+            || inside.iter().any(|&i| cells[i].is_none())
+        {
+            return None;
+        }
+        let t: Vec<f64> = self.values.iter().map(|&v| f64::from(v)).collect();
+        let ti: Vec<f64> = inside.iter().map(|&i| t[i]).collect();
+        let gi: Vec<f64> = inside.iter().filter_map(|&i| cells[i]).collect();
         // The interior's own pattern counts when the target has one (a plain box's
         // interior is flat: its correlation would be the noise's).
         let patterned = spread(&ti) > 0.15 * spread(&t);
         let both = |t: &[f64], ti: &[f64]| {
-            let whole = ncc(&g, t);
+            // The whole grid over the cells in the image.
+            let (a, b): (Vec<f64>, Vec<f64>) = cells
+                .iter()
+                .zip(t)
+                .filter_map(|(c, t)| c.map(|c| (c, *t)))
+                .unzip();
+            let whole = ncc(&a, &b);
             if patterned {
                 0.5 * (whole + ncc(&gi, ti))
             } else {

@@ -272,3 +272,70 @@ fn an_even_bright_box_that_fades_into_a_halo_has_no_edge() {
     };
     assert_eq!(find(&faded, t.size, None, &lax).len(), 1);
 }
+
+#[test]
+fn a_face_half_in_shade_keeps_its_axis_from_its_edges() {
+    // A mosaic's seam runs slanted across the face: beyond it the face is darker (another
+    // view, another exposure). The bright region is then a trapezoid whose moments lean
+    // by several degrees; the box's straight edges do not.
+    let t = Drawn {
+        centre: [330.0, 250.0],
+        axis: 1.2,
+        size: [130.0, 80.0],
+        spot: 0.0,
+    };
+    let img = draw(&[t], 4, 1.0);
+    let (s, c) = t.axis.sin_cos();
+    let shaded = GrayImage::from_fn(640, 480, |x, y| {
+        let (dx, dy) = (f64::from(x) - 330.0, f64::from(y) - 250.0);
+        let (along, across) = (dx * s - dy * c, dx * c + dy * s);
+        let v = f64::from(img.get_pixel(x, y)[0]);
+        let inside = along.abs() < 0.46 * 130.0 && across.abs() < 0.46 * 80.0;
+        let beyond = along < -42.0 + 0.6 * across;
+        image::Luma([if inside && beyond {
+            (v * 0.45) as u8
+        } else {
+            v as u8
+        }])
+    });
+    let found = find(&shaded, [130.0, 80.0], None, &Options::default());
+    let c = found.first().expect("found");
+    assert!(
+        axis_error(c.axis, 1.2) < 0.5f64.to_radians(),
+        "{c:?}: {:.2}° off",
+        axis_error(c.axis, 1.2).to_degrees()
+    );
+}
+
+#[test]
+fn a_target_near_the_frame_edge_is_scored_on_the_cells_in_view() {
+    // Close below the camera the target is large, and off centre its appearance grid's
+    // margin (1.5 × its box) leaves the frame: the cells in view decide, as long as they
+    // are most of the grid and the whole interior. It was dropped before (the search in a
+    // current flew over the target and never matched it).
+    let model = Drawn {
+        centre: [320.0, 240.0],
+        axis: 0.3,
+        size: [90.0, 56.0],
+        spot: 1.0,
+    };
+    let mosaic = draw(&[model], 5, 1.0);
+    let m = &find(&mosaic, [90.0, 56.0], None, &Options::default())[0];
+    let appearance = Appearance::sample(&mosaic, m.centroid, m.axis, m.size).expect("inside");
+    let target = Drawn {
+        centre: [555.0, 260.0],
+        axis: 0.1,
+        size: [210.0, 134.0],
+        spot: 1.0,
+    };
+    let frame = draw(&[target], 6, 1.0);
+    let seen = find(
+        &frame,
+        [210.0, 134.0],
+        Some(&appearance),
+        &Options::default(),
+    );
+    let c = seen.first().expect("scored on the cells in view");
+    assert!((c.centroid[0] - 555.0).abs() < 3.0, "{c:?}");
+    assert!(c.score.expect("scored") > 0.6, "{c:?}");
+}
