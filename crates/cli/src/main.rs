@@ -198,6 +198,13 @@ enum Command {
         after_help = epilogue("Example:\n  rauvi-cli target mosaic --size 0.3,0.19 -o target.xml\n\nExit code 1: no region of that size.", &CHECKS)
     )]
     Target(survey::TargetArgs),
+    /// Serve the operator's HMI: a web page (embedded in the binary) and its JSON API — the
+    /// shipped missions, verification with diagnostics and the certificate, the survey's
+    /// mosaic. Loopback only unless --listen says otherwise, and then with --token.
+    #[command(
+        after_help = epilogue("Examples:\n  rauvi-cli hmi --mosaic mosaic\n  rauvi-cli hmi --listen 0.0.0.0:8080 --token $(head -c 24 /dev/urandom | base64)\n\nThen open http://127.0.0.1:8080/ (with ?token=… when there is one). docs/hmi.md has the API.", &MAKES)
+    )]
+    Hmi(HmiArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.
     #[command(after_help = epilogue("Example:\n  rauvi-cli catalog --catalog my_primitives.toml", &MAKES))]
     Catalog {
@@ -265,6 +272,55 @@ impl Exit {
 
 /// A command's `--help` epilogue: `text`, then the exit codes it can end with, written from
 /// [`Exit`] so that the list and the codes cannot disagree.
+/// Arguments of `hmi`.
+#[derive(clap::Args)]
+struct HmiArgs {
+    /// Address to listen on; anything but loopback needs --token.
+    #[arg(long, default_value = "127.0.0.1:8080", value_name = "ADDR:PORT")]
+    listen: std::net::SocketAddr,
+    /// Access token every API request must carry (at least 16 characters).
+    #[arg(long, value_name = "TOKEN")]
+    token: Option<String>,
+    /// A `rauvi-cli mosaic` directory the page may show.
+    #[arg(long, value_name = "DIR")]
+    mosaic: Option<PathBuf>,
+    /// The directory the shipped missions are under (its `missions/`).
+    #[arg(long, default_value = ".", value_name = "DIR")]
+    root: PathBuf,
+}
+
+/// `rauvi-cli hmi`: serves the page until Ctrl-C.
+fn hmi_serve(a: HmiArgs) -> Result<Exit, Fail> {
+    let bad = |e: hmi::Error| Fail(Exit::BadInput, e.to_string());
+    if let Some(w) = hmi::check_listen(a.listen, a.token.as_deref()).map_err(bad)? {
+        eprintln!("{w}");
+    }
+    if let Some(m) = &a.mosaic
+        && !m.join("mosaic.png").is_file()
+    {
+        return Err(Fail(
+            Exit::BadInput,
+            format!("--mosaic {}: no mosaic.png in it", m.display()),
+        ));
+    }
+    let config = hmi::Config {
+        root: a.root,
+        mosaic: a.mosaic,
+        token: a.token,
+    };
+    let runtime = tokio::runtime::Runtime::new().map_err(|e| {
+        Fail(
+            Exit::Failed,
+            format!("cannot start the server's runtime: {e}"),
+        )
+    })?;
+    eprintln!("the HMI is on http://{}/ (Ctrl-C stops it)", a.listen);
+    runtime
+        .block_on(hmi::serve(a.listen, config))
+        .map_err(bad)?;
+    Ok(Exit::Ok)
+}
+
 fn epilogue(text: &str, codes: &[Exit]) -> String {
     let mut s = format!("{text}\n\nExit codes:");
     for &c in codes {
@@ -548,6 +604,7 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
         Command::Seabed(args) => survey::seabed(args),
         Command::Mosaic(args) => survey::mosaic(args),
         Command::Target(args) => survey::target(args),
+        Command::Hmi(args) => hmi_serve(args),
         Command::Catalog { catalogs, json } => {
             let c = load_catalog(&catalogs)?;
             if json {

@@ -464,3 +464,24 @@ fn a_closed_standard_output_is_no_panic() {
         text(&out.stderr)
     );
 }
+
+#[test]
+fn hmi_refuses_to_serve_the_network_without_a_token() {
+    let o = cli(&["hmi", "--listen", "0.0.0.0:18090"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("--token"), "{}", text(&o.stderr));
+    let o = cli(&["hmi", "--listen", "0.0.0.0:18090", "--token", "short"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("at least 16"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = cli(&["hmi", "--mosaic", "missions"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("no mosaic.png"),
+        "{}",
+        text(&o.stderr)
+    );
+}

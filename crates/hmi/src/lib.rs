@@ -1,0 +1,396 @@
+//! The operator's HMI (issue #16, `docs/hmi.md`): one web page, embedded in the binary, and
+//! the JSON API behind it, served by axum. This first part has what every later page needs:
+//! the shipped missions, a mission verified as `rauvi-cli verify` does (diagnostics, the
+//! certificate), the survey's mosaic files, and the server's rules — loopback unless told
+//! otherwise, an access token on any other address, files only from the page's own assets
+//! and the directories given on the command line.
+//!
+//! The router is a plain [`axum::Router`]: tests drive it without a socket
+//! (`tower::ServiceExt::oneshot`), `rauvi-cli hmi` serves it on one.
+
+#![deny(unsafe_code)]
+
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
+
+use axum::Router;
+use axum::body::Body;
+use axum::extract::{Query, Request, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+/// The page's files (`crates/hmi/web/`), in the binary.
+#[derive(rust_embed::Embed)]
+#[folder = "web/"]
+struct Assets;
+
+/// What the server serves.
+#[derive(Clone, Debug, Default)]
+pub struct Config {
+    /// The directory the shipped missions are under (`DIR/missions/…`): the repository.
+    pub root: PathBuf,
+    /// A `rauvi-cli mosaic` directory, served under `/files/mosaic/`.
+    pub mosaic: Option<PathBuf>,
+    /// The access token every API and file request must carry (`Authorization: Bearer T`
+    /// or `?token=T`); required when listening on anything but loopback.
+    pub token: Option<String>,
+}
+
+/// Why the server does not start.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Another address than loopback without a token.
+    #[error(
+        "listening on {0} serves the HMI to the network: give an access token (--token), or listen on 127.0.0.1"
+    )]
+    Exposed(SocketAddr),
+    /// The token is too short to guard anything.
+    #[error("the access token must have at least 16 characters")]
+    WeakToken,
+    /// The socket.
+    #[error("cannot listen on {0}: {1}")]
+    Listen(SocketAddr, std::io::Error),
+}
+
+/// Checks the address and token before serving; `Ok(Some(warning))` when the page is served
+/// beyond this machine.
+pub fn check_listen(addr: SocketAddr, token: Option<&str>) -> Result<Option<String>, Error> {
+    if let Some(t) = token
+        && t.chars().count() < 16
+    {
+        return Err(Error::WeakToken);
+    }
+    if addr.ip().is_loopback() {
+        return Ok(None);
+    }
+    match token {
+        None => Err(Error::Exposed(addr)),
+        Some(_) => Ok(Some(format!(
+            "warning: the HMI listens on {addr}, beyond this machine; every request needs the access token"
+        ))),
+    }
+}
+
+/// The HMI's routes over `config`.
+pub fn router(config: Config) -> Router {
+    let state = Arc::new(config);
+    let guarded = Router::new()
+        .route("/api/status", get(status))
+        .route("/api/missions", get(missions))
+        .route("/api/mission", get(mission))
+        .route("/api/verify", post(verify))
+        .route("/files/mosaic/{*path}", get(mosaic_file))
+        .route_layer(middleware::from_fn_with_state(state.clone(), guard));
+    Router::new()
+        .route("/", get(index))
+        .route("/assets/{*path}", get(asset))
+        .merge(guarded)
+        .fallback(not_found)
+        .with_state(state)
+}
+
+/// Serves [`router`] on `addr` until Ctrl-C.
+pub async fn serve(addr: SocketAddr, config: Config) -> Result<(), Error> {
+    let listener = tokio::net::TcpListener::bind(addr)
+        .await
+        .map_err(|e| Error::Listen(addr, e))?;
+    axum::serve(listener, router(config))
+        .with_graceful_shutdown(async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
+        .await
+        .map_err(|e| Error::Listen(addr, e))
+}
+
+type Shared = Arc<Config>;
+
+/// An error as the API answers it: a status and `{"error": why}`.
+fn fail(status: StatusCode, why: impl Into<String>) -> Response {
+    (status, axum::Json(json!({ "error": why.into() }))).into_response()
+}
+
+async fn not_found() -> Response {
+    fail(StatusCode::NOT_FOUND, "no such page or endpoint")
+}
+
+/// The token check of the API and the files.
+async fn guard(State(config): State<Shared>, request: Request, next: Next) -> Response {
+    let Some(token) = &config.token else {
+        return next.run(request).await;
+    };
+    let bearer = request
+        .headers()
+        .get(header::AUTHORIZATION)
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.strip_prefix("Bearer "));
+    let query = request.uri().query().and_then(|q| {
+        q.split('&')
+            .find_map(|kv| kv.strip_prefix("token="))
+            .map(str::to_owned)
+    });
+    let given = bearer.map(str::to_owned).or(query);
+    if given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {
+        next.run(request).await
+    } else {
+        fail(
+            StatusCode::UNAUTHORIZED,
+            "this HMI needs its access token (Authorization: Bearer …, or ?token=…)",
+        )
+    }
+}
+
+/// Equal bytes, in a time that does not depend on where they differ.
+fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+async fn index() -> Response {
+    asset_response("index.html")
+}
+
+async fn asset(axum::extract::Path(path): axum::extract::Path<String>) -> Response {
+    asset_response(&path)
+}
+
+fn asset_response(path: &str) -> Response {
+    match Assets::get(path) {
+        Some(file) => {
+            let mime = match path.rsplit('.').next() {
+                Some("html") => "text/html; charset=utf-8",
+                Some("js") => "text/javascript; charset=utf-8",
+                Some("css") => "text/css; charset=utf-8",
+                Some("svg") => "image/svg+xml",
+                Some("png") => "image/png",
+                _ => "application/octet-stream",
+            };
+            let mut r = Response::new(Body::from(file.data.into_owned()));
+            r.headers_mut()
+                .insert(header::CONTENT_TYPE, HeaderValue::from_static(mime));
+            r
+        }
+        None => fail(StatusCode::NOT_FOUND, format!("no asset {path}")),
+    }
+}
+
+/// `GET /api/status`: what this server has.
+async fn status(State(config): State<Shared>) -> Response {
+    axum::Json(json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "mosaic": config.mosaic.as_ref().map(|m| m.display().to_string()),
+        "token": config.token.is_some(),
+    }))
+    .into_response()
+}
+
+/// `GET /api/missions`: the shipped missions (`missions/**/*.mcl`), relative to the root.
+async fn missions(State(config): State<Shared>) -> Response {
+    let mut found = Vec::new();
+    collect_missions(&config.root, &config.root.join("missions"), &mut found);
+    found.sort();
+    axum::Json(json!({ "missions": found })).into_response()
+}
+
+fn collect_missions(root: &Path, dir: &Path, out: &mut Vec<String>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            collect_missions(root, &p, out);
+        } else if p.extension().is_some_and(|x| x == "mcl")
+            && let Ok(rel) = p.strip_prefix(root)
+        {
+            out.push(rel.to_string_lossy().replace('\\', "/"));
+        }
+    }
+}
+
+/// A path given by a client, made safe: only plain names (no `..`, no root, no prefix),
+/// joined under `base`, and still under it once links are resolved. `None` otherwise.
+pub fn confined(base: &Path, rel: &str) -> Option<PathBuf> {
+    let rel = Path::new(rel);
+    if rel.as_os_str().is_empty() || !rel.components().all(|c| matches!(c, Component::Normal(_))) {
+        return None;
+    }
+    let base = base.canonicalize().ok()?;
+    let full = base.join(rel).canonicalize().ok()?;
+    full.starts_with(&base).then_some(full)
+}
+
+#[derive(Deserialize)]
+struct MissionQuery {
+    path: String,
+}
+
+/// `GET /api/mission?path=missions/…mcl`: a shipped mission's source and its parameter file.
+async fn mission(State(config): State<Shared>, Query(q): Query<MissionQuery>) -> Response {
+    let missions = config.root.join("missions");
+    let rel = q.path.strip_prefix("missions/").unwrap_or(&q.path);
+    let Some(file) = confined(&missions, rel).filter(|p| p.extension().is_some_and(|x| x == "mcl"))
+    else {
+        return fail(
+            StatusCode::NOT_FOUND,
+            format!("no shipped mission {}", q.path),
+        );
+    };
+    match std::fs::read_to_string(&file) {
+        Ok(source) => {
+            let params = std::fs::read_to_string(file.with_extension("params.toml")).ok();
+            axum::Json(json!({ "path": q.path, "source": source, "params": params }))
+                .into_response()
+        }
+        Err(e) => fail(StatusCode::NOT_FOUND, format!("{}: {e}", q.path)),
+    }
+}
+
+/// `POST /api/verify`'s body.
+#[derive(Deserialize)]
+pub struct VerifyRequest {
+    /// The mission's MCL source.
+    pub source: String,
+    /// Its parameters as the TOML of a `.params.toml` file, if any.
+    #[serde(default)]
+    pub params: Option<String>,
+    /// The name diagnostics give the source.
+    #[serde(default)]
+    pub name: Option<String>,
+}
+
+/// What `POST /api/verify` answers.
+#[derive(Serialize)]
+pub struct VerifyReply {
+    /// It compiled.
+    pub compiled: bool,
+    /// It is proved deadlock-free and properly terminating by construction.
+    pub proved: bool,
+    /// Places, transitions, arcs of the net.
+    pub net: Option<[usize; 3]>,
+    /// Primitives used, with their counts.
+    pub primitives: BTreeMap<String, usize>,
+    /// Parameters left unbound (such a mission verifies, but cannot run).
+    pub unbound: Vec<String>,
+    /// The certificate (`petri::Certificate`), as `rauvi-cli verify --json` gives it.
+    pub certificate: Option<Value>,
+    /// What leaves each loop.
+    pub loops: Option<Value>,
+    /// Errors and warnings, each with its code, message and place.
+    pub diagnostics: Vec<Value>,
+    /// The same, rendered as the command line shows them (no colour).
+    pub rendered: String,
+}
+
+/// `POST /api/verify`: compile and prove a mission, as `rauvi-cli verify` does.
+async fn verify(headers: HeaderMap, body: axum::body::Bytes) -> Response {
+    let json = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.starts_with("application/json"));
+    if !json {
+        return fail(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "send the mission as JSON: {\"source\": \"…\", \"params\": \"…\"}",
+        );
+    }
+    let request: VerifyRequest = match serde_json::from_slice(&body) {
+        Ok(r) => r,
+        Err(e) => return fail(StatusCode::BAD_REQUEST, format!("the request: {e}")),
+    };
+    match verify_mission(&request) {
+        Ok(reply) => axum::Json(reply).into_response(),
+        Err(why) => fail(StatusCode::BAD_REQUEST, why),
+    }
+}
+
+/// The verification behind `POST /api/verify`; `Err` for input that is not a mission at
+/// all (bad parameters, no catalog), `Ok` with `compiled: false` for a mission with errors.
+pub fn verify_mission(request: &VerifyRequest) -> Result<VerifyReply, String> {
+    const MAX_SOURCE: usize = 1 << 20;
+    if request.source.len() > MAX_SOURCE {
+        return Err(format!(
+            "a mission of {} bytes: at most {MAX_SOURCE}",
+            request.source.len()
+        ));
+    }
+    let name = request.name.as_deref().unwrap_or("mission");
+    let catalog = mcl::Catalog::builtin().map_err(|e| format!("the catalog: {e}"))?;
+    let bindings = match &request.params {
+        Some(text) => mcl::compile::params_from_toml(text, "params")?,
+        None => BTreeMap::new(),
+    };
+    let diagnostics = |d: &[mcl::Diagnostic]| -> Vec<Value> {
+        d.iter()
+            .map(|d| serde_json::to_value(d).unwrap_or(Value::Null))
+            .collect()
+    };
+    Ok(
+        match mcl::compile_source(&request.source, &catalog, &bindings) {
+            Ok(c) => {
+                let net = &c.net;
+                VerifyReply {
+                    compiled: true,
+                    proved: net.certificate().is_proved(),
+                    net: Some([
+                        net.net().place_count(),
+                        net.net().transition_count(),
+                        net.net().arc_count(),
+                    ]),
+                    primitives: c.primitives.clone(),
+                    unbound: c.unbound().into_iter().map(str::to_owned).collect(),
+                    certificate: serde_json::to_value(net.certificate()).ok(),
+                    loops: serde_json::to_value(&c.loops).ok(),
+                    diagnostics: diagnostics(&c.warnings),
+                    rendered: mcl::render(&c.warnings, name, &request.source, false),
+                }
+            }
+            Err(d) => VerifyReply {
+                compiled: false,
+                proved: false,
+                net: None,
+                primitives: BTreeMap::new(),
+                unbound: Vec::new(),
+                certificate: None,
+                loops: None,
+                diagnostics: diagnostics(&d),
+                rendered: mcl::render(&d, name, &request.source, false),
+            },
+        },
+    )
+}
+
+/// `GET /files/mosaic/PATH`: a file of the `--mosaic` directory, nothing outside it.
+async fn mosaic_file(
+    State(config): State<Shared>,
+    axum::extract::Path(path): axum::extract::Path<String>,
+) -> Response {
+    let Some(dir) = &config.mosaic else {
+        return fail(StatusCode::NOT_FOUND, "no --mosaic directory was given");
+    };
+    let Some(file) = confined(dir, &path) else {
+        return fail(
+            StatusCode::NOT_FOUND,
+            format!("no file {path} in the mosaic"),
+        );
+    };
+    match std::fs::read(&file) {
+        Ok(bytes) => {
+            let mime = match file.extension().and_then(|x| x.to_str()) {
+                Some("png") => "image/png",
+                Some("json") => "application/json",
+                Some("toml") => "text/plain; charset=utf-8",
+                _ => "application/octet-stream",
+            };
+            ([(header::CONTENT_TYPE, mime)], bytes).into_response()
+        }
+        Err(_) => fail(
+            StatusCode::NOT_FOUND,
+            format!("no file {path} in the mosaic"),
+        ),
+    }
+}

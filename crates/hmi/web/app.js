@@ -1,0 +1,103 @@
+// The HMI page: talks to the JSON API (docs/hmi.md). The access token, when the server
+// has one, comes from this page's own address (?token=…) and goes with every request.
+"use strict";
+const token = new URLSearchParams(location.search).get("token");
+const $ = (id) => document.getElementById(id);
+
+async function api(path, options = {}) {
+  const headers = Object.assign({}, options.headers || {});
+  if (token) headers["Authorization"] = "Bearer " + token;
+  const r = await fetch(path, Object.assign({}, options, { headers }));
+  const body = await r.json().catch(() => ({ error: "not JSON (" + r.status + ")" }));
+  if (!r.ok) throw new Error(body.error || String(r.status));
+  return body;
+}
+
+function show(reply) {
+  const v = $("verdict");
+  if (!reply.compiled) {
+    v.textContent = "does not compile";
+    v.className = "refused";
+  } else if (reply.proved) {
+    v.textContent = reply.unbound.length
+      ? "proved; parameters to bind: " + reply.unbound.join(", ")
+      : "proved deadlock-free and properly terminating";
+    v.className = "proved";
+  } else {
+    v.textContent = "not proved";
+    v.className = "refused";
+  }
+  const facts = $("facts");
+  facts.replaceChildren();
+  const add = (k, val) => {
+    const dt = document.createElement("dt");
+    dt.textContent = k;
+    const dd = document.createElement("dd");
+    dd.textContent = val;
+    facts.append(dt, dd);
+  };
+  if (reply.net) add("net", reply.net[0] + " places, " + reply.net[1] + " transitions, " + reply.net[2] + " arcs");
+  const prims = Object.entries(reply.primitives).map(([k, n]) => (n > 1 ? k + " ×" + n : k));
+  if (prims.length) add("primitives", prims.join(", "));
+  $("diagnostics").textContent = reply.rendered || "no warnings";
+}
+
+// The page's address may name a mission to open and ask for its verification:
+// /?mission=missions/object_recovery.mcl&verify=1 (a link to a verification).
+async function openMission(path, verify) {
+  $("missions").value = path;
+  if ((await load()) && verify) await check();
+}
+
+async function start() {
+  try {
+    const s = await api("/api/status");
+    $("status").textContent = "rauvi " + s.version + (s.mosaic ? " · mosaic " + s.mosaic : "");
+    const m = await api("/api/missions");
+    const sel = $("missions");
+    for (const path of m.missions) {
+      const o = document.createElement("option");
+      o.value = o.textContent = path;
+      sel.append(o);
+    }
+    const q = new URLSearchParams(location.search);
+    if (q.get("mission")) await openMission(q.get("mission"), q.get("verify") === "1");
+  } catch (e) {
+    $("status").textContent = "error: " + e.message;
+  }
+}
+
+// Loads the selected (or named) mission into the editor; false when there is none.
+async function load() {
+  const path = $("missions").value || new URLSearchParams(location.search).get("mission");
+  try {
+    const m = await api("/api/mission?path=" + encodeURIComponent(path));
+    $("source").value = m.source;
+    $("params").value = m.params || "";
+    return true;
+  } catch (e) {
+    $("verdict").textContent = "error: " + e.message;
+    $("verdict").className = "refused";
+    return false;
+  }
+}
+
+async function check() {
+  $("verdict").textContent = "verifying…";
+  $("verdict").className = "";
+  try {
+    const params = $("params").value.trim();
+    show(await api("/api/verify", {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ source: $("source").value, params: params || null, name: $("missions").value }),
+    }));
+  } catch (e) {
+    $("verdict").textContent = "error: " + e.message;
+    $("verdict").className = "refused";
+  }
+}
+
+$("load").addEventListener("click", load);
+$("verify").addEventListener("click", check);
+start();
