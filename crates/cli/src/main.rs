@@ -202,7 +202,7 @@ enum Command {
     /// shipped missions, verification with diagnostics and the certificate, the survey's
     /// mosaic. Loopback only unless --listen says otherwise, and then with --token.
     #[command(
-        after_help = epilogue("Examples:\n  rauvi-cli hmi --mosaic mosaic\n  rauvi-cli hmi --listen 0.0.0.0:8080 --token $(head -c 24 /dev/urandom | base64)\n\nThen open http://127.0.0.1:8080/ (with ?token=… when there is one). docs/hmi.md has the API.", &MAKES)
+        after_help = epilogue("Examples:\n  rauvi-cli hmi --mosaic mosaic\n  rauvi-cli hmi --listen 0.0.0.0:8080 --token $(od -An -N16 -tx1 /dev/urandom | tr -d ' \\n')\n\nThen open http://127.0.0.1:8080/ (with ?token=… when there is one). docs/hmi.md has the API.", &MAKES)
     )]
     Hmi(HmiArgs),
     /// List the primitives of the catalog with their parameters, kinds and subsystems.

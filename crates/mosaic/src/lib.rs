@@ -275,7 +275,7 @@ pub struct View {
 /// from its camera, `height / (camera height − height)` of its distance from the nadir
 /// further out, and the blending takes it mostly from the view that sees it nearest the
 /// centre (weights as steep as the blending's: the distance to the footprint's border to
-/// the sixth). `None` when no view sees the point.
+/// the [`BLEND_POWER`]). `None` when no view sees the point.
 pub fn above_seabed(views: &[View], p: [f64; 2], height: f64) -> Option<[f64; 2]> {
     let mut q = p;
     for _ in 0..4 {
@@ -294,7 +294,7 @@ pub fn above_seabed(views: &[View], p: [f64; 2], height: f64) -> Option<[f64; 2]
             let Some(border) = inside(&v.corners, seen) else {
                 continue;
             };
-            let wk = border.powi(6);
+            let wk = border.powi(BLEND_POWER);
             w += wk;
             wl += wk * lambda;
             wn[0] += wk * (1.0 - lambda) * v.nadir[0];
@@ -311,10 +311,7 @@ pub fn above_seabed(views: &[View], p: [f64; 2], height: f64) -> Option<[f64; 2]
 /// The distance from `p` to the border of the convex polygon `poly` when `p` is inside.
 fn inside(poly: &[[f64; 2]; 4], p: [f64; 2]) -> Option<f64> {
     let mut d = f64::INFINITY;
-    let orient = (0..4)
-        .map(|k| poly[k][0] * poly[(k + 1) % 4][1] - poly[(k + 1) % 4][0] * poly[k][1])
-        .sum::<f64>()
-        .signum();
+    let orient = signed_area(poly).signum();
     for k in 0..4 {
         let (a, b) = (poly[k], poly[(k + 1) % 4]);
         let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
@@ -423,12 +420,17 @@ fn corrected(c: [f64; 2], s: &Similarity, g: [f64; 2]) -> [f64; 2] {
 }
 
 fn area(poly: &[[f64; 2]]) -> f64 {
+    signed_area(poly).abs()
+}
+
+/// The shoelace area of `poly`, positive when its corners turn one way, negative the other.
+fn signed_area(poly: &[[f64; 2]]) -> f64 {
     let mut a = 0.0;
     for k in 0..poly.len() {
         let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
         a += p[0] * q[1] - q[0] * p[1];
     }
-    a.abs() / 2.0
+    a / 2.0
 }
 
 /// The overlap of two footprints as a share of the smaller (bounding boxes of the
