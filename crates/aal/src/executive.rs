@@ -155,6 +155,12 @@ impl<'n> Executive<'n> {
         self.link.poll(&mut inbox)?;
         self.handle(now, &mut inbox)?;
         self.inbox = inbox;
+        self.tick(now)
+    }
+
+    /// Expired timers and the inputs the executive made itself, at `now`; the outcome once
+    /// the mission has ended.
+    fn tick(&mut self, now: Nanos) -> Result<Option<Outcome>, ExecError> {
         let actions = self.player.advance(now)?;
         self.dispatch(now, actions)?;
         self.drain_pending(now)?;
@@ -163,6 +169,9 @@ impl<'n> Executive<'n> {
 
     /// Runs the mission to its end on `clock`, blocking between inputs; gives up at `until`
     /// (then the operator should abort).
+    ///
+    /// The event path is [`ExecutiveLink::wait`] → the player → the actions' dispatch, with
+    /// nothing in between: what arrived is taken in the same wake-up that found it.
     pub fn run(
         &mut self,
         clock: &dyn Clock,
@@ -170,7 +179,7 @@ impl<'n> Executive<'n> {
     ) -> Result<Option<Outcome>, ExecError> {
         loop {
             let now = clock.now();
-            if let Some(outcome) = self.step(now)? {
+            if let Some(outcome) = self.tick(now)? {
                 return Ok(Some(outcome));
             }
             if until.is_some_and(|u| now >= u) {
@@ -260,7 +269,7 @@ impl<'n> Executive<'n> {
                     let sent = if refused {
                         Err(Error::PeerDead(self.bindings.architectures()[n].clone()))
                     } else {
-                        self.link.dispatch(n, msg)
+                        self.link.send(n, msg)
                     };
                     match sent {
                         Ok(()) => {}
@@ -286,6 +295,8 @@ impl<'n> Executive<'n> {
                 }
             }
         }
+        // One wake-up per architecture for the round's actions.
+        self.link.flush()?;
         Ok(())
     }
 

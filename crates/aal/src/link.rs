@@ -3,9 +3,15 @@
 //!
 //! Per architecture `A`, five services:
 //! - `rauvi/aal/A/actions` (executive → A) and `rauvi/aal/A/actions_ready` (its wake-up),
-//! - `rauvi/aal/A/events` (A → executive) and `rauvi/aal/A/events_ready` (its wake-up; the
-//!   notifier-dead event of this service tells the executive that A's process died),
+//! - `rauvi/aal/A/events` (A → executive),
+//! - `rauvi/aal/A/events_ready` (A's heartbeats; the notifier-dead event of this service tells
+//!   the executive that A's process died),
 //! - `rauvi/aal/A/hello` (A's primitive list, kept as history for a late executive).
+//!
+//! And for the domain: `rauvi/aal/operator` (operators' commands) and `rauvi/aal/wake`, the
+//! executive's one wake-up, which every architecture's event and every operator's command
+//! notifies. The executive blocks on that one listener, as a bare iceoryx2 receiver would,
+//! and reads the per-architecture listeners (heartbeats, deaths) only when it supervises.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -34,11 +40,26 @@ pub const DEAD: EventId = EventId::new(3);
 /// Queued messages per subscriber: a burst larger than this is an error, never a silent loss.
 pub const QUEUE: usize = 1024;
 
-/// The operator's services: commands and their wake-up.
+/// The operators' services: commands, and the executive's wake-up.
 struct OperatorServices {
     commands: PubSubService<Ipc, OperatorMsg, ()>,
-    ready: EventService<Ipc>,
+    wake: EventService<Ipc>,
 }
+
+/// The executive's wake-up, notified by every architecture and operator of the domain.
+fn wake_service(node: &Node<Ipc>) -> Result<EventService<Ipc>, Error> {
+    node.service_builder(
+        &ServiceName::new("rauvi/aal/wake").map_err(|e| Error::iox("service name", e))?,
+    )
+    .event()
+    .event_id_max_value(8)
+    .max_notifiers(MAX_NOTIFIERS)
+    .open_or_create()
+    .map_err(|e| Error::iox("opening the executive's wake-up service", e))
+}
+
+/// Architectures and operators that may be connected to one executive at a time.
+pub const MAX_NOTIFIERS: usize = 64;
 
 fn operator_services(node: &Node<Ipc>) -> Result<OperatorServices, Error> {
     Ok(OperatorServices {
@@ -52,22 +73,14 @@ fn operator_services(node: &Node<Ipc>) -> Result<OperatorServices, Error> {
             .max_publishers(8)
             .open_or_create()
             .map_err(|e| Error::iox("opening the operator service", e))?,
-        ready: node
-            .service_builder(
-                &ServiceName::new("rauvi/aal/operator_ready")
-                    .map_err(|e| Error::iox("service name", e))?,
-            )
-            .event()
-            .event_id_max_value(8)
-            .open_or_create()
-            .map_err(|e| Error::iox("opening the operator service", e))?,
+        wake: wake_service(node)?,
     })
 }
 
 /// An operator's end: sends pause, resume and abort to the executive of its domain.
 pub struct OperatorLink {
     commands: Publisher<Ipc, OperatorMsg, ()>,
-    ready: Notifier<Ipc>,
+    wake: Notifier<Ipc>,
     who: String,
     _services: OperatorServices,
     _node: Arc<Node<Ipc>>,
@@ -79,7 +92,7 @@ impl OperatorLink {
         let s = operator_services(&node)?;
         Ok(Self {
             commands: s.commands.publisher_builder().create().map_err(port_err)?,
-            ready: s.ready.notifier_builder().create().map_err(port_err)?,
+            wake: s.wake.notifier_builder().create().map_err(port_err)?,
             who: who.to_owned(),
             _services: s,
             _node: node,
@@ -90,7 +103,7 @@ impl OperatorLink {
     pub fn send(&self, command: petri::player::Command) -> Result<(), Error> {
         send_and_wake(
             &self.commands,
-            &self.ready,
+            &self.wake,
             OperatorMsg::new(command, &self.who),
         )
     }
@@ -102,6 +115,7 @@ struct Services {
     events: PubSubService<Ipc, EventMsg, ()>,
     events_ready: EventService<Ipc>,
     hello: PubSubService<Ipc, Hello, ()>,
+    wake: EventService<Ipc>,
 }
 
 fn name(architecture: &str, what: &str) -> Result<ServiceName, Error> {
@@ -169,6 +183,7 @@ fn services(node: &Node<Ipc>, architecture: &str) -> Result<Services, Error> {
             .subscriber_max_buffer_size(4)
             .open_or_create()
             .map_err(pubsub_err)?,
+        wake: wake_service(node)?,
     })
 }
 
@@ -194,6 +209,7 @@ pub struct ArchitectureLink {
     actions_ready: Listener<Ipc>,
     events: Publisher<Ipc, EventMsg, ()>,
     events_ready: Notifier<Ipc>,
+    wake: Notifier<Ipc>,
     hello: Publisher<Ipc, Hello, ()>,
     seq: u64,
     _services: Services,
@@ -223,6 +239,7 @@ impl ArchitectureLink {
                 .notifier_builder()
                 .create()
                 .map_err(port_err)?,
+            wake: s.wake.notifier_builder().create().map_err(port_err)?,
             hello: s.hello.publisher_builder().create().map_err(port_err)?,
             seq: 0,
             _services: s,
@@ -239,11 +256,10 @@ impl ArchitectureLink {
         &self.architecture
     }
 
-    /// The next action, if one is queued (never blocks).
+    /// The next action, if one is queued (never blocks, no system call: the wake-ups are
+    /// consumed by [`wait`](Self::wait) and [`drain`](Self::drain); iceoryx2 coalesces them
+    /// until then, so none pile up).
     pub fn try_recv(&self) -> Result<Option<ActionMsg>, Error> {
-        self.actions_ready
-            .try_wait(|_| {})
-            .map_err(|e| Error::iox("draining wake-ups", e))?;
         match self.actions.receive() {
             Ok(Some(sample)) => Ok(Some(*sample)),
             Ok(None) => Ok(None),
@@ -252,14 +268,18 @@ impl ArchitectureLink {
     }
 
     /// Every queued action, and how many receive errors were met (a periodic architecture
-    /// calls this once per cycle).
+    /// calls this once per cycle, instead of [`wait`](Self::wait)).
     pub fn drain(&mut self) -> (Vec<ActionMsg>, u64) {
+        let mut errors = u64::from(self.actions_ready.try_wait(|_| {}).is_err());
         let mut actions = Vec::new();
         loop {
             match self.try_recv() {
                 Ok(Some(a)) => actions.push(a),
-                Ok(None) => return (actions, 0),
-                Err(_) => return (actions, 1),
+                Ok(None) => return (actions, errors),
+                Err(_) => {
+                    errors += 1;
+                    return (actions, errors);
+                }
             }
         }
     }
@@ -273,7 +293,8 @@ impl ArchitectureLink {
         errors + u64::from(self.heartbeat().is_err())
     }
 
-    /// Blocks until an action arrives or `timeout` passes; `true` if woken by the executive.
+    /// Blocks until an action arrives or `timeout` passes, consuming the wake-ups; `true` if
+    /// woken by the executive. Then [`try_recv`](Self::try_recv) until it returns `None`.
     pub fn wait(&self, timeout: Duration) -> Result<bool, Error> {
         let mut woken = false;
         self.actions_ready
@@ -286,7 +307,7 @@ impl ArchitectureLink {
     pub fn send(&mut self, mut event: EventMsg) -> Result<(), Error> {
         self.seq += 1;
         event.seq = self.seq;
-        send_and_wake(&self.events, &self.events_ready, event)
+        send_and_wake(&self.events, &self.wake, event)
     }
 
     /// Tells the executive this architecture is alive (call it at least once per silence
@@ -368,29 +389,66 @@ struct Peer {
     hello: Subscriber<Ipc, Hello, ()>,
     announced: Option<Hello>,
     heard: Instant,
+    /// Actions were published to it that it has not been woken for.
+    unwoken: bool,
     dead: bool,
     silent: bool,
     _services: Services,
 }
 
+impl Peer {
+    /// Reads its listener: a heartbeat makes it heard at `now`; its death is pushed to `out`.
+    fn listen(&mut self, now: Instant, out: &mut Vec<Incoming>) -> Result<(), Error> {
+        if self.dead {
+            return Ok(());
+        }
+        let mut died = false;
+        let mut heard = false;
+        self.events_ready
+            .try_wait(|a| {
+                heard = true;
+                died |= a.id == DEAD;
+            })
+            .map_err(|e| Error::iox("draining wake-ups", e))?;
+        if died {
+            self.dead = true;
+            out.push(Incoming::Fault(Fault::Dead {
+                architecture: self.architecture.clone(),
+            }));
+        } else if heard {
+            self.heard = now;
+            self.silent = false;
+        }
+        Ok(())
+    }
+}
+
 struct OperatorInbox {
     commands: Subscriber<Ipc, OperatorMsg, ()>,
-    ready: Listener<Ipc>,
     _services: OperatorServices,
 }
 
 /// The executive's end: one peer per architecture, and the operators' commands.
+///
+/// It blocks on one listener, the domain's wake-up, which every event and every operator's
+/// command notifies: a wake-up costs what it costs a bare iceoryx2 receiver. The peers' own
+/// listeners (heartbeats, the notifier-dead event) are read when it supervises, every
+/// [`SUPERVISION_PERIOD`], and on every [`poll`](Self::poll).
 pub struct ExecutiveLink {
+    wake: Listener<Ipc>,
     node: Arc<Node<Ipc>>,
     peers: Vec<Peer>,
     operator: OperatorInbox,
     seq: u64,
     silence: Option<Duration>,
     supervised: Instant,
+    _wake: EventService<Ipc>,
 }
 
-/// How often [`ExecutiveLink::poll`] asks iceoryx2 to clean up dead nodes (which is what
-/// delivers the notifier-dead event).
+/// How often the executive reads its peers' heartbeats and, while one of them has not been
+/// heard for this long, asks iceoryx2 to clean up dead nodes (which is what delivers the
+/// notifier-dead event). The cleanup scans every node of the machine; a peer that sends
+/// events or heartbeats is alive, so it stays off the event path while they flow.
 pub const SUPERVISION_PERIOD: Duration = Duration::from_millis(50);
 
 impl ExecutiveLink {
@@ -421,24 +479,26 @@ impl ExecutiveLink {
                 hello: s.hello.subscriber_builder().create().map_err(port_err)?,
                 announced: None,
                 heard: Instant::now(),
+                unwoken: false,
                 dead: false,
                 silent: false,
                 _services: s,
             });
         }
         let o = operator_services(&node)?;
-        let operator = OperatorInbox {
-            commands: o.commands.subscriber_builder().create().map_err(port_err)?,
-            ready: o.ready.listener_builder().create().map_err(port_err)?,
-            _services: o,
-        };
+        let wake_service = wake_service(&node)?;
         Ok(Self {
+            wake: wake_service.listener_builder().create().map_err(port_err)?,
+            operator: OperatorInbox {
+                commands: o.commands.subscriber_builder().create().map_err(port_err)?,
+                _services: o,
+            },
             node,
             peers,
-            operator,
             seq: 0,
             silence,
             supervised: Instant::now(),
+            _wake: wake_service,
         })
     }
 
@@ -486,62 +546,113 @@ impl ExecutiveLink {
     }
 
     /// Sends `action` to architecture number `to` and wakes it.
-    pub fn dispatch(&mut self, to: usize, mut action: ActionMsg) -> Result<(), Error> {
-        let peer = self.peers.get(to).ok_or(Error::NoSuchArchitecture(to))?;
+    pub fn dispatch(&mut self, to: usize, action: ActionMsg) -> Result<(), Error> {
+        self.send(to, action)?;
+        self.flush()
+    }
+
+    /// Publishes `action` to architecture number `to` without waking it yet: a round's
+    /// actions go out together and each architecture is woken once, by
+    /// [`flush`](Self::flush) (on one core, a wake-up per action would switch to the
+    /// architecture and back for each).
+    pub fn send(&mut self, to: usize, mut action: ActionMsg) -> Result<(), Error> {
+        let peer = self
+            .peers
+            .get_mut(to)
+            .ok_or(Error::NoSuchArchitecture(to))?;
         if peer.dead {
             return Err(Error::PeerDead(peer.architecture.clone()));
         }
         self.seq += 1;
         action.seq = self.seq;
-        send_and_wake(&peer.actions, &peer.actions_ready, action)
+        peer.actions
+            .send_copy(action)
+            .map_err(|e| Error::iox("publishing", e))?;
+        peer.unwoken = true;
+        Ok(())
+    }
+
+    /// Wakes every architecture that was [sent](Self::send) actions since the last flush.
+    pub fn flush(&mut self) -> Result<(), Error> {
+        for p in self.peers.iter_mut().filter(|p| p.unwoken) {
+            p.unwoken = false;
+            p.actions_ready
+                .notify_with_custom_event_id(DATA)
+                .map_err(|e| Error::iox("waking the receiver", e))?;
+        }
+        Ok(())
     }
 
     /// Everything that arrived, without blocking: events in arrival order per peer, then
-    /// faults. Every [`SUPERVISION_PERIOD`] it also cleans up dead nodes, which is what makes
-    /// a crashed peer's dead event arrive.
+    /// faults, then operators' commands. It reads every listener (a lockstep scheduler calls
+    /// this once per release) and supervises when it is time to.
     pub fn poll(&mut self, out: &mut Vec<Incoming>) -> Result<(), Error> {
-        if self.supervised.elapsed() >= SUPERVISION_PERIOD {
-            self.supervised = Instant::now();
-            let _ = self.node.try_cleanup_dead_nodes();
+        self.wake
+            .try_wait(|_| {})
+            .map_err(|e| Error::iox("draining wake-ups", e))?;
+        self.listen(out)?;
+        self.supervise(out)?;
+        self.collect(out)
+    }
+
+    /// Reads each live peer's listener: its heartbeats, or its death.
+    fn listen(&mut self, out: &mut Vec<Incoming>) -> Result<(), Error> {
+        let now = Instant::now();
+        for p in &mut self.peers {
+            p.listen(now, out)?;
         }
+        Ok(())
+    }
+
+    /// Every [`SUPERVISION_PERIOD`]: reads the peers' listeners and, if a live one has not
+    /// been heard for that long, cleans up dead nodes and reads them again.
+    fn supervise(&mut self, out: &mut Vec<Incoming>) -> Result<(), Error> {
+        let now = Instant::now();
+        if now.duration_since(self.supervised) < SUPERVISION_PERIOD {
+            return Ok(());
+        }
+        self.supervised = now;
+        self.listen(out)?;
+        let quiet = self
+            .peers
+            .iter()
+            .any(|p| !p.dead && now.duration_since(p.heard) >= SUPERVISION_PERIOD);
+        if quiet {
+            let _ = self.node.try_cleanup_dead_nodes();
+            self.listen(out)?;
+        }
+        Ok(())
+    }
+
+    /// Receives what every subscriber holds (no system call), and reports the peers that
+    /// stayed silent too long.
+    fn collect(&mut self, out: &mut Vec<Incoming>) -> Result<(), Error> {
         let now = Instant::now();
         for (i, p) in self.peers.iter_mut().enumerate() {
-            let mut died = false;
-            let mut heard = false;
-            p.events_ready
-                .try_wait(|a| {
-                    heard = true;
-                    if a.id == DEAD {
-                        died = true;
-                    }
-                })
-                .map_err(|e| Error::iox("draining wake-ups", e))?;
             while let Some(sample) = p
                 .events
                 .receive()
                 .map_err(|e| Error::iox("receiving an event", e))?
             {
-                heard = true;
+                p.heard = now;
+                p.silent = false;
                 out.push(Incoming::Event {
                     from: i,
                     event: *sample,
                 });
             }
-            if died && !p.dead {
-                p.dead = true;
-                out.push(Incoming::Fault(Fault::Dead {
-                    architecture: p.architecture.clone(),
-                }));
+            let overdue = |p: &Peer| {
+                !p.dead
+                    && !p.silent
+                    && self
+                        .silence
+                        .is_some_and(|l| now.duration_since(p.heard) > l)
+            };
+            if overdue(p) {
+                // Its listener is read only every SUPERVISION_PERIOD: a heartbeat may wait.
+                p.listen(now, out)?;
             }
-            if heard && !died {
-                p.heard = now;
-                p.silent = false;
-            }
-            if let Some(limit) = self.silence
-                && !p.dead
-                && !p.silent
-                && now.duration_since(p.heard) > limit
-            {
+            if overdue(p) {
                 p.silent = true;
                 out.push(Incoming::Fault(Fault::Silent {
                     architecture: p.architecture.clone(),
@@ -549,10 +660,6 @@ impl ExecutiveLink {
                 }));
             }
         }
-        self.operator
-            .ready
-            .try_wait(|_| {})
-            .map_err(|e| Error::iox("draining wake-ups", e))?;
         while let Some(m) = self
             .operator
             .commands
@@ -569,42 +676,31 @@ impl ExecutiveLink {
         Ok(())
     }
 
-    /// Sleeps until a peer wakes the executive or `timeout` passes (no polling loop: the
-    /// thread blocks in the kernel on the peers' event services), then [`poll`](Self::poll)s.
+    /// Sleeps until an architecture or an operator wakes the executive or `timeout` passes,
+    /// then returns what arrived (no polling loop: the thread blocks in the kernel on the
+    /// wake-up's listener). It wakes on its own in time to supervise and for the silence
+    /// limit.
     pub fn wait(&mut self, timeout: Duration, out: &mut Vec<Incoming>) -> Result<(), Error> {
-        self.poll(out)?;
+        // What is already queued needs no wait (and no system call to find).
+        self.collect(out)?;
+        if out.is_empty() {
+            self.supervise(out)?;
+        }
         if !out.is_empty() {
             return Ok(());
         }
-        // Wake in time for supervision and the silence limit.
-        let mut timeout = timeout.min(SUPERVISION_PERIOD);
+        let now = Instant::now();
+        let mut timeout =
+            timeout.min((self.supervised + SUPERVISION_PERIOD).saturating_duration_since(now));
         if let Some(limit) = self.silence {
             for p in self.peers.iter().filter(|p| !p.dead && !p.silent) {
-                timeout = timeout.min((p.heard + limit).saturating_duration_since(Instant::now()));
+                timeout = timeout.min((p.heard + limit).saturating_duration_since(now));
             }
         }
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<Ipc>()
-            .map_err(|e| Error::iox("creating a wait set", e))?;
-        let mut guards = Vec::new();
-        for p in self.peers.iter().filter(|p| !p.dead) {
-            guards.push(
-                waitset
-                    .attach_notification(&p.events_ready)
-                    .map_err(|e| Error::iox("attaching a listener", e))?,
-            );
-        }
-        guards.push(
-            waitset
-                .attach_notification(&self.operator.ready)
-                .map_err(|e| Error::iox("attaching a listener", e))?,
-        );
-        waitset
-            .wait_and_process_once_with_timeout(|_| CallbackProgression::Stop, timeout)
+        self.wake
+            .timed_wait(|_| {}, timeout)
             .map_err(|e| Error::iox("waiting", e))?;
-        drop(guards);
-        self.poll(out)
+        self.collect(out)
     }
 
     /// The architectures, in the order given.

@@ -244,6 +244,71 @@ fn actions_and_events_flow_in_one_process_and_silence_is_a_fault() {
     assert!(!exec.is_silent(0), "heard again");
 }
 
+fn action(task: u32, verb: u8) -> ActionMsg {
+    let mut a = ActionMsg::default();
+    a.task = task;
+    a.verb = verb;
+    a.primitive = aal::Name::new("Goto").expect("name");
+    a
+}
+
+/// A round's actions are published as they are sent and the architecture is woken once, by
+/// the flush; and an executive with nothing to do blocks (its wait returns only for
+/// supervision), it does not spin.
+fn a_round_wakes_the_architecture_once_and_an_idle_executive_blocks() {
+    let domain = Domain::isolated("aal3");
+    let arch_node = domain.node("vehicle").expect("node");
+    let mut arch = ArchitectureLink::connect(arch_node, "vehicle", &["Goto"]).expect("arch");
+    let exec_node = domain.node("mcs").expect("node");
+    let mut exec = ExecutiveLink::new(exec_node, &["vehicle"], None).expect("exec");
+    arch.heartbeat().expect("heartbeat");
+    exec.providers(Duration::from_secs(5)).expect("hello");
+
+    exec.send(0, action(1, aal::verb::DISABLE)).expect("send");
+    exec.send(0, action(2, aal::verb::ENABLE)).expect("send");
+    // Published but not yet woken for: the wait times out, the actions are there.
+    assert!(
+        !arch.wait(Duration::from_millis(200)).expect("wait"),
+        "no wake-up before the flush"
+    );
+    let (got, errors) = arch.drain();
+    assert_eq!(errors, 0);
+    assert_eq!(got.iter().map(|a| a.task).collect::<Vec<_>>(), [1, 2]);
+    exec.send(0, action(3, aal::verb::ENABLE)).expect("send");
+    exec.flush().expect("flush");
+    assert!(
+        arch.wait(Duration::from_secs(5)).expect("wait"),
+        "woken by the flush"
+    );
+    assert_eq!(arch.try_recv().expect("recv").map(|a| a.task), Some(3));
+    // Flushed once, woken once.
+    assert!(
+        !arch.wait(Duration::from_millis(100)).expect("wait"),
+        "a second wake-up"
+    );
+
+    // Idle for half a second, the architecture heartbeating now and then: the executive's
+    // wait returns for the supervision tick (every 50 ms) and the heartbeats it reads there,
+    // a few times, not in a loop.
+    let start = Instant::now();
+    let mut returns = 0;
+    let mut out = Vec::new();
+    while start.elapsed() < Duration::from_millis(500) {
+        exec.wait(Duration::from_secs(1), &mut out).expect("wait");
+        returns += 1;
+        if returns % 3 == 0 {
+            arch.heartbeat().expect("heartbeat");
+        }
+    }
+    assert!(out.is_empty(), "{out:?}");
+    // About ten (one per tick); a wait that spun would return thousands of times, one whose
+    // timeout is cut to the kernel's timer granularity some sixty.
+    assert!(
+        returns <= 20,
+        "the executive's wait returned {returns} times in 0.5 s with nothing to do"
+    );
+}
+
 /// The architecture process: announces `Goto`, answers every enable with `ok`.
 fn child_architecture() {
     let domain = Domain::from_env().expect("domain");
@@ -338,6 +403,7 @@ fn main() {
             ("actions_carry_the_resolved_arguments_and_refuse_unbound_ones", actions_carry_the_resolved_arguments_and_refuse_unbound_ones),
             ("actions_and_events_flow_in_one_process_and_silence_is_a_fault", actions_and_events_flow_in_one_process_and_silence_is_a_fault),
             ("a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives", a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives),
+            ("a_round_wakes_the_architecture_once_and_an_idle_executive_blocks", a_round_wakes_the_architecture_once_and_an_idle_executive_blocks),
         ],
     )
 }
