@@ -13,9 +13,10 @@
 //! a CPU: both on one core (every cycle either end spends is on the path) and on two cores
 //! (the wake-ups cross cores: in a VM an inter-processor interrupt, often most of the round
 //! trip). Unpinned, the scheduler picks one or the other from run to run and the figures
-//! jump between them. The measurements run in interleaved blocks, so a shared machine's
-//! drift falls on all of them alike, and the ratios rauvi / baseline are printed for p50
-//! and p99.
+//! jump between them. The measurements run in interleaved rounds (bare, rauvi, bare again,
+//! bare with wait sets), so a shared machine's drift falls on all of them alike, and the
+//! ratios are printed for p50 and p99 — with "bare again / bare", the same code measured
+//! twice, which shows how far noise alone moves a ratio (on this VM, p99 more than p50).
 //!
 //! Then a **breakdown** of the event path's stages, in one thread and without wake-ups:
 //! what each costs on its own (the architecture's send, the executive's receive, the
@@ -329,6 +330,8 @@ enum Path {
     Raw,
     RawWaitSet,
     Rauvi,
+    /// The bare ping-pong once more, to show how far two runs of the same code differ.
+    RawAgain,
 }
 
 /// One block across processes: the child plays the architecture and writes its latencies.
@@ -349,7 +352,7 @@ fn across_processes(path: Path, at: Placement, samples: usize) -> Block {
         .spawn()
         .expect("spawn the architecture");
     let executive_cpu = match path {
-        Path::Raw | Path::RawWaitSet => {
+        Path::Raw | Path::RawWaitSet | Path::RawAgain => {
             let child_done = std::cell::RefCell::new(&mut child);
             raw_ponger(&domain, path, &|| {
                 child_done.borrow_mut().try_wait().expect("child").is_some()
@@ -383,14 +386,16 @@ fn in_process(path: Path, at: Placement, samples: usize) -> Block {
     let arch = std::thread::spawn(move || {
         pin(at.architecture);
         let lat = match path {
-            Path::Raw | Path::RawWaitSet => raw_pinger(&d, samples, path),
+            Path::Raw | Path::RawWaitSet | Path::RawAgain => raw_pinger(&d, samples, path),
             Path::Rauvi => architecture(&d, samples),
         };
         flag.store(true, Ordering::SeqCst);
         lat
     });
     let executive_cpu = match path {
-        Path::Raw | Path::RawWaitSet => raw_ponger(&domain, path, &|| done.load(Ordering::SeqCst)),
+        Path::Raw | Path::RawWaitSet | Path::RawAgain => {
+            raw_ponger(&domain, path, &|| done.load(Ordering::SeqCst))
+        }
         Path::Rauvi => executive(&domain, samples),
     };
     let (lat, architecture_cpu) = arch.join().expect("the architecture thread");
@@ -409,7 +414,7 @@ fn child(role: &str, samples: usize) {
     }
     let domain = Domain::from_env().expect("domain");
     let (lat, cpu) = match role {
-        "Raw" => raw_pinger(&domain, samples, Path::Raw),
+        "Raw" | "RawAgain" => raw_pinger(&domain, samples, Path::Raw),
         "RawWaitSet" => raw_pinger(&domain, samples, Path::RawWaitSet),
         _ => architecture(&domain, samples),
     };
@@ -615,11 +620,13 @@ fn main() {
         .flat_map(|&at| {
             [
                 (at, "across processes", Path::Raw, across_processes as Run),
-                (at, "across processes", Path::RawWaitSet, across_processes),
                 (at, "across processes", Path::Rauvi, across_processes),
+                (at, "across processes", Path::RawAgain, across_processes),
+                (at, "across processes", Path::RawWaitSet, across_processes),
                 (at, "in one process", Path::Raw, in_process),
-                (at, "in one process", Path::RawWaitSet, in_process),
                 (at, "in one process", Path::Rauvi, in_process),
+                (at, "in one process", Path::RawAgain, in_process),
+                (at, "in one process", Path::RawWaitSet, in_process),
             ]
         })
         .collect();
@@ -633,6 +640,7 @@ fn main() {
             Path::Raw => "bare iceoryx2",
             Path::RawWaitSet => "bare iceoryx2, wait sets",
             Path::Rauvi => "rauvi event → action",
+            Path::RawAgain => "bare iceoryx2, again",
         };
         format!("{}, {how}: {what}", at.name)
     };
@@ -651,32 +659,37 @@ fn main() {
     // Per placement and process layout, each path measured: its pooled (p50, p99) and its
     // blocks' own.
     type Figures = ((f64, f64), Vec<(f64, f64)>);
-    let mut groups: Vec<(String, [Option<Figures>; 3])> = Vec::new();
+    let mut groups: Vec<(String, [Option<Figures>; 4])> = Vec::new();
     for (&(at, how, path, _), l) in series.iter().zip(&mut lat) {
         let pooled = summary(&label(at, how, path), l);
         let group = format!("{}, {how}", at.name);
         if groups.last().is_none_or(|(g, _)| *g != group) {
-            groups.push((group, [None, None, None]));
+            groups.push((group, [None, None, None, None]));
         }
         groups.last_mut().expect("just pushed").1[path as usize] =
             Some((pooled, std::mem::take(&mut l.blocks)));
     }
     println!(
-        "ratios rauvi / baseline: of the pooled percentiles, and [the median of the blocks' own \
-         ratios: each block of rauvi against the baseline's block run just before it]"
+        "ratios: of the pooled percentiles, and [the median of the blocks' own ratios, each \
+         block against the other's block of the same round]; \"bare again / bare\" is the same \
+         code twice: how far the machine's noise alone moves a ratio"
     );
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    for (what, [bare, waitset, rauvi]) in &groups {
-        for (base, name) in [(bare, "bare"), (waitset, "bare with wait sets")] {
-            if let (Some((b, bb)), Some((r, rb))) = (base, rauvi) {
+    for (what, [bare, waitset, rauvi, again]) in &groups {
+        for (top, base, name) in [
+            (rauvi, bare, "rauvi / bare"),
+            (rauvi, waitset, "rauvi / bare with wait sets"),
+            (again, bare, "bare again / bare"),
+        ] {
+            if let (Some((b, bb)), Some((r, rb))) = (base, top) {
                 let per = |q: fn(&(f64, f64)) -> f64| {
                     median(bb.iter().zip(rb).map(|(b, r)| q(r) / q(b)).collect())
                 };
                 println!(
-                    "  {name:<19} {what:<26} p50 {:.2}× [{:.2}×]  p99 {:.2}× [{:.2}×]",
+                    "  {name:<27} {what:<27} p50 {:.2}× [{:.2}×]  p99 {:.2}× [{:.2}×]",
                     r.0 / b.0,
                     per(|x| x.0),
                     r.1 / b.1,
