@@ -32,8 +32,8 @@ mod messages;
 pub use binding::{BindError, Bindings, Missing, Provider, Route, bind};
 pub use executive::{ExecError, Executive, FaultPolicy, Notice};
 pub use link::{
-    ArchitectureLink, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, Incoming, OperatorLink, QUEUE,
-    SUPERVISION_PERIOD,
+    ArchitectureLink, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, HELLO, Incoming, OperatorLink,
+    QUEUE, SUPERVISION_PERIOD,
 };
 pub use messages::{
     ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,
@@ -77,7 +77,12 @@ pub enum Error {
     #[error("`{0}` is not an architecture name: use 1 to 32 letters, digits, `_` or `-`")]
     ArchitectureName(String),
     /// Architectures that did not announce themselves in time.
-    #[error("no hello from {}: is the process running in this domain?", .0.join(", "))]
+    #[error(
+        "no hello from {}: no architecture of that name answered in this domain (its process \
+         or thread is not running, it uses another domain prefix, or it never waits on, \
+         drains or heartbeats its link)",
+        .0.join(", ")
+    )]
     NotConnected(Vec<String>),
     /// No architecture with this index.
     #[error("no architecture number {0}")]

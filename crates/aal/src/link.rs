@@ -36,6 +36,11 @@ pub const DATA: EventId = EventId::new(1);
 pub const HEARTBEAT: EventId = EventId::new(2);
 /// Event id: iceoryx2's notifier-dead event (the peer's process died).
 pub const DEAD: EventId = EventId::new(3);
+/// Event id: an executive that has not had an architecture's hello asks for it (on the
+/// architecture's `actions_ready`); the architecture's link answers by itself in
+/// [`ArchitectureLink::wait`] and [`ArchitectureLink::drain`], so the two may start in
+/// either order without the architecture calling [`ArchitectureLink::heartbeat`].
+pub const HELLO: EventId = EventId::new(4);
 
 /// Queued messages per subscriber: a burst larger than this is an error, never a silent loss.
 pub const QUEUE: usize = 1024;
@@ -270,7 +275,15 @@ impl ArchitectureLink {
     /// Every queued action, and how many receive errors were met (a periodic architecture
     /// calls this once per cycle, instead of [`wait`](Self::wait)).
     pub fn drain(&mut self) -> (Vec<ActionMsg>, u64) {
-        let mut errors = u64::from(self.actions_ready.try_wait(|_| {}).is_err());
+        let mut asked = false;
+        let mut errors = u64::from(
+            self.actions_ready
+                .try_wait(|e| asked |= e.id == HELLO)
+                .is_err(),
+        );
+        if asked {
+            self.answer_hello();
+        }
         let mut actions = Vec::new();
         loop {
             match self.try_recv() {
@@ -296,11 +309,30 @@ impl ArchitectureLink {
     /// Blocks until an action arrives or `timeout` passes, consuming the wake-ups; `true` if
     /// woken by the executive. Then [`try_recv`](Self::try_recv) until it returns `None`.
     pub fn wait(&self, timeout: Duration) -> Result<bool, Error> {
-        let mut woken = false;
+        let (mut woken, mut asked) = (false, false);
         self.actions_ready
-            .timed_wait(|_| woken = true, timeout)
+            .timed_wait(
+                |e| {
+                    if e.id == HELLO {
+                        asked = true;
+                    } else {
+                        woken = true;
+                    }
+                },
+                timeout,
+            )
             .map_err(|e| Error::iox("waiting for actions", e))?;
+        if asked {
+            self.answer_hello();
+        }
         Ok(woken)
+    }
+
+    /// Hands the hello (kept as history) and the events to an executive that connected
+    /// after this link.
+    fn answer_hello(&self) {
+        let _ = self.hello.update_connections();
+        let _ = self.events.update_connections();
     }
 
     /// Sends `event` and wakes the executive.
@@ -313,8 +345,7 @@ impl ArchitectureLink {
     /// Tells the executive this architecture is alive (call it at least once per silence
     /// limit the executive uses), and lets a late executive receive the hello.
     pub fn heartbeat(&self) -> Result<(), Error> {
-        let _ = self.hello.update_connections();
-        let _ = self.events.update_connections();
+        self.answer_hello();
         self.events_ready
             .notify_with_custom_event_id(HEARTBEAT)
             .map_err(|e| Error::iox("sending a heartbeat", e))?;
@@ -519,6 +550,11 @@ impl ExecutiveLink {
             }
             if self.peers.iter().all(|p| p.announced.is_some()) {
                 break;
+            }
+            // An architecture that connected before this link hands its hello over when it
+            // is asked (or at its next heartbeat).
+            for p in self.peers.iter().filter(|p| p.announced.is_none()) {
+                let _ = p.actions_ready.notify_with_custom_event_id(HELLO);
             }
             if Instant::now() >= deadline {
                 return Err(Error::NotConnected(

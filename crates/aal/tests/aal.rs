@@ -309,6 +309,47 @@ fn a_round_wakes_the_architecture_once_and_an_idle_executive_blocks() {
     );
 }
 
+/// An architecture that connected before the executive and never heartbeats: the executive
+/// asks for its hello and gets it (it used to wait for a heartbeat, then fail after its
+/// timeout with "no hello"); the mission's actions then flow.
+fn an_architecture_that_started_first_is_found_without_a_heartbeat() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let domain = Domain::isolated("aal4");
+    let node = domain.node("vehicle").expect("node");
+    let mut arch = ArchitectureLink::connect(node, "vehicle", &["Goto"]).expect("arch");
+    let stop = Arc::new(AtomicBool::new(false));
+    let st = Arc::clone(&stop);
+    let answering = std::thread::spawn(move || {
+        let mut answered = 0;
+        while !st.load(Ordering::SeqCst) {
+            arch.wait(Duration::from_millis(500)).expect("wait");
+            while let Some(a) = arch.try_recv().expect("recv") {
+                if a.kind() == Ok(Verb::Enable) {
+                    arch.send(EventMsg::new(TaskId(a.task), "ok", "", 0).expect("event"))
+                        .expect("send");
+                    answered += 1;
+                }
+            }
+        }
+        answered
+    });
+    let mut exec =
+        ExecutiveLink::new(domain.node("mcs").expect("node"), &["vehicle"], None).expect("exec");
+    let providers = exec
+        .providers(Duration::from_secs(5))
+        .expect("the hello, asked for");
+    assert_eq!(providers[0].primitives, vec!["Goto"]);
+    exec.dispatch(0, action(5, aal::verb::ENABLE))
+        .expect("dispatch");
+    let got = wait_incoming(&mut exec, "the answer", |i| {
+        matches!(i, Incoming::Event { .. })
+    });
+    assert!(matches!(got, Incoming::Event { event, .. } if event.task == 5));
+    stop.store(true, Ordering::SeqCst);
+    assert_eq!(answering.join().expect("the architecture"), 1);
+}
+
 /// The architecture process: announces `Goto`, answers every enable with `ok`.
 fn child_architecture() {
     let domain = Domain::from_env().expect("domain");
@@ -404,6 +445,7 @@ fn main() {
             ("actions_and_events_flow_in_one_process_and_silence_is_a_fault", actions_and_events_flow_in_one_process_and_silence_is_a_fault),
             ("a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives", a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives),
             ("a_round_wakes_the_architecture_once_and_an_idle_executive_blocks", a_round_wakes_the_architecture_once_and_an_idle_executive_blocks),
+            ("an_architecture_that_started_first_is_found_without_a_heartbeat", an_architecture_that_started_first_is_found_without_a_heartbeat),
         ],
     )
 }

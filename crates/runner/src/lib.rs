@@ -885,6 +885,21 @@ pub(crate) fn drive(
         }
     };
     let end = now_of(driver);
+    if matches!(
+        outcome,
+        RunOutcome::Ok | RunOutcome::Fail | RunOutcome::Aborted
+    ) {
+        // The round that ended the mission dispatched its last actions (`disable Surface`,
+        // `Vehicle(OFF)`): published and woken for, they are taken by each architecture at
+        // its next release, which must come before the tasks stop.
+        let settle = config.vehicle_period.max(config.arm_period);
+        match driver {
+            Driver::Lockstep(l) => {
+                l.run_until(end + settle);
+            }
+            Driver::Wall(_) => std::thread::sleep(std::time::Duration::from_nanos(settle)),
+        }
+    }
     observer.record(&Record {
         t: end,
         kind: RecordKind::End { outcome },

@@ -115,6 +115,8 @@ pub struct FinalState {
     pub object_held: bool,
     /// State of charge (0..1).
     pub battery: f64,
+    /// The vehicle's lights are on.
+    pub lights: bool,
 }
 
 /// A catch block that ended first: the mission's safety measures ran.
@@ -538,6 +540,7 @@ impl Builder {
                 object: f.final_sample.object.map(|o| o.position),
                 object_held: f.final_sample.object.is_some_and(|o| o.held),
                 battery: f.final_sample.battery,
+                lights: f.final_sample.lights,
             },
             faults: f.faults.into_iter().map(|(t, k)| (secs(t), k)).collect(),
             player: f.player,
