@@ -24,11 +24,13 @@
 
 #![deny(unsafe_code)]
 
+mod architecture;
 mod binding;
 mod executive;
 mod link;
 mod messages;
 
+pub use architecture::{Architecture, Driver, Ended, Request, Running, spawn};
 pub use binding::{BindError, Bindings, Missing, Provider, Route, bind};
 pub use executive::{ExecError, Executive, FaultPolicy, Notice};
 pub use link::{
@@ -39,9 +41,10 @@ pub use messages::{
     ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,
     OperatorMsg, TEXT_LEN, Text, arg_kind, operator, verb,
 };
-pub use petri::net::{TaskOutcome, Verb};
+/// Re-exported so that an architecture needs no dependency on `petri`.
+pub use petri::net::{Arg, TaskId, TaskOutcome, Verb};
 
-use petri::net::{Net, TaskId};
+use petri::net::Net;
 use petri::player::Input;
 
 /// Errors of the AAL.
@@ -84,6 +87,9 @@ pub enum Error {
         .0.join(", ")
     )]
     NotConnected(Vec<String>),
+    /// An architecture's thread panicked.
+    #[error("the architecture's thread panicked")]
+    Panicked,
     /// No architecture with this index.
     #[error("no architecture number {0}")]
     NoSuchArchitecture(usize),

@@ -350,6 +350,119 @@ fn an_architecture_that_started_first_is_found_without_a_heartbeat() {
     assert_eq!(answering.join().expect("the architecture"), 1);
 }
 
+/// A test architecture: `Goto` beyond 100 m is refused, any other ends at the next step.
+struct Tester {
+    running: Vec<TaskId>,
+    disabled: Vec<TaskId>,
+}
+
+impl aal::Architecture for Tester {
+    fn name(&self) -> &str {
+        "vehicle"
+    }
+    fn primitives(&self) -> Vec<String> {
+        vec!["Goto".into()]
+    }
+    fn request(&mut self, _now: u64, request: aal::Request) -> Result<(), String> {
+        match request {
+            aal::Request::Enable { task, args, .. } => {
+                if matches!(args.first(), Some(Arg::Number(x)) if *x > 100.0) {
+                    return Err("unreachable: beyond 100 m".into());
+                }
+                self.running.push(task);
+            }
+            aal::Request::Disable { task, .. } => self.disabled.push(task),
+            aal::Request::Command { .. } => return Err("no commands here".into()),
+        }
+        Ok(())
+    }
+    fn step(&mut self, _now: u64, ended: &mut Vec<(TaskId, aal::Ended)>) {
+        ended.extend(self.running.drain(..).map(|t| (t, aal::Ended::Ok)));
+    }
+}
+
+/// The driver decodes actions into requests, answers the architecture's outcomes, and says
+/// why it refuses what the architecture does not speak.
+fn the_driver_answers_for_its_architecture_and_refuses_what_it_does_not_speak() {
+    let domain = Domain::isolated("aal5");
+    let mut driver = aal::Driver::connect(
+        domain.node("vehicle").expect("node"),
+        Tester {
+            running: Vec::new(),
+            disabled: Vec::new(),
+        },
+    )
+    .expect("driver");
+    let mut exec =
+        ExecutiveLink::new(domain.node("mcs").expect("node"), &["vehicle"], None).expect("exec");
+    driver.cycle(0).expect("cycle");
+    let providers = exec.providers(Duration::from_secs(5)).expect("hello");
+    assert_eq!(providers[0].primitives, vec!["Goto"]);
+    let goto = |task, x: f64| {
+        ActionMsg::new(
+            task,
+            Verb::Enable,
+            "Goto",
+            &[aal::ArgMsg::number(x), aal::ArgMsg::number(0.0)],
+        )
+        .expect("action")
+    };
+    exec.send(0, goto(1, 10.0)).expect("send");
+    exec.send(0, goto(2, 500.0)).expect("send");
+    exec.send(
+        0,
+        ActionMsg::new(3, Verb::Enable, "Sonar", &[]).expect("action"),
+    )
+    .expect("send");
+    let mut odd = goto(4, 1.0);
+    odd.verb = 9;
+    exec.send(0, odd).expect("send");
+    exec.send(
+        0,
+        ActionMsg::new(5, Verb::Execute, "Goto", &[]).expect("action"),
+    )
+    .expect("send");
+    exec.send(
+        0,
+        ActionMsg::new(1, Verb::Disable, "Goto", &[]).expect("action"),
+    )
+    .expect("send");
+    exec.flush().expect("flush");
+    assert_eq!(driver.cycle(1).expect("cycle"), 6);
+    let mut got = BTreeMap::new();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while got.len() < 5 && Instant::now() < deadline {
+        let mut out = Vec::new();
+        exec.wait(Duration::from_millis(20), &mut out)
+            .expect("wait");
+        for i in out {
+            if let Incoming::Event { event, .. } = i {
+                got.insert(
+                    event.task,
+                    (
+                        event.event.as_str().to_owned(),
+                        event.reason.as_str().to_owned(),
+                    ),
+                );
+            }
+        }
+    }
+    let reason = |t: u32| got[&t].1.clone();
+    assert_eq!(got[&1], ("ok".to_owned(), String::new()));
+    assert_eq!(
+        (got[&2].0.as_str(), reason(2)),
+        ("fail", "unreachable: beyond 100 m".into())
+    );
+    assert_eq!(
+        reason(3),
+        "`Sonar` is not a primitive of the vehicle architecture"
+    );
+    assert_eq!(reason(4), "unknown verb code 9");
+    assert_eq!(reason(5), "no commands here");
+    assert_eq!(driver.architecture().disabled, vec![TaskId(1)]);
+    assert_eq!(driver.errors(), 0);
+}
+
 /// The architecture process: announces `Goto`, answers every enable with `ok`.
 fn child_architecture() {
     let domain = Domain::from_env().expect("domain");
@@ -446,6 +559,7 @@ fn main() {
             ("a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives", a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitives),
             ("a_round_wakes_the_architecture_once_and_an_idle_executive_blocks", a_round_wakes_the_architecture_once_and_an_idle_executive_blocks),
             ("an_architecture_that_started_first_is_found_without_a_heartbeat", an_architecture_that_started_first_is_found_without_a_heartbeat),
+            ("the_driver_answers_for_its_architecture_and_refuses_what_it_does_not_speak", the_driver_answers_for_its_architecture_and_refuses_what_it_does_not_speak),
         ],
     )
 }

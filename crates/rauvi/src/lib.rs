@@ -1,0 +1,32 @@
+//! rauvi as one dependency.
+//!
+//! The crates of the workspace, re-exported under their own names (`rauvi::mcl`,
+//! `rauvi::petri`, `rauvi::aal`, ...), and a [`prelude`] with what the examples use:
+//!
+//! - `examples/verify_and_export.rs`: compile a mission from a string, read its proof,
+//!   export the net (DOT, PNML).
+//! - `examples/observe_a_run.rs`: run it against the built-in simulator with an own
+//!   observer.
+//! - `examples/own_vehicle.rs`: drive a verified mission with an own vehicle (an
+//!   [`aal::Architecture`]) in the executive's process.
+//! - `examples/own_vehicle_process.rs`: the same vehicle in a process of its own.
+//!
+//! Each runs with `cargo run -p rauvi --example NAME`; `cargo test -p rauvi` runs them all.
+
+pub use {aal, blackboard, mcl, petri, runner, runtime, sim};
+
+/// What a program that embeds rauvi usually needs.
+pub mod prelude {
+    pub use aal::{
+        Architecture, Driver, Ended, ExecError, Executive, ExecutiveLink, FaultPolicy, Request,
+        Running, TaskId, spawn,
+    };
+    pub use blackboard::Domain;
+    pub use mcl::{Catalog, compile_source};
+    pub use petri::CertifiedNet;
+    pub use petri::net::Arg;
+    pub use petri::player::Outcome;
+    pub use runner::{Observer, Record, RecordKind, Report, RunConfig, RunOutcome, Sample};
+    pub use runtime::{Clock, Monotonic, Nanos, SECOND};
+    pub use sim::{Scenario, VehicleDescription};
+}
