@@ -71,8 +71,32 @@ pub struct Embedded {
 }
 
 impl Embedded {
-    /// The net and its root interface.
+    /// The net and its root interface, without a certificate (to inspect or export it).
     pub fn net(&self) -> Result<(petri::Net, petri::Interface), petri::export::json::JsonError> {
         petri::export::from_json(self.json)
     }
+
+    /// The net with a certificate, to play it: proved by construction when it was built, it is
+    /// proved again here by exhaustive verification (`CertifiedNet::import`), since a net read
+    /// back from its JSON is trusted only that way. The certificate says so
+    /// (`Method::Exhaustive`).
+    pub fn certified(&self) -> Result<petri::CertifiedNet, EmbeddedError> {
+        let (net, iface) = self.net()?;
+        Ok(petri::CertifiedNet::import(
+            net,
+            iface,
+            &petri::VerifyOptions::default(),
+        )?)
+    }
+}
+
+/// Why an [`Embedded`] mission could not be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum EmbeddedError {
+    /// Its JSON does not read back (it was written by another version of rauvi).
+    #[error(transparent)]
+    Json(#[from] petri::export::json::JsonError),
+    /// It is not proved.
+    #[error(transparent)]
+    Import(#[from] petri::ImportError),
 }

@@ -10,10 +10,17 @@
 //! - `examples/own_vehicle.rs`: drive a verified mission with an own vehicle (an
 //!   [`aal::Architecture`]) in the executive's process.
 //! - `examples/own_vehicle_process.rs`: the same vehicle in a process of its own.
+//! - `examples/mission_macro.rs`: [`mission!`] with an own catalog and parameters, proved at
+//!   build time, played against a vehicle that provides the own primitive.
 //!
 //! Each runs with `cargo run -p rauvi --example NAME`; `cargo test -p rauvi` runs them all.
 
 pub use {aal, blackboard, mcl, petri, runner, runtime, sim};
+
+/// `mission!`: an MCL mission compiled and proved while Rust compiles (`mcl_macros`), with
+/// an own catalog and parameters if given; it names `rauvi::mcl` in its expansion when the
+/// invoking crate depends on `rauvi` only.
+pub use mcl_macros::mission;
 
 /// What a program that embeds rauvi usually needs.
 pub mod prelude {

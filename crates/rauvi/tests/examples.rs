@@ -71,3 +71,10 @@ fn own_vehicle_process_runs_the_mission_against_another_process() {
     let out = run("own_vehicle_process", &[]);
     assert!(out.contains("mission: Some(Ok)"), "{out}");
 }
+
+#[test]
+fn mission_macro_plays_a_mission_proved_at_build_time_with_an_own_catalog() {
+    let out = run("mission_macro", &[]);
+    assert!(out.contains("proved again at start: Exhaustive"), "{out}");
+    assert!(out.contains("mission: Some(Ok)"), "{out}");
+}

@@ -1,0 +1,3 @@
+fn main() {
+    let _m = mcl_macros::mission!("mission { Surface() }", catalogue = "x.toml");
+}
