@@ -275,7 +275,7 @@ pub struct View {
 /// from its camera, `height / (camera height − height)` of its distance from the nadir
 /// further out, and the blending takes it mostly from the view that sees it nearest the
 /// centre (weights as steep as the blending's: the distance to the footprint's border to
-/// the [`BLEND_POWER`]). `None` when no view sees the point.
+/// the `BLEND_POWER`). `None` when no view sees the point.
 pub fn above_seabed(views: &[View], p: [f64; 2], height: f64) -> Option<[f64; 2]> {
     let mut q = p;
     for _ in 0..4 {

@@ -164,6 +164,9 @@ pub enum PnmlError {
         /// What the parser said.
         msg: String,
     },
+    /// Not a PNML document, or one cut short.
+    #[error("{0}")]
+    Structure(String),
     /// Something the importer does not accept, e.g. an arc weight above 1.
     #[error("{0}")]
     Unsupported(String),
@@ -175,30 +178,71 @@ pub enum PnmlError {
         /// The missing node id.
         node: String,
     },
+    /// The net read does not pass `Net::validate`.
+    #[error("the net read is malformed: {0}")]
+    Invalid(String),
 }
 
-#[derive(Default)]
+/// What a node element is.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum Kind {
+    Place,
+    Transition,
+    Arc,
+    /// `<referencePlace>` / `<referenceTransition>`: stands for the node its `ref` names
+    /// (on another page).
+    Reference,
+}
+
+#[derive(Debug)]
 struct Node {
+    kind: Kind,
     id: String,
     name: String,
+    /// The initial marking or the inscription, as written.
     number: String,
+    /// Arcs: source and target; references: `ref` in `source`.
+    source: String,
+    target: String,
 }
 
-/// Reads a P/T net in PNML (2009 grammar or JARP dialect).
+/// Net types the importer reads as P/T nets: the 2009 grammar's, the older PNTD's, JARP's.
+fn is_pt(net_type: &str) -> bool {
+    net_type.is_empty()
+        || net_type == PTNET
+        || net_type.ends_with("/ptnet")
+        || net_type.ends_with("/ptNetb")
+        || net_type.eq_ignore_ascii_case("P/T net")
+}
+
+/// Reads a P/T net in PNML (2009 grammar, as the Model Checking Contest publishes it, with
+/// `<page>`s and reference nodes; or the older JARP dialect with `<value>` labels).
+///
+/// Refused, with where and why: a document that is not PNML (empty, not XML, no `<pnml>` or
+/// no `<net>`) or is cut short, a net type other than P/T, several nets, duplicate ids,
+/// markings and weights that are not numbers, weights above 1, two arcs between the same
+/// pair of nodes, a transition without an input place (enabled in every marking), and a net
+/// that does not pass [`Net::validate`].
 pub fn from_pnml(text: &str) -> Result<PnmlNet, PnmlError> {
     let mut r = Reader::from_str(text);
-    let mut path: Vec<String> = Vec::new();
-    let mut places: Vec<Node> = Vec::new();
-    let mut transitions: Vec<Node> = Vec::new();
-    let mut arcs: Vec<(String, String, String, String)> = Vec::new();
-    let mut net_name = String::from("pnml");
-    let mut cur: Option<(String, Node, String, String)> = None;
+    r.config_mut().check_end_names = true;
     let xml_err = |r: &Reader<&[u8]>, e: &dyn std::fmt::Display| PnmlError::Xml {
         pos: r.buffer_position(),
         msg: e.to_string(),
     };
+    // Open elements, and how many of them are `<toolspecific>` (whose content is ignored).
+    let mut stack: Vec<String> = Vec::new();
+    let mut in_tool = 0usize;
+    let mut nodes: Vec<Node> = Vec::new();
+    // Index in `nodes` of the node element being read.
+    let mut cur: Option<usize> = None;
+    let mut cur_depth = 0usize;
+    let mut seen_pnml = false;
+    let mut nets = 0usize;
+    let mut net_name = String::from("pnml");
     let mut text_buf = String::new();
     loop {
+        let pos = r.buffer_position();
         let ev = r.read_event().map_err(|e| xml_err(&r, &e))?;
         match ev {
             Event::Start(ref e) | Event::Empty(ref e) => {
@@ -208,40 +252,89 @@ pub fn from_pnml(text: &str) -> Result<PnmlNet, PnmlError> {
                         Ok(Some(a)) => Ok(a
                             .normalized_value(quick_xml::XmlVersion::Implicit1_0)
                             .map_err(|err| PnmlError::Xml {
-                                pos: 0,
+                                pos,
                                 msg: err.to_string(),
                             })?
                             .into_owned()),
                         Ok(None) => Ok(String::new()),
                         Err(err) => Err(PnmlError::Xml {
-                            pos: 0,
+                            pos,
                             msg: err.to_string(),
                         }),
                     }
                 };
-                if matches!(name.as_str(), "place" | "transition" | "arc")
-                    && !path.iter().any(|p| p == "toolspecific")
-                {
-                    let node = Node {
-                        id: attr("id")?,
-                        ..Node::default()
-                    };
-                    cur = Some((name.clone(), node, attr("source")?, attr("target")?));
+                if stack.is_empty() {
+                    if name != "pnml" || seen_pnml {
+                        return Err(PnmlError::Structure(format!(
+                            "not a PNML document: the root element is <{name}>, not <pnml>"
+                        )));
+                    }
+                    seen_pnml = true;
+                }
+                if in_tool == 0 {
+                    match name.as_str() {
+                        "net" => {
+                            nets += 1;
+                            if nets > 1 {
+                                return Err(PnmlError::Unsupported(
+                                    "the document has more than one <net>; give one net per file"
+                                        .into(),
+                                ));
+                            }
+                            let t = attr("type")?;
+                            if !is_pt(&t) {
+                                return Err(PnmlError::Unsupported(format!(
+                                    "net type `{t}` is not a P/T net ({PTNET})"
+                                )));
+                            }
+                        }
+                        "place"
+                        | "transition"
+                        | "arc"
+                        | "referencePlace"
+                        | "referenceTransition"
+                            if cur.is_none() =>
+                        {
+                            let kind = match name.as_str() {
+                                "place" => Kind::Place,
+                                "transition" => Kind::Transition,
+                                "arc" => Kind::Arc,
+                                _ => Kind::Reference,
+                            };
+                            let (source, target) = match kind {
+                                Kind::Arc => (attr("source")?, attr("target")?),
+                                Kind::Reference => (attr("ref")?, String::new()),
+                                _ => (String::new(), String::new()),
+                            };
+                            nodes.push(Node {
+                                kind,
+                                id: attr("id")?,
+                                name: String::new(),
+                                number: String::new(),
+                                source,
+                                target,
+                            });
+                            cur = Some(nodes.len() - 1);
+                            cur_depth = stack.len();
+                        }
+                        _ => {}
+                    }
                 }
                 if matches!(ev, Event::Start(_)) {
-                    path.push(name);
+                    in_tool += usize::from(name == "toolspecific");
+                    stack.push(name);
                     text_buf.clear();
-                } else if matches!(name.as_str(), "place" | "transition" | "arc")
-                    && !path.iter().any(|p| p == "toolspecific")
-                    && let Some((kind, node, s, t)) = cur.take()
-                {
-                    finish_node(kind, node, s, t, &mut places, &mut transitions, &mut arcs);
+                } else if cur.is_some() && cur_depth == stack.len() {
+                    cur = None;
                 }
             }
             Event::Text(t) => {
                 let s = t.decode().map_err(|e| xml_err(&r, &e))?;
                 let s = quick_xml::escape::unescape(&s).map_err(|e| xml_err(&r, &e))?;
                 text_buf.push_str(&s);
+            }
+            Event::CData(c) => {
+                text_buf.push_str(&String::from_utf8_lossy(&c));
             }
             Event::GeneralRef(g) => {
                 if let Ok(Some(c)) = g.resolve_char_ref() {
@@ -254,34 +347,96 @@ pub fn from_pnml(text: &str) -> Result<PnmlNet, PnmlError> {
                 }
             }
             Event::End(_) => {
-                let Some(name) = path.pop() else { break };
-                let label_text = name == "text" || name == "value";
-                if label_text {
-                    let parent = path.last().map(String::as_str).unwrap_or("");
-                    let owner = path.iter().rev().nth(1).map(String::as_str).unwrap_or("");
+                let Some(name) = stack.pop() else {
+                    return Err(PnmlError::Structure(format!(
+                        "an end tag without a start tag at byte {pos}"
+                    )));
+                };
+                in_tool -= usize::from(name == "toolspecific");
+                if in_tool == 0 && (name == "text" || name == "value") {
+                    let parent = stack.last().map(String::as_str).unwrap_or("");
+                    let owner = stack.iter().rev().nth(1).map(String::as_str).unwrap_or("");
                     let value = text_buf.trim().to_string();
-                    if let Some((_, node, _, _)) = cur.as_mut() {
+                    if let Some(k) = cur {
                         match parent {
-                            "name" => node.name = value,
-                            "initialMarking" | "inscription" => node.number = value,
+                            "name" => nodes[k].name = value,
+                            "initialMarking" | "inscription" => nodes[k].number = value,
                             _ => {}
                         }
                     } else if parent == "name" && owner == "net" {
                         net_name = value;
                     }
                 }
-                if matches!(name.as_str(), "place" | "transition" | "arc")
-                    && !path.iter().any(|p| p == "toolspecific")
-                    && let Some((kind, node, s, t)) = cur.take()
-                {
-                    finish_node(kind, node, s, t, &mut places, &mut transitions, &mut arcs);
+                if cur.is_some() && cur_depth == stack.len() {
+                    cur = None;
                 }
                 text_buf.clear();
             }
-            Event::Eof => break,
+            Event::Eof => {
+                if let Some(open) = stack.last() {
+                    return Err(PnmlError::Structure(format!(
+                        "the document ends inside <{open}> at byte {pos}: it was cut short"
+                    )));
+                }
+                break;
+            }
             _ => {}
         }
     }
+    if !seen_pnml {
+        return Err(PnmlError::Structure(
+            "not a PNML document: there is no <pnml> element (the file is empty or not XML)".into(),
+        ));
+    }
+    if nets == 0 {
+        return Err(PnmlError::Structure(
+            "the PNML document has no <net>".into(),
+        ));
+    }
+    build(net_name, nodes)
+}
+
+/// The net of the nodes read.
+fn build(net_name: String, nodes: Vec<Node>) -> Result<PnmlNet, PnmlError> {
+    let mut ids: HashMap<&str, usize> = HashMap::new();
+    for (k, n) in nodes.iter().enumerate() {
+        if n.id.is_empty() {
+            return Err(PnmlError::Structure(format!(
+                "a <{}> has no id",
+                match n.kind {
+                    Kind::Place => "place",
+                    Kind::Transition => "transition",
+                    Kind::Arc => "arc",
+                    Kind::Reference => "reference node",
+                }
+            )));
+        }
+        if ids.insert(n.id.as_str(), k).is_some() {
+            return Err(PnmlError::Structure(format!("id `{}` is used twice", n.id)));
+        }
+    }
+    // A reference stands for what its `ref` names, through other references.
+    let resolve = |id: &str, arc: &str| -> Result<usize, PnmlError> {
+        let mut k = *ids.get(id).ok_or_else(|| PnmlError::UnknownNode {
+            arc: arc.into(),
+            node: id.into(),
+        })?;
+        for _ in 0..=nodes.len() {
+            if nodes[k].kind != Kind::Reference {
+                return Ok(k);
+            }
+            let target = &nodes[k].source;
+            k = *ids
+                .get(target.as_str())
+                .ok_or_else(|| PnmlError::UnknownNode {
+                    arc: arc.into(),
+                    node: target.clone(),
+                })?;
+        }
+        Err(PnmlError::Structure(format!(
+            "reference `{id}` refers to itself through other references"
+        )))
+    };
     let mut net = Net::new();
     let o = net.add_origin(Origin {
         label: net_name.into(),
@@ -289,71 +444,108 @@ pub fn from_pnml(text: &str) -> Result<PnmlNet, PnmlError> {
         span: None,
         parent: None,
     });
-    let mut initial_places = Vec::new();
-    let mut pidx: HashMap<String, PlaceId> = HashMap::new();
-    for p in &places {
-        let name = if p.name.is_empty() {
-            p.id.clone()
+    let label = |n: &Node| {
+        if n.name.is_empty() {
+            n.id.clone()
         } else {
-            p.name.clone()
-        };
-        let id = net.add_place(o, LocalName::new(name));
-        pidx.insert(p.id.clone(), id);
-        match p.number.as_str() {
-            "" | "0" => {}
-            "1" => initial_places.push(id),
-            n => {
+            n.name.clone()
+        }
+    };
+    let number = |n: &Node, what: &str| -> Result<u64, PnmlError> {
+        match n.number.as_str() {
+            "" => Ok(u64::from(n.kind == Kind::Arc)),
+            s => s.parse().map_err(|_| {
+                PnmlError::Structure(format!("{what} of `{}` is `{s}`, not a number", n.id))
+            }),
+        }
+    };
+    let mut place_of: HashMap<usize, PlaceId> = HashMap::new();
+    let mut initial_places = Vec::new();
+    let mut place_ids = Vec::new();
+    for (k, n) in nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.kind == Kind::Place)
+    {
+        let id = net.add_place(o, LocalName::new(label(n)));
+        place_of.insert(k, id);
+        place_ids.push(n.id.clone());
+        match number(n, "the initial marking")? {
+            0 => {}
+            1 => initial_places.push(id),
+            m => {
                 return Err(PnmlError::Unsupported(format!(
-                    "place `{}` has initial marking {n}; only 1-safe nets (0 or 1 token) are accepted",
-                    p.id
+                    "place `{}` has initial marking {m}; only 1-safe nets (0 or 1 token) are accepted",
+                    n.id
                 )));
             }
         }
     }
-    let tidx: HashMap<&str, usize> = transitions
+    let transitions: Vec<usize> = (0..nodes.len())
+        .filter(|&k| nodes[k].kind == Kind::Transition)
+        .collect();
+    let index_of: HashMap<usize, usize> = transitions
         .iter()
         .enumerate()
-        .map(|(k, t)| (t.id.as_str(), k))
+        .map(|(i, &k)| (k, i))
         .collect();
     let mut pre: Vec<Vec<PlaceId>> = vec![Vec::new(); transitions.len()];
     let mut post: Vec<Vec<PlaceId>> = vec![Vec::new(); transitions.len()];
-    for (id, s, t, w) in &arcs {
-        if !(w.is_empty() || w == "1") {
+    let mut joined: HashMap<(usize, usize), &str> = HashMap::new();
+    for n in nodes.iter().filter(|n| n.kind == Kind::Arc) {
+        match number(n, "the inscription")? {
+            1 => {}
+            w => {
+                return Err(PnmlError::Unsupported(format!(
+                    "arc `{}` has weight {w}; only weight 1 is accepted",
+                    n.id
+                )));
+            }
+        }
+        let (s, t) = (resolve(&n.source, &n.id)?, resolve(&n.target, &n.id)?);
+        if let Some(first) = joined.insert((s, t), &n.id) {
             return Err(PnmlError::Unsupported(format!(
-                "arc `{id}` has weight {w}; only weight 1 is accepted"
+                "arcs `{first}` and `{}` both join `{}` to `{}` (a weight of 2); only weight 1 is accepted",
+                n.id, nodes[s].id, nodes[t].id
             )));
         }
-        let unknown = |node: &str| PnmlError::UnknownNode {
-            arc: id.clone(),
-            node: node.to_string(),
-        };
         match (
-            pidx.get(s),
-            tidx.get(t.as_str()),
-            tidx.get(s.as_str()),
-            pidx.get(t),
+            place_of.get(&s),
+            index_of.get(&t),
+            index_of.get(&s),
+            place_of.get(&t),
         ) {
-            (Some(&p), Some(&k), _, _) => pre[k].push(p),
-            (_, _, Some(&k), Some(&p)) => post[k].push(p),
-            (None, _, None, _) => return Err(unknown(s)),
-            _ => return Err(unknown(t)),
+            (Some(&p), Some(&i), _, _) => pre[i].push(p),
+            (_, _, Some(&i), Some(&p)) => post[i].push(p),
+            _ => {
+                return Err(PnmlError::Structure(format!(
+                    "arc `{}` joins `{}` to `{}`: an arc joins a place and a transition",
+                    n.id, nodes[s].id, nodes[t].id
+                )));
+            }
         }
     }
-    for (k, t) in transitions.iter().enumerate() {
-        let name = if t.name.is_empty() {
-            t.id.clone()
-        } else {
-            t.name.clone()
-        };
+    let mut transition_ids = Vec::new();
+    for (i, &k) in transitions.iter().enumerate() {
+        if pre[i].is_empty() {
+            return Err(PnmlError::Unsupported(format!(
+                "transition `{}` has no input place: it would be enabled in every marking, \
+                 which the verifier does not accept",
+                nodes[k].id
+            )));
+        }
         net.add_transition(
             o,
-            LocalName::new(name),
+            LocalName::new(label(&nodes[k])),
             Trigger::Internal,
             None,
-            &pre[k],
-            &post[k],
+            &pre[i],
+            &post[i],
         );
+        transition_ids.push(nodes[k].id.clone());
     }
+    net.validate()
+        .map_err(|e| PnmlError::Invalid(e.to_string()))?;
     let mut initial = Marking::empty(net.place_count());
     for p in initial_places {
         initial.insert(p);
@@ -361,23 +553,7 @@ pub fn from_pnml(text: &str) -> Result<PnmlNet, PnmlError> {
     Ok(PnmlNet {
         net,
         initial,
-        place_ids: places.into_iter().map(|p| p.id).collect(),
-        transition_ids: transitions.into_iter().map(|t| t.id).collect(),
+        place_ids,
+        transition_ids,
     })
-}
-
-fn finish_node(
-    kind: String,
-    node: Node,
-    s: String,
-    t: String,
-    places: &mut Vec<Node>,
-    transitions: &mut Vec<Node>,
-    arcs: &mut Vec<(String, String, String, String)>,
-) {
-    match kind.as_str() {
-        "place" => places.push(node),
-        "transition" => transitions.push(node),
-        _ => arcs.push((node.id, s, t, node.number)),
-    }
 }
