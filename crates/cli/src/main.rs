@@ -31,6 +31,7 @@ macro_rules! say_part {
 
 mod campaign;
 mod inspect;
+mod pnml;
 mod run;
 mod survey;
 
@@ -49,7 +50,7 @@ struct Cli {
 
 #[derive(clap::Args)]
 struct MissionArgs {
-    /// The MCL mission file.
+    /// The MCL mission file (`verify` also takes a PNML net, `NET.pnml`).
     mission: PathBuf,
     /// Binds a template parameter: NAME=VALUE (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
@@ -91,9 +92,11 @@ enum Command {
         output: Option<PathBuf>,
     },
     /// Prove a mission deadlock-free and properly terminating (by construction), and report
-    /// what leaves each loop; --exhaustive also explores the whole state space.
+    /// what leaves each loop; --exhaustive also explores the whole state space. A `.pnml`
+    /// file (any 1-safe P/T net) is explored exhaustively: states, edges, deadlocks with a
+    /// shortest witness, 1-safeness, dead transitions.
     #[command(
-        after_help = epilogue("Examples:\n  rauvi-cli verify missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --exhaustive --max-states 2000000", &CHECKS)
+        after_help = epilogue("Examples:\n  rauvi-cli verify missions/object_recovery.mcl\n  rauvi-cli verify missions/object_recovery.mcl --exhaustive --max-states 2000000\n  rauvi-cli verify net.pnml --json", &CHECKS)
     )]
     Verify {
         #[command(flatten)]
@@ -101,8 +104,9 @@ enum Command {
         /// Explore the whole state space as a second opinion.
         #[arg(long)]
         exhaustive: bool,
-        /// State bound of the exhaustive exploration (per input marking).
-        #[arg(long, default_value_t = 5_000_000, requires = "exhaustive")]
+        /// State bound of the exhaustive exploration (per input marking; a PNML net's
+        /// exploration is always exhaustive).
+        #[arg(long, default_value_t = 5_000_000)]
         max_states: usize,
         /// Print the report as JSON.
         #[arg(long)]
@@ -497,6 +501,12 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
             json,
             require_final,
         } => {
+            if m.mission
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("pnml"))
+            {
+                return pnml::verify(&m.mission, max_states, json);
+            }
             default_params(&mut m);
             verify(&m, exhaustive, max_states, json, &require_final)
         }

@@ -126,7 +126,7 @@ pub struct Certificate {
 pub enum Method {
     /// Composed from certified templates by the verified operators.
     Construction,
-    /// An imported net, explored exhaustively by [`crate::verify`].
+    /// An imported net, explored exhaustively by [`crate::verify()`].
     Exhaustive {
         /// Reachable markings explored.
         states: u64,
@@ -206,7 +206,7 @@ impl CertifiedNet {
     }
 
     /// Certifies a net that was not built here (a JSON or PNML import, a net from another
-    /// tool) by exploring it exhaustively: it must pass every property of [`crate::verify`]
+    /// tool) by exploring it exhaustively: it must pass every property of [`crate::verify()`]
     /// from Begin and from Begin + Abort within `options`' bound. The returned net's
     /// certificate says [`Method::Exhaustive`]. A net that fails, or whose exploration hits
     /// the bound, is refused with the report.

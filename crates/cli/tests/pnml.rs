@@ -1,0 +1,211 @@
+//! `rauvi-cli verify NET.pnml` on classic nets generated here, against counts derived here
+//! by a plain breadth-first search of the same model (issue #18, items 4 and 6): dining
+//! philosophers (one deadlock, every philosopher holding the left fork), a mutex, a net that
+//! is not 1-safe, and a file that is not PNML.
+
+use std::collections::{HashSet, VecDeque};
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// A P/T net: places with their initial marking, transitions with their pre- and post-sets.
+struct PtNet {
+    places: Vec<(String, bool)>,
+    transitions: Vec<(String, Vec<usize>, Vec<usize>)>,
+}
+
+impl PtNet {
+    fn pnml(&self) -> String {
+        let mut s = String::from(
+            "<?xml version=\"1.0\"?>\n<pnml xmlns=\"http://www.pnml.org/version-2009/grammar/pnml\">\n\
+             <net id=\"n\" type=\"http://www.pnml.org/version-2009/grammar/ptnet\"><page id=\"pg\">\n",
+        );
+        for (p, marked) in &self.places {
+            let m = if *marked {
+                "<initialMarking><text>1</text></initialMarking>"
+            } else {
+                ""
+            };
+            s += &format!("<place id=\"{p}\">{m}</place>\n");
+        }
+        let mut arc = 0;
+        for (t, pre, post) in &self.transitions {
+            s += &format!("<transition id=\"{t}\"/>\n");
+            for &p in pre {
+                arc += 1;
+                s += &format!(
+                    "<arc id=\"a{arc}\" source=\"{}\" target=\"{t}\"/>\n",
+                    self.places[p].0
+                );
+            }
+            for &p in post {
+                arc += 1;
+                s += &format!(
+                    "<arc id=\"a{arc}\" source=\"{t}\" target=\"{}\"/>\n",
+                    self.places[p].0
+                );
+            }
+        }
+        s + "</page></net></pnml>\n"
+    }
+
+    /// States, dead states, the length of a shortest path to a dead state, whether a firing
+    /// put a second token on a place: by breadth-first search on token sets.
+    fn search(&self) -> (usize, usize, Option<usize>, bool) {
+        let start: Vec<bool> = self.places.iter().map(|p| p.1).collect();
+        let mut seen = HashSet::from([start.clone()]);
+        let mut queue = VecDeque::from([(start, 0usize)]);
+        let (mut dead, mut shortest, mut unsafe_) = (0, None, false);
+        while let Some((m, depth)) = queue.pop_front() {
+            let mut enabled = false;
+            for (_, pre, post) in &self.transitions {
+                if !pre.iter().all(|&p| m[p]) {
+                    continue;
+                }
+                enabled = true;
+                let mut next = m.clone();
+                for &p in pre {
+                    next[p] = false;
+                }
+                for &p in post {
+                    unsafe_ |= next[p];
+                    next[p] = true;
+                }
+                if seen.insert(next.clone()) {
+                    queue.push_back((next, depth + 1));
+                }
+            }
+            if !enabled {
+                dead += 1;
+                shortest.get_or_insert(depth);
+            }
+        }
+        (seen.len(), dead, shortest, unsafe_)
+    }
+}
+
+/// `n` philosophers around `n` forks; each takes the left fork, then the right one, eats and
+/// puts both back.
+fn philosophers(n: usize) -> PtNet {
+    let mut places = Vec::new();
+    for i in 0..n {
+        places.push((format!("think{i}"), true));
+        places.push((format!("left{i}"), false));
+        places.push((format!("eat{i}"), false));
+        places.push((format!("fork{i}"), true));
+    }
+    let (think, left, eat, fork) = (|i| 4 * i, |i| 4 * i + 1, |i| 4 * i + 2, |i| 4 * i + 3);
+    let mut transitions = Vec::new();
+    for i in 0..n {
+        let right = (i + 1) % n;
+        transitions.push((
+            format!("take_left{i}"),
+            vec![think(i), fork(i)],
+            vec![left(i)],
+        ));
+        transitions.push((
+            format!("take_right{i}"),
+            vec![left(i), fork(right)],
+            vec![eat(i)],
+        ));
+        transitions.push((
+            format!("release{i}"),
+            vec![eat(i)],
+            vec![think(i), fork(i), fork(right)],
+        ));
+    }
+    PtNet {
+        places,
+        transitions,
+    }
+}
+
+fn verify(net: &PtNet, tag: &str) -> (Output, serde_json::Value) {
+    let path: PathBuf =
+        std::env::temp_dir().join(format!("rauvi-{tag}-{}.pnml", std::process::id()));
+    std::fs::write(&path, net.pnml()).expect("write");
+    let out = Command::new(env!("CARGO_BIN_EXE_rauvi-cli"))
+        .args(["verify", path.to_str().expect("utf-8"), "--json"])
+        .output()
+        .expect("runs");
+    let _ = std::fs::remove_file(&path);
+    let v = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
+    (out, v)
+}
+
+#[test]
+fn dining_philosophers_have_the_counts_of_a_plain_search_and_one_deadlock() {
+    for n in [2, 3, 5, 7] {
+        let net = philosophers(n);
+        let (states, dead, shortest, unsafe_) = net.search();
+        assert_eq!(
+            (dead, shortest, unsafe_),
+            (1, Some(n), false),
+            "the model, n = {n}"
+        );
+        let (out, v) = verify(&net, "phil");
+        assert_eq!(out.status.code(), Some(1), "a deadlock fails: {v}");
+        assert_eq!(v["states"], states, "n = {n}: {v}");
+        assert_eq!(v["deadlocks"], 1);
+        assert_eq!(v["safe"], true);
+        assert_eq!(v["truncated"], false);
+        let witness = v["deadlock_witness"].as_array().expect("a witness");
+        assert_eq!(witness.len(), n, "{v}");
+        assert!(
+            witness
+                .iter()
+                .all(|t| t.as_str().is_some_and(|t| t.starts_with("take_left")))
+        );
+        assert_eq!(v["dead_transitions"].as_array().map(Vec::len), Some(0));
+    }
+}
+
+#[test]
+fn a_mutex_is_deadlock_free_and_a_second_token_is_reported() {
+    let mutex = PtNet {
+        places: ["idle1", "busy1", "lock", "idle2", "busy2"]
+            .iter()
+            .map(|p| (p.to_string(), p.starts_with("idle") || *p == "lock"))
+            .collect(),
+        transitions: vec![
+            ("enter1".into(), vec![0, 2], vec![1]),
+            ("leave1".into(), vec![1], vec![0, 2]),
+            ("enter2".into(), vec![3, 2], vec![4]),
+            ("leave2".into(), vec![4], vec![3, 2]),
+        ],
+    };
+    let (states, dead, _, _) = mutex.search();
+    let (out, v) = verify(&mutex, "mutex");
+    assert_eq!(out.status.code(), Some(0), "{v}");
+    assert_eq!(
+        (v["states"].as_u64(), v["deadlocks"].as_u64()),
+        (Some(states as u64), Some(dead as u64))
+    );
+    // `t` marks b; then `u` moves a's token to b as well.
+    let unsafe_net = PtNet {
+        places: vec![("p".into(), true), ("a".into(), false), ("b".into(), false)],
+        transitions: vec![
+            ("t".into(), vec![0], vec![1, 2]),
+            ("u".into(), vec![1], vec![2]),
+        ],
+    };
+    assert!(unsafe_net.search().3);
+    let (out, v) = verify(&unsafe_net, "unsafe");
+    assert_eq!(out.status.code(), Some(1), "{v}");
+    assert_eq!(v["safe"], false);
+    assert_eq!(v["unsafe_witness"]["place"], "b");
+    assert_eq!(v["unsafe_witness"]["trace"], serde_json::json!(["t", "u"]));
+}
+
+#[test]
+fn a_file_that_is_not_pnml_is_bad_input_with_why() {
+    let path = std::env::temp_dir().join(format!("rauvi-garbage-{}.pnml", std::process::id()));
+    std::fs::write(&path, "not a net").expect("write");
+    let out = Command::new(env!("CARGO_BIN_EXE_rauvi-cli"))
+        .args(["verify", path.to_str().expect("utf-8")])
+        .output()
+        .expect("runs");
+    let _ = std::fs::remove_file(&path);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not a PNML document"), "{err}");
+}
