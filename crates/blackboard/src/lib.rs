@@ -463,6 +463,27 @@ impl Producer {
 }
 
 /// Writes one entry.
+///
+/// A producer declares its entries and creates its writer; any process of the domain reads
+/// them (a seqlocked copy out of shared memory, no system call), with their freshness:
+///
+/// ```
+/// use blackboard::{BoardReader, Domain, Freshness, Key, ProducerBuilder};
+///
+/// const DEPTH: Key<f64> = Key::new(1, "depth");
+/// let domain = Domain::isolated("doc");
+/// let mut producer = ProducerBuilder::new(domain.node("nav")?, "nav")
+///     .entry(DEPTH)
+///     .create()?;
+/// let mut writer = producer.writer(DEPTH)?;
+/// // A reader that calls a value older than 0.5 s stale (on the producer's clock, ns).
+/// let reader = BoardReader::open(domain.node("mcs")?, "nav", DEPTH, 500_000_000)?;
+/// assert_eq!(reader.read(0).freshness(), Freshness::NeverWritten);
+/// writer.publish(1_000_000_000, 12.5);
+/// assert_eq!(reader.read(1_100_000_000).fresh(), Some(&12.5));
+/// assert_eq!(reader.read(2_000_000_000).freshness(), Freshness::Stale);
+/// # Ok::<(), blackboard::Error>(())
+/// ```
 pub struct BoardWriter<T: State> {
     handle: EntryHandleMut<Ipc, KeyId, Stamped<T>>,
     seq: u64,

@@ -255,6 +255,23 @@ pub enum ImportError {
 }
 
 /// Append-only builder of one composed net.
+///
+/// Tasks are instances of certified templates; operators compose them; `finish` returns the
+/// net with its certificate, proved by construction:
+///
+/// ```
+/// use petri::{NetBuilder, PrimitiveKind, Source};
+///
+/// let action = PrimitiveKind::Action.certified().expect("a built-in template");
+/// let mut b = NetBuilder::new();
+/// let goto = b.task(action, "Goto", vec![], Source::label("Goto"));
+/// let surface = b.task(action, "Surface", vec![], Source::label("Surface"));
+/// let root = b.sequence(Source::label("mission"), vec![goto, surface])?;
+/// let net = b.finish(root)?;
+/// assert!(net.is_proved());
+/// assert_eq!(net.certificate().tasks(), 2);
+/// # Ok::<(), petri::BuildError>(())
+/// ```
 pub struct NetBuilder {
     net: Net,
     id: u64,

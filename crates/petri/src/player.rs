@@ -172,6 +172,32 @@ pub enum PlayerError {
 }
 
 /// Runs one net.
+///
+/// Deterministic: the same inputs give the same actions and the same trace.
+///
+/// ```
+/// use petri::net::{TaskOutcome, Verb};
+/// use petri::player::{Input, Outcome, Player};
+/// use petri::{NetBuilder, PrimitiveKind, Source};
+///
+/// let action = PrimitiveKind::Action.certified().expect("a built-in template");
+/// let mut b = NetBuilder::new();
+/// let goto = b.task(action, "Goto", vec![], Source::label("Goto"));
+/// let surface = b.task(action, "Surface", vec![], Source::label("Surface"));
+/// let root = b.sequence(Source::label("mission"), vec![goto, surface])?;
+/// let net = b.finish(root)?;
+///
+/// let mut player = Player::new(&net)?;
+/// let first = player.start(0)?; // enable Goto
+/// assert_eq!(first.len(), 1);
+/// assert_eq!(first[0].verb, Verb::Enable);
+/// // Goto ends ok: its disable, and Surface's enable.
+/// let next = player.input(1, Input::outcome(first[0].task, TaskOutcome::Ok))?;
+/// let surface = next.iter().find(|a| a.verb == Verb::Enable).expect("Surface begins");
+/// player.input(2, Input::outcome(surface.task, TaskOutcome::Ok))?;
+/// assert_eq!(player.finished(), Some(Outcome::Ok));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct Player<'n> {
     net: &'n Net,
     root: Interface,

@@ -729,6 +729,25 @@ impl Scheduled {
 /// lockstep simulated time or, with [`Timing::RealTime`], on wall-clock deadlines. The
 /// mission must bind: every primitive provided by the vehicle or the arm architecture (or
 /// the executive), every parameter bound.
+///
+/// ```
+/// use blackboard::Domain;
+/// use runner::{RunConfig, RunOutcome};
+/// use sim::{Scenario, VehicleDescription};
+///
+/// let catalog = mcl::Catalog::builtin()?;
+/// let mission = "mission { Vehicle(ON); Lights(ON); Surface(); Vehicle(OFF) }";
+/// let net = mcl::compile_source(mission, &catalog, &Default::default())
+///     .map_err(|d| mcl::render(&d, "mission", mission, false))?
+///     .net;
+/// let mut scenario = Scenario::default_scenario()?;
+/// scenario.start = [0.0, 0.0, 3.0]; // 3 m deep
+/// let config = RunConfig::new(scenario, VehicleDescription::girona500_arm5e());
+/// let report = runner::run(&net, &catalog, &Domain::isolated("doc"), &config, &mut ())?;
+/// assert_eq!(report.outcome, RunOutcome::Ok);
+/// assert!(report.final_state.lights && report.final_state.vehicle[2] < 1.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn run(
     net: &CertifiedNet,
     catalog: &Catalog,

@@ -19,6 +19,33 @@ struct Slot {
 
 /// Runs periodic tasks on simulated time, one release instant after the other, as fast as
 /// the CPU allows. Deterministic: the same tasks give the same releases in the same order.
+///
+/// ```
+/// use runtime::{Lockstep, Periodic, Release, Step};
+///
+/// /// Counts its releases.
+/// struct Counter(u64);
+///
+/// impl Periodic for Counter {
+///     fn name(&self) -> &str {
+///         "counter"
+///     }
+///     fn period(&self) -> u64 {
+///         10_000_000 // 10 ms
+///     }
+///     fn step(&mut self, _release: &Release) -> Step {
+///         self.0 += 1;
+///         Step::Continue
+///     }
+/// }
+///
+/// let mut lockstep = Lockstep::new(0);
+/// lockstep.add(Counter(0))?;
+/// lockstep.run_until(1_000_000_000); // one simulated second, at once
+/// let report = lockstep.finish();
+/// assert_eq!(report.tasks[0].steps, 101); // releases at 0, 10, ..., 1000 ms
+/// # Ok::<(), runtime::Error>(())
+/// ```
 pub struct Lockstep {
     slots: Vec<Slot>,
     /// Indices into `slots` in release order: period ascending, then insertion.
