@@ -5,6 +5,7 @@
 //! Architecture invariant: this crate knows nothing about MCL, vehicles or transports.
 
 pub mod builder;
+pub mod classic;
 pub mod explore;
 pub mod export;
 pub mod final_action;

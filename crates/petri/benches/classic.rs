@@ -1,0 +1,75 @@
+//! The explorer on classic nets (`petri::classic`): states/s and bytes per stored state,
+//! with internal edges recorded (as the verifier explores) and without, next to the
+//! reference depth-first search measured in the same run (`explore::reference_counts`).
+//! Each figure is the median of three runs. No reduction exists yet (issue #18): these are
+//! full searches.
+//!
+//! `cargo bench -p rauvi-petri --bench classic`
+
+use std::time::{Duration, Instant};
+
+use petri::classic::{ClassicNet, independent_rings, mutex, philosophers, token_ring};
+use petri::explore::{ExploreOptions, explore, reference_counts};
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn measure(name: &str, c: &ClassicNet, reference: bool) {
+    let mut line = format!("{name:<24}");
+    for edges in [true, false] {
+        let opts = ExploreOptions {
+            max_states: 50_000_000,
+            record_internal_edges: edges,
+            internal_only: false,
+        };
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..3 {
+            let t = Instant::now();
+            let s = explore(&c.net, &c.initial, &opts).expect("explores");
+            times.push(t.elapsed());
+            last = Some(s);
+        }
+        let s = last.expect("three runs");
+        let t = median(times);
+        line += &format!(
+            "  {}: {:>9} states {:>6.1} M states/s {:>5.1} B/state",
+            if edges { "with edges" } else { "no edges" },
+            s.len(),
+            s.len() as f64 / t.as_secs_f64() / 1e6,
+            s.memory_bytes() as f64 / s.len() as f64
+        );
+        if !edges && reference {
+            let t0 = Instant::now();
+            let r = reference_counts(&c.net, &c.initial, 50_000_000).expect("reference");
+            let rt = t0.elapsed();
+            assert_eq!(r.states, s.len(), "{name}: the reference disagrees");
+            line += &format!(
+                "  reference {:.1} M states/s ({:.1}× slower)",
+                r.states as f64 / rt.as_secs_f64() / 1e6,
+                rt.as_secs_f64() / t.as_secs_f64()
+            );
+        }
+    }
+    println!("{line}");
+}
+
+fn main() {
+    // `cargo test --benches` runs this without `--bench`: small sizes there.
+    let full = std::env::args().any(|a| a == "--bench");
+    let (phil, rings, ring, mtx) = if full {
+        (16, (8, 6), 1_000, 500)
+    } else {
+        (5, (3, 3), 1_000, 100)
+    };
+    measure(&format!("philosophers({phil})"), &philosophers(phil), true);
+    measure(
+        &format!("independent_rings({}, {})", rings.0, rings.1),
+        &independent_rings(rings.0, rings.1),
+        true,
+    );
+    measure(&format!("token_ring({ring})"), &token_ring(ring), false);
+    measure(&format!("mutex({mtx})"), &mutex(mtx), false);
+}

@@ -1,0 +1,72 @@
+//! The explorer on classic nets of known size (issue #18, item 6): the counts follow from
+//! the model (a token ring has `n` states, `n` independent rings of `k` stations `k^n`, a
+//! mutex of `n` processes `n + 1`), and for the dining philosophers they equal the reference
+//! search's; the one deadlock of the philosophers is found with a witness that replays.
+
+use petri::classic::{ClassicNet, independent_rings, mutex, philosophers, token_ring};
+use petri::explore::{ExploreOptions, explore, reference_counts};
+
+fn explored(c: &ClassicNet) -> petri::explore::StateSpace {
+    let space = explore(&c.net, &c.initial, &ExploreOptions::default()).expect("explores");
+    assert!(!space.truncated && space.unsafe_firing.is_none());
+    space
+}
+
+#[test]
+fn rings_and_mutexes_have_the_counts_of_their_models() {
+    for n in [1, 2, 7, 100] {
+        let s = explored(&token_ring(n));
+        assert_eq!(
+            (s.len(), s.dead.len(), s.edge_count),
+            (n, 0, n as u64),
+            "ring {n}"
+        );
+    }
+    for (n, k) in [(2, 3), (3, 4), (5, 3), (4, 5)] {
+        let s = explored(&independent_rings(n, k));
+        // Every state enables one transition per ring.
+        let states = k.pow(n as u32);
+        assert_eq!((s.len(), s.dead.len()), (states, 0), "{n} rings of {k}");
+        assert_eq!(s.edge_count, (states * n) as u64);
+    }
+    for n in [1, 2, 10, 64] {
+        let s = explored(&mutex(n));
+        // All idle enables every enter; each busy state enables its leave.
+        assert_eq!(
+            (s.len(), s.dead.len(), s.edge_count),
+            (n + 1, 0, 2 * n as u64),
+            "mutex {n}"
+        );
+    }
+}
+
+#[test]
+fn the_philosophers_have_one_deadlock_and_the_reference_searchs_counts() {
+    for n in [2, 3, 5, 8] {
+        let c = philosophers(n);
+        let s = explored(&c);
+        let r = reference_counts(&c.net, &c.initial, 10_000_000).expect("reference");
+        assert_eq!(
+            (s.len(), s.edge_count, s.dead.len()),
+            (r.states, r.edges, r.dead),
+            "n = {n}"
+        );
+        assert_eq!(s.dead.len(), 1);
+        // The witness replays to the deadlock: every philosopher holds the left fork.
+        let mut m = c.initial.clone();
+        let trace = s.trace_to(s.dead[0]);
+        assert_eq!(trace.len(), n);
+        for t in trace {
+            m.fire(&c.net, t).expect("enabled");
+        }
+        assert_eq!(m, s.marking(s.dead[0]));
+        let holding = (0..c.net.place_count() as u32)
+            .filter(|&p| m.contains(petri::PlaceId(p)))
+            .map(|p| c.net.place(petri::PlaceId(p)).name.role.to_string())
+            .collect::<Vec<_>>();
+        assert_eq!(
+            holding,
+            (0..n).map(|i| format!("left{i}")).collect::<Vec<_>>()
+        );
+    }
+}
