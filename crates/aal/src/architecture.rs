@@ -76,8 +76,8 @@ pub trait Architecture {
     /// Its name: the executive links to it by this name (`vehicle`, `arm`).
     fn name(&self) -> &str;
 
-    /// The primitives it executes (the catalog's names); a mission that uses one nobody
-    /// provides never starts.
+    /// The primitives it executes (the catalog's names), read once when it connects; a
+    /// mission that uses one nobody provides never starts.
     fn primitives(&self) -> Vec<String>;
 
     /// Handles `request` at `now`. `Err(reason)`: an enable or a command fails at once with
@@ -94,6 +94,8 @@ pub trait Architecture {
 pub struct Driver<A> {
     link: ArchitectureLink,
     architecture: A,
+    /// What it announced (read once, at connect).
+    primitives: Vec<String>,
     ended: Vec<(TaskId, Ended)>,
     errors: u64,
 }
@@ -107,6 +109,7 @@ impl<A: Architecture> Driver<A> {
         Ok(Self {
             link,
             architecture,
+            primitives,
             ended: Vec::new(),
             errors: 0,
         })
@@ -147,7 +150,7 @@ impl<A: Architecture> Driver<A> {
             Ok(v) => v,
             Err(code) => return Some(format!("unknown verb code {code}")),
         };
-        if verb != Verb::Disable && !self.architecture.primitives().contains(&primitive) {
+        if verb != Verb::Disable && !self.primitives.contains(&primitive) {
             return Some(format!(
                 "`{primitive}` is not a primitive of the {} architecture",
                 self.architecture.name()
