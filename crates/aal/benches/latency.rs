@@ -21,8 +21,8 @@
 //! Then a **breakdown** of the event path's stages, in one thread and without wake-ups:
 //! what each costs on its own (the architecture's send, the executive's receive, the
 //! player's input, the action's encoding, the publish and notify), and what the executive's
-//! wait did on every wake before it kept its wait set (build it, attach two listeners, drop
-//! it), and a dead-node cleanup.
+//! wait did on every wake before issue #21 (build a wait set, attach two listeners, drop it),
+//! and a dead-node cleanup.
 //!
 //! `cargo bench -p rauvi-aal --bench latency` (`-- --samples N --blocks B --only TEXT`: only
 //! the series whose name contains TEXT, e.g. `"one core, across"` or `"across processes:
@@ -142,8 +142,8 @@ impl<'l> RawWait<'l> {
                 .signal_handling_mode(SignalHandlingMode::Disabled)
                 .create::<Raw>()
                 .expect("wait set");
-            // Attached for good: the guard goes, the registration stays (as in rauvi's
-            // `Watch`; the wait set is dropped before the listener).
+            // Attached for good: the guard goes, the registration stays (dropping the wait
+            // set closes its epoll instance; the listener outlives it).
             std::mem::forget(ws.attach_notification(listener).expect("attach"));
             ws
         });

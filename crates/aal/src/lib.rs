@@ -21,6 +21,8 @@
 //!   release of a lockstep scheduler ([`Executive::step`]), feeds it events, operator commands,
 //!   faults and timer expiries and dispatches the actions it fires; it tells the operator what
 //!   happened ([`Notice`]).
+//! - **Architectures** ([`Architecture`], [`Driver`], [`spawn`]): an own vehicle or arm as a
+//!   trait — typed requests in, outcomes with reasons out — with the link handled for it.
 
 #![deny(unsafe_code)]
 

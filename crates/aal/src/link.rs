@@ -473,7 +473,6 @@ pub struct ExecutiveLink {
     seq: u64,
     silence: Option<Duration>,
     supervised: Instant,
-    _wake: EventService<Ipc>,
 }
 
 /// How often the executive reads its peers' heartbeats and, while one of them has not been
@@ -517,9 +516,8 @@ impl ExecutiveLink {
             });
         }
         let o = operator_services(&node)?;
-        let wake_service = wake_service(&node)?;
         Ok(Self {
-            wake: wake_service.listener_builder().create().map_err(port_err)?,
+            wake: o.wake.listener_builder().create().map_err(port_err)?,
             operator: OperatorInbox {
                 commands: o.commands.subscriber_builder().create().map_err(port_err)?,
                 _services: o,
@@ -529,7 +527,6 @@ impl ExecutiveLink {
             seq: 0,
             silence,
             supervised: Instant::now(),
-            _wake: wake_service,
         })
     }
 

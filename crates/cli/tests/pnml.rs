@@ -1,7 +1,10 @@
 //! `rauvi-cli verify NET.pnml` on classic nets generated here, against counts derived here
 //! by a plain breadth-first search of the same model (issue #18, items 4 and 6): dining
 //! philosophers (one deadlock, every philosopher holding the left fork), a mutex, a net that
-//! is not 1-safe, and a file that is not PNML.
+//! is not 1-safe, and a file that is not PNML. The nets and their counts are written here on
+//! purpose, not taken from `petri::classic`, `petri::export` and the reference search: the
+//! importer then reads documents our exporter did not write, checked by a search that is not
+//! ours.
 
 use std::collections::{HashSet, VecDeque};
 use std::path::PathBuf;
