@@ -559,46 +559,34 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
             let catalog = load_catalog(&[])?;
             let file = template.display().to_string();
             let color = std::io::stderr().is_terminal();
-            let unbound_template =
-                mcl::compile_source(&src, &catalog, &BTreeMap::new()).map_err(|d| {
-                    eprint!("{}", mcl::render(&d, &file, &src, color));
-                    Fail(
-                        Exit::BadInput,
-                        format!("the template {file} does not compile"),
-                    )
-                })?;
-            let is_text = |name: &str| {
-                unbound_template
-                    .params
-                    .get(name)
-                    .is_some_and(|u| u.expected == "a string")
-            };
-            let used: BTreeMap<String, String> = values
-                .into_iter()
-                .filter(|(k, _)| unbound_template.params.contains_key(k))
-                .collect();
-            let body = mcl::hmi::substitute(&src, &used, is_text);
-            let out = format!(
-                "// Instantiated by rauvi-cli from {} ({}) with template {}.\n{body}",
+            let header = format!(
+                "Instantiated by rauvi-cli from {} ({}) with template {}.",
                 hmi.display(),
                 kind,
                 template.display()
             );
-            let check = mcl::compile_source(&out, &catalog, &BTreeMap::new()).map_err(|d| {
-                eprint!("{}", mcl::render(&d, "instantiated mission", &out, color));
-                Fail(
-                    Exit::BadInput,
-                    "the instantiated mission does not compile (a bound value has the wrong type?)"
-                        .into(),
-                )
+            let done = mcl::hmi::instantiate(&src, &header, &values, &catalog).map_err(|e| match e {
+                mcl::hmi::InstantiateError::Template(d) => {
+                    eprint!("{}", mcl::render(&d, &file, &src, color));
+                    Fail(Exit::BadInput, format!("the template {file} does not compile"))
+                }
+                mcl::hmi::InstantiateError::Result { source, diagnostics } => {
+                    eprint!("{}", mcl::render(&diagnostics, "instantiated mission", &source, color));
+                    Fail(
+                        Exit::BadInput,
+                        "the instantiated mission does not compile (a bound value has the wrong type?)"
+                            .into(),
+                    )
+                }
             })?;
+            let (out, check, used) = (done.source, done.compiled, done.bound);
             write_out(output.as_deref(), &out)?;
             let left = check.unbound();
             eprintln!(
                 "instantiated {} from {}: bound {}{}",
                 template.display(),
                 hmi.display(),
-                used.keys().cloned().collect::<Vec<_>>().join(", "),
+                used.join(", "),
                 if left.is_empty() {
                     String::new()
                 } else {

@@ -74,13 +74,7 @@ pub(crate) fn read_georef(path: &Path) -> Result<mcl::hmi::Georef, Fail> {
             format!("cannot read {}: {e}", path.display()),
         )
     })?;
-    let g: mcl::hmi::Georef = toml::from_str(&text).map_err(|e| {
-        Fail(
-            Exit::BadInput,
-            format!("georeference {}: {e}", path.display()),
-        )
-    })?;
-    g.validate()?;
+    let g = mcl::hmi::Georef::from_toml(&text, &path.display().to_string())?;
     Ok(g)
 }
 

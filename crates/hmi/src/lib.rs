@@ -5,15 +5,22 @@
 //! otherwise, an access token on any other address, files only from the page's own assets
 //! and the directories given on the command line.
 //!
+//! Target characterisation ([`intervention`]): the operator's clicks on the mosaic become the
+//! target's box and grasp points, the Fig. 4 XML, and a task of the library instantiated,
+//! compiled and proved.
+//!
 //! The router is a plain [`axum::Router`]: tests drive it without a socket
 //! (`tower::ServiceExt::oneshot`), `rauvi-cli hmi` serves it on one.
 
 #![deny(unsafe_code)]
 
+pub mod intervention;
+
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::path::{Component, Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+use std::time::SystemTime;
 
 use axum::Router;
 use axum::body::Body;
@@ -79,12 +86,18 @@ pub fn check_listen(addr: SocketAddr, token: Option<&str>) -> Result<Option<Stri
 
 /// The HMI's routes over `config`.
 pub fn router(config: Config) -> Router {
-    let state = Arc::new(config);
+    let state = Arc::new(Server {
+        config,
+        mosaic: Mutex::new(None),
+    });
     let guarded = Router::new()
         .route("/api/status", get(status))
         .route("/api/missions", get(missions))
         .route("/api/mission", get(mission))
         .route("/api/verify", post(verify))
+        .route("/api/tasks", get(tasks))
+        .route("/api/mosaic", get(mosaic_info))
+        .route("/api/intervention", post(characterise))
         .route("/files/mosaic/{*path}", get(mosaic_file))
         .route_layer(middleware::from_fn_with_state(state.clone(), guard));
     Router::new()
@@ -108,7 +121,21 @@ pub async fn serve(addr: SocketAddr, config: Config) -> Result<(), Error> {
         .map_err(|e| Error::Listen(addr, e))
 }
 
-type Shared = Arc<Config>;
+/// The server's state: its configuration and the mosaic, decoded once (again when its file
+/// changes).
+struct Server {
+    config: Config,
+    mosaic: Mutex<Option<Mosaic>>,
+}
+
+/// The `--mosaic` directory's image and georeference.
+struct Mosaic {
+    modified: SystemTime,
+    image: Arc<image::GrayImage>,
+    georef: mcl::hmi::Georef,
+}
+
+type Shared = Arc<Server>;
 
 /// An error as the API answers it: a status and `{"error": why}`.
 fn fail(status: StatusCode, why: impl Into<String>) -> Response {
@@ -120,8 +147,8 @@ async fn not_found() -> Response {
 }
 
 /// The token check of the API and the files.
-async fn guard(State(config): State<Shared>, request: Request, next: Next) -> Response {
-    let Some(token) = &config.token else {
+async fn guard(State(server): State<Shared>, request: Request, next: Next) -> Response {
+    let Some(token) = &server.config.token else {
         return next.run(request).await;
     };
     let bearer = request
@@ -179,7 +206,8 @@ fn asset_response(path: &str) -> Response {
 }
 
 /// `GET /api/status`: what this server has.
-async fn status(State(config): State<Shared>) -> Response {
+async fn status(State(server): State<Shared>) -> Response {
+    let config = &server.config;
     axum::Json(json!({
         "version": env!("CARGO_PKG_VERSION"),
         "mosaic": config.mosaic.as_ref().map(|m| m.display().to_string()),
@@ -189,7 +217,8 @@ async fn status(State(config): State<Shared>) -> Response {
 }
 
 /// `GET /api/missions`: the shipped missions (`missions/**/*.mcl`), relative to the root.
-async fn missions(State(config): State<Shared>) -> Response {
+async fn missions(State(server): State<Shared>) -> Response {
+    let config = &server.config;
     let mut found = Vec::new();
     collect_missions(&config.root, &config.root.join("missions"), &mut found);
     found.sort();
@@ -230,7 +259,8 @@ struct MissionQuery {
 }
 
 /// `GET /api/mission?path=missions/…mcl`: a shipped mission's source and its parameter file.
-async fn mission(State(config): State<Shared>, Query(q): Query<MissionQuery>) -> Response {
+async fn mission(State(server): State<Shared>, Query(q): Query<MissionQuery>) -> Response {
+    let config = &server.config;
     let missions = config.root.join("missions");
     let rel = q.path.strip_prefix("missions/").unwrap_or(&q.path);
     let Some(file) = confined(&missions, rel).filter(|p| p.extension().is_some_and(|x| x == "mcl"))
@@ -288,24 +318,36 @@ pub struct VerifyReply {
 
 /// `POST /api/verify`: compile and prove a mission, as `rauvi-cli verify` does.
 async fn verify(headers: HeaderMap, body: axum::body::Bytes) -> Response {
-    let json = headers
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .is_some_and(|v| v.starts_with("application/json"));
-    if !json {
-        return fail(
-            StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "send the mission as JSON: {\"source\": \"…\", \"params\": \"…\"}",
-        );
-    }
-    let request: VerifyRequest = match serde_json::from_slice(&body) {
+    let request: VerifyRequest = match json_body(
+        &headers,
+        &body,
+        "send the mission as JSON: {\"source\": \"…\", \"params\": \"…\"}",
+    ) {
         Ok(r) => r,
-        Err(e) => return fail(StatusCode::BAD_REQUEST, format!("the request: {e}")),
+        Err(r) => return r,
     };
     match verify_mission(&request) {
         Ok(reply) => axum::Json(reply).into_response(),
         Err(why) => fail(StatusCode::BAD_REQUEST, why),
     }
+}
+
+/// A JSON request's body, or the answer that refuses it (415 without a JSON content type,
+/// 400 when it does not read).
+fn json_body<T: serde::de::DeserializeOwned>(
+    headers: &HeaderMap,
+    body: &[u8],
+    hint: &str,
+) -> Result<T, Response> {
+    let json = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.starts_with("application/json"));
+    if !json {
+        return Err(fail(StatusCode::UNSUPPORTED_MEDIA_TYPE, hint));
+    }
+    serde_json::from_slice(body)
+        .map_err(|e| fail(StatusCode::BAD_REQUEST, format!("the request: {e}")))
 }
 
 /// The verification behind `POST /api/verify`; `Err` for input that is not a mission at
@@ -324,51 +366,63 @@ pub fn verify_mission(request: &VerifyRequest) -> Result<VerifyReply, String> {
         Some(text) => mcl::compile::params_from_toml(text, "params")?,
         None => BTreeMap::new(),
     };
+    Ok(reply(
+        mcl::compile_source(&request.source, &catalog, &bindings),
+        name,
+        &request.source,
+    ))
+}
+
+/// What `POST /api/verify` says of a compilation's outcome.
+fn reply(
+    outcome: Result<mcl::Compiled, Vec<mcl::Diagnostic>>,
+    name: &str,
+    source: &str,
+) -> VerifyReply {
     let diagnostics = |d: &[mcl::Diagnostic]| -> Vec<Value> {
         d.iter()
             .map(|d| serde_json::to_value(d).unwrap_or(Value::Null))
             .collect()
     };
-    Ok(
-        match mcl::compile_source(&request.source, &catalog, &bindings) {
-            Ok(c) => {
-                let net = &c.net;
-                VerifyReply {
-                    compiled: true,
-                    proved: net.certificate().is_proved(),
-                    net: Some([
-                        net.net().place_count(),
-                        net.net().transition_count(),
-                        net.net().arc_count(),
-                    ]),
-                    primitives: c.primitives.clone(),
-                    unbound: c.unbound().into_iter().map(str::to_owned).collect(),
-                    certificate: serde_json::to_value(net.certificate()).ok(),
-                    loops: serde_json::to_value(&c.loops).ok(),
-                    diagnostics: diagnostics(&c.warnings),
-                    rendered: mcl::render(&c.warnings, name, &request.source, false),
-                }
+    match outcome {
+        Ok(c) => {
+            let net = &c.net;
+            VerifyReply {
+                compiled: true,
+                proved: net.certificate().is_proved(),
+                net: Some([
+                    net.net().place_count(),
+                    net.net().transition_count(),
+                    net.net().arc_count(),
+                ]),
+                primitives: c.primitives.clone(),
+                unbound: c.unbound().into_iter().map(str::to_owned).collect(),
+                certificate: serde_json::to_value(net.certificate()).ok(),
+                loops: serde_json::to_value(&c.loops).ok(),
+                diagnostics: diagnostics(&c.warnings),
+                rendered: mcl::render(&c.warnings, name, source, false),
             }
-            Err(d) => VerifyReply {
-                compiled: false,
-                proved: false,
-                net: None,
-                primitives: BTreeMap::new(),
-                unbound: Vec::new(),
-                certificate: None,
-                loops: None,
-                diagnostics: diagnostics(&d),
-                rendered: mcl::render(&d, name, &request.source, false),
-            },
+        }
+        Err(d) => VerifyReply {
+            compiled: false,
+            proved: false,
+            net: None,
+            primitives: BTreeMap::new(),
+            unbound: Vec::new(),
+            certificate: None,
+            loops: None,
+            diagnostics: diagnostics(&d),
+            rendered: mcl::render(&d, name, source, false),
         },
-    )
+    }
 }
 
 /// `GET /files/mosaic/PATH`: a file of the `--mosaic` directory, nothing outside it.
 async fn mosaic_file(
-    State(config): State<Shared>,
+    State(server): State<Shared>,
     axum::extract::Path(path): axum::extract::Path<String>,
 ) -> Response {
+    let config = &server.config;
     let Some(dir) = &config.mosaic else {
         return fail(StatusCode::NOT_FOUND, "no --mosaic directory was given");
     };
@@ -393,4 +447,202 @@ async fn mosaic_file(
             format!("no file {path} in the mosaic"),
         ),
     }
+}
+
+/// The mosaic of the `--mosaic` directory, decoded once and again when `mosaic.png` changes;
+/// `Err` is the answer that says why there is none.
+fn load_mosaic(server: &Server) -> Result<(Arc<image::GrayImage>, mcl::hmi::Georef), Response> {
+    let Some(dir) = &server.config.mosaic else {
+        return Err(fail(
+            StatusCode::NOT_FOUND,
+            "no mosaic: start the HMI with --mosaic DIR (a rauvi-cli mosaic directory)",
+        ));
+    };
+    let png = dir.join("mosaic.png");
+    let modified = std::fs::metadata(&png)
+        .and_then(|m| m.modified())
+        .map_err(|e| fail(StatusCode::NOT_FOUND, format!("{}: {e}", png.display())))?;
+    let mut cache = server.mosaic.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(m) = cache.as_ref().filter(|m| m.modified == modified) {
+        return Ok((m.image.clone(), m.georef.clone()));
+    }
+    let bad = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
+    let image = image::open(&png)
+        .map_err(|e| bad(format!("the mosaic {}: {e}", png.display())))?
+        .to_luma8();
+    let georef_path = dir.join("georef.toml");
+    let text = std::fs::read_to_string(&georef_path)
+        .map_err(|e| bad(format!("the mosaic's {}: {e}", georef_path.display())))?;
+    let georef = mcl::hmi::Georef::from_toml(&text, &georef_path.display().to_string())
+        .map_err(|e| bad(e.to_string()))?;
+    let m = Mosaic {
+        modified,
+        image: Arc::new(image),
+        georef,
+    };
+    let out = (m.image.clone(), m.georef.clone());
+    *cache = Some(m);
+    Ok(out)
+}
+
+/// `GET /api/tasks`: the library of intervention tasks (`missions/library.toml`).
+async fn tasks(State(server): State<Shared>) -> Response {
+    match intervention::library(&server.config.root) {
+        Ok(tasks) => axum::Json(json!({ "tasks": tasks })).into_response(),
+        Err(why) => fail(StatusCode::INTERNAL_SERVER_ERROR, why),
+    }
+}
+
+/// `GET /api/mosaic`: the mosaic's size and georeference, and where its image is.
+async fn mosaic_info(State(server): State<Shared>) -> Response {
+    let loaded = tokio::task::spawn_blocking(move || {
+        load_mosaic(&server).map(|(image, georef)| {
+            json!({
+                "width": image.width(),
+                "height": image.height(),
+                "georef": georef,
+                "image": "/files/mosaic/mosaic.png",
+            })
+        })
+    })
+    .await;
+    match loaded {
+        Ok(Ok(v)) => axum::Json(v).into_response(),
+        Ok(Err(r)) => r,
+        Err(e) => fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the mosaic: {e}"),
+        ),
+    }
+}
+
+/// `POST /api/intervention`'s body.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterventionRequest {
+    /// The library task's `id`.
+    pub task: String,
+    /// The operator's clicks.
+    #[serde(flatten)]
+    pub clicks: intervention::Clicks,
+    /// `comma` (the paper's form, the default) or `point`.
+    #[serde(default)]
+    pub decimals: Option<String>,
+    /// The template's other parameters, as `.params.toml` text; they override its own
+    /// parameter file's.
+    #[serde(default)]
+    pub params: Option<String>,
+}
+
+/// `POST /api/intervention`: the clicks become the target, the Fig. 4 XML and the task's
+/// mission, instantiated, compiled and proved, with its net as DOT.
+async fn characterise(
+    State(server): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    let request: InterventionRequest = match json_body(
+        &headers,
+        &body,
+        "send the clicks as JSON: {\"task\": \"object_recovery\", \"target\": [[x, y], [x, y], [x, y]], \"grasp\": [[x, y], [x, y]]}",
+    ) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
+    match tokio::task::spawn_blocking(move || characterise_blocking(&server, &request)).await {
+        Ok(Ok(v)) => axum::Json(v).into_response(),
+        Ok(Err(r)) => r,
+        Err(e) => fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the intervention: {e}"),
+        ),
+    }
+}
+
+fn characterise_blocking(
+    server: &Server,
+    request: &InterventionRequest,
+) -> Result<Value, Response> {
+    let bad = |why: String| fail(StatusCode::BAD_REQUEST, why);
+    let decimals = match request.decimals.as_deref() {
+        None | Some("comma") => mcl::hmi::Decimals::Comma,
+        Some("point") => mcl::hmi::Decimals::Point,
+        Some(other) => {
+            return Err(bad(format!(
+                "decimals `{other}`: `comma` (the paper's form) or `point`"
+            )));
+        }
+    };
+    let library = intervention::library(&server.config.root)
+        .map_err(|why| fail(StatusCode::INTERNAL_SERVER_ERROR, why))?;
+    let Some(task) = library.iter().find(|t| t.id == request.task) else {
+        let ids: Vec<&str> = library.iter().map(|t| t.id.as_str()).collect();
+        return Err(bad(format!(
+            "no task `{}` in the library: one of {}",
+            request.task,
+            ids.join(", ")
+        )));
+    };
+    let (image, georef) = load_mosaic(server)?;
+    let target = intervention::target_box(&request.clicks, image.width(), image.height())
+        .map_err(|e| bad(e.to_string()))?;
+    let i = intervention::intervention(&task.kind, &target, &request.clicks, &image)
+        .map_err(|e| bad(e.to_string()))?;
+    let xml = mcl::hmi::write_intervention_as(&i, decimals);
+    let template = server.config.root.join(&task.template);
+    let source = std::fs::read_to_string(&template).map_err(|e| {
+        fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the task's template {}: {e}", template.display()),
+        )
+    })?;
+    let values =
+        intervention::values(&template, request.params.as_deref(), &i, &georef).map_err(bad)?;
+    let catalog = mcl::Catalog::builtin().map_err(|e| {
+        fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the catalog: {e}"),
+        )
+    })?;
+    let header = format!(
+        "Instantiated by the rauvi HMI ({}) with template {}.",
+        task.kind, task.template
+    );
+    let name = format!("{} (instantiated)", task.template);
+    let (mission, bound, verification, dot) =
+        match mcl::hmi::instantiate(&source, &header, &values, &catalog) {
+            Ok(done) => {
+                let dot = petri::export::to_dot(done.compiled.net.net());
+                let v = reply(Ok(done.compiled), &name, &done.source);
+                (done.source, done.bound, v, Some(dot))
+            }
+            Err(mcl::hmi::InstantiateError::Template(d)) => {
+                let v = reply(Err(d), &task.template, &source);
+                (source.clone(), Vec::new(), v, None)
+            }
+            Err(mcl::hmi::InstantiateError::Result {
+                source,
+                diagnostics,
+            }) => {
+                let v = reply(Err(diagnostics), &name, &source);
+                (source, Vec::new(), v, None)
+            }
+        };
+    let readouts = intervention::readouts(&target, &i, &georef);
+    let mut warnings = Vec::new();
+    if !readouts.appearance {
+        warnings.push(
+            "the target is too near the mosaic's edge to crop its appearance: the XML has none"
+                .to_owned(),
+        );
+    }
+    Ok(json!({
+        "task": task,
+        "xml": xml,
+        "readouts": readouts,
+        "warnings": warnings,
+        "mission": { "template": task.template, "source": mission, "bound": bound },
+        "verification": verification,
+        "dot": dot,
+    }))
 }

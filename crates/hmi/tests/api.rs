@@ -9,6 +9,8 @@ use http_body_util::BodyExt;
 use serde_json::Value;
 use tower::ServiceExt;
 
+mod common;
+
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -54,19 +56,7 @@ async fn get(app: &axum::Router, uri: &str) -> (StatusCode, Vec<u8>) {
 }
 
 async fn post_json(app: &axum::Router, uri: &str, body: &Value) -> (StatusCode, Value) {
-    let r = app
-        .clone()
-        .oneshot(
-            Request::post(uri)
-                .header(header::CONTENT_TYPE, "application/json")
-                .body(Body::from(body.to_string()))
-                .expect("request"),
-        )
-        .await
-        .expect("served");
-    let status = r.status();
-    let bytes = r.into_body().collect().await.expect("body").to_bytes();
-    (status, serde_json::from_slice(&bytes).expect("JSON"))
+    common::post_text(app, uri, &body.to_string()).await
 }
 
 fn json(bytes: &[u8]) -> Value {

@@ -60,6 +60,26 @@ fn dump(browser: &PathBuf, url: &str, budget_ms: u32, shot: &str) -> String {
     dom
 }
 
+/// The HMI on a loopback port, served by the runtime returned (the server stops with it).
+fn serve(mosaic: Option<PathBuf>) -> (tokio::runtime::Runtime, std::net::SocketAddr) {
+    let rt = tokio::runtime::Runtime::new().expect("runtime");
+    let listener = rt
+        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
+        .expect("bind");
+    let addr = listener.local_addr().expect("addr");
+    let config = hmi::Config {
+        root: root(),
+        mosaic,
+        token: None,
+    };
+    rt.spawn(async move {
+        axum::serve(listener, hmi::router(config))
+            .await
+            .expect("serve");
+    });
+    (rt, addr)
+}
+
 #[test]
 fn the_page_in_chromium_lists_the_missions_and_shows_a_verification() {
     let Some(browser) = chromium() else {
@@ -70,21 +90,7 @@ fn the_page_in_chromium_lists_the_missions_and_shows_a_verification() {
         eprintln!("no /usr/bin/chromium here: apt-get install chromium to run this test");
         return;
     };
-    let rt = tokio::runtime::Runtime::new().expect("runtime");
-    let listener = rt
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .expect("bind");
-    let addr = listener.local_addr().expect("addr");
-    let config = hmi::Config {
-        root: root(),
-        mosaic: None,
-        token: None,
-    };
-    rt.spawn(async move {
-        axum::serve(listener, hmi::router(config))
-            .await
-            .expect("serve");
-    });
+    let (_rt, addr) = serve(None);
     let base = format!("http://{addr}/");
     let dom = dump(&browser, &base, 5000, "start");
     assert!(
@@ -114,4 +120,173 @@ fn the_page_in_chromium_lists_the_missions_and_shows_a_verification() {
         "refused",
     );
     assert!(dom.contains("no shipped mission"), "{dom}");
+}
+
+mod common;
+
+/// Debian's chromedriver, started on a free loopback port; killed when dropped.
+struct Driver {
+    child: std::process::Child,
+    port: u16,
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The installed chromedriver (`None`: the test says so; in CI it fails).
+fn chromedriver() -> Option<Driver> {
+    let path = PathBuf::from("/usr/bin/chromedriver");
+    if !path.is_file() {
+        return None;
+    }
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .expect("a free port")
+        .port();
+    let child = Command::new(path)
+        .arg(format!("--port={port}"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("chromedriver starts");
+    let driver = Driver { child, port };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "chromedriver does not listen on {port}"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    Some(driver)
+}
+
+/// A WebDriver session on Debian's chromium, headless, talking only to loopback.
+async fn session(
+    driver: &Driver,
+    browser: &std::path::Path,
+    profile: &std::path::Path,
+) -> fantoccini::Client {
+    let mut caps = serde_json::Map::new();
+    caps.insert(
+        "goog:chromeOptions".into(),
+        serde_json::json!({
+            "binary": browser,
+            "args": [
+                "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                "--disable-background-networking", "--disable-component-update",
+                "--disable-sync", "--no-first-run", "--window-size=1400,1000",
+                format!("--user-data-dir={}", profile.display()),
+            ],
+        }),
+    );
+    let connector = hyper_util::client::legacy::connect::HttpConnector::new();
+    fantoccini::ClientBuilder::new(connector)
+        .capabilities(caps)
+        .connect(&format!("http://127.0.0.1:{}", driver.port))
+        .await
+        .expect("a WebDriver session")
+}
+
+/// Clicks the canvas at mosaic pixel `p` (the page at 1:1: pixel (x, y) is the canvas'
+/// point (x, y); WebDriver's offsets count from the element's centre).
+async fn click_pixel(c: &fantoccini::Client, canvas: &fantoccini::elements::Element, p: [i64; 2]) {
+    use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
+    let (w, h) = (800, 600);
+    let actions = MouseActions::new("mouse".to_owned())
+        .then(PointerAction::MoveToElement {
+            element: canvas.clone(),
+            duration: None,
+            x: (p[0] - w / 2) as _,
+            y: (p[1] - h / 2) as _,
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(actions).await.expect("a click");
+}
+
+/// The text of the page's element `id`, as the DOM has it (`textContent`: newlines kept).
+async fn text_of(c: &fantoccini::Client, id: &str) -> String {
+    let v = c
+        .execute(
+            &format!("return document.getElementById('{id}').textContent"),
+            vec![],
+        )
+        .await
+        .expect("the page answers");
+    v.as_str().map(str::to_owned).unwrap_or_default()
+}
+
+#[test]
+fn clicking_known_mosaic_pixels_writes_the_expected_xml_and_a_proved_mission() {
+    let (Some(browser), Some(driver)) = (chromium(), chromedriver()) else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have Debian's chromium and chromium-driver (.ci/run installs them)"
+        );
+        eprintln!(
+            "no /usr/bin/chromium or /usr/bin/chromedriver: apt-get install chromium chromium-driver"
+        );
+        return;
+    };
+    let base = std::env::temp_dir().join(format!("rauvi-hmi-click-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let mosaic = base.join("mosaic");
+    common::synthetic_mosaic(&mosaic);
+    let (rt, addr) = serve(Some(mosaic.clone()));
+    let shots = root().join("target/hmi-screenshots");
+    std::fs::create_dir_all(&shots).expect("screenshot dir");
+    rt.block_on(async {
+        let c = session(&driver, &browser, &base.join("profile")).await;
+        let wait = std::time::Duration::from_secs(30);
+        c.goto(&format!("http://{addr}/?zoom=1&task=object_recovery"))
+            .await
+            .expect("the page");
+        let canvas = c
+            .wait()
+            .at_most(wait)
+            .for_element(fantoccini::Locator::Css("canvas[data-ready='1']"))
+            .await
+            .expect("the mosaic shows");
+        let clicks = common::clicks();
+        for key in ["target", "grasp"] {
+            for p in clicks[key].as_array().expect("points") {
+                let p = [p[0].as_i64().expect("x"), p[1].as_i64().expect("y")];
+                click_pixel(&c, &canvas, p).await;
+            }
+        }
+        let readouts = text_of(&c, "readouts").await;
+        assert!(
+            readouts.contains("(281, 174) px"),
+            "the page shows the clicked grasp point: {readouts}"
+        );
+        c.find(fantoccini::Locator::Id("characterise"))
+            .await
+            .expect("the button")
+            .click()
+            .await
+            .expect("clicked");
+        c.wait()
+            .at_most(wait)
+            .for_element(fantoccini::Locator::Css("#target-verdict.proved"))
+            .await
+            .expect("the instantiated mission is proved");
+        let xml = text_of(&c, "xml").await;
+        let png = c.screenshot().await.expect("a screenshot");
+        std::fs::write(shots.join("target.png"), png).expect("save");
+        assert_eq!(xml, common::golden(&mosaic));
+        let verdict = text_of(&c, "target-verdict").await;
+        assert!(verdict.contains("proved deadlock-free"), "{verdict}");
+        c.close().await.expect("close");
+    });
+    drop(driver);
+    let _ = std::fs::remove_dir_all(&base);
 }

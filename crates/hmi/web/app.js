@@ -13,6 +13,15 @@ async function api(path, options = {}) {
   return body;
 }
 
+// Adds a term and its value to a <dl>.
+function fact(dl, k, v) {
+  const dt = document.createElement("dt");
+  dt.textContent = k;
+  const dd = document.createElement("dd");
+  dd.textContent = v;
+  dl.append(dt, dd);
+}
+
 function show(reply) {
   const v = $("verdict");
   if (!reply.compiled) {
@@ -29,13 +38,7 @@ function show(reply) {
   }
   const facts = $("facts");
   facts.replaceChildren();
-  const add = (k, val) => {
-    const dt = document.createElement("dt");
-    dt.textContent = k;
-    const dd = document.createElement("dd");
-    dd.textContent = val;
-    facts.append(dt, dd);
-  };
+  const add = (k, val) => fact(facts, k, val);
   if (reply.net) add("net", reply.net[0] + " places, " + reply.net[1] + " transitions, " + reply.net[2] + " arcs");
   const prims = Object.entries(reply.primitives).map(([k, n]) => (n > 1 ? k + " ×" + n : k));
   if (prims.length) add("primitives", prims.join(", "));

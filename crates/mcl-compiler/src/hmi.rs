@@ -86,6 +86,15 @@ pub struct Georef {
 }
 
 impl Georef {
+    /// Reads a georeference file's TOML (`rauvi-cli mosaic` writes it) and checks it; `file`
+    /// names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Georef, HmiError> {
+        let g: Georef =
+            toml::from_str(text).map_err(|e| HmiError::Georef(format!("{file}: {e}")))?;
+        g.validate()?;
+        Ok(g)
+    }
+
     /// Checks the values.
     pub fn validate(&self) -> Result<(), HmiError> {
         let all = [
@@ -310,9 +319,14 @@ pub fn parse_intervention(file: &str, xml: &str) -> Result<Intervention, HmiErro
     })
 }
 
+/// How far the visual inspection's viewpoints are from the target's edge (m).
+pub const VIEW_STANDOFF: f64 = 1.0;
+
 /// The template parameters an intervention defines: `OBJECT_X`, `OBJECT_Y` (m, mission
 /// frame), `OBJECT_CHARACTERISTICS` and `HAND_CHARACTERISTICS` (text, metres and degrees in
-/// the mission frame).
+/// the mission frame), and `VIEW1_X` … `VIEW4_Y`, four viewpoints around the target (ahead,
+/// right, behind, left of its long axis, [`VIEW_STANDOFF`] beyond its half-length) for
+/// templates that look at it from several sides. A template binds the ones it names.
 pub fn bindings(i: &Intervention, g: &Georef) -> BTreeMap<String, String> {
     let (n, e) = g.to_world(i.target_centroid_px);
     let m = g.metres_per_pixel;
@@ -337,6 +351,16 @@ pub fn bindings(i: &Intervention, g: &Georef) -> BTreeMap<String, String> {
                 .map_or(String::new(), |a| format!(";appearance={a}"))
         ),
     );
+    // The visual inspection's viewpoints: ahead of, right of, behind and left of the target
+    // (its long axis' direction first), `VIEW_STANDOFF` m plus half its length from its
+    // centroid, so the camera sees it from four sides and the vehicle arrives at each on a
+    // different heading.
+    let (s, c) = yaw.to_radians().sin_cos();
+    let standoff = VIEW_STANDOFF + i.target_size_px.0.max(i.target_size_px.1) * m / 2.0;
+    for (k, (dn, de)) in [(c, s), (-s, c), (-c, -s), (s, -c)].into_iter().enumerate() {
+        b.insert(format!("VIEW{}_X", k + 1), r(n + standoff * dn).to_string());
+        b.insert(format!("VIEW{}_Y", k + 1), r(e + standoff * de).to_string());
+    }
     b.insert(
         "HAND_CHARACTERISTICS".into(),
         format!(
@@ -451,26 +475,37 @@ pub fn survey_bindings(s: &SurveyRequest) -> BTreeMap<String, String> {
     .collect()
 }
 
-/// The intervention as the HMI writes it (the XML of Fig. 4).
+/// The intervention as the HMI writes it (the XML of Fig. 4), with `.` decimals (what
+/// `rauvi-cli target` writes); [`write_intervention_as`] chooses the separator.
 pub fn write_intervention(i: &Intervention) -> String {
+    write_intervention_as(i, Decimals::Point)
+}
+
+/// The intervention as the HMI writes it (the XML of Fig. 4), numbers in Rust's shortest
+/// form that reads back exactly, with the given decimal separator.
+pub fn write_intervention_as(i: &Intervention, decimals: Decimals) -> String {
+    let n = |x: f64| match decimals {
+        Decimals::Point => x.to_string(),
+        Decimals::Comma => x.to_string().replace('.', ","),
+    };
     let esc = |t: &str| quick_xml::escape::escape(t).into_owned();
     format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Root>\n  <Intervention>\n    <Type>{}</Type>\n  </Intervention>\n  <Target>\n    <TargetWidth>{}</TargetWidth>\n    <TargetHeight>{}</TargetHeight>\n    <TargetXCentroid>{}</TargetXCentroid>\n    <TargetYCentroid>{}</TargetYCentroid>\n    <TargetOrientation>{}</TargetOrientation>\n{}  </Target>\n  <Grasp>\n    <GraspLength>{}</GraspLength>\n    <GraspP1x>{}</GraspP1x>\n    <GraspP1y>{}</GraspP1y>\n    <GraspP2x>{}</GraspP2x>\n    <GraspP2y>{}</GraspP2y>\n  </Grasp>\n</Root>\n",
         esc(&i.kind),
-        i.target_size_px.0,
-        i.target_size_px.1,
-        i.target_centroid_px.0,
-        i.target_centroid_px.1,
-        i.target_orientation_deg,
+        n(i.target_size_px.0),
+        n(i.target_size_px.1),
+        n(i.target_centroid_px.0),
+        n(i.target_centroid_px.1),
+        n(i.target_orientation_deg),
         i.appearance.as_ref().map_or(String::new(), |a| format!(
             "    <TargetAppearance>{}</TargetAppearance>\n",
             esc(a)
         )),
-        i.grasp_length_px,
-        i.grasp_points_px[0].0,
-        i.grasp_points_px[0].1,
-        i.grasp_points_px[1].0,
-        i.grasp_points_px[1].1,
+        n(i.grasp_length_px),
+        n(i.grasp_points_px[0].0),
+        n(i.grasp_points_px[0].1),
+        n(i.grasp_points_px[1].0),
+        n(i.grasp_points_px[1].1),
     )
 }
 
@@ -502,4 +537,76 @@ pub fn substitute(
     }
     out.push_str(&src[last..]);
     out
+}
+
+/// How [`write_intervention_as`] writes numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Decimals {
+    /// `76.5310` — what `rauvi-cli target` writes.
+    Point,
+    /// `76,5310` — the paper's form (Fig. 4: the HMI of the paper wrote decimal commas).
+    Comma,
+}
+
+/// A template instantiated with an HMI's values ([`instantiate`]).
+#[derive(Debug)]
+pub struct Instantiated {
+    /// The mission's source: a header comment, then the template with its parameters
+    /// replaced (comments and layout kept).
+    pub source: String,
+    /// The parameters bound.
+    pub bound: Vec<String>,
+    /// The instantiated mission, compiled and proved.
+    pub compiled: crate::Compiled,
+}
+
+/// Why a template could not be instantiated.
+#[derive(Debug)]
+pub enum InstantiateError {
+    /// The template itself does not compile.
+    Template(Vec<crate::Diagnostic>),
+    /// The instantiated mission does not compile (a value of the wrong type).
+    Result {
+        /// The instantiated source the diagnostics point into.
+        source: String,
+        /// What the compiler said.
+        diagnostics: Vec<crate::Diagnostic>,
+    },
+}
+
+/// Binds the template's parameters that `values` names (the others stay parameters) and
+/// compiles the result: `header` (without `//`) is written as its first comment line. Text
+/// parameters are quoted, numbers and symbols written as they are.
+pub fn instantiate(
+    template: &str,
+    header: &str,
+    values: &BTreeMap<String, String>,
+    catalog: &crate::Catalog,
+) -> Result<Instantiated, InstantiateError> {
+    let unbound = crate::compile_source(template, catalog, &BTreeMap::new())
+        .map_err(InstantiateError::Template)?;
+    let is_text = |name: &str| {
+        unbound
+            .params
+            .get(name)
+            .is_some_and(|u| u.expected == "a string")
+    };
+    let used: BTreeMap<String, String> = values
+        .iter()
+        .filter(|(k, _)| unbound.params.contains_key(*k))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let body = substitute(template, &used, is_text);
+    let source = format!("// {}\n{body}", header.replace('\n', " "));
+    match crate::compile_source(&source, catalog, &BTreeMap::new()) {
+        Ok(compiled) => Ok(Instantiated {
+            source,
+            bound: used.into_keys().collect(),
+            compiled,
+        }),
+        Err(diagnostics) => Err(InstantiateError::Result {
+            source,
+            diagnostics,
+        }),
+    }
 }

@@ -199,3 +199,70 @@ fn a_bad_survey_request_names_the_field_and_why() {
     }
     assert!(mcl::hmi::parse_survey("s.xml", "<Root><Survey>").is_err());
 }
+
+#[test]
+fn the_paper_s_form_has_decimal_commas_in_the_numbers_only_and_reads_back() {
+    let mut i = parse_intervention("fig4.xml", FIG4).expect("reads");
+    i.kind = "Inspection v2.1".into();
+    i.appearance = Some("2x2:AAECAw".into());
+    let xml = mcl::hmi::write_intervention_as(&i, mcl::hmi::Decimals::Comma);
+    // Fig. 4's numbers, as the paper prints them.
+    for line in [
+        "<TargetWidth>103</TargetWidth>",
+        "<TargetOrientation>-15,2551</TargetOrientation>",
+        "<GraspLength>76,5310394545899</GraspLength>",
+        "<GraspP1x>715</GraspP1x>",
+        "<Type>Inspection v2.1</Type>",
+    ] {
+        assert!(xml.contains(line), "{line} in {xml}");
+    }
+    assert_eq!(
+        parse_intervention("comma.xml", &xml).expect("reads back"),
+        i
+    );
+    assert_eq!(
+        mcl::hmi::write_intervention_as(&i, mcl::hmi::Decimals::Point),
+        mcl::hmi::write_intervention(&i)
+    );
+}
+
+#[test]
+fn instantiate_binds_what_the_template_names_and_refuses_a_wrong_type() {
+    let catalog = mcl::Catalog::builtin().expect("catalog");
+    let template = "mission { Goto(OBJECT_X, OBJECT_Y); SearchObject(OBJECT_CHARACTERISTICS, R) }";
+    let i = parse_intervention("fig4.xml", FIG4).expect("reads");
+    let mut values = bindings(&i, &g(0.0));
+    values.insert("R".into(), "3.5".into());
+    let done = mcl::hmi::instantiate(template, "from fig4", &values, &catalog).expect("binds");
+    assert!(done.source.starts_with("// from fig4\n"), "{}", done.source);
+    assert!(
+        done.source.contains("Goto(12.56, -15.12)"),
+        "{}",
+        done.source
+    );
+    assert_eq!(
+        done.bound,
+        ["OBJECT_CHARACTERISTICS", "OBJECT_X", "OBJECT_Y", "R"]
+    );
+    assert!(done.compiled.unbound().is_empty());
+    // A number parameter given text: the result does not compile, and says where.
+    values.insert("R".into(), "far".into());
+    match mcl::hmi::instantiate(template, "h", &values, &catalog) {
+        Err(mcl::hmi::InstantiateError::Result {
+            source,
+            diagnostics,
+        }) => {
+            assert!(source.contains("far"));
+            assert!(
+                diagnostics.iter().any(|d| d.code == "E0204"),
+                "{diagnostics:?}"
+            );
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    // A template that does not compile is said to be the template's fault.
+    assert!(matches!(
+        mcl::hmi::instantiate("mission { Goto(1, 2) ", "h", &values, &catalog),
+        Err(mcl::hmi::InstantiateError::Template(_))
+    ));
+}

@@ -1,0 +1,107 @@
+//! What the API test and the browser test share: a synthetic mosaic with a known box, the
+//! clicks that outline it, and the Fig. 4 XML they must give, byte for byte; a JSON POST to
+//! the router without a socket.
+
+#![allow(dead_code)] // each test crate uses a part
+
+use std::path::Path;
+
+use axum::body::Body;
+use axum::http::{Request, StatusCode, header};
+use http_body_util::BodyExt;
+use serde_json::{Value, json};
+use tower::ServiceExt;
+
+/// POSTs `body` as JSON to `uri` on the router, without a socket; the status and the JSON
+/// answer.
+pub async fn post_text(app: &axum::Router, uri: &str, body: &str) -> (StatusCode, Value) {
+    let r = app
+        .clone()
+        .oneshot(
+            Request::post(uri)
+                .header(header::CONTENT_TYPE, "application/json")
+                .body(Body::from(body.to_owned()))
+                .expect("request"),
+        )
+        .await
+        .expect("served");
+    let status = r.status();
+    let bytes = r.into_body().collect().await.expect("body").to_bytes();
+    (status, serde_json::from_slice(&bytes).expect("JSON"))
+}
+
+/// A 600 × 400 mosaic: a dark seabed with a bright box 85.44 × 53.84 px at (299.45, 210.21),
+/// its long axis 69.44° from up, clockwise; and its georeference.
+pub fn synthetic_mosaic(dir: &Path) {
+    std::fs::create_dir_all(dir).expect("dir");
+    let (c, axis) = ([299.45, 210.21], 69.444_f64.to_radians());
+    let along = [axis.sin(), -axis.cos()];
+    let across = [axis.cos(), axis.sin()];
+    let img = image::GrayImage::from_fn(600, 400, |x, y| {
+        let d = [f64::from(x) - c[0], f64::from(y) - c[1]];
+        let u = d[0] * along[0] + d[1] * along[1];
+        let v = d[0] * across[0] + d[1] * across[1];
+        // a stripe inside, so the appearance has something to tell
+        let inside = u.abs() <= 42.7 && v.abs() <= 26.9;
+        image::Luma([if inside {
+            if u > 20.0 { 150 } else { 210 }
+        } else {
+            40 + ((x * 7 + y * 13) % 11) as u8
+        }])
+    });
+    img.save(dir.join("mosaic.png")).expect("png");
+    std::fs::write(
+        dir.join("georef.toml"),
+        "origin_north = 20.0\norigin_east = -10.0\nmetres_per_pixel = 0.004\nrotation_deg = 0.0\n",
+    )
+    .expect("georef");
+}
+
+/// The clicks of the golden XML: two corners of the box's long edge, a point on the
+/// opposite edge, and the grasp points across it.
+pub fn clicks() -> Value {
+    json!({
+        "target": [[250, 200], [330, 170], [270, 250]],
+        "grasp": [[281, 174], [300, 225]],
+    })
+}
+
+/// The Fig. 4 XML those clicks give (the paper's form: decimal commas), but for the
+/// appearance line.
+pub const GOLDEN: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<Root>
+  <Intervention>
+    <Type>Object recovery</Type>
+  </Intervention>
+  <Target>
+    <TargetWidth>53,84</TargetWidth>
+    <TargetHeight>85,44</TargetHeight>
+    <TargetXCentroid>299,45</TargetXCentroid>
+    <TargetYCentroid>210,21</TargetYCentroid>
+    <TargetOrientation>69,444</TargetOrientation>
+APPEARANCE  </Target>
+  <Grasp>
+    <GraspLength>54,42</GraspLength>
+    <GraspP1x>281</GraspP1x>
+    <GraspP1y>174</GraspP1y>
+    <GraspP2x>300</GraspP2x>
+    <GraspP2y>225</GraspP2y>
+  </Grasp>
+</Root>
+"#;
+
+/// The golden XML with the appearance the test crops itself from the mosaic.
+pub fn golden(dir: &Path) -> String {
+    let img = image::open(dir.join("mosaic.png")).expect("png").to_luma8();
+    let a = vision::Appearance::sample(
+        &img,
+        [299.45, 210.21],
+        69.444_f64.to_radians(),
+        [85.44, 53.84],
+    )
+    .expect("inside");
+    GOLDEN.replace(
+        "APPEARANCE",
+        &format!("    <TargetAppearance>{}</TargetAppearance>\n", a.encode()),
+    )
+}

@@ -1,0 +1,274 @@
+// Target characterisation on the mosaic (Figs. 3–4 of the paper; docs/hmi.md). The mosaic is
+// drawn on a canvas with pan (drag) and zoom (wheel, Fit, 1:1). The Box tool takes three
+// clicks: two corners of one edge of the target, then a point on the opposite edge; the
+// Grasp tool two: the grasp points. Clicks are whole mosaic pixels, as the paper's HMI wrote
+// them. "Write the intervention" sends the clicks to POST /api/intervention, which computes
+// the box, writes the Fig. 4 XML and instantiates the task; what it answers is shown as is.
+// This page's address may say `?zoom=1` (1:1, the mosaic's pixel (0, 0) at the canvas'
+// corner) and `&task=ID`.
+"use strict";
+(() => {
+  const canvas = $("mosaic");
+  const ctx = canvas.getContext("2d");
+  const q = new URLSearchParams(location.search);
+  let info = null; // GET /api/mosaic
+  let image = null;
+  const view = { scale: 1, ox: 0, oy: 0 };
+  const marks = { target: [], grasp: [] };
+  let tool = "box";
+  let drag = null;
+
+  function setTool(t) {
+    tool = t;
+    $("tool-box").classList.toggle("on", t === "box");
+    $("tool-grasp").classList.toggle("on", t === "grasp");
+  }
+
+  function fit() {
+    if (!info) return;
+    view.scale = Math.min(canvas.width / info.width, canvas.height / info.height);
+    view.ox = (canvas.width - info.width * view.scale) / 2;
+    view.oy = (canvas.height - info.height * view.scale) / 2;
+    draw();
+  }
+
+  function oneToOne() {
+    view.scale = 1;
+    view.ox = 0;
+    view.oy = 0;
+    draw();
+  }
+
+  // The box the clicks draw (the server's rule: corners a, b along one edge, c on the
+  // opposite edge), for drawing only: the numbers shown come from the server.
+  function corners(t) {
+    const [a, b, c] = t;
+    const ex = b[0] - a[0], ey = b[1] - a[1];
+    const len = Math.hypot(ex, ey);
+    if (len === 0) return null;
+    const nx = -ey / len, ny = ex / len;
+    const d = (c[0] - a[0]) * nx + (c[1] - a[1]) * ny;
+    return [a, b, [b[0] + nx * d, b[1] + ny * d], [a[0] + nx * d, a[1] + ny * d]];
+  }
+
+  const toScreen = (p) => [view.ox + p[0] * view.scale, view.oy + p[1] * view.scale];
+
+  function draw() {
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.fillStyle = "#223";
+    ctx.fillRect(0, 0, canvas.width, canvas.height);
+    if (!image) return;
+    ctx.imageSmoothingEnabled = view.scale < 1;
+    // Pixel (0, 0)'s centre is the mosaic's origin: the image starts half a pixel before it.
+    ctx.setTransform(view.scale, 0, 0, view.scale, view.ox - view.scale / 2, view.oy - view.scale / 2);
+    ctx.drawImage(image, 0, 0);
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = "#ff3b30";
+    ctx.fillStyle = "#ff3b30";
+    const pts = marks.target;
+    if (pts.length === 3 && corners(pts)) {
+      ctx.beginPath();
+      corners(pts).map(toScreen).forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+      ctx.closePath();
+      ctx.stroke();
+    } else if (pts.length === 2) {
+      const [a, b] = pts.map(toScreen);
+      ctx.beginPath();
+      ctx.moveTo(a[0], a[1]);
+      ctx.lineTo(b[0], b[1]);
+      ctx.stroke();
+    }
+    for (const p of pts) {
+      const [x, y] = toScreen(p);
+      ctx.fillRect(x - 2, y - 2, 5, 5);
+    }
+    ctx.strokeStyle = ctx.fillStyle = "#34c759";
+    if (marks.grasp.length === 2) {
+      const [a, b] = marks.grasp.map(toScreen);
+      ctx.beginPath();
+      ctx.moveTo(a[0], a[1]);
+      ctx.lineTo(b[0], b[1]);
+      ctx.stroke();
+    }
+    for (const p of marks.grasp) {
+      const [x, y] = toScreen(p);
+      ctx.beginPath();
+      ctx.arc(x, y, 5, 0, 2 * Math.PI);
+      ctx.stroke();
+    }
+  }
+
+  // A pointer position as a whole mosaic pixel.
+  function pixel(ev) {
+    const r = canvas.getBoundingClientRect();
+    const sx = ((ev.clientX - r.left) * canvas.width) / r.width;
+    const sy = ((ev.clientY - r.top) * canvas.height) / r.height;
+    return [Math.round((sx - view.ox) / view.scale), Math.round((sy - view.oy) / view.scale)];
+  }
+
+  function world(p) {
+    const g = info.georef;
+    const right = p[0] * g.metres_per_pixel, up = -p[1] * g.metres_per_pixel;
+    const a = (g.rotation_deg * Math.PI) / 180;
+    return [g.origin_north + up * Math.cos(a) - right * Math.sin(a), g.origin_east + up * Math.sin(a) + right * Math.cos(a)];
+  }
+
+  const fmt = (p) => "(" + p[0] + ", " + p[1] + ") px = (" + world(p).map((v) => v.toFixed(3)).join(", ") + ") m";
+
+  function readouts(server) {
+    const dl = $("readouts");
+    dl.replaceChildren();
+    const add = (k, v) => fact(dl, k, v);
+    if (server) {
+      const t = server.target;
+      add("centroid", "(" + t.centroid.join(", ") + ") px = (" + server.centroid_m.join(", ") + ") m");
+      add("size", t.length + " × " + t.width + " px = " + server.size_m.join(" × ") + " m");
+      add("orientation", t.orientation_deg + "° (heading " + server.heading_deg + "°)");
+      add("grasp", server.grasp_m.map((p) => "(" + p.join(", ") + ")").join(" – ") + " m, " + server.grasp_length_m + " m apart");
+      return;
+    }
+    marks.target.forEach((p, i) => add(["corner 1", "corner 2", "opposite edge"][i], fmt(p)));
+    marks.grasp.forEach((p, i) => add("grasp " + (i + 1), fmt(p)));
+    if (marks.grasp.length === 2) {
+      const [a, b] = marks.grasp;
+      const l = Math.hypot(b[0] - a[0], b[1] - a[1]);
+      add("grasp length", l.toFixed(2) + " px = " + (l * info.georef.metres_per_pixel).toFixed(4) + " m");
+    }
+  }
+
+  function click(p) {
+    if (!info || p[0] < 0 || p[1] < 0 || p[0] >= info.width || p[1] >= info.height) return;
+    if (tool === "box") {
+      if (marks.target.length === 3) marks.target = [];
+      marks.target.push(p);
+      if (marks.target.length === 3) setTool("grasp");
+    } else {
+      if (marks.grasp.length === 2) marks.grasp = [];
+      marks.grasp.push(p);
+    }
+    readouts(null);
+    draw();
+  }
+
+  canvas.addEventListener("pointerdown", (ev) => {
+    drag = { x: ev.clientX, y: ev.clientY, ox: view.ox, oy: view.oy, moved: false };
+    canvas.setPointerCapture(ev.pointerId);
+  });
+  canvas.addEventListener("pointermove", (ev) => {
+    if (info) $("cursor").textContent = fmt(pixel(ev));
+    if (!drag) return;
+    const dx = ev.clientX - drag.x, dy = ev.clientY - drag.y;
+    if (Math.hypot(dx, dy) > 3) drag.moved = true;
+    if (drag.moved) {
+      view.ox = drag.ox + dx;
+      view.oy = drag.oy + dy;
+      draw();
+    }
+  });
+  canvas.addEventListener("pointerup", (ev) => {
+    if (drag && !drag.moved) click(pixel(ev));
+    drag = null;
+  });
+  canvas.addEventListener("wheel", (ev) => {
+    ev.preventDefault();
+    const r = canvas.getBoundingClientRect();
+    const sx = ev.clientX - r.left, sy = ev.clientY - r.top;
+    const k = Math.exp(-ev.deltaY / 500);
+    const scale = Math.min(16, Math.max(0.02, view.scale * k));
+    view.ox = sx - ((sx - view.ox) * scale) / view.scale;
+    view.oy = sy - ((sy - view.oy) * scale) / view.scale;
+    view.scale = scale;
+    draw();
+  }, { passive: false });
+
+  async function characterise() {
+    const verdict = $("target-verdict");
+    verdict.className = "";
+    if (marks.target.length !== 3 || marks.grasp.length !== 2) {
+      verdict.textContent = "draw the box (3 clicks) and the two grasp points first";
+      verdict.className = "refused";
+      return;
+    }
+    verdict.textContent = "writing…";
+    try {
+      const r = await api("/api/intervention", {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ task: $("tasks").value, target: marks.target, grasp: marks.grasp, decimals: $("decimals").value }),
+      });
+      $("xml").textContent = r.xml;
+      $("instantiated").textContent = r.mission.source;
+      $("dot").textContent = r.dot || "";
+      readouts(r.readouts);
+      const v = r.verification;
+      const extra = r.warnings.length ? " — " + r.warnings.join("; ") : "";
+      if (v.compiled && v.proved) {
+        verdict.textContent = (v.unbound.length ? "mission proved; parameters to bind: " + v.unbound.join(", ") : "mission proved deadlock-free and properly terminating") +
+          " (" + v.net[0] + " places)" + extra;
+        verdict.className = "proved";
+      } else {
+        verdict.textContent = "the instantiated mission does not verify" + extra;
+        verdict.className = "refused";
+        $("instantiated").textContent = v.rendered + "\n" + r.mission.source;
+      }
+    } catch (e) {
+      verdict.textContent = "error: " + e.message;
+      verdict.className = "refused";
+    }
+  }
+
+  async function start() {
+    try {
+      const t = await api("/api/tasks");
+      const sel = $("tasks");
+      for (const task of t.tasks) {
+        const o = document.createElement("option");
+        o.value = task.id;
+        o.textContent = task.kind;
+        o.title = task.doc;
+        sel.append(o);
+      }
+      const showDoc = () => {
+        const task = t.tasks.find((x) => x.id === sel.value);
+        $("task-doc").textContent = task ? task.doc : "";
+      };
+      if (q.get("task")) sel.value = q.get("task");
+      sel.addEventListener("change", showDoc);
+      showDoc();
+    } catch (e) {
+      $("task-doc").textContent = "error: " + e.message;
+    }
+    try {
+      info = await api("/api/mosaic");
+    } catch (e) {
+      $("mosaic-status").textContent = e.message;
+      return;
+    }
+    const img = new Image();
+    img.onload = () => {
+      image = img;
+      $("mosaic-status").textContent = "mosaic " + info.width + " × " + info.height + " px, " + info.georef.metres_per_pixel + " m per pixel";
+      canvas.dataset.ready = "1";
+      if (q.get("zoom") === "1") oneToOne();
+      else fit();
+    };
+    img.onerror = () => ($("mosaic-status").textContent = "the mosaic's image does not load");
+    img.src = info.image + (token ? "?token=" + encodeURIComponent(token) : "");
+  }
+
+  $("tool-box").addEventListener("click", () => setTool("box"));
+  $("tool-grasp").addEventListener("click", () => setTool("grasp"));
+  $("clear").addEventListener("click", () => {
+    marks.target = [];
+    marks.grasp = [];
+    setTool("box");
+    readouts(null);
+    draw();
+  });
+  $("zoom-fit").addEventListener("click", fit);
+  $("zoom-1").addEventListener("click", oneToOne);
+  $("characterise").addEventListener("click", characterise);
+  draw();
+  start();
+})();
