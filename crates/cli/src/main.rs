@@ -291,6 +291,10 @@ struct HmiArgs {
     /// The directory the shipped missions are under (its `missions/`).
     #[arg(long, default_value = ".", value_name = "DIR")]
     root: PathBuf,
+    /// Where runs started from the page write their MCAP logs (default: the system's
+    /// temporary directory, rauvi-hmi-runs/).
+    #[arg(long, value_name = "DIR")]
+    logs: Option<PathBuf>,
 }
 
 /// `rauvi-cli hmi`: serves the page until Ctrl-C.
@@ -311,6 +315,7 @@ fn hmi_serve(a: HmiArgs) -> Result<Exit, Fail> {
         root: a.root,
         mosaic: a.mosaic,
         token: a.token,
+        logs: a.logs,
     };
     let runtime = tokio::runtime::Runtime::new().map_err(|e| {
         Fail(

@@ -15,6 +15,7 @@
 #![deny(unsafe_code)]
 
 pub mod intervention;
+pub mod live;
 
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -47,6 +48,9 @@ pub struct Config {
     /// The access token every API and file request must carry (`Authorization: Bearer T`
     /// or `?token=T`); required when listening on anything but loopback.
     pub token: Option<String>,
+    /// Where the runs started from the page write their MCAP logs (the system's temporary
+    /// directory, `rauvi-hmi-runs/`, if not given).
+    pub logs: Option<PathBuf>,
 }
 
 /// Why the server does not start.
@@ -89,6 +93,7 @@ pub fn router(config: Config) -> Router {
     let state = Arc::new(Server {
         config,
         mosaic: Mutex::new(None),
+        runs: live::Runs::new(),
     });
     let guarded = Router::new()
         .route("/api/status", get(status))
@@ -98,6 +103,10 @@ pub fn router(config: Config) -> Router {
         .route("/api/tasks", get(tasks))
         .route("/api/mosaic", get(mosaic_info))
         .route("/api/intervention", post(characterise))
+        .route("/api/scenarios", get(scenarios))
+        .route("/api/run", get(run_status).post(run_start))
+        .route("/api/run/command", post(run_command))
+        .route("/api/run/events", get(run_events))
         .route("/files/mosaic/{*path}", get(mosaic_file))
         .route_layer(middleware::from_fn_with_state(state.clone(), guard));
     Router::new()
@@ -126,6 +135,7 @@ pub async fn serve(addr: SocketAddr, config: Config) -> Result<(), Error> {
 struct Server {
     config: Config,
     mosaic: Mutex<Option<Mosaic>>,
+    runs: live::Runs,
 }
 
 /// The `--mosaic` directory's image and georeference.
@@ -220,20 +230,34 @@ async fn status(State(server): State<Shared>) -> Response {
 async fn missions(State(server): State<Shared>) -> Response {
     let config = &server.config;
     let mut found = Vec::new();
-    collect_missions(&config.root, &config.root.join("missions"), &mut found);
+    collect_files(
+        &config.root,
+        &config.root.join("missions"),
+        "mcl",
+        &mut found,
+    );
     found.sort();
     axum::Json(json!({ "missions": found })).into_response()
 }
 
-fn collect_missions(root: &Path, dir: &Path, out: &mut Vec<String>) {
+/// `GET /api/scenarios`: the shipped scenarios (`missions/scenarios/*.toml`).
+async fn scenarios(State(server): State<Shared>) -> Response {
+    let root = &server.config.root;
+    let mut found = Vec::new();
+    collect_files(root, &root.join("missions/scenarios"), "toml", &mut found);
+    found.sort();
+    axum::Json(json!({ "scenarios": found })).into_response()
+}
+
+fn collect_files(root: &Path, dir: &Path, ext: &str, out: &mut Vec<String>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
     for e in entries.flatten() {
         let p = e.path();
         if p.is_dir() {
-            collect_missions(root, &p, out);
-        } else if p.extension().is_some_and(|x| x == "mcl")
+            collect_files(root, &p, ext, out);
+        } else if p.extension().is_some_and(|x| x == ext)
             && let Ok(rel) = p.strip_prefix(root)
         {
             out.push(rel.to_string_lossy().replace('\\', "/"));
@@ -645,4 +669,100 @@ fn characterise_blocking(
         "verification": verification,
         "dot": dot,
     }))
+}
+
+/// `POST /api/run`: starts a run of the mission given (one at a time); 202 with its id.
+async fn run_start(
+    State(server): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    let request: live::RunRequest = match json_body(
+        &headers,
+        &body,
+        "send the run as JSON: {\"source\": \"mission { … }\", \"params\": \"…\", \"scenario\": \"missions/scenarios/….toml\", \"speed\": 10}",
+    ) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
+    let logs = server
+        .config
+        .logs
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join("rauvi-hmi-runs"));
+    let started =
+        tokio::task::spawn_blocking(move || server.runs.start(&server.config.root, &logs, request))
+            .await;
+    match started {
+        Ok(Ok(id)) => (StatusCode::ACCEPTED, axum::Json(json!({ "id": id }))).into_response(),
+        Ok(Err(live::Refusal::Bad(why))) => fail(StatusCode::BAD_REQUEST, why),
+        Ok(Err(live::Refusal::Busy(why))) => fail(StatusCode::CONFLICT, why),
+        Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the run: {e}")),
+    }
+}
+
+/// `GET /api/run`: the current or last run's state.
+async fn run_status(State(server): State<Shared>) -> Response {
+    axum::Json(server.runs.status()).into_response()
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CommandRequest {
+    command: String,
+}
+
+/// `POST /api/run/command`: `{"command": "pause" | "resume" | "abort"}` to the running mission.
+async fn run_command(
+    State(server): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    let request: CommandRequest = match json_body(&headers, &body, "send {\"command\": \"pause\"}")
+    {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
+    let command = match request.command.as_str() {
+        "pause" => live::Command::Pause,
+        "resume" => live::Command::Resume,
+        "abort" => live::Command::Abort,
+        other => {
+            return fail(
+                StatusCode::BAD_REQUEST,
+                format!("command `{other}`: pause, resume or abort"),
+            );
+        }
+    };
+    match server.runs.command(command) {
+        Ok(id) => axum::Json(json!({ "id": id, "command": request.command })).into_response(),
+        Err(live::Refusal::Busy(why) | live::Refusal::Bad(why)) => fail(StatusCode::CONFLICT, why),
+    }
+}
+
+/// `GET /api/run/events`: server-sent events — what happened so far, then live.
+async fn run_events(State(server): State<Shared>) -> Response {
+    use axum::response::sse::{Event, KeepAlive, Sse};
+    use futures_util::StreamExt;
+    let (first, rx) = server.runs.subscribe();
+    let event = |m: &live::Message| -> Result<Event, std::convert::Infallible> {
+        Ok(Event::default()
+            .event(m.event)
+            .id(m.n.to_string())
+            .data(m.data.clone()))
+    };
+    let first = futures_util::stream::iter(first.iter().map(|m| event(m)).collect::<Vec<_>>());
+    let live = futures_util::stream::unfold(rx, move |mut rx| async move {
+        loop {
+            match rx.recv().await {
+                Ok(m) => return Some((event(&m), rx)),
+                // A slow page misses messages (the next sample says where things are).
+                Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => continue,
+                Err(tokio::sync::broadcast::error::RecvError::Closed) => return None,
+            }
+        }
+    });
+    Sse::new(first.chain(live))
+        .keep_alive(KeepAlive::default())
+        .into_response()
 }

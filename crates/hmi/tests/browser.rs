@@ -71,6 +71,7 @@ fn serve(mosaic: Option<PathBuf>) -> (tokio::runtime::Runtime, std::net::SocketA
         root: root(),
         mosaic,
         token: None,
+        logs: None,
     };
     rt.spawn(async move {
         axum::serve(listener, hmi::router(config))
@@ -179,7 +180,7 @@ async fn session(
             "args": [
                 "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                 "--disable-background-networking", "--disable-component-update",
-                "--disable-sync", "--no-first-run", "--window-size=1400,1000",
+                "--disable-sync", "--no-first-run", "--window-size=1400,2400",
                 format!("--user-data-dir={}", profile.display()),
             ],
         }),
@@ -285,6 +286,102 @@ fn clicking_known_mosaic_pixels_writes_the_expected_xml_and_a_proved_mission() {
         assert_eq!(xml, common::golden(&mosaic));
         let verdict = text_of(&c, "target-verdict").await;
         assert!(verdict.contains("proved deadlock-free"), "{verdict}");
+        c.close().await.expect("close");
+    });
+    drop(driver);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// Waits until the page's `script` (an expression) is true.
+async fn until(c: &fantoccini::Client, what: &str, script: &str, secs: u64) {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(secs);
+    loop {
+        let v = c
+            .execute(&format!("return Boolean({script})"), vec![])
+            .await
+            .expect("the page answers");
+        if v == serde_json::Value::Bool(true) {
+            return;
+        }
+        let status = text_of(c, "run-status").await;
+        assert!(
+            std::time::Instant::now() < deadline,
+            "waited {secs} s for {what}; the run says: {status}"
+        );
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+}
+
+#[test]
+fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
+    let (Some(browser), Some(driver)) = (chromium(), chromedriver()) else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have Debian's chromium and chromium-driver (.ci/run installs them)"
+        );
+        eprintln!(
+            "no /usr/bin/chromium or /usr/bin/chromedriver: apt-get install chromium chromium-driver"
+        );
+        return;
+    };
+    let base = std::env::temp_dir().join(format!("rauvi-hmi-live-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let (rt, addr) = serve(None);
+    let shots = root().join("target/hmi-screenshots");
+    std::fs::create_dir_all(&shots).expect("screenshot dir");
+    rt.block_on(async {
+        let c = session(&driver, &browser, &base.join("profile")).await;
+        c.goto(&format!("http://{addr}/")).await.expect("the page");
+        until(&c, "the scenarios", "document.querySelectorAll('#scenarios option').length > 1", 30).await;
+        // A short mission in the editor, at 10 × real time.
+        c.execute(
+            "document.getElementById('source').value = arguments[0]; document.getElementById('params').value = ''; document.getElementById('speed').value = '10';",
+            vec![serde_json::json!("mission { Vehicle(ON); AchieveAltitude(2); Goto(4, 0); Surface(); Vehicle(OFF) }")],
+        )
+        .await
+        .expect("the editor");
+        let click = |id: &'static str| {
+            let c = c.clone();
+            async move {
+                c.find(fantoccini::Locator::Id(id))
+                    .await
+                    .expect("the button")
+                    .click()
+                    .await
+                    .expect("clicked");
+            }
+        };
+        click("run").await;
+        let canvas = "document.getElementById('track').dataset";
+        until(&c, "the track to move", &format!("Number({canvas}.moved) > 0.5"), 120).await;
+        click("pause").await;
+        until(&c, "the pause", "document.getElementById('run-status').dataset.state === 'paused'", 60).await;
+        until(&c, "the pause in the events", "document.getElementById('events').textContent.includes('operator hmi: Pause')", 30).await;
+        let live = c.find(fantoccini::Locator::Id("live")).await.expect("the run");
+        let png = live.screenshot().await.expect("a screenshot");
+        std::fs::write(shots.join("run-paused.png"), png).expect("save");
+        click("resume").await;
+        until(&c, "the end", "document.getElementById('run-status').dataset.state === 'ended'", 180).await;
+        let status = text_of(&c, "run-status").await;
+        assert!(status.starts_with("mission ok"), "{status}");
+        let events = text_of(&c, "events").await;
+        let at = |l: &str| events.find(l).unwrap_or(usize::MAX);
+        assert!(at("operator hmi: Resume") < at("start Surface()"), "{events}");
+        let figures = c
+            .execute(&format!("return [{canvas}.points, {canvas}.lag, {canvas}.rate]"), vec![])
+            .await
+            .expect("figures");
+        eprintln!("live view: [track points, last lag ms, samples in the last second] = {figures}");
+        let png = live.screenshot().await.expect("a screenshot");
+        std::fs::write(shots.join("run-ended.png"), png).expect("save");
+        // Again, aborted this time.
+        click("run").await;
+        until(&c, "the second run", "document.getElementById('run-status').dataset.state === 'running'", 60).await;
+        until(&c, "the track to move", &format!("Number({canvas}.moved) > 0.2"), 120).await;
+        click("abort").await;
+        until(&c, "the abort", "document.getElementById('run-status').dataset.state === 'ended'", 120).await;
+        let status = text_of(&c, "run-status").await;
+        assert!(status.starts_with("mission aborted"), "{status}");
         c.close().await.expect("close");
     });
     drop(driver);

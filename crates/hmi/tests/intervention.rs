@@ -8,7 +8,6 @@ use std::path::PathBuf;
 
 use axum::body::Body;
 use axum::http::{Request, StatusCode};
-use http_body_util::BodyExt;
 use proptest::prelude::*;
 use serde_json::{Value, json};
 use tower::ServiceExt;
@@ -25,6 +24,7 @@ fn app_with(dir: Option<PathBuf>) -> axum::Router {
         root: root(),
         mosaic: dir,
         token: None,
+        logs: None,
     })
 }
 
@@ -102,23 +102,7 @@ async fn clicks_on_the_mosaic_give_the_paper_s_xml_and_a_proved_mission() {
 async fn the_library_s_visual_inspection_binds_four_viewpoints_around_the_target() {
     let dir = mosaic("inspect");
     let app = app_with(Some(dir.clone()));
-    let r = app
-        .clone()
-        .oneshot(
-            Request::get("/api/tasks")
-                .body(Body::empty())
-                .expect("as the API documents"),
-        )
-        .await
-        .expect("as the API documents");
-    let tasks: Value = serde_json::from_slice(
-        &r.into_body()
-            .collect()
-            .await
-            .expect("as the API documents")
-            .to_bytes(),
-    )
-    .expect("as the API documents");
+    let tasks = common::get_json(&app, "/api/tasks").await;
     let ids: Vec<&str> = tasks["tasks"]
         .as_array()
         .expect("as the API documents")

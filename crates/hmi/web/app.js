@@ -3,6 +3,8 @@
 "use strict";
 const token = new URLSearchParams(location.search).get("token");
 const $ = (id) => document.getElementById(id);
+// The shipped mission last loaded into the editor (its path names a run while unedited).
+let loaded = null;
 
 async function api(path, options = {}) {
   const headers = Object.assign({}, options.headers || {});
@@ -77,6 +79,7 @@ async function load() {
     const m = await api("/api/mission?path=" + encodeURIComponent(path));
     $("source").value = m.source;
     $("params").value = m.params || "";
+    loaded = { path, source: m.source };
     return true;
   } catch (e) {
     $("verdict").textContent = "error: " + e.message;

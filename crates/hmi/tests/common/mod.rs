@@ -12,6 +12,17 @@ use http_body_util::BodyExt;
 use serde_json::{Value, json};
 use tower::ServiceExt;
 
+/// GETs `uri` on the router, without a socket; the JSON answer.
+pub async fn get_json(app: &axum::Router, uri: &str) -> Value {
+    let r = app
+        .clone()
+        .oneshot(Request::get(uri).body(Body::empty()).expect("request"))
+        .await
+        .expect("served");
+    let bytes = r.into_body().collect().await.expect("body").to_bytes();
+    serde_json::from_slice(&bytes).expect("JSON")
+}
+
 /// POSTs `body` as JSON to `uri` on the router, without a socket; the status and the JSON
 /// answer.
 pub async fn post_text(app: &axum::Router, uri: &str, body: &str) -> (StatusCode, Value) {

@@ -1,0 +1,243 @@
+// The run and its live view (docs/hmi.md): "Run in the simulator" posts the editor's mission
+// to POST /api/run; GET /api/run/events (server-sent events) tells what happens: the start,
+// samples (truth and estimate, battery, lights, running primitives) at up to 20 Hz, the
+// mission's records, the marking, the end. Pause, resume and abort go through
+// POST /api/run/command to the executive's operator link. Messages are numbered; a message
+// seen twice (told at connection and live) is dropped. The page computes only what it draws.
+"use strict";
+(() => {
+  const canvas = $("track");
+  const ctx = canvas.getContext("2d");
+  let run = null; // the start message
+  let truth = [], nav = [], last = null, seen = 0;
+  const events = [];
+  const rate = []; // wall-clock times of the last second's samples
+  let drawing = false;
+
+  function status(state, text) {
+    const s = $("run-status");
+    s.dataset.state = state;
+    s.textContent = text;
+    const live = state === "running" || state === "paused";
+    $("pause").disabled = !live || state === "paused";
+    $("resume").disabled = state !== "paused";
+    $("abort").disabled = !live;
+    $("run").disabled = live;
+  }
+
+  function facts(sample) {
+    const dl = $("run-facts");
+    dl.replaceChildren();
+    if (run) fact(dl, "mission", run.mission + " · " + run.scenario + " · ×" + run.speed);
+    if (!sample) return;
+    fact(dl, "time", sample.t.toFixed(1) + " s");
+    fact(dl, "truth", "N " + sample.truth[0].toFixed(2) + "  E " + sample.truth[1].toFixed(2) + "  depth " + sample.truth[2].toFixed(2) + " m");
+    if (sample.nav) fact(dl, "estimate", "N " + sample.nav[0].toFixed(2) + "  E " + sample.nav[1].toFixed(2) + "  depth " + sample.nav[2].toFixed(2) + " m");
+    fact(dl, "battery", (100 * sample.battery).toFixed(1) + " %" + (sample.lights ? " · lights on" : ""));
+    fact(dl, "running", sample.active.length ? sample.active.join(", ") : "—");
+    const lag = Date.now() - sample.sent_ms;
+    fact(dl, "lag", lag + " ms");
+    fact(dl, "updates", rate.length + " per second");
+    canvas.dataset.lag = String(lag);
+    canvas.dataset.rate = String(rate.length);
+  }
+
+  function bounds() {
+    const pts = truth.concat(nav);
+    if (run) {
+      pts.push([run.start[0], run.start[1]], run.recovery);
+      if (run.object) pts.push(run.object.position);
+    }
+    if (!pts.length) return null;
+    let [n0, n1, e0, e1] = [Infinity, -Infinity, Infinity, -Infinity];
+    for (const [n, e] of pts) {
+      n0 = Math.min(n0, n); n1 = Math.max(n1, n);
+      e0 = Math.min(e0, e); e1 = Math.max(e1, e);
+    }
+    const m = 2;
+    return [n0 - m, n1 + m, e0 - m, e1 + m];
+  }
+
+  function draw() {
+    drawing = false;
+    ctx.fillStyle = "#0d2233";
+    ctx.fillRect(0, 0, canvas.width, canvas.height);
+    const b = bounds();
+    if (!b) return;
+    const [n0, n1, e0, e1] = b;
+    const k = Math.min(canvas.width / (e1 - e0), canvas.height / (n1 - n0));
+    const x = (e) => (e - e0) * k + (canvas.width - (e1 - e0) * k) / 2;
+    const y = (n) => canvas.height - ((n - n0) * k + (canvas.height - (n1 - n0) * k) / 2);
+    // A metric grid, 1, 2, 5 or 10 m apart.
+    const step = [1, 2, 5, 10, 20, 50].find((s) => s * k >= 40) || 100;
+    ctx.strokeStyle = "#1f3b52";
+    ctx.fillStyle = "#6d8aa3";
+    ctx.font = "11px sans-serif";
+    ctx.lineWidth = 1;
+    for (let e = Math.ceil(e0 / step) * step; e <= e1; e += step) {
+      ctx.beginPath(); ctx.moveTo(x(e), 0); ctx.lineTo(x(e), canvas.height); ctx.stroke();
+      ctx.fillText("E " + e, x(e) + 2, canvas.height - 4);
+    }
+    for (let n = Math.ceil(n0 / step) * step; n <= n1; n += step) {
+      ctx.beginPath(); ctx.moveTo(0, y(n)); ctx.lineTo(canvas.width, y(n)); ctx.stroke();
+      ctx.fillText("N " + n, 2, y(n) - 2);
+    }
+    const line = (pts, colour, dash) => {
+      if (pts.length < 2) return;
+      ctx.strokeStyle = colour;
+      ctx.setLineDash(dash);
+      ctx.lineWidth = 2;
+      ctx.beginPath();
+      pts.forEach(([n, e], i) => (i ? ctx.lineTo(x(e), y(n)) : ctx.moveTo(x(e), y(n))));
+      ctx.stroke();
+      ctx.setLineDash([]);
+    };
+    if (run) {
+      ctx.strokeStyle = "#34c759";
+      ctx.beginPath(); ctx.arc(x(run.recovery[1]), y(run.recovery[0]), 6, 0, 2 * Math.PI); ctx.stroke();
+      if (run.object) {
+        const [on, oe] = (last && last.object) || run.object.position;
+        ctx.fillStyle = "#ffd60a";
+        ctx.fillRect(x(oe) - 4, y(on) - 4, 8, 8);
+      }
+    }
+    line(nav, "#ff9f0a", [6, 4]);
+    line(truth, "#64d2ff", []);
+    if (last) {
+      const [n, e, , yaw] = last.truth;
+      ctx.save();
+      ctx.translate(x(e), y(n));
+      ctx.rotate(yaw);
+      ctx.fillStyle = "#fff";
+      ctx.beginPath(); ctx.moveTo(0, -10); ctx.lineTo(6, 8); ctx.lineTo(-6, 8); ctx.closePath(); ctx.fill();
+      ctx.restore();
+    }
+  }
+
+  function redraw() {
+    if (!drawing) {
+      drawing = true;
+      requestAnimationFrame(draw);
+    }
+  }
+
+  function moved() {
+    if (!truth.length) return 0;
+    const [n0, e0] = truth[0];
+    return Math.max(...truth.map(([n, e]) => Math.hypot(n - n0, e - e0)));
+  }
+
+  const handlers = {
+    start(m) {
+      run = m;
+      truth = []; nav = []; last = null;
+      events.length = 0;
+      $("events").textContent = "";
+      $("marking").textContent = "";
+      status("running", "running " + m.mission);
+      facts(null);
+      redraw();
+    },
+    sample(m) {
+      last = m;
+      truth.push([m.truth[0], m.truth[1]]);
+      if (m.nav) nav.push([m.nav[0], m.nav[1]]);
+      const now = performance.now();
+      rate.push(now);
+      while (rate.length && rate[0] < now - 1000) rate.shift();
+      if ($("run-status").dataset.state === "running" || $("run-status").dataset.state === "paused") {
+        status(m.paused ? "paused" : "running", (m.paused ? "paused at " : "running, ") + m.t.toFixed(1) + " s");
+      }
+      canvas.dataset.points = String(truth.length);
+      canvas.dataset.moved = moved().toFixed(2);
+      facts(m);
+      redraw();
+    },
+    record(m) {
+      events.push(m.t.toFixed(1).padStart(7) + " s  " + m.line);
+      if (events.length > 1000) events.shift();
+      const pre = $("events");
+      pre.textContent = events.join("\n");
+      pre.scrollTop = pre.scrollHeight;
+    },
+    marking(m) {
+      $("marking").textContent = m.places.length + " marked at " + m.t.toFixed(1) + " s:\n" + m.places.join("\n");
+    },
+    end(m) {
+      status("ended", "mission " + m.outcome + " after " + m.duration.toFixed(1) + " s");
+      const dl = $("run-facts");
+      fact(dl, "distance", m.distance.toFixed(1) + " m");
+      fact(dl, "log", m.log + " (" + m.log_messages + " messages)");
+    },
+    error(m) {
+      status("failed", "the run failed: " + m.error);
+    },
+  };
+
+  function listen() {
+    const source = new EventSource("/api/run/events" + (token ? "?token=" + encodeURIComponent(token) : ""));
+    for (const [name, handle] of Object.entries(handlers)) {
+      source.addEventListener(name, (ev) => {
+        const m = JSON.parse(ev.data);
+        if (m.n <= seen) return;
+        seen = m.n;
+        handle(m);
+      });
+    }
+  }
+
+  async function start() {
+    const speed = Number($("speed").value);
+    status("running", "starting…");
+    try {
+      const params = $("params").value.trim();
+      await api("/api/run", {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({
+          source: $("source").value,
+          params: params || null,
+          scenario: $("scenarios").value || null,
+          speed,
+          name: loaded && loaded.source === $("source").value ? loaded.path : "edited mission",
+        }),
+      });
+    } catch (e) {
+      status("failed", "not started: " + e.message);
+    }
+  }
+
+  async function command(c) {
+    try {
+      await api("/api/run/command", {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ command: c }),
+      });
+      $("run-status").textContent += " · " + c + " sent";
+    } catch (e) {
+      $("run-status").textContent += " · " + c + ": " + e.message;
+    }
+  }
+
+  async function init() {
+    try {
+      const s = await api("/api/scenarios");
+      for (const path of s.scenarios) {
+        const o = document.createElement("option");
+        o.value = o.textContent = path;
+        $("scenarios").append(o);
+      }
+    } catch (e) {
+      $("run-status").textContent = "error: " + e.message;
+    }
+    listen();
+  }
+
+  $("run").addEventListener("click", start);
+  $("pause").addEventListener("click", () => command("pause"));
+  $("resume").addEventListener("click", () => command("resume"));
+  $("abort").addEventListener("click", () => command("abort"));
+  status("idle", "no run yet");
+  init();
+})();
