@@ -193,17 +193,27 @@ async fn session(
         .expect("a WebDriver session")
 }
 
-/// Clicks the canvas at mosaic pixel `p` (the page at 1:1: pixel (x, y) is the canvas'
-/// point (x, y); WebDriver's offsets count from the element's centre).
-async fn click_pixel(c: &fantoccini::Client, canvas: &fantoccini::elements::Element, p: [i64; 2]) {
+/// Clicks the canvas at mosaic pixel `p`, the page at 1:1 (pixel (x, y) is the canvas'
+/// point (x, y)). The canvas may sit at a fractional position: the click goes to the whole
+/// viewport point whose distance from the canvas' corner rounds (as the page rounds) to `p`.
+async fn click_pixel(c: &fantoccini::Client, p: [i64; 2]) {
     use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
-    let (w, h) = (800, 600);
+    let corner = c
+        .execute(
+            "const r = document.getElementById('mosaic').getBoundingClientRect(); return [r.left, r.top]",
+            vec![],
+        )
+        .await
+        .expect("the canvas' place");
+    let at = |k: usize| {
+        let edge = corner[k].as_f64().expect("a number");
+        (edge + p[k] as f64 - 0.5).ceil()
+    };
     let actions = MouseActions::new("mouse".to_owned())
-        .then(PointerAction::MoveToElement {
-            element: canvas.clone(),
+        .then(PointerAction::MoveTo {
             duration: None,
-            x: (p[0] - w / 2) as _,
-            y: (p[1] - h / 2) as _,
+            x: at(0),
+            y: at(1),
         })
         .then(PointerAction::Down {
             button: MOUSE_BUTTON_LEFT,
@@ -251,17 +261,19 @@ fn clicking_known_mosaic_pixels_writes_the_expected_xml_and_a_proved_mission() {
         c.goto(&format!("http://{addr}/?zoom=1&task=object_recovery"))
             .await
             .expect("the page");
-        let canvas = c
-            .wait()
+        c.wait()
             .at_most(wait)
             .for_element(fantoccini::Locator::Css("canvas[data-ready='1']"))
             .await
             .expect("the mosaic shows");
+        c.execute("document.getElementById('mosaic').scrollIntoView()", vec![])
+            .await
+            .expect("scrolled");
         let clicks = common::clicks();
         for key in ["target", "grasp"] {
             for p in clicks[key].as_array().expect("points") {
                 let p = [p[0].as_i64().expect("x"), p[1].as_i64().expect("y")];
-                click_pixel(&c, &canvas, p).await;
+                click_pixel(&c, p).await;
             }
         }
         let readouts = text_of(&c, "readouts").await;

@@ -174,8 +174,12 @@
     },
   };
 
+  // The stream is opened once there is a run (started here or by another page: the page
+  // asks every 3 s until then), not before: an idle page holds no connection open.
+  let source = null;
   function listen() {
-    const source = new EventSource("/api/run/events" + (token ? "?token=" + encodeURIComponent(token) : ""));
+    if (source) return;
+    source = new EventSource("/api/run/events" + (token ? "?token=" + encodeURIComponent(token) : ""));
     for (const [name, handle] of Object.entries(handlers)) {
       source.addEventListener(name, (ev) => {
         const m = JSON.parse(ev.data);
@@ -202,6 +206,7 @@
           name: loaded && loaded.source === $("source").value ? loaded.path : "edited mission",
         }),
       });
+      listen();
     } catch (e) {
       status("failed", "not started: " + e.message);
     }
@@ -231,7 +236,17 @@
     } catch (e) {
       $("run-status").textContent = "error: " + e.message;
     }
-    listen();
+    const look = async () => {
+      if (source) return;
+      try {
+        const r = await api("/api/run");
+        if (r.state !== "idle") listen();
+      } catch (e) {
+        // the next look tells
+      }
+    };
+    await look();
+    const timer = setInterval(() => (source ? clearInterval(timer) : look()), 3000);
   }
 
   $("run").addEventListener("click", start);
