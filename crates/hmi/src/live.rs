@@ -413,6 +413,23 @@ struct Live<'a> {
 }
 
 impl runner::Observer for Live<'_> {
+    // The log keeps what `rauvi-cli run`'s keeps: every sensor reading and camera image.
+    fn wants_readings(&self) -> bool {
+        self.log.as_ref().is_some_and(|l| l.wants_readings())
+    }
+
+    fn reading(&mut self, r: &sim::Reading) {
+        if let Some(log) = &mut self.log {
+            log.reading(r);
+        }
+    }
+
+    fn image(&mut self, i: &runner::ImageSample) {
+        if let Some(log) = &mut self.log {
+            log.image(i);
+        }
+    }
+
     fn sample(&mut self, s: &runner::Sample) {
         if let Some(log) = &mut self.log {
             log.sample(s);

@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use axum::body::Body;
 use axum::http::{Request, StatusCode, header};
-use http_body_util::BodyExt;
 use serde_json::Value;
 use tower::ServiceExt;
 
@@ -39,21 +38,7 @@ fn config(mosaic: Option<PathBuf>, token: Option<&str>) -> hmi::Config {
 }
 
 async fn get(app: &axum::Router, uri: &str) -> (StatusCode, Vec<u8>) {
-    let r = app
-        .clone()
-        .oneshot(Request::get(uri).body(Body::empty()).expect("request"))
-        .await
-        .expect("served");
-    let status = r.status();
-    (
-        status,
-        r.into_body()
-            .collect()
-            .await
-            .expect("body")
-            .to_bytes()
-            .to_vec(),
-    )
+    common::get_bytes(app, uri).await
 }
 
 async fn post_json(app: &axum::Router, uri: &str, body: &Value) -> (StatusCode, Value) {

@@ -61,7 +61,10 @@ fn dump(browser: &PathBuf, url: &str, budget_ms: u32, shot: &str) -> String {
 }
 
 /// The HMI on a loopback port, served by the runtime returned (the server stops with it).
-fn serve(mosaic: Option<PathBuf>) -> (tokio::runtime::Runtime, std::net::SocketAddr) {
+fn serve(
+    mosaic: Option<PathBuf>,
+    logs: Option<PathBuf>,
+) -> (tokio::runtime::Runtime, std::net::SocketAddr) {
     let rt = tokio::runtime::Runtime::new().expect("runtime");
     let listener = rt
         .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
@@ -71,7 +74,7 @@ fn serve(mosaic: Option<PathBuf>) -> (tokio::runtime::Runtime, std::net::SocketA
         root: root(),
         mosaic,
         token: None,
-        logs: None,
+        logs,
     };
     rt.spawn(async move {
         axum::serve(listener, hmi::router(config))
@@ -91,7 +94,7 @@ fn the_page_in_chromium_lists_the_missions_and_shows_a_verification() {
         eprintln!("no /usr/bin/chromium here: apt-get install chromium to run this test");
         return;
     };
-    let (_rt, addr) = serve(None);
+    let (_rt, addr) = serve(None, None);
     let base = format!("http://{addr}/");
     let dom = dump(&browser, &base, 5000, "start");
     assert!(
@@ -166,6 +169,25 @@ fn chromedriver() -> Option<Driver> {
     Some(driver)
 }
 
+/// Debian's chromium and a chromedriver for it, and a fresh directory for the test's files
+/// (`None` outside CI when they are not installed: the test says so and passes; in CI it
+/// fails).
+fn webdriver(name: &str) -> Option<(PathBuf, Driver, PathBuf)> {
+    let (Some(browser), Some(driver)) = (chromium(), chromedriver()) else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must have Debian's chromium and chromium-driver (.ci/run installs them)"
+        );
+        eprintln!(
+            "no /usr/bin/chromium or /usr/bin/chromedriver: apt-get install chromium chromium-driver"
+        );
+        return None;
+    };
+    let base = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    Some((browser, driver, base))
+}
+
 /// A WebDriver session on Debian's chromium, headless, talking only to loopback.
 async fn session(
     driver: &Driver,
@@ -238,21 +260,12 @@ async fn text_of(c: &fantoccini::Client, id: &str) -> String {
 
 #[test]
 fn clicking_known_mosaic_pixels_writes_the_expected_xml_and_a_proved_mission() {
-    let (Some(browser), Some(driver)) = (chromium(), chromedriver()) else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have Debian's chromium and chromium-driver (.ci/run installs them)"
-        );
-        eprintln!(
-            "no /usr/bin/chromium or /usr/bin/chromedriver: apt-get install chromium chromium-driver"
-        );
+    let Some((browser, driver, base)) = webdriver("rauvi-hmi-click") else {
         return;
     };
-    let base = std::env::temp_dir().join(format!("rauvi-hmi-click-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
     let mosaic = base.join("mosaic");
     common::synthetic_mosaic(&mosaic);
-    let (rt, addr) = serve(Some(mosaic.clone()));
+    let (rt, addr) = serve(Some(mosaic.clone()), None);
     let shots = root().join("target/hmi-screenshots");
     std::fs::create_dir_all(&shots).expect("screenshot dir");
     rt.block_on(async {
@@ -326,19 +339,10 @@ async fn until(c: &fantoccini::Client, what: &str, script: &str, secs: u64) {
 
 #[test]
 fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
-    let (Some(browser), Some(driver)) = (chromium(), chromedriver()) else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must have Debian's chromium and chromium-driver (.ci/run installs them)"
-        );
-        eprintln!(
-            "no /usr/bin/chromium or /usr/bin/chromedriver: apt-get install chromium chromium-driver"
-        );
+    let Some((browser, driver, base)) = webdriver("rauvi-hmi-live") else {
         return;
     };
-    let base = std::env::temp_dir().join(format!("rauvi-hmi-live-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
-    let (rt, addr) = serve(None);
+    let (rt, addr) = serve(None, None);
     let shots = root().join("target/hmi-screenshots");
     std::fs::create_dir_all(&shots).expect("screenshot dir");
     rt.block_on(async {
@@ -394,6 +398,90 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
         until(&c, "the abort", "document.getElementById('run-status').dataset.state === 'ended'", 120).await;
         let status = text_of(&c, "run-status").await;
         assert!(status.starts_with("mission aborted"), "{status}");
+        c.close().await.expect("close");
+    });
+    drop(driver);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn a_replay_scrubs_to_a_given_time() {
+    let Some((browser, driver, base)) = webdriver("rauvi-hmi-replay-page") else {
+        return;
+    };
+    let logs = base.join("logs");
+    let (rt, addr) = serve(None, Some(logs.clone()));
+    // A run's log, made through the API (camera on), and its timeline as the API gives it.
+    let api = hmi::router(hmi::Config {
+        root: root(),
+        mosaic: None,
+        token: None,
+        logs: Some(logs.clone()),
+    });
+    let (name, timeline) = rt.block_on(async {
+        let run = serde_json::json!({ "source": common::CAMERA, "speed": 1000 });
+        let (s, r) = common::post_text(&api, "/api/run", &run.to_string()).await;
+        assert_eq!(s.as_u16(), 202, "{r}");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
+        let status = loop {
+            let s = common::get_json(&api, "/api/run").await;
+            if s["state"] == "ended" {
+                break s;
+            }
+            assert!(std::time::Instant::now() < deadline, "{s}");
+            tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        };
+        let log = PathBuf::from(status["log"].as_str().expect("log"));
+        let name = log
+            .file_name()
+            .expect("name")
+            .to_string_lossy()
+            .into_owned();
+        let tl = common::get_json(&api, &format!("/api/replay?log={name}")).await;
+        (name, tl)
+    });
+    // A few seconds after the first image.
+    let first_image = timeline["images"][0].as_f64().expect("the run has images");
+    let at = ((first_image + 3.0) * 10.0).round() / 10.0;
+    let lines_then = timeline["lines"]
+        .as_array()
+        .expect("lines")
+        .iter()
+        .filter(|l| l["t"].as_f64().is_some_and(|t| t <= at))
+        .count();
+    let shots = root().join("target/hmi-screenshots");
+    std::fs::create_dir_all(&shots).expect("screenshot dir");
+    rt.block_on(async {
+        let c = session(&driver, &browser, &base.join("profile")).await;
+        c.goto(&format!("http://{addr}/?replay={name}&t=5"))
+            .await
+            .expect("the page");
+        until(&c, "the log to open", "document.getElementById('replay-status').dataset.open", 60).await;
+        assert_eq!(text_of(&c, "replay-time").await.split(' ').next(), Some("5.0"));
+        // The operator drags the slider there.
+        c.execute(
+            "const s = document.getElementById('scrub'); s.value = arguments[0]; s.dispatchEvent(new Event('input'));",
+            vec![serde_json::json!(at)],
+        )
+        .await
+        .expect("scrubbed");
+        until(
+            &c,
+            "the scrub",
+            &format!("document.getElementById('scrub').dataset.shown === '{at:.1}'"),
+            30,
+        )
+        .await;
+        let count = c
+            .execute("return document.getElementById('replay-events').dataset.count", vec![])
+            .await
+            .expect("count");
+        assert_eq!(count, serde_json::json!(lines_then.to_string()), "the events up to {at} s");
+        // The camera is on by then: its last image is shown.
+        until(&c, "the image", "document.getElementById('replay-image').naturalWidth > 0", 30).await;
+        let section = c.find(fantoccini::Locator::Id("replay")).await.expect("the replay");
+        let png = section.screenshot().await.expect("a screenshot");
+        std::fs::write(shots.join("replay.png"), png).expect("save");
         c.close().await.expect("close");
     });
     drop(driver);

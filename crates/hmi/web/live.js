@@ -7,7 +7,6 @@
 "use strict";
 (() => {
   const canvas = $("track");
-  const ctx = canvas.getContext("2d");
   let run = null; // the start message
   let truth = [], nav = [], last = null, seen = 0;
   const events = [];
@@ -42,76 +41,16 @@
     canvas.dataset.rate = String(rate.length);
   }
 
-  function bounds() {
-    const pts = truth.concat(nav);
-    if (run) {
-      pts.push([run.start[0], run.start[1]], run.recovery);
-      if (run.object) pts.push(run.object.position);
-    }
-    if (!pts.length) return null;
-    let [n0, n1, e0, e1] = [Infinity, -Infinity, Infinity, -Infinity];
-    for (const [n, e] of pts) {
-      n0 = Math.min(n0, n); n1 = Math.max(n1, n);
-      e0 = Math.min(e0, e); e1 = Math.max(e1, e);
-    }
-    const m = 2;
-    return [n0 - m, n1 + m, e0 - m, e1 + m];
-  }
-
   function draw() {
     drawing = false;
-    ctx.fillStyle = "#0d2233";
-    ctx.fillRect(0, 0, canvas.width, canvas.height);
-    const b = bounds();
-    if (!b) return;
-    const [n0, n1, e0, e1] = b;
-    const k = Math.min(canvas.width / (e1 - e0), canvas.height / (n1 - n0));
-    const x = (e) => (e - e0) * k + (canvas.width - (e1 - e0) * k) / 2;
-    const y = (n) => canvas.height - ((n - n0) * k + (canvas.height - (n1 - n0) * k) / 2);
-    // A metric grid, 1, 2, 5 or 10 m apart.
-    const step = [1, 2, 5, 10, 20, 50].find((s) => s * k >= 40) || 100;
-    ctx.strokeStyle = "#1f3b52";
-    ctx.fillStyle = "#6d8aa3";
-    ctx.font = "11px sans-serif";
-    ctx.lineWidth = 1;
-    for (let e = Math.ceil(e0 / step) * step; e <= e1; e += step) {
-      ctx.beginPath(); ctx.moveTo(x(e), 0); ctx.lineTo(x(e), canvas.height); ctx.stroke();
-      ctx.fillText("E " + e, x(e) + 2, canvas.height - 4);
-    }
-    for (let n = Math.ceil(n0 / step) * step; n <= n1; n += step) {
-      ctx.beginPath(); ctx.moveTo(0, y(n)); ctx.lineTo(canvas.width, y(n)); ctx.stroke();
-      ctx.fillText("N " + n, 2, y(n) - 2);
-    }
-    const line = (pts, colour, dash) => {
-      if (pts.length < 2) return;
-      ctx.strokeStyle = colour;
-      ctx.setLineDash(dash);
-      ctx.lineWidth = 2;
-      ctx.beginPath();
-      pts.forEach(([n, e], i) => (i ? ctx.lineTo(x(e), y(n)) : ctx.moveTo(x(e), y(n))));
-      ctx.stroke();
-      ctx.setLineDash([]);
-    };
-    if (run) {
-      ctx.strokeStyle = "#34c759";
-      ctx.beginPath(); ctx.arc(x(run.recovery[1]), y(run.recovery[0]), 6, 0, 2 * Math.PI); ctx.stroke();
-      if (run.object) {
-        const [on, oe] = (last && last.object) || run.object.position;
-        ctx.fillStyle = "#ffd60a";
-        ctx.fillRect(x(oe) - 4, y(on) - 4, 8, 8);
-      }
-    }
-    line(nav, "#ff9f0a", [6, 4]);
-    line(truth, "#64d2ff", []);
-    if (last) {
-      const [n, e, , yaw] = last.truth;
-      ctx.save();
-      ctx.translate(x(e), y(n));
-      ctx.rotate(yaw);
-      ctx.fillStyle = "#fff";
-      ctx.beginPath(); ctx.moveTo(0, -10); ctx.lineTo(6, 8); ctx.lineTo(-6, 8); ctx.closePath(); ctx.fill();
-      ctx.restore();
-    }
+    plotTrack(canvas, {
+      truth,
+      nav,
+      marks: run ? [run.start, run.recovery] : [],
+      recovery: run ? run.recovery : null,
+      object: run && run.object ? (last && last.object) || run.object.position : null,
+      vehicle: last ? last.truth : null,
+    });
   }
 
   function redraw() {

@@ -12,6 +12,21 @@ use http_body_util::BodyExt;
 use serde_json::{Value, json};
 use tower::ServiceExt;
 
+/// A short mission with the camera on: down to 2 m, 3 m north, up.
+pub const CAMERA: &str = "mission { Vehicle(ON); AchieveAltitude(2); Lights(ON); Camera(ON); Goto(3, 0); Camera(OFF); Lights(OFF); Surface(); Vehicle(OFF) }";
+
+/// GETs `uri` on the router, without a socket; the status and the body.
+pub async fn get_bytes(app: &axum::Router, uri: &str) -> (StatusCode, Vec<u8>) {
+    let r = app
+        .clone()
+        .oneshot(Request::get(uri).body(Body::empty()).expect("request"))
+        .await
+        .expect("served");
+    let status = r.status();
+    let bytes = r.into_body().collect().await.expect("body").to_bytes();
+    (status, bytes.to_vec())
+}
+
 /// GETs `uri` on the router, without a socket; the JSON answer.
 pub async fn get_json(app: &axum::Router, uri: &str) -> Value {
     let r = app
