@@ -17,6 +17,7 @@
 pub mod intervention;
 pub mod live;
 pub mod replay;
+pub mod survey;
 
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -106,6 +107,8 @@ pub fn router(config: Config) -> Router {
         .route("/api/mosaic", get(mosaic_info))
         .route("/api/intervention", post(characterise))
         .route("/api/scenarios", get(scenarios))
+        .route("/api/scenario", get(scenario_map))
+        .route("/api/survey", post(survey_plan))
         .route("/api/run", get(run_status).post(run_start))
         .route("/api/run/command", post(run_command))
         .route("/api/run/events", get(run_events))
@@ -917,5 +920,124 @@ async fn replay_image(State(server): State<Shared>, Query(q): Query<ReplayQuery>
             StatusCode::INTERNAL_SERVER_ERROR,
             format!("the replay: {e}"),
         ),
+    }
+}
+
+#[derive(Deserialize)]
+struct ScenarioQuery {
+    #[serde(default)]
+    path: Option<String>,
+}
+
+/// A shipped scenario file (`missions/scenarios/….toml`, confined) or the built-in one
+/// (with no parameters); `Err` says why not.
+pub(crate) fn scenario_file(
+    root: &Path,
+    rel: Option<&str>,
+) -> Result<runner::ScenarioFile, String> {
+    let Some(rel) = rel.filter(|r| !r.is_empty()) else {
+        return Ok(runner::ScenarioFile {
+            scenario: sim::Scenario::default_scenario().map_err(|e| e.to_string())?,
+            params: BTreeMap::new(),
+        });
+    };
+    let scenarios = root.join("missions/scenarios");
+    let path = rel
+        .strip_prefix("missions/scenarios/")
+        .and_then(|r| confined(&scenarios, r))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .ok_or_else(|| format!("no shipped scenario {rel}"))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("the scenario {rel}: {e}"))?;
+    runner::ScenarioFile::parse(&text, rel).map_err(|e| e.to_string())
+}
+
+fn scenario_of(root: &Path, rel: Option<&str>) -> Result<sim::Scenario, Response> {
+    scenario_file(root, rel)
+        .map(|f| f.scenario)
+        .map_err(|why| fail(StatusCode::NOT_FOUND, why))
+}
+
+/// `GET /api/scenario?path=…`: the base map the survey is planned on.
+async fn scenario_map(State(server): State<Shared>, Query(q): Query<ScenarioQuery>) -> Response {
+    match scenario_of(&server.config.root, q.path.as_deref()) {
+        Ok(s) => axum::Json(survey::base_map(&s)).into_response(),
+        Err(r) => r,
+    }
+}
+
+/// `POST /api/survey`: the plan of the drawn survey, its XML and `missions/survey.mcl`
+/// instantiated from it, compiled and proved.
+async fn survey_plan(
+    State(server): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    let request: survey::SurveyRequest = match json_body(
+        &headers,
+        &body,
+        "send the survey as JSON: {\"area\": [north_min, east_min, north_max, east_max], \"altitude\": 2.5, \"overlap\": 0.5}",
+    ) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
+    let planned = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
+        let root = &server.config.root;
+        let scenario = scenario_of(root, request.scenario.as_deref())?;
+        let vehicle = sim::VehicleDescription::girona500_arm5e();
+        let (req, plan, warnings) = survey::plan(&request, &scenario, &vehicle)
+            .map_err(|why| fail(StatusCode::BAD_REQUEST, why))?;
+        let xml = mcl::hmi::write_survey(&req);
+        let template = root.join("missions/survey.mcl");
+        let source = std::fs::read_to_string(&template).map_err(|e| {
+            fail(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("{}: {e}", template.display()),
+            )
+        })?;
+        let mut values = match std::fs::read_to_string(template.with_extension("params.toml")) {
+            Ok(text) => mcl::compile::params_from_toml(&text, "missions/survey.params.toml")
+                .map_err(|why| fail(StatusCode::INTERNAL_SERVER_ERROR, why))?,
+            Err(_) => BTreeMap::new(),
+        };
+        values.extend(mcl::hmi::survey_bindings(&req));
+        let catalog = mcl::Catalog::builtin().map_err(|e| {
+            fail(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("the catalog: {e}"),
+            )
+        })?;
+        let name = "missions/survey.mcl (instantiated)";
+        let header = "Instantiated by the rauvi HMI (survey) with template missions/survey.mcl.";
+        let (mission, bound, verification) =
+            match mcl::hmi::instantiate(&source, header, &values, &catalog) {
+                Ok(done) => {
+                    let v = reply(Ok(done.compiled), name, &done.source);
+                    (done.source, done.bound, v)
+                }
+                Err(mcl::hmi::InstantiateError::Template(d)) => {
+                    let v = reply(Err(d), "missions/survey.mcl", &source);
+                    (source.clone(), Vec::new(), v)
+                }
+                Err(mcl::hmi::InstantiateError::Result {
+                    source,
+                    diagnostics,
+                }) => {
+                    let v = reply(Err(diagnostics), name, &source);
+                    (source, Vec::new(), v)
+                }
+            };
+        Ok(json!({
+            "xml": xml,
+            "plan": plan,
+            "warnings": warnings,
+            "mission": { "template": "missions/survey.mcl", "source": mission, "bound": bound },
+            "verification": verification,
+        }))
+    })
+    .await;
+    match planned {
+        Ok(Ok(v)) => axum::Json(v).into_response(),
+        Ok(Err(r)) => r,
+        Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the plan: {e}")),
     }
 }

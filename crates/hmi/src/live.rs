@@ -10,7 +10,6 @@
 //! numbered, so a page drops what it has seen. A page that goes away changes nothing: the run
 //! and its log go on.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
@@ -289,23 +288,7 @@ fn prepare(root: &Path, logs: &Path, r: &RunRequest, id: u64) -> Result<Prepared
             "limit {limit}: from 1 to 7200 simulated seconds"
         )));
     }
-    let mut file = match &r.scenario {
-        None => runner::ScenarioFile {
-            scenario: sim::Scenario::default_scenario().map_err(|e| bad(e.to_string()))?,
-            params: BTreeMap::new(),
-        },
-        Some(rel) => {
-            let scenarios = root.join("missions/scenarios");
-            let path = rel
-                .strip_prefix("missions/scenarios/")
-                .and_then(|r| crate::confined(&scenarios, r))
-                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-                .ok_or_else(|| bad(format!("no shipped scenario {rel}")))?;
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| bad(format!("the scenario {rel}: {e}")))?;
-            runner::ScenarioFile::parse(&text, rel).map_err(|e| bad(e.to_string()))?
-        }
-    };
+    let mut file = crate::scenario_file(root, r.scenario.as_deref()).map_err(bad)?;
     if let Some(seed) = r.seed {
         file.scenario.seed = seed;
     }

@@ -294,12 +294,7 @@ fn clicking_known_mosaic_pixels_writes_the_expected_xml_and_a_proved_mission() {
             readouts.contains("(281, 174) px"),
             "the page shows the clicked grasp point: {readouts}"
         );
-        c.find(fantoccini::Locator::Id("characterise"))
-            .await
-            .expect("the button")
-            .click()
-            .await
-            .expect("clicked");
+        click_id(&c, "characterise").await;
         c.wait()
             .at_most(wait)
             .for_element(fantoccini::Locator::Css("#target-verdict.proved"))
@@ -315,6 +310,16 @@ fn clicking_known_mosaic_pixels_writes_the_expected_xml_and_a_proved_mission() {
     });
     drop(driver);
     let _ = std::fs::remove_dir_all(&base);
+}
+
+/// Clicks the page's element `id`.
+async fn click_id(c: &fantoccini::Client, id: &str) {
+    c.find(fantoccini::Locator::Id(id))
+        .await
+        .expect("the element")
+        .click()
+        .await
+        .expect("clicked");
 }
 
 /// Waits until the page's `script` (an expression) is true.
@@ -356,27 +361,16 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
         )
         .await
         .expect("the editor");
-        let click = |id: &'static str| {
-            let c = c.clone();
-            async move {
-                c.find(fantoccini::Locator::Id(id))
-                    .await
-                    .expect("the button")
-                    .click()
-                    .await
-                    .expect("clicked");
-            }
-        };
-        click("run").await;
+        click_id(&c, "run").await;
         let canvas = "document.getElementById('track').dataset";
         until(&c, "the track to move", &format!("Number({canvas}.moved) > 0.5"), 120).await;
-        click("pause").await;
+        click_id(&c, "pause").await;
         until(&c, "the pause", "document.getElementById('run-status').dataset.state === 'paused'", 60).await;
         until(&c, "the pause in the events", "document.getElementById('events').textContent.includes('operator hmi: Pause')", 30).await;
         let live = c.find(fantoccini::Locator::Id("live")).await.expect("the run");
         let png = live.screenshot().await.expect("a screenshot");
         std::fs::write(shots.join("run-paused.png"), png).expect("save");
-        click("resume").await;
+        click_id(&c, "resume").await;
         until(&c, "the end", "document.getElementById('run-status').dataset.state === 'ended'", 180).await;
         let status = text_of(&c, "run-status").await;
         assert!(status.starts_with("mission ok"), "{status}");
@@ -391,10 +385,10 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
         let png = live.screenshot().await.expect("a screenshot");
         std::fs::write(shots.join("run-ended.png"), png).expect("save");
         // Again, aborted this time.
-        click("run").await;
+        click_id(&c, "run").await;
         until(&c, "the second run", "document.getElementById('run-status').dataset.state === 'running'", 60).await;
         until(&c, "the track to move", &format!("Number({canvas}.moved) > 0.2"), 120).await;
-        click("abort").await;
+        click_id(&c, "abort").await;
         until(&c, "the abort", "document.getElementById('run-status').dataset.state === 'ended'", 120).await;
         let status = text_of(&c, "run-status").await;
         assert!(status.starts_with("mission aborted"), "{status}");
@@ -482,6 +476,69 @@ fn a_replay_scrubs_to_a_given_time() {
         let section = c.find(fantoccini::Locator::Id("replay")).await.expect("the replay");
         let png = section.screenshot().await.expect("a screenshot");
         std::fs::write(shots.join("replay.png"), png).expect("save");
+        c.close().await.expect("close");
+    });
+    drop(driver);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn a_survey_planned_on_the_base_map_is_proved_and_starts_from_the_page() {
+    let Some((browser, driver, base)) = webdriver("rauvi-hmi-survey-page") else {
+        return;
+    };
+    let (rt, addr) = serve(None, Some(base.join("logs")));
+    let shots = root().join("target/hmi-screenshots");
+    std::fs::create_dir_all(&shots).expect("screenshot dir");
+    rt.block_on(async {
+        let c = session(&driver, &browser, &base.join("profile")).await;
+        c.goto(&format!("http://{addr}/?survey=8,-7,16,-1"))
+            .await
+            .expect("the page");
+        until(
+            &c,
+            "the plan",
+            "document.querySelector('#survey-verdict.proved')",
+            60,
+        )
+        .await;
+        let facts = text_of(&c, "survey-facts").await;
+        assert!(facts.contains("8…16 N, -7…-1 E: 48 m²"), "{facts}");
+        let xml = text_of(&c, "survey-xml").await;
+        assert!(xml.contains("<NorthMin>8</NorthMin>"), "{xml}");
+        let section = c
+            .find(fantoccini::Locator::Id("survey"))
+            .await
+            .expect("the survey");
+        let png = section.screenshot().await.expect("a screenshot");
+        std::fs::write(shots.join("survey.png"), png).expect("save");
+        // Run it: the instantiated survey goes to the editor and runs; then it is aborted.
+        click_id(&c, "survey-run").await;
+        until(
+            &c,
+            "the survey's run",
+            "document.getElementById('run-status').dataset.state === 'running'",
+            60,
+        )
+        .await;
+        let source = c
+            .execute("return document.getElementById('source').value", vec![])
+            .await
+            .expect("the editor");
+        assert!(
+            source
+                .as_str()
+                .is_some_and(|s| s.contains("Survey(8, -7, 16, -1, 2.5, 0.5)")),
+            "{source}"
+        );
+        click_id(&c, "abort").await;
+        until(
+            &c,
+            "the abort",
+            "document.getElementById('run-status').dataset.state === 'ended'",
+            120,
+        )
+        .await;
         c.close().await.expect("close");
     });
     drop(driver);

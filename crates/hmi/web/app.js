@@ -24,6 +24,21 @@ function fact(dl, k, v) {
   dl.append(dt, dd);
 }
 
+// Appends the list `key` of the API's `path` to a <select>, each as value and text; a failure
+// is said in `status`.
+async function options(select, path, key, status) {
+  try {
+    const r = await api(path);
+    for (const v of r[key]) {
+      const o = document.createElement("option");
+      o.value = o.textContent = v;
+      select.append(o);
+    }
+  } catch (e) {
+    status.textContent = "error: " + e.message;
+  }
+}
+
 function show(reply) {
   const v = $("verdict");
   if (!reply.compiled) {
@@ -58,13 +73,7 @@ async function start() {
   try {
     const s = await api("/api/status");
     $("status").textContent = "rauvi " + s.version + (s.mosaic ? " · mosaic " + s.mosaic : "");
-    const m = await api("/api/missions");
-    const sel = $("missions");
-    for (const path of m.missions) {
-      const o = document.createElement("option");
-      o.value = o.textContent = path;
-      sel.append(o);
-    }
+    await options($("missions"), "/api/missions", "missions", $("status"));
     const q = new URLSearchParams(location.search);
     if (q.get("mission")) await openMission(q.get("mission"), q.get("verify") === "1");
   } catch (e) {

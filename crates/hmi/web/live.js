@@ -165,16 +165,7 @@
   }
 
   async function init() {
-    try {
-      const s = await api("/api/scenarios");
-      for (const path of s.scenarios) {
-        const o = document.createElement("option");
-        o.value = o.textContent = path;
-        $("scenarios").append(o);
-      }
-    } catch (e) {
-      $("run-status").textContent = "error: " + e.message;
-    }
+    await options($("scenarios"), "/api/scenarios", "scenarios", $("run-status"));
     const look = async () => {
       if (source) return;
       try {

@@ -2,23 +2,17 @@
 // the truth (solid) and the estimate (dashed), the recovery point, the object, the vehicle
 // with its heading. Only drawing: every number comes from the API.
 "use strict";
-function plotTrack(canvas, p) {
+
+// Fits [north_min, north_max, east_min, east_max] into the canvas (north up, one scale),
+// draws a metric grid, 1, 2, 5, 10 … m apart, and returns the map: x(east), y(north), k
+// (pixels per metre), and its inverse: world(px, py) → [north, east].
+function metricView(canvas, [n0, n1, e0, e1]) {
   const ctx = canvas.getContext("2d");
-  ctx.fillStyle = "#0d2233";
-  ctx.fillRect(0, 0, canvas.width, canvas.height);
-  const pts = p.truth.concat(p.nav, p.future || [], p.marks.map((m) => [m[0], m[1]]));
-  if (p.object) pts.push(p.object);
-  if (!pts.length) return;
-  let [n0, n1, e0, e1] = [Infinity, -Infinity, Infinity, -Infinity];
-  for (const [n, e] of pts) {
-    n0 = Math.min(n0, n); n1 = Math.max(n1, n);
-    e0 = Math.min(e0, e); e1 = Math.max(e1, e);
-  }
-  [n0, n1, e0, e1] = [n0 - 2, n1 + 2, e0 - 2, e1 + 2];
   const k = Math.min(canvas.width / (e1 - e0), canvas.height / (n1 - n0));
-  const x = (e) => (e - e0) * k + (canvas.width - (e1 - e0) * k) / 2;
-  const y = (n) => canvas.height - ((n - n0) * k + (canvas.height - (n1 - n0) * k) / 2);
-  // A metric grid, 1, 2, 5, 10 … m apart.
+  const ox = (canvas.width - (e1 - e0) * k) / 2, oy = (canvas.height - (n1 - n0) * k) / 2;
+  const x = (e) => (e - e0) * k + ox;
+  const y = (n) => canvas.height - ((n - n0) * k + oy);
+  const world = (px, py) => [(canvas.height - py - oy) / k + n0, (px - ox) / k + e0];
   const step = [1, 2, 5, 10, 20, 50].find((s) => s * k >= 40) || 100;
   ctx.strokeStyle = "#1f3b52";
   ctx.fillStyle = "#6d8aa3";
@@ -32,6 +26,22 @@ function plotTrack(canvas, p) {
     ctx.beginPath(); ctx.moveTo(0, y(n)); ctx.lineTo(canvas.width, y(n)); ctx.stroke();
     ctx.fillText("N " + n, 2, y(n) - 2);
   }
+  return { x, y, k, world };
+}
+
+function plotTrack(canvas, p) {
+  const ctx = canvas.getContext("2d");
+  ctx.fillStyle = "#0d2233";
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  const pts = p.truth.concat(p.nav, p.future || [], p.marks.map((m) => [m[0], m[1]]));
+  if (p.object) pts.push(p.object);
+  if (!pts.length) return;
+  let [n0, n1, e0, e1] = [Infinity, -Infinity, Infinity, -Infinity];
+  for (const [n, e] of pts) {
+    n0 = Math.min(n0, n); n1 = Math.max(n1, n);
+    e0 = Math.min(e0, e); e1 = Math.max(e1, e);
+  }
+  const { x, y } = metricView(canvas, [n0 - 2, n1 + 2, e0 - 2, e1 + 2]);
   const line = (track, colour, dash) => {
     if (track.length < 2) return;
     ctx.strokeStyle = colour;

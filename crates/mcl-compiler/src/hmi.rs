@@ -459,6 +459,14 @@ pub fn parse_survey(file: &str, xml: &str) -> Result<SurveyRequest, HmiError> {
     })
 }
 
+/// The survey request as the HMI writes it (what [`parse_survey`] reads).
+pub fn write_survey(s: &SurveyRequest) -> String {
+    format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Root>\n  <Survey>\n    <Area>\n      <NorthMin>{}</NorthMin>\n      <EastMin>{}</EastMin>\n      <NorthMax>{}</NorthMax>\n      <EastMax>{}</EastMax>\n    </Area>\n    <Altitude>{}</Altitude>\n    <Overlap>{}</Overlap>\n  </Survey>\n</Root>\n",
+        s.north[0], s.east[0], s.north[1], s.east[1], s.altitude, s.overlap
+    )
+}
+
 /// The template parameters a survey request defines: `NORTH_MIN`, `EAST_MIN`, `NORTH_MAX`,
 /// `EAST_MAX`, `SURVEY_ALTITUDE`, `OVERLAP`.
 pub fn survey_bindings(s: &SurveyRequest) -> BTreeMap<String, String> {

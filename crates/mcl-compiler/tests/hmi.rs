@@ -154,6 +154,13 @@ fn the_survey_request_binds_the_area_altitude_and_overlap() {
     assert_eq!(b["EAST_MAX"], "-1");
     assert_eq!(b["SURVEY_ALTITUDE"], "2.5");
     assert_eq!(b["OVERLAP"], "0.5");
+    // Written, it reads back the same, and is a survey.
+    let xml = mcl::hmi::write_survey(&s);
+    assert!(mcl::hmi::is_survey(&xml));
+    assert_eq!(
+        mcl::hmi::parse_survey("written.xml", &xml).expect("reads"),
+        s
+    );
 }
 
 #[test]

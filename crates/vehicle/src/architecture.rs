@@ -1390,6 +1390,25 @@ impl Path {
         (b[1] - a[1]).atan2(b[0] - a[0])
     }
 
+    /// Where it turns: its first point, each point after which the direction changes, its
+    /// last point (for drawing; the path is the straight segments between them).
+    pub fn corners(&self) -> Vec<[f64; 2]> {
+        let p = &self.points;
+        let mut out: Vec<[f64; 2]> = p.first().copied().into_iter().collect();
+        for w in p.windows(3) {
+            let (a, b, c) = (w[0], w[1], w[2]);
+            let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
+            let dot = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1]);
+            if cross.abs() > 1e-9 || dot < 0.0 {
+                out.push(b);
+            }
+        }
+        if p.len() > 1 {
+            out.extend(p.last().copied());
+        }
+        out
+    }
+
     /// Its length (m).
     pub fn length(&self) -> f64 {
         self.lengths[self.lengths.len() - 1]
