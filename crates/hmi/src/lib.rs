@@ -93,6 +93,8 @@ pub fn check_listen(addr: SocketAddr, token: Option<&str>) -> Result<Option<Stri
 /// The HMI's routes over `config`.
 pub fn router(config: Config) -> Router {
     let state = Arc::new(Server {
+        mosaic_dir: Mutex::new(config.mosaic.clone()),
+        building: Mutex::new(()),
         config,
         mosaic: Mutex::new(None),
         runs: live::Runs::new(),
@@ -105,6 +107,7 @@ pub fn router(config: Config) -> Router {
         .route("/api/verify", post(verify))
         .route("/api/tasks", get(tasks))
         .route("/api/mosaic", get(mosaic_info))
+        .route("/api/mosaic/build", post(mosaic_build))
         .route("/api/intervention", post(characterise))
         .route("/api/scenarios", get(scenarios))
         .route("/api/scenario", get(scenario_map))
@@ -147,6 +150,10 @@ pub async fn serve(addr: SocketAddr, config: Config) -> Result<(), Error> {
 /// changes).
 struct Server {
     config: Config,
+    /// The mosaic directory shown: `--mosaic`, or the last one built from the page.
+    mosaic_dir: Mutex<Option<PathBuf>>,
+    /// A mosaic is being built (one at a time).
+    building: Mutex<()>,
     mosaic: Mutex<Option<Mosaic>>,
     runs: live::Runs,
     /// The log last opened for replay: its name, its file's time, what it holds.
@@ -157,6 +164,13 @@ struct Server {
 pub const MAX_UPLOAD: usize = 1 << 30;
 
 impl Server {
+    fn mosaic_dir(&self) -> Option<PathBuf> {
+        self.mosaic_dir
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+
     fn logs(&self) -> PathBuf {
         self.config
             .logs
@@ -167,6 +181,7 @@ impl Server {
 
 /// The `--mosaic` directory's image and georeference.
 struct Mosaic {
+    png: PathBuf,
     modified: SystemTime,
     image: Arc<image::GrayImage>,
     georef: mcl::hmi::Georef,
@@ -247,7 +262,7 @@ async fn status(State(server): State<Shared>) -> Response {
     let config = &server.config;
     axum::Json(json!({
         "version": env!("CARGO_PKG_VERSION"),
-        "mosaic": config.mosaic.as_ref().map(|m| m.display().to_string()),
+        "mosaic": server.mosaic_dir().map(|m| m.display().to_string()),
         "token": config.token.is_some(),
     }))
     .into_response()
@@ -473,8 +488,7 @@ async fn mosaic_file(
     State(server): State<Shared>,
     axum::extract::Path(path): axum::extract::Path<String>,
 ) -> Response {
-    let config = &server.config;
-    let Some(dir) = &config.mosaic else {
+    let Some(dir) = &server.mosaic_dir() else {
         return fail(StatusCode::NOT_FOUND, "no --mosaic directory was given");
     };
     let Some(file) = confined(dir, &path) else {
@@ -503,7 +517,7 @@ async fn mosaic_file(
 /// The mosaic of the `--mosaic` directory, decoded once and again when `mosaic.png` changes;
 /// `Err` is the answer that says why there is none.
 fn load_mosaic(server: &Server) -> Result<(Arc<image::GrayImage>, mcl::hmi::Georef), Response> {
-    let Some(dir) = &server.config.mosaic else {
+    let Some(dir) = &server.mosaic_dir() else {
         return Err(fail(
             StatusCode::NOT_FOUND,
             "no mosaic: start the HMI with --mosaic DIR (a rauvi-cli mosaic directory)",
@@ -514,7 +528,10 @@ fn load_mosaic(server: &Server) -> Result<(Arc<image::GrayImage>, mcl::hmi::Geor
         .and_then(|m| m.modified())
         .map_err(|e| fail(StatusCode::NOT_FOUND, format!("{}: {e}", png.display())))?;
     let mut cache = server.mosaic.lock().unwrap_or_else(|p| p.into_inner());
-    if let Some(m) = cache.as_ref().filter(|m| m.modified == modified) {
+    if let Some(m) = cache
+        .as_ref()
+        .filter(|m| m.modified == modified && m.png == png)
+    {
         return Ok((m.image.clone(), m.georef.clone()));
     }
     let bad = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
@@ -527,6 +544,7 @@ fn load_mosaic(server: &Server) -> Result<(Arc<image::GrayImage>, mcl::hmi::Geor
     let georef = mcl::hmi::Georef::from_toml(&text, &georef_path.display().to_string())
         .map_err(|e| bad(e.to_string()))?;
     let m = Mosaic {
+        png,
         modified,
         image: Arc::new(image),
         georef,
@@ -811,7 +829,9 @@ async fn logs_list(State(server): State<Shared>) -> Response {
         .unwrap_or_default();
     found.sort_by_key(|f| std::cmp::Reverse(f.0));
     let logs: Vec<Value> = found.into_iter().map(|(_, v)| v).collect();
-    axum::Json(json!({ "directory": dir.display().to_string(), "logs": logs })).into_response()
+    let names: Vec<&Value> = logs.iter().map(|l| &l["name"]).collect();
+    axum::Json(json!({ "directory": dir.display().to_string(), "logs": logs, "names": names }))
+        .into_response()
 }
 
 /// `POST /api/logs`: an MCAP log uploaded (the body, as is), kept if it reads as a run's.
@@ -1039,5 +1059,112 @@ async fn survey_plan(
         Ok(Ok(v)) => axum::Json(v).into_response(),
         Ok(Err(r)) => r,
         Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the plan: {e}")),
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BuildRequest {
+    log: String,
+}
+
+/// `POST /api/mosaic/build {"log": NAME}`: the photo-mosaic of a survey's log of the logs
+/// directory, as `rauvi-cli mosaic` builds it, written to `mosaic-STEM/` beside the log; it
+/// becomes the mosaic the page shows. One build at a time (409).
+async fn mosaic_build(
+    State(server): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    let request: BuildRequest =
+        match json_body(&headers, &body, "send {\"log\": \"run-1-survey.mcap\"}") {
+            Ok(r) => r,
+            Err(r) => return r,
+        };
+    let built = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
+        let Ok(_one) = server.building.try_lock() else {
+            return Err(fail(
+                StatusCode::CONFLICT,
+                "a mosaic is being built: wait for it",
+            ));
+        };
+        let logs = server.logs();
+        let path = confined(&logs, &request.log)
+            .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+            .ok_or_else(|| {
+                fail(
+                    StatusCode::NOT_FOUND,
+                    format!("no log {} in {}", request.log, logs.display()),
+                )
+            })?;
+        let unusable = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
+        let survey = mosaic::input::read_log(&path).map_err(|e| unusable(e.to_string()))?;
+        let m = mosaic::build(&survey, &mosaic::Options::default(), &mut |_, _, _| {})
+            .map_err(|e| unusable(e.to_string()))?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let dir = logs.join(format!("mosaic-{stem}"));
+        let io = |e: std::io::Error| {
+            fail(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("{}: {e}", dir.display()),
+            )
+        };
+        std::fs::create_dir_all(&dir).map_err(io)?;
+        m.image.save(dir.join("mosaic.png")).map_err(|e| {
+            fail(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("the mosaic's image: {e}"),
+            )
+        })?;
+        let georef = mcl::hmi::Georef {
+            origin_north: m.origin[0],
+            origin_east: m.origin[1],
+            metres_per_pixel: m.metres_per_pixel,
+            rotation_deg: 0.0,
+        };
+        let toml = toml::to_string(&georef).map_err(|e| {
+            fail(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("the georeference: {e}"),
+            )
+        })?;
+        std::fs::write(
+            dir.join("georef.toml"),
+            format!(
+                "# The georeference of the mosaic of {}, built by the rauvi HMI.\n{toml}",
+                request.log
+            ),
+        )
+        .map_err(io)?;
+        let report = serde_json::to_value(&m.report).unwrap_or_default();
+        std::fs::write(
+            dir.join("report.json"),
+            serde_json::to_string_pretty(&report).unwrap_or_default(),
+        )
+        .map_err(io)?;
+        *server.mosaic_dir.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir.clone());
+        Ok(json!({
+            "directory": dir.display().to_string(),
+            "width": m.image.width(),
+            "height": m.image.height(),
+            "metres_per_pixel": m.metres_per_pixel,
+            "images": m.report.images,
+            "key_images": m.report.key_images.len(),
+            "residual_rms_px": m.report.residual_rms_px,
+            "coverage": m.report.coverage,
+            "warnings": m.report.warnings,
+        }))
+    })
+    .await;
+    match built {
+        Ok(Ok(v)) => axum::Json(v).into_response(),
+        Ok(Err(r)) => r,
+        Err(e) => fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the mosaic: {e}"),
+        ),
     }
 }

@@ -17,6 +17,7 @@
   const marks = { target: [], grasp: [] };
   let tool = "box";
   let drag = null;
+  let written = null; // the instantiated mission, once proved
 
   function setTool(t) {
     tool = t;
@@ -203,6 +204,8 @@
       readouts(r.readouts);
       const v = r.verification;
       const extra = r.warnings.length ? " — " + r.warnings.join("; ") : "";
+      written = v.compiled && v.proved && !v.unbound.length ? r.mission.source : null;
+      $("target-run").disabled = !written;
       if (v.compiled && v.proved) {
         verdict.textContent = (v.unbound.length ? "mission proved; parameters to bind: " + v.unbound.join(", ") : "mission proved deadlock-free and properly terminating") +
           " (" + v.net[0] + " places)" + extra;
@@ -239,12 +242,19 @@
     } catch (e) {
       $("task-doc").textContent = "error: " + e.message;
     }
+    await loadMosaic();
+  }
+
+  // The mosaic the server shows (again after one is built from a log).
+  async function loadMosaic() {
     try {
       info = await api("/api/mosaic");
     } catch (e) {
       $("mosaic-status").textContent = e.message;
       return;
     }
+    marks.target = [];
+    marks.grasp = [];
     const img = new Image();
     img.onload = () => {
       image = img;
@@ -254,7 +264,25 @@
       else fit();
     };
     img.onerror = () => ($("mosaic-status").textContent = "the mosaic's image does not load");
-    img.src = info.image + (token ? "?token=" + encodeURIComponent(token) : "");
+    img.src = info.image + "?v=" + Date.now() + (token ? "&token=" + encodeURIComponent(token) : "");
+  }
+
+  async function build() {
+    const log = $("mosaic-log").value;
+    if (!log) return;
+    $("mosaic-status").textContent = "building the mosaic of " + log + "…";
+    canvas.dataset.ready = "";
+    try {
+      const r = await api("/api/mosaic/build", {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ log }),
+      });
+      await loadMosaic();
+      $("mosaic-status").textContent += " · built from " + r.key_images + " of " + r.images + " images, residual " + r.residual_rms_px.toFixed(2) + " px";
+    } catch (e) {
+      $("mosaic-status").textContent = "the mosaic: " + e.message;
+    }
   }
 
   $("tool-box").addEventListener("click", () => setTool("box"));
@@ -269,6 +297,25 @@
   $("zoom-fit").addEventListener("click", fit);
   $("zoom-1").addEventListener("click", oneToOne);
   $("characterise").addEventListener("click", characterise);
+  $("mosaic-build").addEventListener("click", build);
+  // The logs, newest first, when the page opens and whenever the list is opened.
+  const logs = async () => {
+    const sel = $("mosaic-log");
+    const keep = sel.value;
+    sel.replaceChildren();
+    await options(sel, "/api/logs", "names", $("mosaic-status"));
+    if (keep && [...sel.options].some((o) => o.value === keep)) sel.value = keep;
+  };
+  $("mosaic-log").addEventListener("focus", logs);
+  logs();
+  // The instantiated intervention goes to the editor and runs in the run panel (the
+  // scenario chosen there: the world the mosaic was made in).
+  $("target-run").addEventListener("click", () => {
+    if (!written) return;
+    $("source").value = written;
+    $("params").value = "";
+    $("run").click();
+  });
   draw();
   start();
 })();
