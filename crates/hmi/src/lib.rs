@@ -380,6 +380,8 @@ pub struct VerifyReply {
     pub diagnostics: Vec<Value>,
     /// The same, rendered as the command line shows them (no colour).
     pub rendered: String,
+    /// The net as Graphviz DOT (`petri::export::to_dot`; places are `p{index}`).
+    pub dot: Option<String>,
 }
 
 /// `POST /api/verify`: compile and prove a mission, as `rauvi-cli verify` does.
@@ -467,6 +469,7 @@ fn reply(
                 loops: serde_json::to_value(&c.loops).ok(),
                 diagnostics: diagnostics(&c.warnings),
                 rendered: mcl::render(&c.warnings, name, source, false),
+                dot: Some(petri::export::to_dot(net.net())),
             }
         }
         Err(d) => VerifyReply {
@@ -479,6 +482,7 @@ fn reply(
             loops: None,
             diagnostics: diagnostics(&d),
             rendered: mcl::render(&d, name, source, false),
+            dot: None,
         },
     }
 }

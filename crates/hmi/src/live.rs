@@ -216,6 +216,7 @@ impl Runs {
                 "recovery": config.scenario.recovery,
                 "object": config.scenario.object.as_ref().map(|o| json!({"position": o.position, "yaw": o.yaw, "size": o.size})),
                 "log": prepared.log.display().to_string(),
+                "dot": petri::export::to_dot(prepared.net.net()),
             }),
         );
         publisher.status(json!({ "state": "running", "id": id, "mission": prepared.name, "paused": false, "t": 0.0 }));
@@ -456,9 +457,9 @@ impl runner::Observer for Live<'_> {
         }
         let t = r.t as f64 / 1e9;
         match &r.kind {
-            runner::RecordKind::Marking { places } => self
+            runner::RecordKind::Marking { places, ids } => self
                 .publisher
-                .send("marking", json!({ "t": t, "places": places })),
+                .send("marking", json!({ "t": t, "places": places, "ids": ids })),
             runner::RecordKind::Fired { .. } => {}
             _ => {
                 if let Some(line) = r.line() {

@@ -361,12 +361,23 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
         )
         .await
         .expect("the editor");
+        // The net, marked live, open before the run starts.
+        c.execute("document.getElementById('live-net').open = true", vec![])
+            .await
+            .expect("opened");
         click_id(&c, "run").await;
         let canvas = "document.getElementById('track').dataset";
         until(&c, "the track to move", &format!("Number({canvas}.moved) > 0.5"), 120).await;
         click_id(&c, "pause").await;
         until(&c, "the pause", "document.getElementById('run-status').dataset.state === 'paused'", 60).await;
         until(&c, "the pause in the events", "document.getElementById('events').textContent.includes('operator hmi: Pause')", 30).await;
+        // The net is drawn (every place of it) with its marking.
+        until(&c, "the net drawn and marked", "Number(document.getElementById('live-net-svg').dataset.marked) > 0", 60).await;
+        let places = c
+            .execute("return document.getElementById('live-net-svg').dataset.places", vec![])
+            .await
+            .expect("places");
+        assert_ne!(places, serde_json::json!("0"), "the net's places");
         let live = c.find(fantoccini::Locator::Id("live")).await.expect("the run");
         let png = live.screenshot().await.expect("a screenshot");
         std::fs::write(shots.join("run-paused.png"), png).expect("save");

@@ -3,6 +3,12 @@
 "use strict";
 const token = new URLSearchParams(location.search).get("token");
 const $ = (id) => document.getElementById(id);
+// The net of the last verification (DOT), drawn when "The net" is opened.
+let verifiedDot = null;
+async function drawVerifiedNet() {
+  if (verifiedDot && !$("verify-net-svg").firstChild) await renderNet(verifiedDot, $("verify-net-svg"));
+}
+
 // The shipped mission last loaded into the editor (its path names a run while unedited).
 let loaded = null;
 
@@ -60,6 +66,9 @@ function show(reply) {
   const prims = Object.entries(reply.primitives).map(([k, n]) => (n > 1 ? k + " ×" + n : k));
   if (prims.length) add("primitives", prims.join(", "));
   $("diagnostics").textContent = reply.rendered || "no warnings";
+  verifiedDot = reply.dot || null;
+  $("verify-net-svg").replaceChildren();
+  if ($("verify-net").open) drawVerifiedNet();
 }
 
 // The page's address may name a mission to open and ask for its verification:
@@ -114,5 +123,6 @@ async function check() {
 }
 
 $("load").addEventListener("click", load);
+$("verify-net").addEventListener("toggle", () => $("verify-net").open && drawVerifiedNet());
 $("verify").addEventListener("click", check);
 start();

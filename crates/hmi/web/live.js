@@ -12,6 +12,19 @@
   const events = [];
   const rate = []; // wall-clock times of the last second's samples
   let drawing = false;
+  let netPlaces = null, lastIds = [], netDrawing = false;
+
+  // The run's net, drawn when "The net, marked live" is open; the marking follows.
+  async function drawNet() {
+    if (!run || !run.dot || netPlaces || netDrawing) return;
+    netDrawing = true;
+    try {
+      netPlaces = await renderNet(run.dot, $("live-net-svg"));
+      markNet(netPlaces, lastIds, $("live-net-svg"));
+    } finally {
+      netDrawing = false;
+    }
+  }
 
   function status(state, text) {
     const s = $("run-status");
@@ -69,6 +82,10 @@
   const handlers = {
     start(m) {
       run = m;
+      netPlaces = null;
+      lastIds = [];
+      $("live-net-svg").replaceChildren();
+      if ($("live-net").open) drawNet();
       truth = []; nav = []; last = null;
       events.length = 0;
       $("events").textContent = "";
@@ -100,6 +117,8 @@
       pre.scrollTop = pre.scrollHeight;
     },
     marking(m) {
+      lastIds = m.ids || [];
+      if (netPlaces) markNet(netPlaces, lastIds, $("live-net-svg"));
       $("marking").textContent = m.places.length + " marked at " + m.t.toFixed(1) + " s:\n" + m.places.join("\n");
     },
     end(m) {
@@ -180,6 +199,7 @@
   }
 
   $("run").addEventListener("click", start);
+  $("live-net").addEventListener("toggle", () => $("live-net").open && drawNet());
   $("pause").addEventListener("click", () => command("pause"));
   $("resume").addEventListener("click", () => command("resume"));
   $("abort").addEventListener("click", () => command("abort"));

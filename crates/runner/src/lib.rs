@@ -298,6 +298,8 @@ pub enum RecordKind {
     Marking {
         /// Their names.
         places: Vec<String>,
+        /// Their indices in the net (`p{id}` in its DOT export).
+        ids: Vec<u32>,
     },
     /// The mission ended.
     End {
@@ -638,15 +640,12 @@ impl Rounds<'_> {
         }
         self.seen = trace.len();
         if fired {
-            let places = exec
-                .player()
-                .marking()
-                .iter()
-                .map(|p| net.place_name(p))
-                .collect();
+            let marked: Vec<petri::PlaceId> = exec.player().marking().iter().collect();
+            let places = marked.iter().map(|&p| net.place_name(p)).collect();
+            let ids = marked.iter().map(|p| p.index() as u32).collect();
             observer.record(&Record {
                 t: now,
-                kind: RecordKind::Marking { places },
+                kind: RecordKind::Marking { places, ids },
             });
         }
         for r in view.take_readings() {

@@ -650,11 +650,11 @@ impl Observer for McapLog {
 
     fn record(&mut self, r: &Record) {
         let t = r.t;
-        if let RecordKind::Marking { places } = &r.kind {
+        if let RecordKind::Marking { places, ids } = &r.kind {
             self.send(
                 Topic::Marking,
                 t,
-                &json!({ "timestamp": time(t), "places": places }),
+                &json!({ "timestamp": time(t), "places": places, "ids": ids }),
             );
             return;
         }
