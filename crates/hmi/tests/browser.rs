@@ -555,3 +555,49 @@ fn a_survey_planned_on_the_base_map_is_proved_and_starts_from_the_page() {
     drop(driver);
     let _ = std::fs::remove_dir_all(&base);
 }
+
+#[test]
+fn figures_a_4096_pixel_mosaic_shows_and_the_time_is_reported() {
+    let Some((browser, driver, base)) = webdriver("rauvi-hmi-big-mosaic") else {
+        return;
+    };
+    // 4096 × 4096 px of sand ripples (a realistic PNG size: it compresses as a seabed does).
+    let dir = base.join("mosaic");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let img = image::GrayImage::from_fn(4096, 4096, |x, y| {
+        let (x, y) = (f64::from(x), f64::from(y));
+        let v = 120.0 + 40.0 * ((x * 0.7 + y * 0.3) / 9.0).sin() + 10.0 * (y / 31.0).cos();
+        image::Luma([v.clamp(0.0, 255.0) as u8 ^ ((x as u32 * 31 + y as u32 * 17) % 7) as u8])
+    });
+    img.save(dir.join("mosaic.png")).expect("png");
+    std::fs::write(
+        dir.join("georef.toml"),
+        "origin_north = 20.0\norigin_east = -10.0\nmetres_per_pixel = 0.004\n",
+    )
+    .expect("georef");
+    let bytes = std::fs::metadata(dir.join("mosaic.png"))
+        .expect("png")
+        .len();
+    let (rt, addr) = serve(Some(dir), None);
+    rt.block_on(async {
+        let c = session(&driver, &browser, &base.join("profile")).await;
+        let t0 = std::time::Instant::now();
+        c.goto(&format!("http://{addr}/")).await.expect("the page");
+        until(&c, "the mosaic", "document.getElementById('mosaic').dataset.ready === '1'", 120).await;
+        let wall = t0.elapsed();
+        let shown = c
+            .execute("return document.getElementById('mosaic').dataset.shownMs", vec![])
+            .await
+            .expect("the figure");
+        let status = text_of(&c, "mosaic-status").await;
+        assert!(status.contains("4096 × 4096"), "{status}");
+        eprintln!(
+            "figure: a 4096 × 4096 mosaic ({:.1} MB PNG) shows {shown} ms after the page starts ({} ms from the request, as the test saw it)",
+            bytes as f64 / 1e6,
+            wall.as_millis()
+        );
+        c.close().await.expect("close");
+    });
+    drop(driver);
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -260,6 +260,8 @@
       image = img;
       $("mosaic-status").textContent = "mosaic " + info.width + " × " + info.height + " px, " + info.georef.metres_per_pixel + " m per pixel";
       canvas.dataset.ready = "1";
+      // How long the mosaic took to show, from the page's start (a figure of docs/hmi.md).
+      canvas.dataset.shownMs = String(Math.round(performance.now()));
       if (q.get("zoom") === "1") oneToOne();
       else fit();
     };
