@@ -109,6 +109,7 @@ pub fn router(config: Config) -> Router {
         .route("/api/mosaic", get(mosaic_info))
         .route("/api/mosaic/build", post(mosaic_build))
         .route("/api/intervention", post(characterise))
+        .route("/api/instantiate", post(import_xml))
         .route("/api/scenarios", get(scenarios))
         .route("/api/scenario", get(scenario_map))
         .route("/api/survey", post(survey_plan))
@@ -663,44 +664,11 @@ fn characterise_blocking(
         .map_err(|e| bad(e.to_string()))?;
     let xml = mcl::hmi::write_intervention_as(&i, decimals);
     let template = server.config.root.join(&task.template);
-    let source = std::fs::read_to_string(&template).map_err(|e| {
-        fail(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the task's template {}: {e}", template.display()),
-        )
-    })?;
     let values =
         intervention::values(&template, request.params.as_deref(), &i, &georef).map_err(bad)?;
-    let catalog = mcl::Catalog::builtin().map_err(|e| {
-        fail(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the catalog: {e}"),
-        )
-    })?;
-    let header = format!(
-        "Instantiated by the rauvi HMI ({}) with template {}.",
-        task.kind, task.template
-    );
-    let name = format!("{} (instantiated)", task.template);
-    let (mission, bound, verification, dot) =
-        match mcl::hmi::instantiate(&source, &header, &values, &catalog) {
-            Ok(done) => {
-                let dot = petri::export::to_dot(done.compiled.net.net());
-                let v = reply(Ok(done.compiled), &name, &done.source);
-                (done.source, done.bound, v, Some(dot))
-            }
-            Err(mcl::hmi::InstantiateError::Template(d)) => {
-                let v = reply(Err(d), &task.template, &source);
-                (source.clone(), Vec::new(), v, None)
-            }
-            Err(mcl::hmi::InstantiateError::Result {
-                source,
-                diagnostics,
-            }) => {
-                let v = reply(Err(diagnostics), &name, &source);
-                (source, Vec::new(), v, None)
-            }
-        };
+    let (mission, bound, verification) =
+        instantiate_template(&server.config.root, &task.template, &task.kind, &values)?;
+    let dot = verification.dot.clone();
     let readouts = intervention::readouts(&target, &i, &georef);
     let mut warnings = Vec::new();
     if !readouts.appearance {
@@ -1011,45 +979,7 @@ async fn survey_plan(
         let (req, plan, warnings) = survey::plan(&request, &scenario, &vehicle)
             .map_err(|why| fail(StatusCode::BAD_REQUEST, why))?;
         let xml = mcl::hmi::write_survey(&req);
-        let template = root.join("missions/survey.mcl");
-        let source = std::fs::read_to_string(&template).map_err(|e| {
-            fail(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                format!("{}: {e}", template.display()),
-            )
-        })?;
-        let mut values = match std::fs::read_to_string(template.with_extension("params.toml")) {
-            Ok(text) => mcl::compile::params_from_toml(&text, "missions/survey.params.toml")
-                .map_err(|why| fail(StatusCode::INTERNAL_SERVER_ERROR, why))?,
-            Err(_) => BTreeMap::new(),
-        };
-        values.extend(mcl::hmi::survey_bindings(&req));
-        let catalog = mcl::Catalog::builtin().map_err(|e| {
-            fail(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                format!("the catalog: {e}"),
-            )
-        })?;
-        let name = "missions/survey.mcl (instantiated)";
-        let header = "Instantiated by the rauvi HMI (survey) with template missions/survey.mcl.";
-        let (mission, bound, verification) =
-            match mcl::hmi::instantiate(&source, header, &values, &catalog) {
-                Ok(done) => {
-                    let v = reply(Ok(done.compiled), name, &done.source);
-                    (done.source, done.bound, v)
-                }
-                Err(mcl::hmi::InstantiateError::Template(d)) => {
-                    let v = reply(Err(d), "missions/survey.mcl", &source);
-                    (source.clone(), Vec::new(), v)
-                }
-                Err(mcl::hmi::InstantiateError::Result {
-                    source,
-                    diagnostics,
-                }) => {
-                    let v = reply(Err(diagnostics), name, &source);
-                    (source, Vec::new(), v)
-                }
-            };
+        let (mission, bound, verification) = survey_mission(root, &req)?;
         Ok(json!({
             "xml": xml,
             "plan": plan,
@@ -1170,5 +1100,168 @@ async fn mosaic_build(
             StatusCode::INTERNAL_SERVER_ERROR,
             format!("the mosaic: {e}"),
         ),
+    }
+}
+
+/// A template of the repository (`rel`) instantiated with `values` (only the parameters it
+/// names), compiled and proved, as `rauvi-cli instantiate` does: the mission's source, the
+/// parameters bound, and the verification of the result (or of the template, if it is the
+/// template that does not compile).
+fn instantiate_template(
+    root: &Path,
+    rel: &str,
+    kind: &str,
+    values: &BTreeMap<String, String>,
+) -> Result<(String, Vec<String>, VerifyReply), Response> {
+    let template = root.join(rel);
+    let source = std::fs::read_to_string(&template).map_err(|e| {
+        fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the template {}: {e}", template.display()),
+        )
+    })?;
+    let catalog = mcl::Catalog::builtin().map_err(|e| {
+        fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the catalog: {e}"),
+        )
+    })?;
+    let header = format!("Instantiated by the rauvi HMI ({kind}) with template {rel}.");
+    let name = format!("{rel} (instantiated)");
+    Ok(
+        match mcl::hmi::instantiate(&source, &header, values, &catalog) {
+            Ok(done) => {
+                let v = reply(Ok(done.compiled), &name, &done.source);
+                (done.source, done.bound, v)
+            }
+            Err(mcl::hmi::InstantiateError::Template(d)) => {
+                let v = reply(Err(d), rel, &source);
+                (source, Vec::new(), v)
+            }
+            Err(mcl::hmi::InstantiateError::Result {
+                source,
+                diagnostics,
+            }) => {
+                let v = reply(Err(diagnostics), &name, &source);
+                (source, Vec::new(), v)
+            }
+        },
+    )
+}
+
+/// `missions/survey.mcl` instantiated for a survey request (its own parameter file for the
+/// rest).
+fn survey_mission(
+    root: &Path,
+    req: &mcl::hmi::SurveyRequest,
+) -> Result<(String, Vec<String>, VerifyReply), Response> {
+    let own = root.join("missions/survey.params.toml");
+    let mut values = match std::fs::read_to_string(&own) {
+        Ok(text) => mcl::compile::params_from_toml(&text, "missions/survey.params.toml")
+            .map_err(|why| fail(StatusCode::INTERNAL_SERVER_ERROR, why))?,
+        Err(_) => BTreeMap::new(),
+    };
+    values.extend(mcl::hmi::survey_bindings(req));
+    instantiate_template(root, "missions/survey.mcl", "survey", &values)
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ImportRequest {
+    /// A survey request or a Fig. 4 intervention.
+    xml: String,
+    /// The library task for an intervention (the one whose kind is the XML's Type if absent).
+    #[serde(default)]
+    task: Option<String>,
+    /// The template's other parameters (`.params.toml` text).
+    #[serde(default)]
+    params: Option<String>,
+}
+
+/// `POST /api/instantiate`: an HMI XML brought by the operator (a survey request, or a Fig. 4
+/// intervention on the mosaic shown) instantiated, compiled and proved, as
+/// `rauvi-cli instantiate` does.
+async fn import_xml(
+    State(server): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    let request: ImportRequest =
+        match json_body(&headers, &body, "send {\"xml\": \"<Root>…</Root>\"}") {
+            Ok(r) => r,
+            Err(r) => return r,
+        };
+    let done = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
+        let bad = |why: String| fail(StatusCode::BAD_REQUEST, why);
+        let root = &server.config.root;
+        if request.xml.len() > 1 << 20 {
+            return Err(bad(format!(
+                "an XML of {} bytes: at most 1 MiB",
+                request.xml.len()
+            )));
+        }
+        if mcl::hmi::is_survey(&request.xml) {
+            let req =
+                mcl::hmi::parse_survey("the XML", &request.xml).map_err(|e| bad(e.to_string()))?;
+            let (mission, bound, verification) = survey_mission(root, &req)?;
+            return Ok(json!({
+                "kind": "survey",
+                "mission": { "template": "missions/survey.mcl", "source": mission, "bound": bound },
+                "verification": verification,
+            }));
+        }
+        let i = mcl::hmi::parse_intervention("the XML", &request.xml)
+            .map_err(|e| bad(e.to_string()))?;
+        let library = intervention::library(root)
+            .map_err(|why| fail(StatusCode::INTERNAL_SERVER_ERROR, why))?;
+        let task = match &request.task {
+            Some(id) => library.iter().find(|t| &t.id == id),
+            None => library
+                .iter()
+                .find(|t| t.kind.eq_ignore_ascii_case(i.kind.trim())),
+        }
+        .ok_or_else(|| {
+            let kinds: Vec<&str> = library.iter().map(|t| t.kind.as_str()).collect();
+            bad(format!(
+                "no task of the library for `{}`: {} (or name one with \"task\")",
+                request.task.as_deref().unwrap_or(&i.kind),
+                kinds.join(", ")
+            ))
+        })?;
+        let (image, georef) = load_mosaic(&server)?;
+        for (what, p) in [
+            ("the target's centroid", i.target_centroid_px),
+            ("grasp point 1", i.grasp_points_px[0]),
+            ("grasp point 2", i.grasp_points_px[1]),
+        ] {
+            if p.0 > f64::from(image.width()) || p.1 > f64::from(image.height()) {
+                return Err(bad(format!(
+                    "{what} at ({}, {}) px is outside the mosaic ({} × {} px)",
+                    p.0,
+                    p.1,
+                    image.width(),
+                    image.height()
+                )));
+            }
+        }
+        let template = root.join(&task.template);
+        let values =
+            intervention::values(&template, request.params.as_deref(), &i, &georef).map_err(bad)?;
+        let (mission, bound, verification) =
+            instantiate_template(root, &task.template, &task.kind, &values)?;
+        let (n, e) = georef.to_world(i.target_centroid_px);
+        Ok(json!({
+            "kind": task.kind,
+            "task": task,
+            "target_m": [n, e],
+            "mission": { "template": task.template, "source": mission, "bound": bound },
+            "verification": verification,
+        }))
+    })
+    .await;
+    match done {
+        Ok(Ok(v)) => axum::Json(v).into_response(),
+        Ok(Err(r)) => r,
+        Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the XML: {e}")),
     }
 }

@@ -306,6 +306,22 @@ fn clicking_known_mosaic_pixels_writes_the_expected_xml_and_a_proved_mission() {
         assert_eq!(xml, common::golden(&mosaic));
         let verdict = text_of(&c, "target-verdict").await;
         assert!(verdict.contains("proved deadlock-free"), "{verdict}");
+        // The same XML brought as a file: instantiated again, proved.
+        let file = base.join("brought.xml");
+        std::fs::write(&file, common::golden(&mosaic)).expect("write");
+        c.find(fantoccini::Locator::Id("xml-import"))
+            .await
+            .expect("the file input")
+            .send_keys(&file.display().to_string())
+            .await
+            .expect("chosen");
+        until(
+            &c,
+            "the brought XML",
+            "document.getElementById('target-verdict').textContent.startsWith('brought.xml (Object recovery): mission proved')",
+            30,
+        )
+        .await;
         c.close().await.expect("close");
     });
     drop(driver);

@@ -283,3 +283,64 @@ proptest! {
         prop_assert!(bx.orientation_deg > -90.0 && bx.orientation_deg <= 90.0);
     }
 }
+
+#[tokio::test]
+async fn an_hmi_xml_brought_by_the_operator_is_instantiated_or_refused_with_the_field() {
+    let dir = mosaic("import");
+    let app = app_with(Some(dir.clone()));
+    let post = |xml: String| {
+        let app = app.clone();
+        async move {
+            common::post_text(&app, "/api/instantiate", &json!({ "xml": xml }).to_string()).await
+        }
+    };
+    // The XML the clicks wrote (decimal commas) gives the mission the clicks gave.
+    let (s, r) = post(golden(&dir)).await;
+    assert_eq!(s, StatusCode::OK, "{r}");
+    assert_eq!(r["kind"], "Object recovery");
+    assert_eq!(
+        r["verification"]["proved"], true,
+        "{}",
+        r["verification"]["rendered"]
+    );
+    let src = r["mission"]["source"].as_str().expect("mission");
+    assert!(src.contains("Goto(19.1592, -8.8022)"), "{src}");
+    // A survey request.
+    let survey = std::fs::read_to_string(root().join("missions/hmi/survey.xml")).expect("survey");
+    let (s, r) = post(survey).await;
+    assert_eq!(s, StatusCode::OK, "{r}");
+    assert_eq!(r["kind"], "survey");
+    assert_eq!(r["verification"]["proved"], true);
+    // Refused, with where and why.
+    let fig4 = std::fs::read_to_string(root().join("missions/paper/fig4_object_recovery.xml"))
+        .expect("fig4");
+    let cases = [
+        (fig4, "outside the mosaic"),
+        ("<Root><Target>".to_owned(), "malformed XML"),
+        (
+            golden(&dir).replace("<TargetWidth>53,84</TargetWidth>", ""),
+            "missing field <Target/TargetWidth>",
+        ),
+        (
+            golden(&dir).replace("<TargetWidth>53,84", "<TargetWidth>1,234,5"),
+            "more than one decimal separator",
+        ),
+        (
+            golden(&dir).replace("Object recovery", "Sculpture"),
+            "no task of the library for `Sculpture`",
+        ),
+        (
+            std::fs::read_to_string(root().join("missions/hmi/survey.xml"))
+                .expect("survey")
+                .replace("<Overlap>0.5", "<Overlap>2"),
+            "Survey/Overlap",
+        ),
+    ];
+    for (xml, why) in cases {
+        let (s, r) = post(xml.clone()).await;
+        assert_eq!(s, StatusCode::BAD_REQUEST, "{xml}: {r}");
+        let e = r["error"].as_str().expect("error");
+        assert!(e.contains(why), "`{e}` should say `{why}`");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

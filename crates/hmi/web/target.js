@@ -183,6 +183,48 @@
     draw();
   }, { passive: false });
 
+  // What every instantiation shows beside its verdict: the diagnostics (warnings included,
+  // as the command line renders them), the net (drawn when opened), the run button.
+  let netDot = null;
+  function shownResult(r) {
+    const v = r.verification;
+    written = v.compiled && v.proved && !v.unbound.length ? r.mission.source : null;
+    $("target-run").disabled = !written;
+    $("target-diagnostics").textContent = v.rendered || "no warnings";
+    netDot = v.dot || null;
+    $("target-net-svg").replaceChildren();
+    if ($("target-net").open) drawNet();
+  }
+  async function drawNet() {
+    if (netDot && !$("target-net-svg").firstChild) await renderNet(netDot, $("target-net-svg"));
+  }
+
+  // An HMI XML the operator brings (a Fig. 4 intervention on the mosaic shown, or a survey
+  // request), instantiated as `rauvi-cli instantiate` would.
+  async function importXml() {
+    const file = $("xml-import").files[0];
+    const verdict = $("target-verdict");
+    if (!file) return;
+    try {
+      const xml = await file.text();
+      const r = await api("/api/instantiate", {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ xml }),
+      });
+      $("xml").textContent = xml;
+      $("instantiated").textContent = r.mission.source;
+      $("dot").textContent = r.verification.dot || "";
+      shownResult(r);
+      const v = r.verification;
+      verdict.textContent = v.compiled && v.proved ? file.name + " (" + r.kind + "): mission proved deadlock-free and properly terminating" : file.name + ": the mission does not verify";
+      verdict.className = v.compiled && v.proved ? "proved" : "refused";
+    } catch (e) {
+      verdict.textContent = file.name + ": " + e.message;
+      verdict.className = "refused";
+    }
+  }
+
   async function characterise() {
     const verdict = $("target-verdict");
     verdict.className = "";
@@ -204,8 +246,7 @@
       readouts(r.readouts);
       const v = r.verification;
       const extra = r.warnings.length ? " — " + r.warnings.join("; ") : "";
-      written = v.compiled && v.proved && !v.unbound.length ? r.mission.source : null;
-      $("target-run").disabled = !written;
+      shownResult(r);
       if (v.compiled && v.proved) {
         verdict.textContent = (v.unbound.length ? "mission proved; parameters to bind: " + v.unbound.join(", ") : "mission proved deadlock-free and properly terminating") +
           " (" + v.net[0] + " places)" + extra;
@@ -300,6 +341,8 @@
   $("zoom-1").addEventListener("click", oneToOne);
   $("characterise").addEventListener("click", characterise);
   $("mosaic-build").addEventListener("click", build);
+  $("xml-import").addEventListener("change", importXml);
+  $("target-net").addEventListener("toggle", () => $("target-net").open && drawNet());
   // The logs, newest first, when the page opens and whenever the list is opened.
   const logs = async () => {
     const sel = $("mosaic-log");
