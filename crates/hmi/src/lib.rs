@@ -108,6 +108,10 @@ pub fn router(config: Config) -> Router {
         .route("/api/tasks", get(tasks))
         .route("/api/mosaic", get(mosaic_info))
         .route("/api/mosaic/build", post(mosaic_build))
+        .route(
+            "/api/mosaic/upload",
+            post(mosaic_upload).layer(axum::extract::DefaultBodyLimit::max(MAX_UPLOAD)),
+        )
         .route("/api/intervention", post(characterise))
         .route("/api/instantiate", post(import_xml))
         .route("/api/scenarios", get(scenarios))
@@ -1263,5 +1267,93 @@ async fn import_xml(
         Ok(Ok(v)) => axum::Json(v).into_response(),
         Ok(Err(r)) => r,
         Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the XML: {e}")),
+    }
+}
+
+/// The largest mosaic side an upload may have (px).
+pub const MAX_MOSAIC_SIDE: u32 = 16_384;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MosaicUpload {
+    /// The mosaic's PNG, base64.
+    png: String,
+    /// Its georeference, as `georef.toml`'s text.
+    georef: String,
+}
+
+/// `POST /api/mosaic/upload {png, georef}`: a mosaic made elsewhere (its PNG in base64 and
+/// its `georef.toml`), checked — the image decodes, is grey or turns grey, at most
+/// [`MAX_MOSAIC_SIDE`] a side; the georeference reads and is valid — kept under the logs
+/// directory and shown.
+async fn mosaic_upload(
+    State(server): State<Shared>,
+    headers: HeaderMap,
+    body: axum::body::Bytes,
+) -> Response {
+    use base64::Engine as _;
+    let request: MosaicUpload = match json_body(
+        &headers,
+        &body,
+        "send {\"png\": \"BASE64\", \"georef\": \"origin_north = …\"}",
+    ) {
+        Ok(r) => r,
+        Err(r) => return r,
+    };
+    let stored = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
+        let unusable = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
+        let georef = mcl::hmi::Georef::from_toml(&request.georef, "the uploaded georeference")
+            .map_err(|e| unusable(e.to_string()))?;
+        let png = base64::engine::general_purpose::STANDARD
+            .decode(request.png.trim())
+            .map_err(|e| unusable(format!("the mosaic is not base64: {e}")))?;
+        let format = image::guess_format(&png).map_err(|e| unusable(format!("the mosaic: {e}")))?;
+        if format != image::ImageFormat::Png {
+            return Err(unusable(format!("the mosaic is {format:?}, not PNG")));
+        }
+        let reader =
+            image::ImageReader::with_format(std::io::Cursor::new(&png), image::ImageFormat::Png);
+        let (w, h) = reader
+            .into_dimensions()
+            .map_err(|e| unusable(format!("the mosaic: {e}")))?;
+        if w == 0 || h == 0 || w > MAX_MOSAIC_SIDE || h > MAX_MOSAIC_SIDE {
+            return Err(unusable(format!(
+                "the mosaic is {w} × {h} px: each side from 1 to {MAX_MOSAIC_SIDE}"
+            )));
+        }
+        let image = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
+            .map_err(|e| unusable(format!("the mosaic: {e}")))?
+            .to_luma8();
+        let stamp = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_millis());
+        let dir = server.logs().join(format!("mosaic-upload-{stamp}"));
+        let io = |e: String| {
+            fail(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!("{}: {e}", dir.display()),
+            )
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| io(e.to_string()))?;
+        image
+            .save(dir.join("mosaic.png"))
+            .map_err(|e| io(e.to_string()))?;
+        std::fs::write(dir.join("georef.toml"), &request.georef).map_err(|e| io(e.to_string()))?;
+        *server.mosaic_dir.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir.clone());
+        Ok(json!({
+            "directory": dir.display().to_string(),
+            "width": w,
+            "height": h,
+            "georef": georef,
+        }))
+    })
+    .await;
+    match stored {
+        Ok(Ok(v)) => (StatusCode::CREATED, axum::Json(v)).into_response(),
+        Ok(Err(r)) => r,
+        Err(e) => fail(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("the upload: {e}"),
+        ),
     }
 }

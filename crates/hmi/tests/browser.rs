@@ -363,7 +363,10 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
     let Some((browser, driver, base)) = webdriver("rauvi-hmi-live") else {
         return;
     };
-    let (rt, addr) = serve(None, None);
+    // A mosaic on the server: the live track is drawn over it.
+    let mosaic = base.join("mosaic");
+    common::synthetic_mosaic(&mosaic);
+    let (rt, addr) = serve(Some(mosaic), None);
     let shots = root().join("target/hmi-screenshots");
     std::fs::create_dir_all(&shots).expect("screenshot dir");
     rt.block_on(async {
@@ -384,6 +387,7 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
         click_id(&c, "run").await;
         let canvas = "document.getElementById('track').dataset";
         until(&c, "the track to move", &format!("Number({canvas}.moved) > 0.5"), 120).await;
+        until(&c, "the mosaic under the track", &format!("{canvas}.mosaic === '1'"), 30).await;
         click_id(&c, "pause").await;
         until(&c, "the pause", "document.getElementById('run-status').dataset.state === 'paused'", 60).await;
         until(&c, "the pause in the events", "document.getElementById('events').textContent.includes('operator hmi: Pause')", 30).await;

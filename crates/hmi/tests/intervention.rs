@@ -344,3 +344,84 @@ async fn an_hmi_xml_brought_by_the_operator_is_instantiated_or_refused_with_the_
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[tokio::test]
+async fn a_mosaic_uploaded_is_checked_kept_and_shown() {
+    use base64::Engine as _;
+    let b64 = |bytes: &[u8]| base64::engine::general_purpose::STANDARD.encode(bytes);
+    let dir = mosaic("upload-src");
+    let logs = std::env::temp_dir().join(format!("rauvi-hmi-upload-{}", std::process::id()));
+    let app = hmi::router(hmi::Config {
+        root: root(),
+        mosaic: None,
+        token: None,
+        logs: Some(logs.clone()),
+    });
+    let png = std::fs::read(dir.join("mosaic.png")).expect("png");
+    let georef = std::fs::read_to_string(dir.join("georef.toml")).expect("georef");
+    let upload = |png: String, georef: String| {
+        let app = app.clone();
+        async move {
+            common::post_text(
+                &app,
+                "/api/mosaic/upload",
+                &json!({ "png": png, "georef": georef }).to_string(),
+            )
+            .await
+        }
+    };
+    let mut jpeg = Vec::new();
+    image::DynamicImage::ImageLuma8(image::GrayImage::new(8, 8))
+        .write_to(
+            &mut std::io::Cursor::new(&mut jpeg),
+            image::ImageFormat::Jpeg,
+        )
+        .expect("jpeg");
+    let mut wide = Vec::new();
+    image::DynamicImage::ImageLuma8(image::GrayImage::new(20_000, 1))
+        .write_to(
+            &mut std::io::Cursor::new(&mut wide),
+            image::ImageFormat::Png,
+        )
+        .expect("png");
+    let cases = [
+        (
+            b64(&png),
+            "origin_north = 0.0\norigin_east = 0.0\nmetres_per_pixel = -1.0\n".to_owned(),
+            "metres_per_pixel must be positive",
+        ),
+        (
+            b64(&png),
+            "origin = [1, 2]\n".to_owned(),
+            "the uploaded georeference",
+        ),
+        ("@@@".to_owned(), georef.clone(), "not base64"),
+        (b64(&jpeg), georef.clone(), "not PNG"),
+        (b64(&png[..png.len() / 2]), georef.clone(), "the mosaic"),
+        (b64(&wide), georef.clone(), "each side from 1 to 16384"),
+    ];
+    for (p, g, why) in cases {
+        let (s, r) = upload(p, g).await;
+        assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{r}");
+        let e = r["error"].as_str().expect("error");
+        assert!(e.contains(why), "`{e}` should say `{why}`");
+    }
+    let (s, _) = common::get_bytes(&app, "/api/mosaic").await;
+    assert_eq!(s, StatusCode::NOT_FOUND, "nothing kept from the refusals");
+    let (s, r) = upload(b64(&png), georef).await;
+    assert_eq!(s, StatusCode::CREATED, "{r}");
+    let info = common::get_json(&app, "/api/mosaic").await;
+    assert_eq!(
+        (info["width"].as_u64(), info["height"].as_u64()),
+        (Some(600), Some(400)),
+        "{info}"
+    );
+    // And the target is characterised on it as on the mosaic given on the command line.
+    let mut body = clicks();
+    body["task"] = json!("object_recovery");
+    let (s, r) = common::post_text(&app, "/api/intervention", &body.to_string()).await;
+    assert_eq!(s, StatusCode::OK, "{r}");
+    assert_eq!(r["xml"].as_str().expect("xml"), golden(&dir));
+    let _ = std::fs::remove_dir_all(dir);
+    let _ = std::fs::remove_dir_all(logs);
+}

@@ -13,6 +13,22 @@
   const rate = []; // wall-clock times of the last second's samples
   let drawing = false;
   let netPlaces = null, lastIds = [], netDrawing = false;
+  // The mosaic the server shows, drawn under the track (fetched at each run's start).
+  let mosaicUnder = null;
+  async function fetchMosaic() {
+    try {
+      const info = await api("/api/mosaic");
+      const img = new Image();
+      img.onload = () => {
+        mosaicUnder = { image: img, georef: info.georef };
+        canvas.dataset.mosaic = "1";
+        redraw();
+      };
+      img.src = info.image + "?v=" + Date.now() + (token ? "&token=" + encodeURIComponent(token) : "");
+    } catch (e) {
+      mosaicUnder = null; // no mosaic: the grid alone
+    }
+  }
 
   // The run's net, drawn when "The net, marked live" is open; the marking follows.
   async function drawNet() {
@@ -57,6 +73,7 @@
   function draw() {
     drawing = false;
     plotTrack(canvas, {
+      background: mosaicUnder,
       truth,
       nav,
       marks: run ? [run.start, run.recovery] : [],
@@ -86,6 +103,7 @@
       lastIds = [];
       $("live-net-svg").replaceChildren();
       if ($("live-net").open) drawNet();
+      fetchMosaic();
       truth = []; nav = []; last = null;
       events.length = 0;
       $("events").textContent = "";

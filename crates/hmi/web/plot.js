@@ -1,4 +1,5 @@
 // The track plot the live view and the replay share: a metric grid (north up, east right),
+// the survey's mosaic under it when there is one (`background: {image, georef}`),
 // the truth (solid) and the estimate (dashed), the recovery point, the object, the vehicle
 // with its heading. Only drawing: every number comes from the API.
 "use strict";
@@ -41,7 +42,15 @@ function plotTrack(canvas, p) {
     n0 = Math.min(n0, n); n1 = Math.max(n1, n);
     e0 = Math.min(e0, e); e1 = Math.max(e1, e);
   }
-  const { x, y } = metricView(canvas, [n0 - 2, n1 + 2, e0 - 2, e1 + 2]);
+  const { x, y, k } = metricView(canvas, [n0 - 2, n1 + 2, e0 - 2, e1 + 2]);
+  // The survey's mosaic under the track, where its georeference puts it (north up).
+  const bg = p.background;
+  if (bg && bg.image && bg.georef && !bg.georef.rotation_deg) {
+    const g = bg.georef, m = g.metres_per_pixel;
+    ctx.globalAlpha = 0.85;
+    ctx.drawImage(bg.image, x(g.origin_east - m / 2), y(g.origin_north + m / 2), bg.image.width * m * k, bg.image.height * m * k);
+    ctx.globalAlpha = 1;
+  }
   const line = (track, colour, dash) => {
     if (track.length < 2) return;
     ctx.strokeStyle = colour;

@@ -310,6 +310,29 @@
     img.src = info.image + "?v=" + Date.now() + (token ? "&token=" + encodeURIComponent(token) : "");
   }
 
+  // A mosaic made elsewhere: its PNG and its georeference, checked by the server.
+  async function upload() {
+    const png = $("mosaic-png").files[0], georef = $("mosaic-georef").files[0];
+    if (!png || !georef) {
+      $("mosaic-status").textContent = "choose the mosaic's PNG and its georef.toml";
+      return;
+    }
+    const bytes = new Uint8Array(await png.arrayBuffer());
+    let bin = "";
+    for (let i = 0; i < bytes.length; i += 0x8000) bin += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
+    try {
+      await api("/api/mosaic/upload", {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ png: btoa(bin), georef: await georef.text() }),
+      });
+      canvas.dataset.ready = "";
+      await loadMosaic();
+    } catch (e) {
+      $("mosaic-status").textContent = "the upload: " + e.message;
+    }
+  }
+
   async function build() {
     const log = $("mosaic-log").value;
     if (!log) return;
@@ -341,6 +364,7 @@
   $("zoom-1").addEventListener("click", oneToOne);
   $("characterise").addEventListener("click", characterise);
   $("mosaic-build").addEventListener("click", build);
+  $("mosaic-upload").addEventListener("click", upload);
   $("xml-import").addEventListener("change", importXml);
   $("target-net").addEventListener("toggle", () => $("target-net").open && drawNet());
   // The logs, newest first, when the page opens and whenever the list is opened.
