@@ -523,6 +523,21 @@ async fn mosaic_file(
     }
 }
 
+/// Runs `work` off the async runtime (it reads files, decodes images, compiles, builds
+/// mosaics) and answers its JSON with `status`, or the answer it refused with; `what` names
+/// it if the work itself panicked.
+async fn blocking<T: Serialize + Send + 'static>(
+    what: &'static str,
+    status: StatusCode,
+    work: impl FnOnce() -> Result<T, Response> + Send + 'static,
+) -> Response {
+    match tokio::task::spawn_blocking(work).await {
+        Ok(Ok(v)) => (status, axum::Json(v)).into_response(),
+        Ok(Err(r)) => r,
+        Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("{what}: {e}")),
+    }
+}
+
 /// The mosaic of the `--mosaic` directory, decoded once and again when `mosaic.png` changes;
 /// `Err` is the answer that says why there is none.
 fn load_mosaic(server: &Server) -> Result<(Arc<image::GrayImage>, mcl::hmi::Georef), Response> {
@@ -573,7 +588,7 @@ async fn tasks(State(server): State<Shared>) -> Response {
 
 /// `GET /api/mosaic`: the mosaic's size and georeference, and where its image is.
 async fn mosaic_info(State(server): State<Shared>) -> Response {
-    let loaded = tokio::task::spawn_blocking(move || {
+    blocking("the mosaic", StatusCode::OK, move || {
         load_mosaic(&server).map(|(image, georef)| {
             json!({
                 "width": image.width(),
@@ -583,15 +598,7 @@ async fn mosaic_info(State(server): State<Shared>) -> Response {
             })
         })
     })
-    .await;
-    match loaded {
-        Ok(Ok(v)) => axum::Json(v).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => fail(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the mosaic: {e}"),
-        ),
-    }
+    .await
 }
 
 /// `POST /api/intervention`'s body.
@@ -627,14 +634,10 @@ async fn characterise(
         Ok(r) => r,
         Err(r) => return r,
     };
-    match tokio::task::spawn_blocking(move || characterise_blocking(&server, &request)).await {
-        Ok(Ok(v)) => axum::Json(v).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => fail(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the intervention: {e}"),
-        ),
-    }
+    blocking("the intervention", StatusCode::OK, move || {
+        characterise_blocking(&server, &request)
+    })
+    .await
 }
 
 fn characterise_blocking(
@@ -812,38 +815,34 @@ async fn logs_list(State(server): State<Shared>) -> Response {
 
 /// `POST /api/logs`: an MCAP log uploaded (the body, as is), kept if it reads as a run's.
 async fn logs_upload(State(server): State<Shared>, body: axum::body::Bytes) -> Response {
-    let stored = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
-        let replay = replay::read_bytes(&body, "the upload")
-            .map_err(|e| fail(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()))?;
-        let dir = server.logs();
-        std::fs::create_dir_all(&dir).map_err(|e| {
-            fail(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                format!("{}: {e}", dir.display()),
-            )
-        })?;
-        let stamp = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_millis());
-        let name = format!("upload-{stamp}.mcap");
-        std::fs::write(dir.join(&name), &body)
-            .map_err(|e| fail(StatusCode::INTERNAL_SERVER_ERROR, format!("{name}: {e}")))?;
-        Ok(json!({
-            "name": name,
-            "duration": replay.timeline.duration,
-            "messages": replay.timeline.messages,
-            "cut": replay.timeline.cut,
-        }))
-    })
-    .await;
-    match stored {
-        Ok(Ok(v)) => (StatusCode::CREATED, axum::Json(v)).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => fail(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the upload: {e}"),
-        ),
-    }
+    blocking(
+        "the upload",
+        StatusCode::CREATED,
+        move || -> Result<Value, Response> {
+            let replay = replay::read_bytes(&body, "the upload")
+                .map_err(|e| fail(StatusCode::UNPROCESSABLE_ENTITY, e.to_string()))?;
+            let dir = server.logs();
+            std::fs::create_dir_all(&dir).map_err(|e| {
+                fail(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    format!("{}: {e}", dir.display()),
+                )
+            })?;
+            let stamp = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_millis());
+            let name = format!("upload-{stamp}.mcap");
+            std::fs::write(dir.join(&name), &body)
+                .map_err(|e| fail(StatusCode::INTERNAL_SERVER_ERROR, format!("{name}: {e}")))?;
+            Ok(json!({
+                "name": name,
+                "duration": replay.timeline.duration,
+                "messages": replay.timeline.messages,
+                "cut": replay.timeline.cut,
+            }))
+        },
+    )
+    .await
 }
 
 #[derive(Deserialize)]
@@ -976,28 +975,27 @@ async fn survey_plan(
         Ok(r) => r,
         Err(r) => return r,
     };
-    let planned = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
-        let root = &server.config.root;
-        let scenario = scenario_of(root, request.scenario.as_deref())?;
-        let vehicle = sim::VehicleDescription::girona500_arm5e();
-        let (req, plan, warnings) = survey::plan(&request, &scenario, &vehicle)
-            .map_err(|why| fail(StatusCode::BAD_REQUEST, why))?;
-        let xml = mcl::hmi::write_survey(&req);
-        let (mission, bound, verification) = survey_mission(root, &req)?;
-        Ok(json!({
-            "xml": xml,
-            "plan": plan,
-            "warnings": warnings,
-            "mission": { "template": "missions/survey.mcl", "source": mission, "bound": bound },
-            "verification": verification,
-        }))
-    })
-    .await;
-    match planned {
-        Ok(Ok(v)) => axum::Json(v).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the plan: {e}")),
-    }
+    blocking(
+        "the plan",
+        StatusCode::OK,
+        move || -> Result<Value, Response> {
+            let root = &server.config.root;
+            let scenario = scenario_of(root, request.scenario.as_deref())?;
+            let vehicle = sim::VehicleDescription::girona500_arm5e();
+            let (req, plan, warnings) = survey::plan(&request, &scenario, &vehicle)
+                .map_err(|why| fail(StatusCode::BAD_REQUEST, why))?;
+            let xml = mcl::hmi::write_survey(&req);
+            let (mission, bound, verification) = survey_mission(root, &req)?;
+            Ok(json!({
+                "xml": xml,
+                "plan": plan,
+                "warnings": warnings,
+                "mission": { "template": "missions/survey.mcl", "source": mission, "bound": bound },
+                "verification": verification,
+            }))
+        },
+    )
+    .await
 }
 
 #[derive(Deserialize)]
@@ -1019,92 +1017,88 @@ async fn mosaic_build(
             Ok(r) => r,
             Err(r) => return r,
         };
-    let built = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
-        let Ok(_one) = server.building.try_lock() else {
-            return Err(fail(
-                StatusCode::CONFLICT,
-                "a mosaic is being built: wait for it",
-            ));
-        };
-        let logs = server.logs();
-        let path = confined(&logs, &request.log)
-            .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-            .ok_or_else(|| {
+    blocking(
+        "the mosaic",
+        StatusCode::OK,
+        move || -> Result<Value, Response> {
+            let Ok(_one) = server.building.try_lock() else {
+                return Err(fail(
+                    StatusCode::CONFLICT,
+                    "a mosaic is being built: wait for it",
+                ));
+            };
+            let logs = server.logs();
+            let path = confined(&logs, &request.log)
+                .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+                .ok_or_else(|| {
+                    fail(
+                        StatusCode::NOT_FOUND,
+                        format!("no log {} in {}", request.log, logs.display()),
+                    )
+                })?;
+            let unusable = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
+            let survey = mosaic::input::read_log(&path).map_err(|e| unusable(e.to_string()))?;
+            let m = mosaic::build(&survey, &mosaic::Options::default(), &mut |_, _, _| {})
+                .map_err(|e| unusable(e.to_string()))?;
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let dir = logs.join(format!("mosaic-{stem}"));
+            let io = |e: std::io::Error| {
                 fail(
-                    StatusCode::NOT_FOUND,
-                    format!("no log {} in {}", request.log, logs.display()),
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    format!("{}: {e}", dir.display()),
+                )
+            };
+            std::fs::create_dir_all(&dir).map_err(io)?;
+            m.image.save(dir.join("mosaic.png")).map_err(|e| {
+                fail(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    format!("the mosaic's image: {e}"),
                 )
             })?;
-        let unusable = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
-        let survey = mosaic::input::read_log(&path).map_err(|e| unusable(e.to_string()))?;
-        let m = mosaic::build(&survey, &mosaic::Options::default(), &mut |_, _, _| {})
-            .map_err(|e| unusable(e.to_string()))?;
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let dir = logs.join(format!("mosaic-{stem}"));
-        let io = |e: std::io::Error| {
-            fail(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                format!("{}: {e}", dir.display()),
+            let georef = mcl::hmi::Georef {
+                origin_north: m.origin[0],
+                origin_east: m.origin[1],
+                metres_per_pixel: m.metres_per_pixel,
+                rotation_deg: 0.0,
+            };
+            let toml = toml::to_string(&georef).map_err(|e| {
+                fail(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    format!("the georeference: {e}"),
+                )
+            })?;
+            std::fs::write(
+                dir.join("georef.toml"),
+                format!(
+                    "# The georeference of the mosaic of {}, built by the rauvi HMI.\n{toml}",
+                    request.log
+                ),
             )
-        };
-        std::fs::create_dir_all(&dir).map_err(io)?;
-        m.image.save(dir.join("mosaic.png")).map_err(|e| {
-            fail(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                format!("the mosaic's image: {e}"),
+            .map_err(io)?;
+            let report = serde_json::to_value(&m.report).unwrap_or_default();
+            std::fs::write(
+                dir.join("report.json"),
+                serde_json::to_string_pretty(&report).unwrap_or_default(),
             )
-        })?;
-        let georef = mcl::hmi::Georef {
-            origin_north: m.origin[0],
-            origin_east: m.origin[1],
-            metres_per_pixel: m.metres_per_pixel,
-            rotation_deg: 0.0,
-        };
-        let toml = toml::to_string(&georef).map_err(|e| {
-            fail(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                format!("the georeference: {e}"),
-            )
-        })?;
-        std::fs::write(
-            dir.join("georef.toml"),
-            format!(
-                "# The georeference of the mosaic of {}, built by the rauvi HMI.\n{toml}",
-                request.log
-            ),
-        )
-        .map_err(io)?;
-        let report = serde_json::to_value(&m.report).unwrap_or_default();
-        std::fs::write(
-            dir.join("report.json"),
-            serde_json::to_string_pretty(&report).unwrap_or_default(),
-        )
-        .map_err(io)?;
-        *server.mosaic_dir.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir.clone());
-        Ok(json!({
-            "directory": dir.display().to_string(),
-            "width": m.image.width(),
-            "height": m.image.height(),
-            "metres_per_pixel": m.metres_per_pixel,
-            "images": m.report.images,
-            "key_images": m.report.key_images.len(),
-            "residual_rms_px": m.report.residual_rms_px,
-            "coverage": m.report.coverage,
-            "warnings": m.report.warnings,
-        }))
-    })
-    .await;
-    match built {
-        Ok(Ok(v)) => axum::Json(v).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => fail(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the mosaic: {e}"),
-        ),
-    }
+            .map_err(io)?;
+            *server.mosaic_dir.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir.clone());
+            Ok(json!({
+                "directory": dir.display().to_string(),
+                "width": m.image.width(),
+                "height": m.image.height(),
+                "metres_per_pixel": m.metres_per_pixel,
+                "images": m.report.images,
+                "key_images": m.report.key_images.len(),
+                "residual_rms_px": m.report.residual_rms_px,
+                "coverage": m.report.coverage,
+                "warnings": m.report.warnings,
+            }))
+        },
+    )
+    .await
 }
 
 /// A template of the repository (`rel`) instantiated with `values` (only the parameters it
@@ -1195,7 +1189,7 @@ async fn import_xml(
             Ok(r) => r,
             Err(r) => return r,
         };
-    let done = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
+    blocking("the XML", StatusCode::OK, move || -> Result<Value, Response> {
         let bad = |why: String| fail(StatusCode::BAD_REQUEST, why);
         let root = &server.config.root;
         if request.xml.len() > 1 << 20 {
@@ -1262,12 +1256,7 @@ async fn import_xml(
             "verification": verification,
         }))
     })
-    .await;
-    match done {
-        Ok(Ok(v)) => axum::Json(v).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the XML: {e}")),
-    }
+    .await
 }
 
 /// The largest mosaic side an upload may have (px).
@@ -1300,60 +1289,60 @@ async fn mosaic_upload(
         Ok(r) => r,
         Err(r) => return r,
     };
-    let stored = tokio::task::spawn_blocking(move || -> Result<Value, Response> {
-        let unusable = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
-        let georef = mcl::hmi::Georef::from_toml(&request.georef, "the uploaded georeference")
-            .map_err(|e| unusable(e.to_string()))?;
-        let png = base64::engine::general_purpose::STANDARD
-            .decode(request.png.trim())
-            .map_err(|e| unusable(format!("the mosaic is not base64: {e}")))?;
-        let format = image::guess_format(&png).map_err(|e| unusable(format!("the mosaic: {e}")))?;
-        if format != image::ImageFormat::Png {
-            return Err(unusable(format!("the mosaic is {format:?}, not PNG")));
-        }
-        let reader =
-            image::ImageReader::with_format(std::io::Cursor::new(&png), image::ImageFormat::Png);
-        let (w, h) = reader
-            .into_dimensions()
-            .map_err(|e| unusable(format!("the mosaic: {e}")))?;
-        if w == 0 || h == 0 || w > MAX_MOSAIC_SIDE || h > MAX_MOSAIC_SIDE {
-            return Err(unusable(format!(
-                "the mosaic is {w} × {h} px: each side from 1 to {MAX_MOSAIC_SIDE}"
-            )));
-        }
-        let image = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
-            .map_err(|e| unusable(format!("the mosaic: {e}")))?
-            .to_luma8();
-        let stamp = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_millis());
-        let dir = server.logs().join(format!("mosaic-upload-{stamp}"));
-        let io = |e: String| {
-            fail(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                format!("{}: {e}", dir.display()),
-            )
-        };
-        std::fs::create_dir_all(&dir).map_err(|e| io(e.to_string()))?;
-        image
-            .save(dir.join("mosaic.png"))
-            .map_err(|e| io(e.to_string()))?;
-        std::fs::write(dir.join("georef.toml"), &request.georef).map_err(|e| io(e.to_string()))?;
-        *server.mosaic_dir.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir.clone());
-        Ok(json!({
-            "directory": dir.display().to_string(),
-            "width": w,
-            "height": h,
-            "georef": georef,
-        }))
-    })
-    .await;
-    match stored {
-        Ok(Ok(v)) => (StatusCode::CREATED, axum::Json(v)).into_response(),
-        Ok(Err(r)) => r,
-        Err(e) => fail(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("the upload: {e}"),
-        ),
-    }
+    blocking(
+        "the upload",
+        StatusCode::CREATED,
+        move || -> Result<Value, Response> {
+            let unusable = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
+            let georef = mcl::hmi::Georef::from_toml(&request.georef, "the uploaded georeference")
+                .map_err(|e| unusable(e.to_string()))?;
+            let png = base64::engine::general_purpose::STANDARD
+                .decode(request.png.trim())
+                .map_err(|e| unusable(format!("the mosaic is not base64: {e}")))?;
+            let format =
+                image::guess_format(&png).map_err(|e| unusable(format!("the mosaic: {e}")))?;
+            if format != image::ImageFormat::Png {
+                return Err(unusable(format!("the mosaic is {format:?}, not PNG")));
+            }
+            let reader = image::ImageReader::with_format(
+                std::io::Cursor::new(&png),
+                image::ImageFormat::Png,
+            );
+            let (w, h) = reader
+                .into_dimensions()
+                .map_err(|e| unusable(format!("the mosaic: {e}")))?;
+            if w == 0 || h == 0 || w > MAX_MOSAIC_SIDE || h > MAX_MOSAIC_SIDE {
+                return Err(unusable(format!(
+                    "the mosaic is {w} × {h} px: each side from 1 to {MAX_MOSAIC_SIDE}"
+                )));
+            }
+            let image = image::load_from_memory_with_format(&png, image::ImageFormat::Png)
+                .map_err(|e| unusable(format!("the mosaic: {e}")))?
+                .to_luma8();
+            let stamp = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_millis());
+            let dir = server.logs().join(format!("mosaic-upload-{stamp}"));
+            let io = |e: String| {
+                fail(
+                    StatusCode::INTERNAL_SERVER_ERROR,
+                    format!("{}: {e}", dir.display()),
+                )
+            };
+            std::fs::create_dir_all(&dir).map_err(|e| io(e.to_string()))?;
+            image
+                .save(dir.join("mosaic.png"))
+                .map_err(|e| io(e.to_string()))?;
+            std::fs::write(dir.join("georef.toml"), &request.georef)
+                .map_err(|e| io(e.to_string()))?;
+            *server.mosaic_dir.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir.clone());
+            Ok(json!({
+                "directory": dir.display().to_string(),
+                "width": w,
+                "height": h,
+                "georef": georef,
+            }))
+        },
+    )
+    .await
 }
