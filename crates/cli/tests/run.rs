@@ -32,7 +32,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// The nominal intervention's channels: its visual search's camera frames too.
-const TOPICS: [(&str, &str); 25] = [
+const TOPICS: [(&str, &str); 26] = [
     ("/camera/image", "foxglove.CompressedImage"),
     ("/camera/calibration", "foxglove.CameraCalibration"),
     ("/camera/navigation", "rauvi.ImageNavigation"),
@@ -44,6 +44,7 @@ const TOPICS: [(&str, &str); 25] = [
     ("/mission/log", "foxglove.Log"),
     ("/mission/records", "rauvi.Record"),
     ("/mission/marking", "rauvi.Marking"),
+    ("/mission/net", "rauvi.Net"),
     ("/mission/primitives", "rauvi.Primitives"),
     ("/vehicle/state", "rauvi.VehicleState"),
     ("/vehicle/navigation", "rauvi.Navigation"),

@@ -16,6 +16,7 @@
 
 pub mod intervention;
 pub mod live;
+pub mod monitors;
 pub mod replay;
 pub mod survey;
 

@@ -394,9 +394,17 @@ struct Live<'a> {
     next_sample: Instant,
     paused: bool,
     errors: Vec<String>,
+    /// The safety monitors, told to the pages whenever they change.
+    monitors: crate::monitors::Monitors,
 }
 
 impl runner::Observer for Live<'_> {
+    fn mission(&mut self, net: &petri::CertifiedNet, t: u64) {
+        if let Some(log) = &mut self.log {
+            log.mission(net, t);
+        }
+    }
+
     // The log keeps what `rauvi-cli run`'s keeps: every sensor reading and camera image.
     fn wants_readings(&self) -> bool {
         self.log.as_ref().is_some_and(|l| l.wants_readings())
@@ -456,6 +464,11 @@ impl runner::Observer for Live<'_> {
             log.record(r);
         }
         let t = r.t as f64 / 1e9;
+        if self.monitors.record(t, &r.kind) {
+            let mut readout = json!(self.monitors.readout());
+            readout["t"] = json!(t);
+            self.publisher.send("monitors", readout);
+        }
         match &r.kind {
             runner::RecordKind::Marking { places, ids } => self
                 .publisher
@@ -526,6 +539,7 @@ fn execute(
         next_sample: Instant::now(),
         paused: false,
         errors: Vec::new(),
+        monitors: crate::monitors::Monitors::new(&catalog),
     };
     let report =
         runner::run(net, &catalog, &domain, config, &mut live).map_err(|e| e.to_string())?;

@@ -1,7 +1,7 @@
 //! Replay of a finished run (issue #16, part 4): an MCAP log as `rauvi-cli run` (or a run
 //! started from the page) writes it, read into one timeline the page scrubs — the track
 //! (truth and estimate), battery and lights, the running primitives, the mission's log lines,
-//! the marking, the camera's images — and the end report. A log cut short (a crash) is read
+//! the marking and the net it marks, the safety monitors, the camera's images — and the end report. A log cut short (a crash) is read
 //! up to where it ends, and said so.
 
 use std::path::Path;
@@ -38,10 +38,21 @@ pub struct At<T> {
     pub value: T,
 }
 
+/// The marking after an executive round.
+#[derive(Clone, Debug, Serialize)]
+pub struct Marked {
+    /// Simulated time (s).
+    pub t: f64,
+    /// The marked places' names.
+    pub places: Vec<String>,
+    /// Their indices in the net (`p{index}` in its DOT).
+    pub ids: Vec<u64>,
+}
+
 /// A log read for the page.
 #[derive(Debug, Serialize)]
 pub struct Timeline {
-    /// From the first message to the last (s).
+    /// The last message's time (s): times are the run's clock, from its start.
     pub duration: f64,
     /// The vehicle's true track.
     pub track: Vec<Point>,
@@ -50,7 +61,12 @@ pub struct Timeline {
     /// The mission's log lines, as `rauvi-cli run` prints them.
     pub lines: Vec<At<String>>,
     /// The marked places after each executive round that changed them.
-    pub marking: Vec<At<Vec<String>>>,
+    pub marking: Vec<Marked>,
+    /// The mission's net as Graphviz DOT (places `p{index}`, as [`Marked::ids`] names them),
+    /// if the log has it (logs written before it was logged do not).
+    pub net: Option<String>,
+    /// The safety monitors, whenever they changed (`crate::monitors`).
+    pub monitors: Vec<At<crate::monitors::Readout>>,
     /// The running primitives, whenever they changed.
     pub primitives: Vec<At<Vec<String>>>,
     /// When each camera image was taken (s); `GET /api/replay/image?…&i=K` is image K.
@@ -123,12 +139,14 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Replay, ReplayError> {
     }
     let stream = mcap::MessageStream::new(bytes)
         .map_err(|e| ReplayError::NotMcap(name.into(), e.to_string()))?;
-    let mut t0: Option<u64> = None;
     let mut last = 0u64;
     let mut track = Vec::new();
     let mut estimate = Vec::new();
     let mut lines = Vec::new();
     let mut marking = Vec::new();
+    let mut net = None;
+    let mut watched = crate::monitors::Monitors::builtin();
+    let mut monitors = Vec::new();
     let mut primitives: Vec<At<Vec<String>>> = Vec::new();
     let mut image_times = Vec::new();
     let mut images = Vec::new();
@@ -144,9 +162,9 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Replay, ReplayError> {
             }
         };
         messages += 1;
-        let start = *t0.get_or_insert(m.log_time);
         last = last.max(m.log_time);
-        let t = m.log_time.saturating_sub(start) as f64 / 1e9;
+        // The run's own clock (simulated, or the real-time run's), as its lines say it.
+        let t = m.log_time as f64 / 1e9;
         let topic = m.channel.topic.as_str();
         let wanted = matches!(
             topic,
@@ -154,9 +172,11 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Replay, ReplayError> {
                 | "/vehicle/navigation"
                 | "/mission/log"
                 | "/mission/marking"
+                | "/mission/records"
                 | "/mission/primitives"
                 | "/mission/report"
-        ) || topic == runner::log::IMAGE_TOPIC;
+        ) || topic == runner::log::IMAGE_TOPIC
+            || topic == runner::log::NET_TOPIC;
         if !wanted {
             continue;
         }
@@ -188,10 +208,23 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Replay, ReplayError> {
                     });
                 }
             }
-            "/mission/marking" => marking.push(At {
+            "/mission/marking" => marking.push(Marked {
                 t,
-                value: strings(&v["places"]),
+                places: strings(&v["places"]),
+                ids: v["ids"]
+                    .as_array()
+                    .map(|a| a.iter().filter_map(Value::as_u64).collect())
+                    .unwrap_or_default(),
             }),
+            "/mission/records" => {
+                if watched.record_json(t, &v) {
+                    monitors.push(At {
+                        t,
+                        value: watched.readout(),
+                    });
+                }
+            }
+            runner::log::NET_TOPIC => net = v["dot"].as_str().map(str::to_owned),
             "/mission/primitives" => {
                 let active = strings(&v["active"]);
                 if primitives.last().is_none_or(|p| p.value != active) {
@@ -219,11 +252,13 @@ pub fn read_bytes(bytes: &[u8], name: &str) -> Result<Replay, ReplayError> {
     let estimate = estimate.into_iter().step_by(step).collect();
     Ok(Replay {
         timeline: Timeline {
-            duration: last.saturating_sub(t0.unwrap_or(last)) as f64 / 1e9,
+            duration: last as f64 / 1e9,
             track,
             estimate,
             lines,
             marking,
+            net,
+            monitors,
             primitives,
             images: image_times,
             report,

@@ -94,7 +94,7 @@ fn the_page_in_chromium_lists_the_missions_and_shows_a_verification() {
         eprintln!("no /usr/bin/chromium here: apt-get install chromium to run this test");
         return;
     };
-    let (_rt, addr) = serve(None, None);
+    let (rt, addr) = serve(None, None);
     let base = format!("http://{addr}/");
     let dom = dump(&browser, &base, 5000, "start");
     assert!(
@@ -116,6 +116,31 @@ fn the_page_in_chromium_lists_the_missions_and_shows_a_verification() {
         "{dom}"
     );
     assert!(dom.contains("places,"), "the net's size: {dom}");
+    // The certificate and the loop report, as the API gives them for the same mission.
+    let api = hmi::router(hmi::Config {
+        root: root(),
+        mosaic: None,
+        token: None,
+        logs: None,
+    });
+    let read = |p: &str| std::fs::read_to_string(root().join(p)).expect("a shipped file");
+    let request = serde_json::json!({
+        "source": read("missions/object_recovery.mcl"),
+        "params": read("missions/object_recovery.params.toml"),
+    });
+    let (_, v) = rt.block_on(common::post_text(&api, "/api/verify", &request.to_string()));
+    let c = &v["certificate"];
+    let how = format!(
+        "by construction: {} tasks composed by {} structures",
+        c["tasks"], c["structures"]
+    );
+    assert!(dom.contains(&how), "{how}: {dom}");
+    let loops = v["loops"].as_array().expect("the loop report");
+    assert!(!loops.is_empty());
+    for l in loops {
+        let at = format!("loop at {}:{}", l["line"], l["column"]);
+        assert!(dom.contains(&at), "{at}: {dom}");
+    }
     // A mission that is not shipped: the page says so.
     let dom = dump(
         &browser,
@@ -219,18 +244,22 @@ async fn session(
 /// point (x, y)). The canvas may sit at a fractional position: the click goes to the whole
 /// viewport point whose distance from the canvas' corner rounds (as the page rounds) to `p`.
 async fn click_pixel(c: &fantoccini::Client, p: [i64; 2]) {
+    click_canvas(c, "mosaic", p).await;
+}
+
+/// Clicks the canvas `id` in the pixel `p` of its own coordinates (the canvas drawn 1:1);
+/// the canvas coordinates the page's event sees (client position − the canvas' corner).
+async fn click_canvas(c: &fantoccini::Client, id: &str, p: [i64; 2]) -> [f64; 2] {
     use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
     let corner = c
         .execute(
-            "const r = document.getElementById('mosaic').getBoundingClientRect(); return [r.left, r.top]",
+            &format!("const r = document.getElementById('{id}').getBoundingClientRect(); return [r.left, r.top]"),
             vec![],
         )
         .await
         .expect("the canvas' place");
-    let at = |k: usize| {
-        let edge = corner[k].as_f64().expect("a number");
-        (edge + p[k] as f64 - 0.5).ceil()
-    };
+    let edge = |k: usize| corner[k].as_f64().expect("a number");
+    let at = |k: usize| (edge(k) + p[k] as f64 - 0.5).ceil();
     let actions = MouseActions::new("mouse".to_owned())
         .then(PointerAction::MoveTo {
             duration: None,
@@ -244,6 +273,7 @@ async fn click_pixel(c: &fantoccini::Client, p: [i64; 2]) {
             button: MOUSE_BUTTON_LEFT,
         });
     c.perform_actions(actions).await.expect("a click");
+    [at(0) - edge(0), at(1) - edge(1)]
 }
 
 /// The text of the page's element `id`, as the DOM has it (`textContent`: newlines kept).
@@ -359,6 +389,75 @@ async fn until(c: &fantoccini::Client, what: &str, script: &str, secs: u64) {
 }
 
 #[test]
+fn a_mosaic_uploaded_from_the_page_is_shown_and_a_bad_one_is_refused() {
+    let Some((browser, driver, base)) = webdriver("rauvi-hmi-upload") else {
+        return;
+    };
+    let made = base.join("made-elsewhere");
+    common::synthetic_mosaic(&made);
+    std::fs::write(base.join("not.png"), b"\xFF\xD8\xFF\xE0 a JPEG's start").expect("write");
+    let (rt, addr) = serve(None, Some(base.join("logs")));
+    rt.block_on(async {
+        let c = session(&driver, &browser, &base.join("profile")).await;
+        c.goto(&format!("http://{addr}/")).await.expect("the page");
+        until(
+            &c,
+            "no mosaic said",
+            "document.getElementById('mosaic-status').textContent.length > 0",
+            30,
+        )
+        .await;
+        let choose = |id: &'static str, file: PathBuf| {
+            let c = c.clone();
+            async move {
+                c.find(fantoccini::Locator::Id(id))
+                    .await
+                    .expect("the file input")
+                    .send_keys(&file.display().to_string())
+                    .await
+                    .expect("chosen");
+            }
+        };
+        // Not a PNG: refused, said in the page, nothing shown.
+        choose("mosaic-png", base.join("not.png")).await;
+        choose("mosaic-georef", made.join("georef.toml")).await;
+        click_id(&c, "mosaic-upload").await;
+        until(
+            &c,
+            "the refusal",
+            "document.getElementById('mosaic-status').textContent.startsWith('the upload: ')",
+            30,
+        )
+        .await;
+        let said = text_of(&c, "mosaic-status").await;
+        assert!(said.contains("PNG"), "{said}");
+        let ready = c
+            .execute(
+                "return document.getElementById('mosaic').dataset.ready || ''",
+                vec![],
+            )
+            .await
+            .expect("the canvas");
+        assert_eq!(ready, serde_json::json!(""), "nothing shown");
+        // The real one: kept, shown, its size and scale said.
+        choose("mosaic-png", made.join("mosaic.png")).await;
+        click_id(&c, "mosaic-upload").await;
+        until(
+            &c,
+            "the uploaded mosaic",
+            "document.getElementById('mosaic').dataset.ready === '1'",
+            30,
+        )
+        .await;
+        let said = text_of(&c, "mosaic-status").await;
+        assert!(said.starts_with("mosaic 600 × 400 px"), "{said}");
+        c.close().await.expect("close");
+    });
+    drop(driver);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
 fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
     let Some((browser, driver, base)) = webdriver("rauvi-hmi-live") else {
         return;
@@ -376,7 +475,10 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
         // A short mission in the editor, at 10 × real time.
         c.execute(
             "document.getElementById('source').value = arguments[0]; document.getElementById('params').value = ''; document.getElementById('speed').value = '10';",
-            vec![serde_json::json!("mission { Vehicle(ON); AchieveAltitude(2); Goto(4, 0); Surface(); Vehicle(OFF) }")],
+            vec![serde_json::json!(
+                "mission { try { Vehicle(ON); AchieveAltitude(2); Goto(4, 0); Surface(); Vehicle(OFF) } \
+                 catch { parallel { LowBattery(5) } or { WaterLeakage() } } do { AbortMission() } }"
+            )],
         )
         .await
         .expect("the editor");
@@ -398,6 +500,10 @@ fn a_run_started_from_the_page_is_watched_live_paused_resumed_and_aborted() {
             .await
             .expect("places");
         assert_ne!(places, serde_json::json!("0"), "the net's places");
+        // The safety monitors: both watching, the battery beside LowBattery's level.
+        until(&c, "two monitors watching", "document.getElementById('monitors').dataset.watching === '2'", 30).await;
+        let monitors = text_of(&c, "monitors").await;
+        assert!(monitors.contains("true below 5 %") && monitors.contains("no leak"), "{monitors}");
         let live = c.find(fantoccini::Locator::Id("live")).await.expect("the run");
         let png = live.screenshot().await.expect("a screenshot");
         std::fs::write(shots.join("run-paused.png"), png).expect("save");
@@ -444,7 +550,11 @@ fn a_replay_scrubs_to_a_given_time() {
         logs: Some(logs.clone()),
     });
     let (name, timeline) = rt.block_on(async {
-        let run = serde_json::json!({ "source": common::CAMERA, "speed": 1000 });
+        let run = serde_json::json!({
+            "source": common::GUARDED,
+            "speed": 1000,
+            "scenario": "missions/scenarios/water_leak.toml",
+        });
         let (s, r) = common::post_text(&api, "/api/run", &run.to_string()).await;
         assert_eq!(s.as_u16(), 202, "{r}");
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
@@ -504,9 +614,41 @@ fn a_replay_scrubs_to_a_given_time() {
         assert_eq!(count, serde_json::json!(lines_then.to_string()), "the events up to {at} s");
         // The camera is on by then: its last image is shown.
         until(&c, "the image", "document.getElementById('replay-image').naturalWidth > 0", 30).await;
+        // Both safety monitors watching then; the net drawn from the log, marked then.
+        let monitors = "document.getElementById('replay-monitors').dataset";
+        until(&c, "two monitors watching", &format!("{monitors}.watching === '2' && {monitors}.tripped === '0'"), 30).await;
+        c.execute("document.getElementById('replay-net').open = true", vec![])
+            .await
+            .expect("opened");
+        let net = "document.getElementById('replay-net-svg').dataset";
+        until(&c, "the replayed net drawn and marked", &format!("Number({net}.marked) > 0"), 60).await;
+        let marked_then = c
+            .execute(&format!("return {net}.marked"), vec![])
+            .await
+            .expect("marked");
+        c.execute("document.getElementById('replay').scrollIntoView()", vec![])
+            .await
+            .expect("scrolled");
         let section = c.find(fantoccini::Locator::Id("replay")).await.expect("the replay");
         let png = section.screenshot().await.expect("a screenshot");
         std::fs::write(shots.join("replay.png"), png).expect("save");
+        // After the leak (120 s): WaterLeakage() is true, and the net's marking moved on.
+        c.execute(
+            "const s = document.getElementById('scrub'); s.value = '125'; s.dispatchEvent(new Event('input'));",
+            vec![],
+        )
+        .await
+        .expect("scrubbed");
+        until(&c, "the leak seen by its monitor", &format!("{monitors}.tripped === '1'"), 30).await;
+        let leak = text_of(&c, "replay-monitors").await;
+        assert!(leak.contains("leak injected at 120.0 s"), "{leak}");
+        let marked_after = c
+            .execute(&format!("return {net}.marked"), vec![])
+            .await
+            .expect("marked");
+        eprintln!("replayed net: marked places at {at} s {marked_then}, at 125 s {marked_after}");
+        let png = section.screenshot().await.expect("a screenshot");
+        std::fs::write(shots.join("replay-after-leak.png"), png).expect("save");
         c.close().await.expect("close");
     });
     drop(driver);
@@ -521,8 +663,67 @@ fn a_survey_planned_on_the_base_map_is_proved_and_starts_from_the_page() {
     let (rt, addr) = serve(None, Some(base.join("logs")));
     let shots = root().join("target/hmi-screenshots");
     std::fs::create_dir_all(&shots).expect("screenshot dir");
+    let api = hmi::router(hmi::Config {
+        root: root(),
+        mosaic: None,
+        token: None,
+        logs: None,
+    });
     rt.block_on(async {
         let c = session(&driver, &browser, &base.join("profile")).await;
+        // Two clicks on the base map, then Plan: the area the page asks for is where the
+        // clicks fell on the map's metric grid (the scenario's extent fitted to the 800 × 500
+        // canvas, north up, one scale; whole decimetres), computed here from the API's map.
+        let map = common::get_json(&api, "/api/scenario").await;
+        let extent = |k: &str, i: usize| map[k][i].as_f64().expect("the map's extent");
+        let (n0, n1, e0, e1) = (
+            extent("north", 0),
+            extent("north", 1),
+            extent("east", 0),
+            extent("east", 1),
+        );
+        let k = (800.0 / (e1 - e0)).min(500.0 / (n1 - n0));
+        let (ox, oy) = ((800.0 - (e1 - e0) * k) / 2.0, (500.0 - (n1 - n0) * k) / 2.0);
+        let world = |[px, py]: [f64; 2]| {
+            let dm = |v: f64| (v * 10.0).round() / 10.0;
+            [dm((500.0 - py - oy) / k + n0), dm((px - ox) / k + e0)]
+        };
+        c.goto(&format!("http://{addr}/")).await.expect("the page");
+        until(
+            &c,
+            "the base map",
+            "document.getElementById('basemap').dataset.ready === '1'",
+            30,
+        )
+        .await;
+        c.execute(
+            "document.getElementById('basemap').scrollIntoView()",
+            vec![],
+        )
+        .await
+        .expect("scrolled");
+        let a = world(click_canvas(&c, "basemap", [330, 180]).await);
+        let b = world(click_canvas(&c, "basemap", [450, 300]).await);
+        click_id(&c, "survey-plan").await;
+        until(
+            &c,
+            "the clicked plan",
+            "document.querySelector('#survey-verdict.proved')",
+            60,
+        )
+        .await;
+        let facts = text_of(&c, "survey-facts").await;
+        let area = format!(
+            "{}…{} N, {}…{} E",
+            a[0].min(b[0]),
+            a[0].max(b[0]),
+            a[1].min(b[1]),
+            a[1].max(b[1])
+        );
+        assert!(facts.contains(&area), "clicked {area}: {facts}");
+        // The proof and the warnings beside the plan.
+        let proof = text_of(&c, "survey-proof").await;
+        assert!(proof.contains("by construction:"), "{proof}");
         c.goto(&format!("http://{addr}/?survey=8,-7,16,-1"))
             .await
             .expect("the page");

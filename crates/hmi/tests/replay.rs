@@ -24,9 +24,15 @@ fn app(logs: &Path) -> axum::Router {
     })
 }
 
-/// Runs the camera mission through the API at full speed; the name of its log.
+/// Runs the guarded camera mission in the leak world through the API at full speed; the
+/// name of its log.
 async fn a_run_log(app: &axum::Router) -> String {
-    let run = json!({ "source": common::CAMERA, "speed": 1000, "name": "camera.mcl" });
+    let run = json!({
+        "source": common::GUARDED,
+        "speed": 1000,
+        "name": "guarded.mcl",
+        "scenario": "missions/scenarios/water_leak.toml",
+    });
     let (s, r) = common::post_text(app, "/api/run", &run.to_string()).await;
     assert_eq!(s, StatusCode::ACCEPTED, "{r}");
     let deadline = Instant::now() + Duration::from_secs(300);
@@ -93,7 +99,46 @@ async fn a_run_s_log_is_replayed_and_bad_logs_are_refused() {
         .collect();
     assert!(lines.contains(&"start Goto(3, 0)"), "{lines:?}");
     assert_eq!(lines.last(), Some(&"mission ok"));
-    assert!(!tl["marking"].as_array().expect("marking").is_empty());
+    assert!(lines.contains(&"FAULT leak injected"), "{lines:?}");
+    assert!(lines.contains(&"start AbortMission()"), "{lines:?}");
+    // The marking names the net's places by index, and the log has the net they index.
+    let marking = tl["marking"].as_array().expect("marking");
+    assert!(!marking.is_empty());
+    let dot = tl["net"].as_str().expect("the net's DOT in the log");
+    for m in marking {
+        let ids = m["ids"].as_array().expect("ids");
+        assert_eq!(ids.len(), m["places"].as_array().expect("places").len());
+        for id in ids {
+            let place = format!("p{} ", id.as_u64().expect("an index"));
+            assert!(dot.contains(&place), "{place} not in the net");
+        }
+    }
+    // The safety monitors: both watched from the start; the leak makes WaterLeakage() true
+    // (at the leak's time or just after), and LowBattery(5) is stopped by the abort.
+    let monitors = tl["monitors"].as_array().expect("monitors");
+    let first = &monitors.first().expect("monitors started")["value"]["watches"];
+    assert_eq!(first[0]["call"], "LowBattery(5)", "{first}");
+    assert_eq!(first[0]["state"], "watching");
+    let last = &monitors.last().expect("a last readout")["value"];
+    assert_eq!(
+        last["leak_at"].as_f64().map(f64::round),
+        Some(120.0),
+        "{last}"
+    );
+    let watch = |call: &str| {
+        last["watches"]
+            .as_array()
+            .expect("watches")
+            .iter()
+            .find(|w| w["call"] == call)
+            .unwrap_or_else(|| panic!("{call} in {last}"))
+            .clone()
+    };
+    let leak = watch("WaterLeakage()");
+    assert_eq!(leak["state"], "true", "{leak}");
+    let at = leak["at"].as_f64().expect("at");
+    assert!((120.0..121.0).contains(&at), "{at}");
+    assert_eq!(watch("LowBattery(5)")["state"], "stopped");
     assert_eq!(tl["report"]["outcome"], "ok");
     assert!(tl["cut"].is_null());
     let images = tl["images"].as_array().expect("images").len();

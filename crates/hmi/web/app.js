@@ -30,6 +30,58 @@ function fact(dl, k, v) {
   dl.append(dt, dd);
 }
 
+// The proof beside a verdict, into the <dl> `dl`: how it was earned (the certificate: by
+// construction from certified templates, or by exhaustive exploration), its findings, and
+// what leaves each loop (the loop report of `rauvi-cli verify`).
+function showProof(reply, dl) {
+  dl.replaceChildren();
+  const c = reply.certificate;
+  if (c) {
+    const how = c.method.kind === "exhaustive"
+      ? "explored exhaustively: " + c.method.states + " states"
+      : "by construction: " + c.tasks + " tasks composed by " + c.structures + " structures";
+    fact(dl, "certificate", how);
+    if (c.templates.length) fact(dl, "templates", c.templates.join(", "));
+    for (const f of c.findings) fact(dl, "finding", f.kind.replace(/_/g, " ") + (f.origin != null ? " (structure " + f.origin + ")" : ""));
+  }
+  const said = (xs) => [...new Set(xs.map((x) => x.task + " " + x.outcome))].join(", ");
+  for (const l of reply.loops || []) {
+    const ways = [];
+    if (l.ends_ok.length) ways.push("leaves ok after " + said(l.ends_ok));
+    if (l.ends_fail.length) ways.push("leaves failed after " + said(l.ends_fail));
+    if (!ways.length) ways.push("nothing inside leaves it: it runs until its structure aborts it");
+    const body = l.runs_body.filter((x) => x.kind);
+    if (body.length) ways.push("runs again after " + said(body));
+    fact(dl, "loop at " + l.line + ":" + l.column, ways.join("; "));
+  }
+  dl.dataset.loops = String((reply.loops || []).length);
+  dl.dataset.certificate = c ? c.method.kind : "";
+}
+
+// The safety monitors (a `monitors` readout of the server: crates/hmi/src/monitors.rs) at
+// time `t` with the battery then (0..1), into the <dl> `dl`: each started monitor, what it
+// watches beside its live value, and its state.
+function showMonitors(readout, battery, t, dl) {
+  dl.replaceChildren();
+  const watches = readout ? readout.watches : [];
+  let tripped = 0;
+  for (const w of watches) {
+    let what = "";
+    if (w.watches === "battery") what = "battery " + (100 * battery).toFixed(1) + " %, true below " + w.level + " %";
+    else if (w.watches === "leak") what = readout.leak_at != null ? "leak injected at " + readout.leak_at.toFixed(1) + " s" : "no leak";
+    else if (w.watches === "usbl") what = "a USBL fix within " + w.level + " s";
+    let state = "watching since " + w.since.toFixed(1) + " s";
+    if (w.state === "true") state = "TRUE at " + w.at.toFixed(1) + " s";
+    else if (w.state === "failed") state = "failed at " + w.at.toFixed(1) + " s" + (w.reason ? ": " + w.reason : "");
+    else if (w.state === "stopped") state = "stopped at " + w.at.toFixed(1) + " s";
+    if (w.state === "true") tripped += 1;
+    fact(dl, w.call, [what, state].filter(Boolean).join(" · "));
+  }
+  if (!watches.length) fact(dl, "—", "none started" + (t != null ? " by " + t.toFixed(1) + " s" : ""));
+  dl.dataset.watching = String(watches.filter((w) => w.state === "watching").length);
+  dl.dataset.tripped = String(tripped);
+}
+
 // Appends the list `key` of the API's `path` to a <select>, each as value and text; a failure
 // is said in `status`.
 async function options(select, path, key, status) {
@@ -66,6 +118,7 @@ function show(reply) {
   const prims = Object.entries(reply.primitives).map(([k, n]) => (n > 1 ? k + " ×" + n : k));
   if (prims.length) add("primitives", prims.join(", "));
   $("diagnostics").textContent = reply.rendered || "no warnings";
+  showProof(reply, $("proof"));
   verifiedDot = reply.dot || null;
   $("verify-net-svg").replaceChildren();
   if ($("verify-net").open) drawVerifiedNet();

@@ -1,7 +1,7 @@
 // The run and its live view (docs/hmi.md): "Run in the simulator" posts the editor's mission
 // to POST /api/run; GET /api/run/events (server-sent events) tells what happens: the start,
 // samples (truth and estimate, battery, lights, running primitives) at up to 20 Hz, the
-// mission's records, the marking, the end. Pause, resume and abort go through
+// mission's records, the safety monitors when they change, the marking, the end. Pause, resume and abort go through
 // POST /api/run/command to the executive's operator link. Messages are numbered; a message
 // seen twice (told at connection and live) is dropped. The page computes only what it draws.
 "use strict";
@@ -12,7 +12,8 @@
   const events = [];
   const rate = []; // wall-clock times of the last second's samples
   let drawing = false;
-  let netPlaces = null, lastIds = [], netDrawing = false;
+  const net = markedNet($("live-net"), $("live-net-svg"));
+  let monitors = null; // the last `monitors` readout
   // The mosaic the server shows, drawn under the track (fetched at each run's start).
   let mosaicUnder = null;
   async function fetchMosaic() {
@@ -27,18 +28,6 @@
       img.src = info.image + "?v=" + Date.now() + (token ? "&token=" + encodeURIComponent(token) : "");
     } catch (e) {
       mosaicUnder = null; // no mosaic: the grid alone
-    }
-  }
-
-  // The run's net, drawn when "The net, marked live" is open; the marking follows.
-  async function drawNet() {
-    if (!run || !run.dot || netPlaces || netDrawing) return;
-    netDrawing = true;
-    try {
-      netPlaces = await renderNet(run.dot, $("live-net-svg"));
-      markNet(netPlaces, lastIds, $("live-net-svg"));
-    } finally {
-      netDrawing = false;
     }
   }
 
@@ -63,6 +52,7 @@
     if (sample.nav) fact(dl, "estimate", "N " + sample.nav[0].toFixed(2) + "  E " + sample.nav[1].toFixed(2) + "  depth " + sample.nav[2].toFixed(2) + " m");
     fact(dl, "battery", (100 * sample.battery).toFixed(1) + " %" + (sample.lights ? " · lights on" : ""));
     fact(dl, "running", sample.active.length ? sample.active.join(", ") : "—");
+    showMonitors(monitors, sample.battery, sample.t, $("monitors"));
     const lag = Date.now() - sample.sent_ms;
     fact(dl, "lag", lag + " ms");
     fact(dl, "updates", rate.length + " per second");
@@ -99,12 +89,10 @@
   const handlers = {
     start(m) {
       run = m;
-      netPlaces = null;
-      lastIds = [];
-      $("live-net-svg").replaceChildren();
-      if ($("live-net").open) drawNet();
+      net.show(m.dot || null);
       fetchMosaic();
-      truth = []; nav = []; last = null;
+      truth = []; nav = []; last = null; monitors = null;
+      showMonitors(null, 0, null, $("monitors"));
       events.length = 0;
       $("events").textContent = "";
       $("marking").textContent = "";
@@ -134,9 +122,12 @@
       pre.textContent = events.join("\n");
       pre.scrollTop = pre.scrollHeight;
     },
+    monitors(m) {
+      monitors = m;
+      showMonitors(m, last ? last.battery : 1, m.t, $("monitors"));
+    },
     marking(m) {
-      lastIds = m.ids || [];
-      if (netPlaces) markNet(netPlaces, lastIds, $("live-net-svg"));
+      net.mark(m.ids);
       $("marking").textContent = m.places.length + " marked at " + m.t.toFixed(1) + " s:\n" + m.places.join("\n");
     },
     end(m) {
@@ -217,7 +208,6 @@
   }
 
   $("run").addEventListener("click", start);
-  $("live-net").addEventListener("toggle", () => $("live-net").open && drawNet());
   $("pause").addEventListener("click", () => command("pause"));
   $("resume").addEventListener("click", () => command("resume"));
   $("abort").addEventListener("click", () => command("abort"));

@@ -32,3 +32,34 @@ function markNet(places, ids, container) {
   }
   container.dataset.marked = String([...marked].filter((id) => places.has(id)).length);
 }
+
+// A marked net in `details` (a <details> element) drawn into `container` the first time it
+// is open, its marking kept and shown as it changes: `show(dot)` for a new net (null: none),
+// `mark(ids)` for a new marking.
+function markedNet(details, container) {
+  let dot = null, places = null, drawing = false, ids = [];
+  async function draw() {
+    if (!dot || places || drawing || !details.open) return;
+    drawing = true;
+    try {
+      places = await renderNet(dot, container);
+      markNet(places, ids, container);
+    } finally {
+      drawing = false;
+    }
+  }
+  details.addEventListener("toggle", draw);
+  return {
+    show(d) {
+      dot = d;
+      places = null;
+      ids = [];
+      container.replaceChildren();
+      draw();
+    },
+    mark(m) {
+      ids = m || [];
+      if (places) markNet(places, ids, container);
+    },
+  };
+}

@@ -1,14 +1,17 @@
 // Replay of a finished run (docs/hmi.md): a log of the --logs directory (or one uploaded:
 // POST /api/logs) is read by the server into one timeline (GET /api/replay?log=NAME), which
 // the slider scrubs: the track up to the time (the rest faint), the vehicle, battery and
-// lights, the running primitives, the events up to the time, the marking, the camera's last
-// image. The address may name a log to open: `?replay=NAME&t=SECONDS`.
+// lights, the running primitives, the safety monitors, the events up to the time, the marking
+// (and the net drawn with it, when the log has the net), the camera's last image. The
+// address may name a log to open: `?replay=NAME&t=SECONDS`.
 "use strict";
 (() => {
   const q = new URLSearchParams(location.search);
   let tl = null; // the timeline
   let name = null;
   let shownImage = -1;
+  // The log's net, drawn when "The net, marked at this time" is open; marked as scrubbed.
+  const net = markedNet($("replay-net"), $("replay-net-svg"));
 
   // The last index of `xs` whose `t` is at most `t` (xs sorted by t); -1 when none.
   function upTo(xs, t, key = (x) => x.t) {
@@ -55,7 +58,10 @@
     pre.scrollTop = pre.scrollHeight;
     pre.dataset.count = String(lines.length);
     const m = upTo(tl.marking, t);
-    $("replay-marking").textContent = m >= 0 ? tl.marking[m].value.join("\n") : "";
+    $("replay-marking").textContent = m >= 0 ? tl.marking[m].places.join("\n") : "";
+    net.mark(m >= 0 ? tl.marking[m].ids : []);
+    const w = upTo(tl.monitors, t);
+    showMonitors(w >= 0 ? tl.monitors[w].value : null, here ? here.battery : 1, t, $("replay-monitors"));
     const i = upTo(tl.images, t, (x) => x);
     const img = $("replay-image");
     img.hidden = i < 0;
@@ -73,6 +79,8 @@
       tl = await api("/api/replay?log=" + encodeURIComponent(log));
       name = log;
       shownImage = -1;
+      net.show(tl.net || null);
+      if (!tl.net) $("replay-net-svg").textContent = "this log has no net (written before logs kept it)";
       const s = $("scrub");
       s.max = String(tl.duration);
       s.value = String(at != null ? Math.min(at, tl.duration) : 0);

@@ -118,12 +118,14 @@
       $("survey-xml").textContent = r.xml;
       $("survey-mission").textContent = r.mission.source;
       const ver = r.verification;
+      showProof(ver, $("survey-proof"));
+      $("survey-diagnostics").textContent = ver.rendered || "no warnings";
       if (ver.compiled && ver.proved && !ver.unbound.length) {
         v.textContent = "survey mission proved deadlock-free and properly terminating (" + ver.net[0] + " places)";
         v.className = "proved";
         $("survey-run").disabled = false;
       } else {
-        v.textContent = "the survey mission does not verify: " + ver.rendered;
+        v.textContent = "the survey mission does not verify (below)";
         v.className = "refused";
       }
       canvas.dataset.planned = String(p.track_count);

@@ -191,6 +191,7 @@
     written = v.compiled && v.proved && !v.unbound.length ? r.mission.source : null;
     $("target-run").disabled = !written;
     $("target-diagnostics").textContent = v.rendered || "no warnings";
+    showProof(v, $("target-proof"));
     netDot = v.dot || null;
     $("target-net-svg").replaceChildren();
     if ($("target-net").open) drawNet();

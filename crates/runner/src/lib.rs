@@ -347,6 +347,8 @@ impl Record {
 
 /// Told what happens during a run.
 pub trait Observer {
+    /// The mission's net, once, before its first record (at simulated time `t`).
+    fn mission(&mut self, _net: &CertifiedNet, _t: Nanos) {}
     /// A sample, every [`RunConfig::sample_period`].
     fn sample(&mut self, _sample: &Sample) {}
     /// A mission record, in order.
@@ -380,6 +382,10 @@ impl Observer for () {}
 
 /// Two observers, told in order.
 impl<A: Observer, B: Observer> Observer for (A, B) {
+    fn mission(&mut self, net: &CertifiedNet, t: Nanos) {
+        self.0.mission(net, t);
+        self.1.mission(net, t);
+    }
     fn sample(&mut self, s: &Sample) {
         self.0.sample(s);
         self.1.sample(s);
@@ -846,6 +852,7 @@ pub(crate) fn drive(
         FaultPolicy::default(),
     )?;
     let t0 = now_of(driver);
+    observer.mission(net, t0);
     let mut rounds = Rounds {
         net: net.net(),
         state: report::Builder::new(t0),

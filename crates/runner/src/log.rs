@@ -62,6 +62,7 @@ enum Topic {
     Log,
     Records,
     Marking,
+    Net,
     Primitives,
     Vehicle,
     Navigation,
@@ -79,7 +80,7 @@ enum Topic {
 /// The simulator's sensors, by the `sensor` tag of their readings, in `Topic::Sensor` order.
 const SENSORS: [&str; 7] = ["dvl", "depth", "ahrs", "usbl", "altimeter", "arm", "safety"];
 
-const TOPICS: [(Topic, &str, &str); 25] = [
+const TOPICS: [(Topic, &str, &str); 26] = [
     (Topic::Tf, "/tf", "foxglove.FrameTransform"),
     (Topic::TruthPath, "/vehicle/path", "foxglove.PosesInFrame"),
     (
@@ -91,6 +92,7 @@ const TOPICS: [(Topic, &str, &str); 25] = [
     (Topic::Log, "/mission/log", "foxglove.Log"),
     (Topic::Records, "/mission/records", "rauvi.Record"),
     (Topic::Marking, "/mission/marking", "rauvi.Marking"),
+    (Topic::Net, NET_TOPIC, "rauvi.Net"),
     (Topic::Primitives, "/mission/primitives", "rauvi.Primitives"),
     (Topic::Vehicle, "/vehicle/state", "rauvi.VehicleState"),
     (Topic::Navigation, "/vehicle/navigation", "rauvi.Navigation"),
@@ -119,6 +121,9 @@ const TOPICS: [(Topic, &str, &str); 25] = [
     (Topic::ImageTruth, IMAGE_TRUTH_TOPIC, "rauvi.ImageTruth"),
 ];
 
+/// The mission's net, once at the start (`rauvi.Net`: `dot`, the Graphviz export whose
+/// places are `p{index}` as `/mission/marking`'s `ids` name them, and the net's size).
+pub const NET_TOPIC: &str = "/mission/net";
 /// The camera's images (`foxglove.CompressedImage`, JPEG).
 pub const IMAGE_TOPIC: &str = "/camera/image";
 /// Each image's navigation estimate and the camera's geometry (`rauvi.ImageNavigation`).
@@ -433,6 +438,20 @@ fn write_loop(
 }
 
 impl Observer for McapLog {
+    fn mission(&mut self, net: &petri::CertifiedNet, t: Nanos) {
+        let n = net.net();
+        self.send(
+            Topic::Net,
+            t,
+            &json!({
+                "timestamp": time(t),
+                "places": n.places().len(),
+                "transitions": n.transitions().len(),
+                "dot": petri::export::to_dot(n),
+            }),
+        );
+    }
+
     fn sample(&mut self, s: &Sample) {
         let t = s.t;
         let q = s.truth.quaternion;

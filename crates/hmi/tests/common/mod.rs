@@ -15,6 +15,19 @@ use tower::ServiceExt;
 /// A short mission with the camera on: down to 2 m, 3 m north, up.
 pub const CAMERA: &str = "mission { Vehicle(ON); AchieveAltitude(2); Lights(ON); Camera(ON); Goto(3, 0); Camera(OFF); Lights(OFF); Surface(); Vehicle(OFF) }";
 
+/// The camera mission, held on station until 100 s, guarded by two safety monitors; in the
+/// `water_leak` world (a leak at 120 s) `WaterLeakage()` becomes true and `AbortMission()`
+/// surfaces the vehicle.
+pub const GUARDED: &str = "mission {
+  try {
+    Vehicle(ON); AchieveAltitude(2); Lights(ON); Camera(ON); Goto(3, 0);
+    parallel { StationKeeping() } or { Timeout(100) }
+    Camera(OFF); Lights(OFF); Surface(); Vehicle(OFF)
+  }
+  catch { parallel { LowBattery(5) } or { WaterLeakage() } }
+  do { AbortMission() }
+}";
+
 /// GETs `uri` on the router, without a socket; the status and the body.
 pub async fn get_bytes(app: &axum::Router, uri: &str) -> (StatusCode, Vec<u8>) {
     let r = app
