@@ -88,6 +88,22 @@ pub trait Architecture {
     fn step(&mut self, now: Nanos, ended: &mut Vec<(TaskId, Ended)>);
 }
 
+/// A boxed architecture is one (a set of different architectures in one `Vec`).
+impl<A: Architecture + ?Sized> Architecture for Box<A> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn primitives(&self) -> Vec<String> {
+        (**self).primitives()
+    }
+    fn request(&mut self, now: Nanos, request: Request) -> Result<(), String> {
+        (**self).request(now, request)
+    }
+    fn step(&mut self, now: Nanos, ended: &mut Vec<(TaskId, Ended)>) {
+        (**self).step(now, ended);
+    }
+}
+
 /// Runs an [`Architecture`] behind its link: one [`cycle`](Self::cycle) takes every queued
 /// action, hands each to the architecture as a [`Request`], steps it, sends what ended and a
 /// heartbeat.
@@ -192,7 +208,9 @@ impl<A: Architecture> Driver<A> {
             self.link.wait(period)?;
             self.cycle(clock.now())?;
         }
-        Ok(())
+        // What was sent before the stop is taken: the actions of the round that ended the
+        // mission reach the architecture even if the stop came right after its last cycle.
+        self.cycle(clock.now()).map(|_| ())
     }
 
     /// Receive and send errors met so far.

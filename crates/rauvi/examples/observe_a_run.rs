@@ -39,7 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("{}", report.text());
     println!(
         "{} actions dispatched, deepest {:.1} m, ended at {:.1} m",
-        watch.actions, watch.deepest, report.final_state.vehicle[2]
+        watch.actions, watch.deepest, report.world.final_state.vehicle[2]
     );
     assert_eq!(report.outcome, RunOutcome::Ok);
     Ok(())

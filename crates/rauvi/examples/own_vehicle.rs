@@ -1,15 +1,12 @@
 //! Drive a verified mission with an own vehicle, in one process: the vehicle answers each
-//! primitive after 0.2 s. `cargo run -p rauvi --example own_vehicle`
-
-use std::time::Duration;
+//! primitive after 0.2 s; the runner links it, plays the mission, and reports.
+//! `cargo run -p rauvi --example own_vehicle`
 
 use rauvi::prelude::*;
 
-/// A vehicle that does every primitive in 0.2 s.
+/// A vehicle that does every primitive in 0.2 s (its leak alarm never goes off).
 #[derive(Default)]
-struct FakeVehicle {
-    running: Vec<(TaskId, Nanos)>,
-}
+struct FakeVehicle(Vec<(TaskId, Nanos)>);
 
 impl Architecture for FakeVehicle {
     fn name(&self) -> &str {
@@ -24,16 +21,18 @@ impl Architecture for FakeVehicle {
         match request {
             Request::Enable {
                 task, primitive, ..
-            } if primitive != "WaterLeakage" => self.running.push((task, now + SECOND / 5)),
-            Request::Disable { task, .. } => self.running.retain(|(t, _)| *t != task),
-            _ => {} // the leak alarm never fires; `Vehicle(ON)` needs nothing here
+            } if primitive != "WaterLeakage" => self.0.push((task, now + SECOND / 5)),
+            Request::Disable { task, .. } => self.0.retain(|(t, _)| *t != task),
+            _ => {}
         }
         Ok(())
     }
     fn step(&mut self, now: Nanos, ended: &mut Vec<(TaskId, Ended)>) {
-        for (task, _) in self.running.extract_if(.., |(_, done)| *done <= now) {
-            ended.push((task, Ended::Ok));
-        }
+        ended.extend(
+            self.0
+                .extract_if(.., |(_, at)| *at <= now)
+                .map(|(t, _)| (t, Ended::Ok)),
+        );
     }
 }
 
@@ -44,26 +43,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let net = compile_source(src, &catalog, &Default::default())
         .map_err(|d| rauvi::mcl::render(&d, "mission", src, false))?
         .net;
+    let vehicle: Vec<Box<dyn Architecture + Send>> = vec![Box::new(FakeVehicle::default())];
     let domain = Domain::isolated("ownvehicle");
-    let vehicle = spawn(
-        domain.node("vehicle")?,
-        FakeVehicle::default(),
-        Monotonic,
-        Duration::from_millis(10),
-    )?;
-    let link = ExecutiveLink::new(domain.node("mcs")?, &["vehicle"], None)?;
-    let mut exec = Executive::new(
+    let (report, _) = run_architectures(
         &net,
         &catalog,
-        link,
-        Duration::from_secs(5),
-        FaultPolicy::default(),
+        &domain,
+        vehicle,
+        &MissionConfig::default(),
+        &mut (),
     )?;
-    let clock = Monotonic;
-    exec.start(clock.now())?;
-    let outcome = exec.run(&clock, Some(clock.now() + 10 * SECOND))?;
-    vehicle.stop()?;
-    println!("mission: {outcome:?}");
-    assert_eq!(outcome, Some(Outcome::Ok));
+    print!("{}", report.text());
+    println!("mission: {:?}", report.outcome);
+    assert_eq!(report.outcome, RunOutcome::Ok);
     Ok(())
 }

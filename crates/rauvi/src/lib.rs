@@ -8,7 +8,8 @@
 //! - `examples/observe_a_run.rs`: run it against the built-in simulator with an own
 //!   observer.
 //! - `examples/own_vehicle.rs`: drive a verified mission with an own vehicle (an
-//!   [`aal::Architecture`]) in the executive's process.
+//!   [`aal::Architecture`]) in the executive's process, through
+//!   [`runner::own::run_architectures`] (records, report, log as for the simulator).
 //! - `examples/own_vehicle_process.rs`: the same vehicle in a process of its own.
 //! - `examples/mission_macro.rs`: [`mission!`] with an own catalog and parameters, proved at
 //!   build time, played against a vehicle that provides the own primitive.
@@ -33,6 +34,7 @@ pub mod prelude {
     pub use petri::CertifiedNet;
     pub use petri::net::Arg;
     pub use petri::player::Outcome;
+    pub use runner::own::{MissionConfig, run_architectures};
     pub use runner::{Observer, Record, RecordKind, Report, RunConfig, RunOutcome, Sample};
     pub use runtime::{Clock, Monotonic, Nanos, SECOND};
     pub use sim::{Scenario, VehicleDescription};

@@ -63,7 +63,12 @@ fn observe_a_run_flies_the_mission_in_the_simulator() {
 #[test]
 fn own_vehicle_runs_the_mission_in_one_process() {
     let out = run("own_vehicle", &[]);
-    assert!(out.contains("mission: Some(Ok)"), "{out}");
+    assert!(out.contains("mission: Ok"), "{out}");
+    // The report's timeline: Goto and Surface, each the fake's 0.2 s.
+    assert!(
+        out.contains("Goto(2, 1)") && out.contains("Surface()"),
+        "{out}"
+    );
 }
 
 #[test]

@@ -343,7 +343,7 @@ pub const SURFACED_DEPTH: f64 = 1.0;
 
 impl WorldResult {
     fn new(world: World, report: &Report, capacity_wh: f64, initial: f64) -> Self {
-        let f = &report.final_state;
+        let f = &report.world.final_state;
         let success =
             report.outcome == RunOutcome::Ok && report.safety_measures.is_none() && f.object_held;
         let reason = if success {

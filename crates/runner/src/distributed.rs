@@ -223,9 +223,9 @@ pub fn run_executive(
     let (outcome, end, state, stats) = drive(
         net,
         catalog,
-        config,
+        &config.drive(),
         &view,
-        &nav_reader,
+        Some(&nav_reader),
         elink,
         &mut driver,
         observer,
@@ -233,21 +233,22 @@ pub fn run_executive(
     let final_sample = view
         .sample(end, fresh_nav(&nav_reader, end), Vec::new())
         .ok_or_else(|| RunError::NoTruth("the simulator's truth went stale".into()))?;
-    Ok(state.finish(report::Finish {
-        outcome,
-        end,
-        wall: wall.elapsed(),
-        final_sample,
-        recovery: config.scenario.recovery,
-        faults: view.faults(),
-        player: stats,
-        tasks: Vec::new(),
-        notes: vec![
+    let world = state.world(&final_sample, config.scenario.recovery, view.faults());
+    Ok(state.finish(
+        report::Finish {
+            outcome,
+            end,
+            wall: wall.elapsed(),
+            player: stats,
+            tasks: Vec::new(),
+            notes: vec![
             "the architectures ran in another process: their tasks' statistics are in its output"
                 .into(),
         ],
-        realtime: true,
-    }))
+            realtime: true,
+        },
+        world,
+    ))
 }
 
 /// One part of a distributed run.

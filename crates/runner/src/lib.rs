@@ -13,6 +13,7 @@
 pub mod campaign;
 mod distributed;
 pub mod log;
+pub mod own;
 mod report;
 
 pub use distributed::{ArchitecturesReport, Part, TruthTask, run_executive, run_part};
@@ -36,7 +37,7 @@ use vehicle::{
     TARGET, VehicleArchitecture, VehicleTask,
 };
 
-pub use report::{Report, RunOutcome, Span, SpanEnd};
+pub use report::{Report, RunOutcome, Span, SpanEnd, World, WorldText};
 
 /// How a run is set up.
 #[derive(Clone, Debug)]
@@ -380,6 +381,28 @@ pub struct ImageSample {
 /// An observer that ignores everything.
 impl Observer for () {}
 
+/// An observer lent (`(&mut mine, &mut log)` tells both).
+impl<T: Observer + ?Sized> Observer for &mut T {
+    fn mission(&mut self, net: &CertifiedNet, t: Nanos) {
+        (**self).mission(net, t);
+    }
+    fn sample(&mut self, s: &Sample) {
+        (**self).sample(s);
+    }
+    fn record(&mut self, r: &Record) {
+        (**self).record(r);
+    }
+    fn wants_readings(&self) -> bool {
+        (**self).wants_readings()
+    }
+    fn reading(&mut self, r: &sim::Reading) {
+        (**self).reading(r);
+    }
+    fn image(&mut self, i: &ImageSample) {
+        (**self).image(i);
+    }
+}
+
 /// Two observers, told in order.
 impl<A: Observer, B: Observer> Observer for (A, B) {
     fn mission(&mut self, net: &CertifiedNet, t: Nanos) {
@@ -541,7 +564,7 @@ struct Rounds<'a> {
     next_sample: Nanos,
     sample_period: Nanos,
     /// The camera, for the images' samples.
-    camera: camera::Camera,
+    camera: Option<camera::Camera>,
     /// Images waiting for the navigation record after their stamp.
     frames: Vec<sim::Frame>,
     /// The last two navigation records (stamp, record), older first.
@@ -580,6 +603,7 @@ impl Rounds<'_> {
         &mut self,
         view: &dyn WorldView,
         nav_reader: &BoardReader<NavRecord>,
+        camera: camera::Camera,
         now: Nanos,
         finished: bool,
         observer: &mut dyn Observer,
@@ -610,11 +634,7 @@ impl Rounds<'_> {
                 [a, ..] => Some(a.1),
                 [] => None,
             };
-            observer.image(&ImageSample {
-                frame,
-                nav,
-                camera: self.camera,
-            });
+            observer.image(&ImageSample { frame, nav, camera });
         }
         self.frames = kept;
     }
@@ -623,7 +643,7 @@ impl Rounds<'_> {
         &mut self,
         exec: &mut Executive<'_>,
         view: &dyn WorldView,
-        nav_reader: &BoardReader<NavRecord>,
+        nav_reader: Option<&BoardReader<NavRecord>>,
         now: Nanos,
         finished: bool,
         observer: &mut dyn Observer,
@@ -657,7 +677,9 @@ impl Rounds<'_> {
         for r in view.take_readings() {
             observer.reading(&r);
         }
-        self.images(view, nav_reader, now, finished, observer);
+        if let (Some(reader), Some(camera)) = (nav_reader, self.camera) {
+            self.images(view, reader, camera, now, finished, observer);
+        }
         let faults = view.faults();
         for (at, fault) in faults.iter().skip(self.faults_seen) {
             observer.record(&Record {
@@ -675,7 +697,8 @@ impl Rounds<'_> {
                 .into_iter()
                 .map(|t| call(net, t))
                 .collect();
-            if let Some(s) = view.sample(now, fresh_nav(nav_reader, now), active) {
+            let nav = nav_reader.and_then(|r| fresh_nav(r, now));
+            if let Some(s) = view.sample(now, nav, active) {
                 self.state.sample(&s);
                 observer.sample(&s);
             }
@@ -750,7 +773,7 @@ impl Scheduled {
 /// let config = RunConfig::new(scenario, VehicleDescription::girona500_arm5e());
 /// let report = runner::run(&net, &catalog, &Domain::isolated("doc"), &config, &mut ())?;
 /// assert_eq!(report.outcome, RunOutcome::Ok);
-/// assert!(report.final_state.lights && report.final_state.vehicle[2] < 1.0);
+/// assert!(report.world.final_state.lights && report.world.final_state.vehicle[2] < 1.0);
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn run(
@@ -786,9 +809,9 @@ pub fn run(
     let result = drive(
         net,
         catalog,
-        config,
+        &config.drive(),
         &parts.shared,
-        &nav_reader,
+        Some(&nav_reader),
         elink,
         &mut driver,
         observer,
@@ -805,20 +828,24 @@ pub fn run(
         .shared
         .sample(end, fresh_nav(&nav_reader, end), Vec::new())
         .ok_or_else(|| RunError::NoTruth("the simulation gave none".into()))?;
-    let faults = parts.shared.faults();
+    let world = state.world(
+        &final_sample,
+        config.scenario.recovery,
+        parts.shared.faults(),
+    );
     drop(parts);
-    Ok(state.finish(report::Finish {
-        outcome,
-        end,
-        wall: wall.elapsed(),
-        final_sample,
-        recovery: config.scenario.recovery,
-        faults,
-        player: stats,
-        tasks,
-        notes,
-        realtime: config.timing == Timing::RealTime,
-    }))
+    Ok(state.finish(
+        report::Finish {
+            outcome,
+            end,
+            wall: wall.elapsed(),
+            player: stats,
+            tasks,
+            notes,
+            realtime: config.timing == Timing::RealTime,
+        },
+        world,
+    ))
 }
 
 type Driven = (
@@ -829,13 +856,41 @@ type Driven = (
 );
 
 /// The executive's loop over the scheduled tasks.
+/// What the drive loop needs of a run's configuration.
+pub(crate) struct Drive {
+    pub(crate) limit: f64,
+    pub(crate) sample_period: Nanos,
+    pub(crate) executive_period: Nanos,
+    /// How long the architectures need to take the last round's actions (their longest
+    /// period).
+    pub(crate) settle: Nanos,
+    pub(crate) hello_timeout: Duration,
+    pub(crate) stop: Option<Arc<AtomicBool>>,
+    /// The camera, for the images' samples (none without a simulated world).
+    pub(crate) camera: Option<camera::Camera>,
+}
+
+impl RunConfig {
+    pub(crate) fn drive(&self) -> Drive {
+        Drive {
+            limit: self.limit,
+            sample_period: self.sample_period,
+            executive_period: self.executive_period,
+            settle: self.vehicle_period.max(self.arm_period),
+            hello_timeout: self.hello_timeout,
+            stop: self.stop.clone(),
+            camera: Some(sim::render::camera_of(&self.vehicle.vehicle.camera)),
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn drive(
     net: &CertifiedNet,
     catalog: &Catalog,
-    config: &RunConfig,
+    config: &Drive,
     view: &dyn WorldView,
-    nav_reader: &BoardReader<NavRecord>,
+    nav_reader: Option<&BoardReader<NavRecord>>,
     elink: ExecutiveLink,
     driver: &mut Driver,
     observer: &mut dyn Observer,
@@ -860,7 +915,7 @@ pub(crate) fn drive(
         faults_seen: 0,
         next_sample: t0,
         sample_period: config.sample_period,
-        camera: sim::render::camera_of(&config.vehicle.vehicle.camera),
+        camera: config.camera,
         frames: Vec::new(),
         navs: Vec::new(),
     };
@@ -917,7 +972,7 @@ pub(crate) fn drive(
         // The round that ended the mission dispatched its last actions (`disable Surface`,
         // `Vehicle(OFF)`): published and woken for, they are taken by each architecture at
         // its next release, which must come before the tasks stop.
-        let settle = config.vehicle_period.max(config.arm_period);
+        let settle = config.settle;
         match driver {
             Driver::Lockstep(l) => {
                 l.run_until(end + settle);

@@ -268,6 +268,13 @@ impl McapLog {
         })
     }
 
+    /// Creates the log at `path` for a run without a simulated world
+    /// ([`crate::own::run_architectures`]): the mission's topics (records, lines, marking,
+    /// net, report) only, as no sample comes.
+    pub fn without_world(path: &Path) -> Result<Self, LogError> {
+        Self::create(path, [0.0; 3], None, [0.0; 2], 0.0)
+    }
+
     fn send(&mut self, topic: Topic, t: Nanos, v: &Value) {
         if let Some(tx) = &self.tx {
             let data = v.to_string().into_bytes();
@@ -346,7 +353,10 @@ impl McapLog {
 
     /// Writes the end report and the tasks' statistics, then the summary; returns the
     /// statistics the MCAP writer counted.
-    pub fn finish(mut self, report: &crate::Report) -> Result<mcap::records::Statistics, LogError> {
+    pub fn finish<W: serde::Serialize>(
+        mut self,
+        report: &crate::Report<W>,
+    ) -> Result<mcap::records::Statistics, LogError> {
         let end = report.end_ns;
         for t in &report.tasks {
             let v = serde_json::to_value(t).unwrap_or(Value::Null);

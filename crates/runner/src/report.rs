@@ -13,6 +13,70 @@ use serde::Serialize;
 
 use crate::{Record, RecordKind, Sample, call, event_of, notice_text, verb_name};
 
+/// What the simulated world says at a run's end: the built-in simulator's part of the
+/// [`Report`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct World {
+    /// Distance travelled by the vehicle (m, 3-D, from 10 Hz samples).
+    pub distance: f64,
+    /// The navigation estimate's distance from the truth (m, 3-D).
+    pub navigation_error: ErrorStats,
+    /// Where things ended up.
+    pub final_state: FinalState,
+    /// Faults injected: (s, which).
+    pub faults: Vec<(f64, String)>,
+}
+
+/// A report's world part, as a person reads it.
+pub trait WorldText {
+    /// Appends its lines to `s`.
+    fn text(&self, s: &mut String);
+}
+
+/// No world: an own set of architectures says nothing of it.
+impl WorldText for () {
+    fn text(&self, _s: &mut String) {}
+}
+
+impl WorldText for World {
+    fn text(&self, s: &mut String) {
+        let n = &self.navigation_error;
+        let _ = writeln!(s, "\ndistance travelled {:.1} m", self.distance);
+        let _ = writeln!(
+            s,
+            "navigation error   mean {:.3} m, max {:.3} m, at the end {:.3} m",
+            n.mean, n.max, n.last
+        );
+        let f = &self.final_state;
+        let _ = writeln!(
+            s,
+            "vehicle at the end ({:.2}, {:.2}, {:.2}) m, {:.2} m from the recovery point, battery {:.0} %",
+            f.vehicle[0],
+            f.vehicle[1],
+            f.vehicle[2],
+            f.from_recovery,
+            f.battery * 100.0
+        );
+        if let Some(o) = f.object {
+            let _ = writeln!(
+                s,
+                "object at the end ({:.2}, {:.2}, {:.2}) m, {}",
+                o[0],
+                o[1],
+                o[2],
+                if f.object_held {
+                    "held by the jaws"
+                } else {
+                    "not held"
+                }
+            );
+        }
+        for (t, fault) in &self.faults {
+            let _ = writeln!(s, "fault at {t:.1} s: {fault}");
+        }
+    }
+}
+
 /// How a run ended.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -130,9 +194,11 @@ pub struct SafetyMeasures {
     pub structure: String,
 }
 
-/// The end report of a run.
+/// The end report of a run: the mission's part (what any set of architectures gives) and
+/// `world`, what the simulated world says ([`World`] for the built-in simulator's runs, `()`
+/// for [`crate::own::run_architectures`]'s own set), flattened into the same JSON object.
 #[derive(Clone, Debug, Serialize)]
-pub struct Report {
+pub struct Report<W = World> {
     /// How the mission ended.
     pub outcome: RunOutcome,
     /// Set when a catch block ended first and its do block ran (the outcome is then the do
@@ -149,14 +215,9 @@ pub struct Report {
     pub realtime_factor: f64,
     /// The primitive timeline, by start.
     pub timeline: Vec<Span>,
-    /// Distance travelled by the vehicle (m, 3-D, from 10 Hz samples).
-    pub distance: f64,
-    /// The navigation estimate's distance from the truth (m, 3-D).
-    pub navigation_error: ErrorStats,
-    /// Where things ended up.
-    pub final_state: FinalState,
-    /// Faults injected: (s, which).
-    pub faults: Vec<(f64, String)>,
+    /// What the world says.
+    #[serde(flatten)]
+    pub world: W,
     /// The player's counters.
     pub player: PlayerStats,
     /// Per periodic task: steps, CPU time per step; in real time also lateness, overruns
@@ -172,7 +233,7 @@ fn secs(t: Nanos) -> f64 {
     t as f64 * 1e-9
 }
 
-impl Report {
+impl<W: WorldText> Report<W> {
     /// The report for a person.
     pub fn text(&self) -> String {
         let mut s = String::new();
@@ -213,40 +274,7 @@ impl Report {
                 span.call
             );
         }
-        let n = &self.navigation_error;
-        let _ = writeln!(s, "\ndistance travelled {:.1} m", self.distance);
-        let _ = writeln!(
-            s,
-            "navigation error   mean {:.3} m, max {:.3} m, at the end {:.3} m",
-            n.mean, n.max, n.last
-        );
-        let f = &self.final_state;
-        let _ = writeln!(
-            s,
-            "vehicle at the end ({:.2}, {:.2}, {:.2}) m, {:.2} m from the recovery point, battery {:.0} %",
-            f.vehicle[0],
-            f.vehicle[1],
-            f.vehicle[2],
-            f.from_recovery,
-            f.battery * 100.0
-        );
-        if let Some(o) = f.object {
-            let _ = writeln!(
-                s,
-                "object at the end ({:.2}, {:.2}, {:.2}) m, {}",
-                o[0],
-                o[1],
-                o[2],
-                if f.object_held {
-                    "held by the jaws"
-                } else {
-                    "not held"
-                }
-            );
-        }
-        for (t, fault) in &self.faults {
-            let _ = writeln!(s, "fault at {t:.1} s: {fault}");
-        }
+        self.world.text(&mut s);
         let _ = writeln!(
             s,
             "\nexecutive: {} firings, {} actions, {} dropped inputs, {} unexpected events",
@@ -311,9 +339,6 @@ pub(crate) struct Finish {
     pub outcome: RunOutcome,
     pub end: Nanos,
     pub wall: Duration,
-    pub final_sample: Sample,
-    pub recovery: [f64; 2],
-    pub faults: Vec<(Nanos, String)>,
     pub player: PlayerStats,
     pub tasks: Vec<TaskStats>,
     pub notes: Vec<String>,
@@ -515,14 +540,37 @@ impl Builder {
         }
     }
 
-    pub(crate) fn finish(mut self, f: Finish) -> Report {
+    /// The simulated world's part of the report: the samples' distance and navigation
+    /// error, the final sample, the faults.
+    pub(crate) fn world(
+        &self,
+        final_sample: &Sample,
+        recovery: [f64; 2],
+        faults: Vec<(Nanos, String)>,
+    ) -> World {
+        let v = final_sample.truth.position;
+        World {
+            distance: self.distance,
+            navigation_error: self.nav,
+            final_state: FinalState {
+                vehicle: v,
+                from_recovery: ((v[0] - recovery[0]).powi(2) + (v[1] - recovery[1]).powi(2)).sqrt(),
+                object: final_sample.object.map(|o| o.position),
+                object_held: final_sample.object.is_some_and(|o| o.held),
+                battery: final_sample.battery,
+                lights: final_sample.lights,
+            },
+            faults: faults.into_iter().map(|(t, k)| (secs(t), k)).collect(),
+        }
+    }
+
+    pub(crate) fn finish<W>(mut self, f: Finish, world: W) -> Report<W> {
         let end = self.rel(f.end);
         for i in std::mem::take(&mut self.open).into_values() {
             self.timeline[i].end = end;
         }
         let duration = secs(f.end.saturating_sub(self.start));
         let wall = f.wall.as_secs_f64();
-        let v = f.final_sample.truth.position;
         Report {
             outcome: f.outcome,
             safety_measures: self.safety,
@@ -531,18 +579,7 @@ impl Builder {
             wall,
             realtime_factor: if wall > 0.0 { duration / wall } else { 0.0 },
             timeline: self.timeline,
-            distance: self.distance,
-            navigation_error: self.nav,
-            final_state: FinalState {
-                vehicle: v,
-                from_recovery: ((v[0] - f.recovery[0]).powi(2) + (v[1] - f.recovery[1]).powi(2))
-                    .sqrt(),
-                object: f.final_sample.object.map(|o| o.position),
-                object_held: f.final_sample.object.is_some_and(|o| o.held),
-                battery: f.final_sample.battery,
-                lights: f.final_sample.lights,
-            },
-            faults: f.faults.into_iter().map(|(t, k)| (secs(t), k)).collect(),
+            world,
             player: f.player,
             tasks: f.tasks,
             realtime: f.realtime,

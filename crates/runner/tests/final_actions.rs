@@ -27,7 +27,7 @@ fn the_last_rounds_actions_reach_the_vehicle_in_lockstep() {
     let report = run(Timing::Lockstep);
     assert_eq!(report.outcome, RunOutcome::Ok);
     assert!(
-        report.final_state.lights,
+        report.world.final_state.lights,
         "the vehicle never took Lights(ON)"
     );
 }

@@ -117,9 +117,9 @@ fn aborted_by(report: &Report, alarm: &str, alarm_ended: &SpanEnd) {
         "{abort:?}"
     );
     assert!(
-        report.final_state.vehicle[2] < 0.6,
+        report.world.final_state.vehicle[2] < 0.6,
         "surfaced: {:?}",
-        report.final_state
+        report.world.final_state
     );
     // Nothing of the mission's own finalisation ran after the alarm.
     for s in &report.timeline {
@@ -135,7 +135,7 @@ fn nominal() {
     let (report, lines) = run("nominal");
     assert_eq!(report.outcome, RunOutcome::Ok);
     // The object held by the vehicle at the recovery point on the surface.
-    let f = &report.final_state;
+    let f = &report.world.final_state;
     assert!(f.object_held, "{f:?}");
     // At the surface: Goto holds the depth Surface() left (0.5 m) and sags a little under
     // the object's weight; within half the hull's height.
@@ -170,7 +170,7 @@ fn nominal() {
     // The navigator starts from its GPS fix at the surface (σ 0.5 m per axis), not from the
     // truth: the largest error is that fix's, before the first USBL fixes correct it; over
     // the mission and at its end the error is the USBL's.
-    let n = &report.navigation_error;
+    let n = &report.world.navigation_error;
     assert!(n.max < 2.0, "{n:?}");
     assert!(n.mean < 0.05 && n.last < 0.05, "{n:?}");
     assert!(lines.lines.iter().any(|l| l.contains("mission ok")));
@@ -189,7 +189,11 @@ fn the_vehicle_finds_and_takes_the_object_with_another_camera_in_its_description
     };
     let (report, _) = run_on(d, "missions/object_recovery.mcl", "nominal", &[]);
     assert_eq!(report.outcome, RunOutcome::Ok);
-    assert!(report.final_state.object_held, "{:?}", report.final_state);
+    assert!(
+        report.world.final_state.object_held,
+        "{:?}",
+        report.world.final_state
+    );
     assert!(ended_with(&report, "SearchObject", "ok"));
 }
 
@@ -199,7 +203,7 @@ fn the_same_seed_gives_the_same_run() {
     let (b, lb) = run("nominal");
     assert_eq!(la.records, lb.records);
     assert_eq!(a.timeline, b.timeline);
-    assert_eq!(a.final_state, b.final_state);
+    assert_eq!(a.world.final_state, b.world.final_state);
 }
 
 #[test]
@@ -287,7 +291,12 @@ fn the_navigation_mode_follows_the_usbl_heartbeat() {
 #[test]
 fn an_object_slipping_during_take_object_is_grasped_again() {
     let (report, _) = run("object_slip");
-    let slip = report.faults.first().expect("the slip was injected").0;
+    let slip = report
+        .world
+        .faults
+        .first()
+        .expect("the slip was injected")
+        .0;
     let takes: Vec<_> = report.spans_of("TakeObject").collect();
     // The slip came while the first TakeObject() lifted the object, which failed it; the
     // attempt failed, the object was placed again (a second SearchObject) and the next
@@ -314,8 +323,8 @@ fn an_object_slipping_during_take_object_is_grasped_again() {
     assert!(report.spans_of("ReachTarget").count() >= 2);
     assert!(report.spans_of("Grasp").count() >= 2);
     assert_eq!(report.outcome, RunOutcome::Ok);
-    assert!(report.final_state.object_held);
-    assert!(report.final_state.vehicle[2] < 1.0);
+    assert!(report.world.final_state.object_held);
+    assert!(report.world.final_state.vehicle[2] < 1.0);
 }
 
 #[test]
@@ -339,9 +348,9 @@ fn without_an_object_the_search_flies_its_pattern_and_the_mission_fails_surfaced
     assert!(report.safety_measures.is_none());
     assert!(ended_with(&report, "Surface", "ok"));
     assert!(
-        report.final_state.vehicle[2] < 1.0,
+        report.world.final_state.vehicle[2] < 1.0,
         "{:?}",
-        report.final_state
+        report.world.final_state
     );
 }
 
@@ -367,7 +376,7 @@ fn the_paper_loop_as_printed_takes_the_object_again_and_again() {
     assert!(
         !(report.outcome == RunOutcome::Ok
             && report.safety_measures.is_none()
-            && report.final_state.object_held),
+            && report.world.final_state.object_held),
         "{}",
         report.text()
     );
@@ -400,9 +409,9 @@ fn the_arm_aims_at_what_the_camera_sees() {
     };
     let refined = outcome(0.5);
     assert_eq!(refined.outcome, RunOutcome::Ok, "{}", refined.text());
-    assert!(refined.final_state.object_held);
+    assert!(refined.world.final_state.object_held);
     let blind = outcome(0.0);
-    assert!(!blind.final_state.object_held, "{}", blind.text());
+    assert!(!blind.world.final_state.object_held, "{}", blind.text());
     assert!(
         blind.spans_of("Grasp").any(|s| matches!(&s.ended,
             SpanEnd::Event { event, reason } if event == "fail" && reason == "nothing between the jaws")),
