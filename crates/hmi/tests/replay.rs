@@ -99,7 +99,13 @@ async fn a_run_s_log_is_replayed_and_bad_logs_are_refused() {
         .collect();
     assert!(lines.contains(&"start Goto(3, 0)"), "{lines:?}");
     assert_eq!(lines.last(), Some(&"mission ok"));
-    assert!(lines.contains(&"FAULT leak injected"), "{lines:?}");
+    // The leak is told before the monitor that saw it.
+    let at = |l: &str| lines.iter().position(|x| *x == l);
+    assert!(
+        at("FAULT leak injected") < at("ok    WaterLeakage()"),
+        "{lines:?}"
+    );
+    assert!(at("FAULT leak injected").is_some(), "{lines:?}");
     assert!(lines.contains(&"start AbortMission()"), "{lines:?}");
     // The marking names the net's places by index, and the log has the net they index.
     let marking = tl["marking"].as_array().expect("marking");

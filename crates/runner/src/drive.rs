@@ -115,6 +115,18 @@ impl Rounds<'_> {
         observer: &mut dyn Observer,
     ) {
         let net = self.net;
+        // The faults injected since the last round first: they happened before what the
+        // executive did about them (a leak, then the monitor that saw it).
+        let faults = view.faults();
+        for (at, fault) in faults.iter().skip(self.faults_seen) {
+            observer.record(&Record {
+                t: *at,
+                kind: RecordKind::Fault {
+                    fault: fault.clone(),
+                },
+            });
+        }
+        self.faults_seen = self.faults_seen.max(faults.len());
         // The executive's notices and trace since the last round, as records (the notices
         // first: they carry the reasons of the events in the trace).
         for notice in exec.take_notices() {
@@ -146,16 +158,6 @@ impl Rounds<'_> {
         if let (Some(reader), Some(camera)) = (nav_reader, self.camera) {
             self.images(view, reader, camera, now, finished, observer);
         }
-        let faults = view.faults();
-        for (at, fault) in faults.iter().skip(self.faults_seen) {
-            observer.record(&Record {
-                t: *at,
-                kind: RecordKind::Fault {
-                    fault: fault.clone(),
-                },
-            });
-        }
-        self.faults_seen = self.faults_seen.max(faults.len());
         if now >= self.next_sample || finished {
             let active = exec
                 .player()
