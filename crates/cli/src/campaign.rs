@@ -6,7 +6,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use runner::campaign::{CampaignConfig, CampaignReport, Ranges, Summary, world_files};
+use runner::campaign::{CampaignConfig, CampaignReport, Ranges, Success, Summary, world_files};
 
 use crate::run::{default_params, out, runnable, vehicle_file};
 use crate::{Exit, Fail, MissionArgs};
@@ -50,12 +50,28 @@ pub struct CampaignArgs {
     /// How many of the worst worlds to list.
     #[arg(long, default_value_t = 5)]
     pub worst: usize,
+    /// What counts as a success: `held` (the object held at the end), `surfaced` (back at
+    /// the surface), or `auto`: `held` for a mission that calls `Grasp`, `surfaced`
+    /// otherwise. Always with the mission ended ok, not through its safety measures.
+    #[arg(long, value_enum, default_value_t = SuccessArg::Auto)]
+    pub success: SuccessArg,
     /// Exit with 1 when the success rate is below this (0..1).
     #[arg(long, default_value_t = 0.0, value_name = "RATE")]
     pub min_success: f64,
     /// The summary and every world as JSON on standard output (and nothing else there).
     #[arg(long)]
     pub json: bool,
+}
+
+/// `--success`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SuccessArg {
+    /// By the mission's primitives.
+    Auto,
+    /// The object held.
+    Held,
+    /// Back at the surface.
+    Surfaced,
 }
 
 /// A shell word for `s` (quoted when it needs to be).
@@ -127,6 +143,11 @@ pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
         limit: a.limit,
         out: Some(dir.clone()),
         logs: !a.no_logs,
+        success: match a.success {
+            SuccessArg::Auto => Success::Auto,
+            SuccessArg::Held => Success::Held,
+            SuccessArg::Surfaced => Success::Surfaced,
+        },
     };
     let bar = if !a.json && std::io::stderr().is_terminal() {
         let bar =
@@ -242,6 +263,14 @@ fn table(
         s.success_rate * 100.0,
         s.worlds - s.successes,
         s.failures_surfaced
+    );
+    let _ = writeln!(
+        t,
+        "(a success: the mission ended ok, not through its safety measures, {})",
+        match report.success {
+            Success::Held | Success::Auto => "with the object held",
+            Success::Surfaced => "back at the surface",
+        }
     );
     let _ = writeln!(t, "\noutcomes:");
     for (what, n) in &s.outcomes {

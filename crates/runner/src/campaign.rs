@@ -317,7 +317,8 @@ pub struct WorldResult {
     pub outcome: RunOutcome,
     /// A catch block ran (its trigger).
     pub safety_measures: Option<String>,
-    /// Ended ok, not through its safety measures, with the object held.
+    /// Ended ok, not through its safety measures, with the object held (or, by the
+    /// campaign's [`Success`] rule, surfaced).
     pub success: bool,
     /// Why it did not succeed: the last primitive that failed and its reason, the safety
     /// measures' trigger, or the time limit. Empty on success.
@@ -342,10 +343,14 @@ pub struct WorldResult {
 pub const SURFACED_DEPTH: f64 = 1.0;
 
 impl WorldResult {
-    fn new(world: World, report: &Report, capacity_wh: f64, initial: f64) -> Self {
+    fn new(world: World, report: &Report, capacity_wh: f64, initial: f64, rule: Success) -> Self {
         let f = &report.world.final_state;
-        let success =
-            report.outcome == RunOutcome::Ok && report.safety_measures.is_none() && f.object_held;
+        let surfaced = f.vehicle[2] < SURFACED_DEPTH;
+        let done = match rule {
+            Success::Surfaced => surfaced,
+            Success::Held | Success::Auto => f.object_held,
+        };
+        let success = report.outcome == RunOutcome::Ok && report.safety_measures.is_none() && done;
         let reason = if success {
             String::new()
         } else if let Some(m) = &report.safety_measures {
@@ -355,6 +360,7 @@ impl WorldResult {
                 RunOutcome::TimeLimit => "time limit".into(),
                 RunOutcome::Interrupted => "interrupted".into(),
                 RunOutcome::Aborted => "aborted".into(),
+                RunOutcome::Ok if rule == Success::Surfaced => "ok, not at the surface".into(),
                 RunOutcome::Ok => "ok without the object".into(),
                 RunOutcome::Fail => last_failure(report),
             }
@@ -367,7 +373,7 @@ impl WorldResult {
             duration: report.duration,
             energy_wh: (initial - f.battery).max(0.0) * capacity_wh,
             final_depth: f.vehicle[2],
-            surfaced: f.vehicle[2] < SURFACED_DEPTH,
+            surfaced,
             from_recovery: f.from_recovery,
             object_held: f.object_held,
             wall: report.wall,
@@ -424,6 +430,34 @@ pub struct CampaignConfig {
     /// With `out`: an MCAP log of each world that did not succeed there too (the world is
     /// run again with its log: the run is deterministic, and checked to be).
     pub logs: bool,
+    /// What counts as a success.
+    pub success: Success,
+}
+
+/// What counts as a world's success: always the mission ended ok, not through its safety
+/// measures; and then, for a mission that takes the object, the object held; for one that
+/// does not (a visual inspection), the vehicle back at the surface.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Success {
+    /// [`Success::Held`] for a mission that calls `Grasp`, [`Success::Surfaced`] otherwise.
+    #[default]
+    Auto,
+    /// The object held at the end.
+    Held,
+    /// The vehicle at the surface at the end.
+    Surfaced,
+}
+
+impl Success {
+    /// The rule for `net`: `Auto` decided from the primitives it calls.
+    pub fn for_net(self, net: &petri::Net) -> Self {
+        match self {
+            Self::Auto if net.tasks().iter().any(|t| &*t.primitive == "Grasp") => Self::Held,
+            Self::Auto => Self::Surfaced,
+            rule => rule,
+        }
+    }
 }
 
 /// Why a campaign stopped.
@@ -476,6 +510,8 @@ pub struct CampaignReport {
     pub jobs: usize,
     /// Wall time (s).
     pub wall: f64,
+    /// The success rule the worlds were judged by (`held` or `surfaced`).
+    pub success: Success,
     /// Every world.
     pub results: Vec<WorldResult>,
 }
@@ -559,6 +595,7 @@ pub fn run_campaign(
     let first_error: Mutex<Option<CampaignError>> = Mutex::new(None);
     let jobs = config.jobs.clamp(1, config.worlds.max(1));
     let battery = &config.base.battery;
+    let rule = config.success.for_net(net.net());
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
@@ -574,6 +611,7 @@ pub fn run_campaign(
                             &report,
                             battery.capacity_wh,
                             battery.initial,
+                            rule,
                         );
                         if r.success {
                             return Ok(r);
@@ -587,8 +625,13 @@ pub fn run_campaign(
                             return Ok(r);
                         }
                         let again = run_one(net, catalog, config, &world, Some(&log_file))?;
-                        let again =
-                            WorldResult::new(world, &again, battery.capacity_wh, battery.initial);
+                        let again = WorldResult::new(
+                            world,
+                            &again,
+                            battery.capacity_wh,
+                            battery.initial,
+                            rule,
+                        );
                         if (again.outcome, &again.reason) != (r.outcome, &r.reason) {
                             return Err(CampaignError::NotDeterministic {
                                 world: k,
@@ -621,6 +664,7 @@ pub fn run_campaign(
         ranges: config.ranges.clone(),
         jobs,
         wall: wall.elapsed().as_secs_f64(),
+        success: rule,
         results,
     })
 }

@@ -42,6 +42,7 @@ fn a_campaign_runs_its_worlds_and_keeps_what_reproduces_a_failure() {
         limit: 3600.0,
         out: Some(dir.clone()),
         logs: true,
+        success: runner::campaign::Success::Auto,
     };
     let report = run_campaign(&compiled.net, &catalog, &config, &|_| {}).expect("runs");
     let s = report.summary(5);
@@ -93,4 +94,51 @@ fn a_campaign_runs_its_worlds_and_keeps_what_reproduces_a_failure() {
     let bytes = std::fs::read(&log).expect("the failed world's log");
     assert!(bytes.starts_with(b"\x89MCAP"), "an MCAP file");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_success_rule_follows_the_mission_unless_told() {
+    let catalog = mcl::Catalog::builtin().expect("catalog");
+    // A mission that takes nothing: by the automatic rule its success is the surface.
+    let src = "mission { Vehicle(ON); AchieveAltitude(2); Lights(ON); Lights(OFF); Surface(); Vehicle(OFF) }";
+    let net = mcl::compile_source(src, &catalog, &Default::default())
+        .expect("compiles")
+        .net;
+    let (_, recovery) = mission();
+    use runner::campaign::Success;
+    assert_eq!(Success::Auto.for_net(net.net()), Success::Surfaced);
+    assert_eq!(Success::Auto.for_net(recovery.net.net()), Success::Held);
+    assert_eq!(Success::Held.for_net(net.net()), Success::Held);
+    let config = CampaignConfig {
+        base: Scenario::default_scenario().expect("default scenario"),
+        vehicle: VehicleDescription::girona500_arm5e(),
+        ranges: Ranges::default(),
+        seed: 3,
+        worlds: 2,
+        jobs: 2,
+        limit: 600.0,
+        out: None,
+        logs: false,
+        success: Success::Auto,
+    };
+    let auto = run_campaign(&net, &catalog, &config, &|_| {}).expect("runs");
+    assert_eq!(auto.success, Success::Surfaced);
+    for r in &auto.results {
+        assert!(r.success && r.surfaced && !r.object_held, "{r:?}");
+    }
+    // Told to want the object, the same worlds do not succeed, and say why.
+    let held = run_campaign(
+        &net,
+        &catalog,
+        &CampaignConfig {
+            success: Success::Held,
+            ..config
+        },
+        &|_| {},
+    )
+    .expect("runs");
+    for r in &held.results {
+        assert!(!r.success, "{r:?}");
+        assert_eq!(r.reason, "ok without the object");
+    }
 }
