@@ -7,11 +7,9 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use axum::body::Body;
-use axum::http::{Request, StatusCode};
+use axum::http::StatusCode;
 use http_body_util::BodyExt;
 use serde_json::json;
-use tower::ServiceExt;
 
 mod common;
 
@@ -36,15 +34,7 @@ async fn watched(app: &axum::Router, pages: usize) -> (f64, f64, usize) {
     for _ in 0..pages {
         let app = app.clone();
         readers.push(tokio::spawn(async move {
-            let r = app
-                .oneshot(
-                    Request::get("/api/run/events")
-                        .body(Body::empty())
-                        .expect("request"),
-                )
-                .await
-                .expect("served");
-            let mut body = r.into_body();
+            let mut body = common::open_events(&app).await;
             let mut bytes = 0usize;
             let mut text = String::new();
             while let Ok(Some(Ok(f))) =

@@ -7,11 +7,9 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use axum::body::Body;
-use axum::http::{Request, StatusCode};
+use axum::http::StatusCode;
 use http_body_util::BodyExt;
 use serde_json::{Value, json};
-use tower::ServiceExt;
 
 mod common;
 
@@ -64,17 +62,7 @@ async fn read_events(
     app: &axum::Router,
     until: impl Fn(&[(String, Value)]) -> bool,
 ) -> Vec<(String, Value)> {
-    let r = app
-        .clone()
-        .oneshot(
-            Request::get("/api/run/events")
-                .body(Body::empty())
-                .expect("request"),
-        )
-        .await
-        .expect("served");
-    assert_eq!(r.status(), StatusCode::OK);
-    let mut body = r.into_body();
+    let mut body = common::open_events(app).await;
     let mut text = String::new();
     let deadline = Instant::now() + Duration::from_secs(180);
     loop {

@@ -2,8 +2,9 @@
 //! drive loop as the built-in simulator's runs — the executive, the records, the marking,
 //! the report, an MCAP log through [`crate::log::McapLog`] as an observer — for any set of
 //! [`aal::Architecture`]s, each on a thread of its own behind its AAL link (`aal::spawn`), on
-//! the wall clock. The simulator-backed vehicle and arm are one such set, run by
-//! [`crate::run`]; what only a simulated world can say (the truth, the distance, the final
+//! the wall clock. The simulator-backed vehicle and arm go through the same loop in
+//! [`crate::run`] (as periodic tasks, in lockstep or on deadlines, with the simulation as the
+//! loop's view of the world); what only a simulated world can say (the truth, the distance, the final
 //! state, the faults) is the [`Report`]'s `world` part, here `()`.
 
 use std::sync::Arc;

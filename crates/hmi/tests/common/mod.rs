@@ -51,6 +51,22 @@ pub async fn get_json(app: &axum::Router, uri: &str) -> Value {
     serde_json::from_slice(&bytes).expect("JSON")
 }
 
+/// Opens the run's event stream (`GET /api/run/events`) as a page would, without a socket;
+/// its body, read frame by frame.
+pub async fn open_events(app: &axum::Router) -> Body {
+    let r = app
+        .clone()
+        .oneshot(
+            Request::get("/api/run/events")
+                .body(Body::empty())
+                .expect("request"),
+        )
+        .await
+        .expect("served");
+    assert_eq!(r.status(), StatusCode::OK);
+    r.into_body()
+}
+
 /// POSTs `body` as JSON to `uri` on the router, without a socket; the status and the JSON
 /// answer.
 pub async fn post_text(app: &axum::Router, uri: &str, body: &str) -> (StatusCode, Value) {
