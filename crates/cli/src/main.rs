@@ -108,6 +108,10 @@ enum Command {
         /// exploration is always exhaustive).
         #[arg(long, default_value_t = 5_000_000)]
         max_states: usize,
+        /// Explore the full reachability graph, without partial-order reduction (a second
+        /// opinion on the reduced search; slower, same verdicts).
+        #[arg(long)]
+        no_reduction: bool,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -503,17 +507,22 @@ fn run(cli: Cli) -> Result<Exit, Fail> {
             mut m,
             exhaustive,
             max_states,
+            no_reduction,
             json,
             require_final,
         } => {
+            let search = VerifyOptions {
+                max_states,
+                reduction: !no_reduction,
+            };
             if m.mission
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("pnml"))
             {
-                return pnml::verify(&m.mission, max_states, json);
+                return pnml::verify(&m.mission, &search, json);
             }
             default_params(&mut m);
-            verify(&m, exhaustive, max_states, json, &require_final)
+            verify(&m, exhaustive, &search, json, &require_final)
         }
         Command::Instantiate {
             hmi,
@@ -752,18 +761,17 @@ fn final_check(
 fn verify(
     m: &MissionArgs,
     exhaustive: bool,
-    max_states: usize,
+    search: &VerifyOptions,
     json_out: bool,
     require_final: &[String],
 ) -> Result<Exit, Fail> {
     let (_, c) = compile(m)?;
     let net = &c.net;
-    let report = exhaustive
-        .then(|| petri::verify(net.net(), &net.interface(), &VerifyOptions { max_states }));
+    let report = exhaustive.then(|| petri::verify(net.net(), &net.interface(), search));
     let finals = if require_final.is_empty() {
         None
     } else {
-        Some(final_check(m, net, require_final, max_states)?)
+        Some(final_check(m, net, require_final, search.max_states)?)
     };
     // The certificate is the proof; the exhaustive run is a second opinion that can only
     // refute it (a violation) or be inconclusive (state bound).
@@ -872,8 +880,13 @@ fn verify(
         if let Some(r) = &report {
             for run in &r.runs {
                 say!(
-                    "  exhaustive from {}: {} states, {} edges, {} final, {:.3} s{}",
+                    "  exhaustive from {}{}: {} states, {} edges, {} final, {:.3} s{}",
                     run.input,
+                    if run.reduced {
+                        " (partial-order reduced)"
+                    } else {
+                        ""
+                    },
                     run.states,
                     run.edges,
                     run.dead,
@@ -884,6 +897,9 @@ fn verify(
                         ""
                     }
                 );
+            }
+            for n in &r.notes {
+                say!("  note: {n}");
             }
             if r.is_proved() {
                 say!("  exhaustive verdict: every property holds");

@@ -1,11 +1,13 @@
 //! `rauvi-cli verify NET.pnml`: any 1-safe P/T net in PNML (the Model Checking Contest's form
-//! included), explored exhaustively: reachable states and edges, deadlocks with a shortest
-//! witness, 1-safeness, dead transitions.
+//! included), explored exhaustively (with partial-order reduction unless `--no-reduction`):
+//! states and edges explored, deadlocks with a shortest witness, 1-safeness, dead
+//! transitions.
 
 use std::path::Path;
 
-use petri::explore::{ExploreOptions, explore};
-use petri::{Net, TransitionId};
+use petri::explore::{ExploreOptions, StateSpace, explore};
+use petri::reduce::{Goals, ReduceOptions, explore_reduced};
+use petri::{Marking, Net, TransitionId, VerifyOptions};
 use serde_json::json;
 
 use crate::{Exit, Fail};
@@ -24,9 +26,76 @@ fn names(net: &Net, ids: &[String], trace: &[TransitionId]) -> Vec<String> {
         .collect()
 }
 
+/// Explores the net: the full reachability graph, or with `search.reduction` the reduced
+/// one (stubborn sets: every deadlock and the first second token are reached). Returns the
+/// graph and the transitions never enabled: in full, those no edge fires; reduced, those
+/// no reduced search reaches enabled, where each further search holds the transitions not
+/// yet seen in every stubborn set until one of them is enabled (`Goals::enabling`), so
+/// that it reaches one if any can be.
+fn explore_pnml(
+    net: &Net,
+    initial: &Marking,
+    search: &VerifyOptions,
+) -> Result<(StateSpace, Vec<TransitionId>), petri::explore::ExploreError> {
+    let all = || (0..net.transition_count() as u32).map(TransitionId);
+    if !search.reduction {
+        let space = explore(
+            net,
+            initial,
+            &ExploreOptions {
+                max_states: search.max_states,
+                record_internal_edges: true,
+                internal_only: false,
+            },
+        )?;
+        let mut fired = vec![false; net.transition_count()];
+        for s in 0..space.len() as u32 {
+            for (_, t) in space.internal_edges(s) {
+                fired[t.index()] = true;
+            }
+        }
+        let dead = all().filter(|t| !fired[t.index()]).collect();
+        return Ok((space, dead));
+    }
+    let run = |enabling: Vec<TransitionId>| {
+        let goals = Goals {
+            enabling,
+            ..Goals::default()
+        };
+        explore_reduced(
+            net,
+            initial,
+            &ReduceOptions {
+                max_states: search.max_states,
+                goals,
+            },
+        )
+    };
+    let first = run(Vec::new())?;
+    let mut seen = first.seen_enabled.clone();
+    let mut space = first.space;
+    loop {
+        let left: Vec<TransitionId> = all().filter(|t| !seen[t.index()]).collect();
+        if left.is_empty() || space.truncated {
+            return Ok((space, left));
+        }
+        let more = run(left.clone())?;
+        let found = left.iter().filter(|t| more.seen_enabled[t.index()]).count();
+        for t in &left {
+            seen[t.index()] |= more.seen_enabled[t.index()];
+        }
+        space.truncated |= more.space.truncated;
+        space.elapsed += more.space.elapsed;
+        if found == 0 {
+            return Ok((space, left));
+        }
+    }
+}
+
 /// Reads and explores `path`; exit 0 when the exploration is complete and found the net
 /// deadlock-free and 1-safe, 1 otherwise (a deadlock, a second token, or the state bound).
-pub fn verify(path: &Path, max_states: usize, json_out: bool) -> Result<Exit, Fail> {
+pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exit, Fail> {
+    let max_states = search.max_states;
     let text = std::fs::read_to_string(path).map_err(|e| {
         Fail(
             Exit::BadInput,
@@ -36,18 +105,10 @@ pub fn verify(path: &Path, max_states: usize, json_out: bool) -> Result<Exit, Fa
     let pnml = petri::export::from_pnml(&text)
         .map_err(|e| Fail(Exit::BadInput, format!("{}: {e}", path.display())))?;
     let net = &pnml.net;
-    let space = explore(
-        net,
-        &pnml.initial,
-        &ExploreOptions {
-            max_states,
-            record_internal_edges: true,
-            internal_only: false,
-        },
-    )
-    .map_err(|e| Fail(Exit::BadInput, format!("{}: {e}", path.display())))?;
+    let (space, never_enabled) = explore_pnml(net, &pnml.initial, search)
+        .map_err(|e| Fail(Exit::BadInput, format!("{}: {e}", path.display())))?;
     // The shortest witness: the exploration is breadth-first, so the first dead state found
-    // has the shortest trace.
+    // has the shortest trace (of the graph explored: the reduced one when reduced).
     let deadlock = space
         .dead
         .iter()
@@ -63,15 +124,9 @@ pub fn verify(path: &Path, max_states: usize, json_out: bool) -> Result<Exit, Fa
         };
         (trace, place)
     });
-    let mut fired = vec![false; net.transition_count()];
-    for s in 0..space.len() as u32 {
-        for (_, t) in space.internal_edges(s) {
-            fired[t.index()] = true;
-        }
-    }
-    let dead: Vec<String> = (0..net.transition_count())
-        .filter(|&t| !fired[t])
-        .map(|t| names(net, &pnml.transition_ids, &[TransitionId(t as u32)]).remove(0))
+    let dead: Vec<String> = never_enabled
+        .iter()
+        .map(|&t| names(net, &pnml.transition_ids, &[t]).remove(0))
         .collect();
     let complete = !space.truncated && unsafe_firing.is_none();
     let ok = complete && space.dead.is_empty();
@@ -84,6 +139,7 @@ pub fn verify(path: &Path, max_states: usize, json_out: bool) -> Result<Exit, Fa
             "states": space.len(),
             "edges": space.edge_count,
             "truncated": space.truncated,
+            "reduced": search.reduction,
             "deadlocks": space.dead.len(),
             "deadlock_witness": deadlock,
             "safe": unsafe_firing.is_none(),
@@ -107,7 +163,12 @@ pub fn verify(path: &Path, max_states: usize, json_out: bool) -> Result<Exit, Fa
             pnml.initial.iter().count()
         );
         say!(
-            "  reachable: {} states, {} edges in {:.1} ms{}",
+            "  {}: {} states, {} edges in {:.1} ms{}",
+            if search.reduction {
+                "explored (partial-order reduced)"
+            } else {
+                "reachable"
+            },
             space.len(),
             space.edge_count,
             space.elapsed.as_secs_f64() * 1e3,

@@ -156,7 +156,8 @@ fn exhaustive_verify_reports_states_and_the_bound() {
     let out = text(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{out}");
     assert!(
-        out.contains("exhaustive from rest + Begin:") && out.contains("every property holds"),
+        out.contains("exhaustive from rest + Begin (partial-order reduced):")
+            && out.contains("every property holds"),
         "{out}"
     );
     let o = cli(&[
@@ -176,12 +177,22 @@ fn exhaustive_verify_reports_states_and_the_bound() {
     ]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     assert_eq!(v["proved"], true);
-    assert!(
-        v["exhaustive"]["runs"][0]["states"]
-            .as_u64()
-            .expect("states")
-            > 5
-    );
+    let states = |v: &serde_json::Value| v["exhaustive"]["runs"][1]["states"].as_u64();
+    let reduced = states(&v).expect("states");
+    assert!(reduced > 5);
+    assert_eq!(v["exhaustive"]["runs"][1]["reduced"], true);
+    // The full search, the second opinion: the same verdict over more markings.
+    let o = cli(&[
+        "verify",
+        m.to_str().expect("utf8"),
+        "--exhaustive",
+        "--no-reduction",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+    assert_eq!(v["proved"], true);
+    assert_eq!(v["exhaustive"]["runs"][1]["reduced"], false);
+    assert!(states(&v).expect("states") > reduced, "{v}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -122,12 +122,15 @@ fn philosophers(n: usize) -> PtNet {
     }
 }
 
-fn verify(net: &PtNet, tag: &str) -> (Output, serde_json::Value) {
+/// `rauvi-cli verify NET.pnml --json`, with partial-order reduction (the default) or
+/// without (`full`).
+fn verify(net: &PtNet, tag: &str, full: bool) -> (Output, serde_json::Value) {
     let path: PathBuf =
-        std::env::temp_dir().join(format!("rauvi-{tag}-{}.pnml", std::process::id()));
+        std::env::temp_dir().join(format!("rauvi-{tag}-{full}-{}.pnml", std::process::id()));
     std::fs::write(&path, net.pnml()).expect("write");
     let out = Command::new(env!("CARGO_BIN_EXE_rauvi-cli"))
         .args(["verify", path.to_str().expect("utf-8"), "--json"])
+        .args(full.then_some("--no-reduction"))
         .output()
         .expect("runs");
     let _ = std::fs::remove_file(&path);
@@ -145,20 +148,28 @@ fn dining_philosophers_have_the_counts_of_a_plain_search_and_one_deadlock() {
             (1, Some(n), false),
             "the model, n = {n}"
         );
-        let (out, v) = verify(&net, "phil");
-        assert_eq!(out.status.code(), Some(1), "a deadlock fails: {v}");
-        assert_eq!(v["states"], states, "n = {n}: {v}");
-        assert_eq!(v["deadlocks"], 1);
-        assert_eq!(v["safe"], true);
-        assert_eq!(v["truncated"], false);
-        let witness = v["deadlock_witness"].as_array().expect("a witness");
-        assert_eq!(witness.len(), n, "{v}");
-        assert!(
-            witness
-                .iter()
-                .all(|t| t.as_str().is_some_and(|t| t.starts_with("take_left")))
-        );
-        assert_eq!(v["dead_transitions"].as_array().map(Vec::len), Some(0));
+        // In full, the plain search's count; reduced, no more, and the same answers.
+        for full in [true, false] {
+            let (out, v) = verify(&net, "phil", full);
+            assert_eq!(out.status.code(), Some(1), "a deadlock fails: {v}");
+            assert_eq!(v["reduced"], !full);
+            let explored = v["states"].as_u64().expect("states") as usize;
+            match full {
+                true => assert_eq!(explored, states, "n = {n}: {v}"),
+                false => assert!(explored <= states, "n = {n}: {v}"),
+            }
+            assert_eq!(v["deadlocks"], 1);
+            assert_eq!(v["safe"], true);
+            assert_eq!(v["truncated"], false);
+            let witness = v["deadlock_witness"].as_array().expect("a witness");
+            assert_eq!(witness.len(), n, "{v}");
+            assert!(
+                witness
+                    .iter()
+                    .all(|t| t.as_str().is_some_and(|t| t.starts_with("take_left")))
+            );
+            assert_eq!(v["dead_transitions"].as_array().map(Vec::len), Some(0));
+        }
     }
 }
 
@@ -174,15 +185,20 @@ fn a_mutex_is_deadlock_free_and_a_second_token_is_reported() {
             ("leave1".into(), vec![1], vec![0, 2]),
             ("enter2".into(), vec![3, 2], vec![4]),
             ("leave2".into(), vec![4], vec![3, 2]),
+            // Both inside at once: never enabled.
+            ("both".into(), vec![1, 4], vec![1, 4]),
         ],
     };
     let (states, dead, _, _) = mutex.search();
-    let (out, v) = verify(&mutex, "mutex");
-    assert_eq!(out.status.code(), Some(0), "{v}");
-    assert_eq!(
-        (v["states"].as_u64(), v["deadlocks"].as_u64()),
-        (Some(states as u64), Some(dead as u64))
-    );
+    for full in [true, false] {
+        let (out, v) = verify(&mutex, "mutex", full);
+        assert_eq!(out.status.code(), Some(0), "{v}");
+        assert_eq!(
+            (v["states"].as_u64(), v["deadlocks"].as_u64()),
+            (Some(states as u64), Some(dead as u64))
+        );
+        assert_eq!(v["dead_transitions"], serde_json::json!(["both"]), "{v}");
+    }
     // `t` marks b; then `u` moves a's token to b as well.
     let unsafe_net = PtNet {
         places: vec![("p".into(), true), ("a".into(), false), ("b".into(), false)],
@@ -192,11 +208,13 @@ fn a_mutex_is_deadlock_free_and_a_second_token_is_reported() {
         ],
     };
     assert!(unsafe_net.search().3);
-    let (out, v) = verify(&unsafe_net, "unsafe");
-    assert_eq!(out.status.code(), Some(1), "{v}");
-    assert_eq!(v["safe"], false);
-    assert_eq!(v["unsafe_witness"]["place"], "b");
-    assert_eq!(v["unsafe_witness"]["trace"], serde_json::json!(["t", "u"]));
+    for full in [true, false] {
+        let (out, v) = verify(&unsafe_net, "unsafe", full);
+        assert_eq!(out.status.code(), Some(1), "{v}");
+        assert_eq!(v["safe"], false);
+        assert_eq!(v["unsafe_witness"]["place"], "b");
+        assert_eq!(v["unsafe_witness"]["trace"], serde_json::json!(["t", "u"]));
+    }
 }
 
 #[test]

@@ -71,12 +71,12 @@ pub struct UnsafeFiring {
 /// The explored reachability graph.
 #[derive(Debug, Clone)]
 pub struct StateSpace {
-    words: usize,
-    states: Vec<u64>,
-    parent: Vec<(u32, u32)>,
-    edge_off: Vec<u32>,
-    edge_dst: Vec<u32>,
-    edge_tr: Vec<u32>,
+    pub(crate) words: usize,
+    pub(crate) states: Vec<u64>,
+    pub(crate) parent: Vec<(u32, u32)>,
+    pub(crate) edge_off: Vec<u32>,
+    pub(crate) edge_dst: Vec<u32>,
+    pub(crate) edge_tr: Vec<u32>,
     /// States with no enabled transition (under the exploration's firing rule).
     pub dead: Vec<u32>,
     /// The first 1-safety violation, if any (the offending firing is not explored further).
@@ -90,7 +90,7 @@ pub struct StateSpace {
     pub truncated: bool,
     /// Wall time of the exploration.
     pub elapsed: Duration,
-    table_bytes: usize,
+    pub(crate) table_bytes: usize,
 }
 
 const NO_PARENT: u32 = u32::MAX;
@@ -607,7 +607,7 @@ fn prefetch_line(at: &u64) {
 /// Hash of a marking: one multiply-fold per word, then a 128-bit multiply finaliser so that
 /// every bit depends on every place.
 #[inline]
-fn mix(words: &[u64]) -> u64 {
+pub(crate) fn mix(words: &[u64]) -> u64 {
     let mut h: u64 = 0x243f_6a88_85a3_08d3;
     for &w in words {
         let x = (h ^ w) as u128 * 0x9e37_79b9_7f4a_7c15u128;

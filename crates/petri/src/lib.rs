@@ -15,6 +15,7 @@ pub mod operators;
 pub mod player;
 #[cfg(feature = "test-support")]
 pub mod raw;
+pub mod reduce;
 pub mod shapes;
 pub mod template;
 pub mod verify;

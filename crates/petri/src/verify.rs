@@ -17,6 +17,7 @@ use serde::Serialize;
 use crate::explore::{ExploreOptions, StateSpace, explore};
 use crate::marking::Marking;
 use crate::net::{Interface, Net, PlaceId, TransitionId};
+use crate::reduce::{Goals, ReduceOptions, cycle_support, explore_reduced};
 
 /// The properties the verifier checks.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -145,6 +146,9 @@ pub struct RunStats {
     pub elapsed: Duration,
     /// The state bound was reached: the verdict is inconclusive.
     pub truncated: bool,
+    /// Whether the search fired stubborn sets only (partial-order reduction): `states` and
+    /// `edges` are then those of the reduced graph.
+    pub reduced: bool,
 }
 
 /// The verifier's verdict on a net.
@@ -156,6 +160,9 @@ pub struct Report {
     pub violations: Vec<Violation>,
     /// Why the verdict is inconclusive, if it is.
     pub inconclusive: Option<String>,
+    /// How the search was made, where the options asked for something it did not do (e.g.
+    /// why the partial-order reduction was not used).
+    pub notes: Vec<String>,
 }
 
 impl Report {
@@ -216,12 +223,27 @@ impl fmt::Display for Violation {
 pub struct VerifyOptions {
     /// State bound per exploration.
     pub max_states: usize,
+    /// Explore with partial-order reduction (stubborn sets, see [`crate::reduce`]); every
+    /// property is preserved (`docs/petri.md`). Off: the full reachability graph, the second
+    /// opinion.
+    pub reduction: bool,
 }
 
 impl Default for VerifyOptions {
     fn default() -> Self {
         Self {
             max_states: 5_000_000,
+            reduction: true,
+        }
+    }
+}
+
+impl VerifyOptions {
+    /// The default options with another state bound.
+    pub fn bounded(max_states: usize) -> Self {
+        Self {
+            max_states,
+            ..Self::default()
         }
     }
 }
@@ -280,13 +302,30 @@ fn structural(net: &Net, iface: &Interface) -> Vec<String> {
     errs
 }
 
+const ABORT_NOT_OBEYED: &str = "from this marking no proper final marking can be reached without waiting for an event: the Abort is not obeyed";
+
 struct Checker<'a> {
     net: &'a Net,
     iface: Interface,
     rest: Marking,
     /// For every transition: the (Begin, Abort) of each inner block it begins.
     begins_posted: Vec<Vec<(PlaceId, PlaceId)>>,
+    /// The transitions that do not wait for an event.
+    internal: Vec<TransitionId>,
+    /// Search with stubborn sets (the options ask for it and no cycle of internal firings
+    /// is possible, see [`verify`]).
+    reduce: bool,
     report: Report,
+}
+
+/// Whether `t` is enabled in `words` and fires without putting a second token on a place.
+fn fires_safely(net: &Net, words: &[u64], t: TransitionId) -> bool {
+    let has = |p: &PlaceId| words[p.index() / 64] >> (p.index() % 64) & 1 == 1;
+    net.pre(t).iter().all(has)
+        && net
+            .post(t)
+            .iter()
+            .all(|p| !has(p) || net.pre(t).contains(p))
 }
 
 impl<'a> Checker<'a> {
@@ -356,15 +395,81 @@ impl<'a> Checker<'a> {
         true
     }
 
+    /// The `(t, a)` pairs of the no-stale-abort check: internal `t` begins a block whose
+    /// Abort `a` it does not consume.
+    fn stale_pairs(&self) -> Vec<(TransitionId, PlaceId, PlaceId)> {
+        let mut pairs = Vec::new();
+        for &t in &self.internal {
+            for &(begin, abort) in &self.begins_posted[t.index()] {
+                if !self.net.pre(t).contains(&abort) {
+                    pairs.push((t, begin, abort));
+                }
+            }
+        }
+        pairs
+    }
+
+    /// The visibility classes of the reduced search (docs/petri.md): for the checks of the
+    /// outputs (clean output, proper termination's "Aborted without Abort"), every
+    /// transition that can change the interface places' marking or whether the inside is
+    /// at rest: those touching an interface place, those that can fire at rest (inputs at
+    /// rest or in the interface), those that can bring the block back to rest (no output
+    /// inside that is not a rest place); for each no-stale-abort pair `(t, a)`, `t` and
+    /// the transitions touching `a`.
+    fn visible(&self) -> Vec<Vec<TransitionId>> {
+        let net = self.net;
+        let iface = self.iface.places();
+        let mut at_rest = vec![false; net.place_count()];
+        for p in net.rest_places().iter().chain(&iface) {
+            at_rest[p.index()] = true;
+        }
+        let outputs = net
+            .transitions()
+            .map(|(t, _)| t)
+            .filter(|&t| {
+                let (pre, post) = (net.pre(t), net.post(t));
+                pre.iter().chain(post).any(|p| iface.contains(p))
+                    || pre.iter().all(|p| at_rest[p.index()])
+                    || post.iter().all(|p| at_rest[p.index()])
+            })
+            .collect();
+        let mut classes = vec![outputs];
+        for (t, _, a) in self.stale_pairs() {
+            let mut class = vec![t];
+            class.extend(
+                net.transitions()
+                    .map(|(u, _)| u)
+                    .filter(|&u| net.pre(u).contains(&a) || net.post(u).contains(&a)),
+            );
+            classes.push(class);
+        }
+        classes
+    }
+
     fn run(&mut self, input: InputMarking, opts: &VerifyOptions) {
         let init = input.marking(self.net, &self.iface);
-        let eo = ExploreOptions {
-            max_states: opts.max_states,
-            record_internal_edges: true,
-            internal_only: false,
+        let i = self.iface;
+        let explored = if self.reduce {
+            let goals = Goals {
+                visible: self.visible(),
+                quiescent: (input == InputMarking::BeginAbort).then(|| self.internal.clone()),
+                enabling: Vec::new(),
+            };
+            let ro = ReduceOptions {
+                max_states: opts.max_states,
+                goals,
+            };
+            explore_reduced(self.net, &init, &ro).map(|r| (r.space, Some(r.quiescent)))
+        } else {
+            let eo = ExploreOptions {
+                max_states: opts.max_states,
+                record_internal_edges: true,
+                internal_only: false,
+            };
+            explore(self.net, &init, &eo).map(|ss| (ss, None))
         };
-        let ss = match explore(self.net, &init, &eo) {
-            Ok(ss) => ss,
+        let (ss, quiescent) = match explored {
+            Ok(x) => x,
             Err(e) => {
                 self.report.inconclusive = Some(e.to_string());
                 return;
@@ -377,6 +482,7 @@ impl<'a> Checker<'a> {
             dead: ss.dead.len(),
             elapsed: ss.elapsed,
             truncated: ss.truncated,
+            reduced: self.reduce,
         });
         if ss.truncated {
             self.report.inconclusive = Some(format!(
@@ -384,7 +490,6 @@ impl<'a> Checker<'a> {
                 opts.max_states
             ));
         }
-        let i = self.iface;
         if let Some(u) = ss.unsafe_firing {
             let detail = format!(
                 "firing {} would put a second token on {}",
@@ -403,6 +508,11 @@ impl<'a> Checker<'a> {
             );
         }
         let abort_allowed = input == InputMarking::BeginAbort;
+        let stale = if ss.has_edges() {
+            Vec::new()
+        } else {
+            self.stale_pairs()
+        };
         for s in 0..ss.len() as u32 {
             let ok = ss.has(s, i.ok);
             let fail = ss.has(s, i.fail);
@@ -437,6 +547,29 @@ impl<'a> Checker<'a> {
             }
             // An inner block must not be begun while an Abort meant for an earlier run of it
             // is still pending (Begin and Abort together is fine: that Abort is for this run).
+            // The reduced graph keeps no edges: there the internal transitions that fire
+            // safely are the edges.
+            if !ss.has_edges() {
+                for (t, begin, abort) in stale.iter().copied() {
+                    if ss.has(s, abort) && fires_safely(self.net, ss.state_words(s), t) {
+                        let detail = format!(
+                            "{} begins {} while {} is still pending from an earlier run",
+                            self.net.transition_name(t),
+                            self.net.place_name(begin),
+                            self.net.place_name(abort)
+                        );
+                        self.violation_with_step(
+                            Property::NoStaleAbort,
+                            input,
+                            &ss,
+                            s,
+                            Some(t),
+                            detail,
+                            Vec::new(),
+                        );
+                    }
+                }
+            }
             for (_, t) in ss.internal_edges(s) {
                 for k in 0..self.begins_posted[t.index()].len() {
                     let (begin, abort) = self.begins_posted[t.index()][k];
@@ -504,9 +637,26 @@ impl<'a> Checker<'a> {
                 );
             }
         }
-        match input {
-            InputMarking::Begin => self.check_livelock(input, &ss),
-            InputMarking::BeginAbort => {
+        match (input, quiescent) {
+            // Reduced: no cycle of internal firings exists (see `verify`), so no livelock.
+            (InputMarking::Begin, Some(_)) => {}
+            (InputMarking::Begin, None) => self.check_livelock(input, &ss),
+            // Reduced: without cycles of internal firings, every internal path ends in a
+            // marking where no internal transition fires; a final marking is reachable
+            // without events from every marking exactly when each such marking is final.
+            (InputMarking::BeginAbort, Some(quiescent)) => {
+                if let Some(&bad) = quiescent.iter().find(|&&q| !finals[q as usize]) {
+                    self.violation(
+                        Property::TerminatesAfterAbort,
+                        input,
+                        &ss,
+                        bad,
+                        ABORT_NOT_OBEYED.into(),
+                        Vec::new(),
+                    );
+                }
+            }
+            (InputMarking::BeginAbort, None) => {
                 if !ss.truncated {
                     self.check_abort_termination(input, &ss, &finals);
                 }
@@ -554,7 +704,7 @@ impl<'a> Checker<'a> {
                 input,
                 ss,
                 bad,
-                "from this marking no proper final marking can be reached without waiting for an event: the Abort is not obeyed".into(),
+                ABORT_NOT_OBEYED.into(),
                 Vec::new(),
             );
         }
@@ -661,12 +811,33 @@ pub fn verify(net: &Net, iface: &Interface, opts: &VerifyOptions) -> Report {
                 .collect()
         })
         .collect();
+    let internal: Vec<TransitionId> = net
+        .transitions()
+        .filter(|(_, tr)| !tr.trigger.is_event())
+        .map(|(t, _)| t)
+        .collect();
+    let mut report = Report::default();
+    // The reduction's argument for livelocks and for termination after an abort needs
+    // every firing sequence of internal transitions to be finite (docs/petri.md).
+    let reduce = opts.reduction
+        && {
+            let support = cycle_support(net, &internal);
+            if !support.is_empty() {
+                report.notes.push(format!(
+                "partial-order reduction not used: the internal transitions {} may fire in a cycle without any event (a T-invariant over them exists); every property explored in full",
+                names(net, &support).join(", ")
+            ));
+            }
+            support.is_empty()
+        };
     let mut c = Checker {
         net,
         iface: *iface,
         rest: Marking::rest(net),
         begins_posted,
-        report: Report::default(),
+        internal,
+        reduce,
+        report,
     };
     c.run(InputMarking::Begin, opts);
     c.run(InputMarking::BeginAbort, opts);

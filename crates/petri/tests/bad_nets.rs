@@ -305,11 +305,7 @@ fn state_bound_is_reported_as_inconclusive() {
         .parallel_and(Source::label("and"), kids)
         .expect("same builder");
     let net = b.finish(p).expect("same builder");
-    let r = verify(
-        net.net(),
-        &net.interface(),
-        &VerifyOptions { max_states: 100 },
-    );
+    let r = verify(net.net(), &net.interface(), &VerifyOptions::bounded(100));
     assert!(!r.is_proved());
     let why = r.inconclusive.as_deref().expect("inconclusive");
     assert!(why.contains("state bound of 100"), "{why}");

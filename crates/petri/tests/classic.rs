@@ -70,3 +70,63 @@ fn the_philosophers_have_one_deadlock_and_the_reference_searchs_counts() {
         );
     }
 }
+
+/// The partial-order reduced search on the classic nets: the same deadlocks (the
+/// philosophers' one, with a witness that replays), 1-safety, and far fewer markings where
+/// the net is made of independent parts (`n` rings of `k` stations: `k^n` markings in full,
+/// a few per station reduced).
+#[test]
+fn the_reduced_search_keeps_the_deadlocks_and_skips_the_interleavings() {
+    use petri::reduce::{ReduceOptions, explore_reduced};
+    let reduced = |c: &ClassicNet| {
+        let opts = ReduceOptions {
+            max_states: 10_000_000,
+            goals: Default::default(),
+        };
+        let r = explore_reduced(&c.net, &c.initial, &opts).expect("explores");
+        assert!(!r.space.truncated && r.space.unsafe_firing.is_none());
+        r.space
+    };
+    for n in [2, 3, 5, 8] {
+        let c = philosophers(n);
+        let (full, red) = (explored(&c), reduced(&c));
+        assert_eq!(red.dead.len(), 1, "n = {n}");
+        assert_eq!(red.marking(red.dead[0]), full.marking(full.dead[0]));
+        let mut m = c.initial.clone();
+        for t in red.trace_to(red.dead[0]) {
+            m.fire(&c.net, t).expect("enabled");
+        }
+        assert_eq!(m, red.marking(red.dead[0]));
+        assert!(
+            red.len() <= full.len(),
+            "n = {n}: {} vs {}",
+            red.len(),
+            full.len()
+        );
+        eprintln!(
+            "philosophers({n}): {} markings reduced, {} in full",
+            red.len(),
+            full.len()
+        );
+    }
+    for (n, k) in [(2, 3), (3, 4), (5, 3), (6, 6)] {
+        let red = reduced(&independent_rings(n, k));
+        // Cycles everywhere: the proviso expands some markings fully, but no interleaving
+        // of the rings is needed.
+        assert!(red.dead.is_empty());
+        assert!(
+            red.len() <= n * k * k,
+            "{n} rings of {k}: {} markings of {}",
+            red.len(),
+            k.pow(n as u32)
+        );
+    }
+    for n in [1, 7, 100] {
+        assert_eq!(reduced(&token_ring(n)).len(), n);
+    }
+    for n in [1, 2, 10, 64] {
+        let red = reduced(&mutex(n));
+        assert!(red.dead.is_empty());
+        assert_eq!(red.len(), n + 1, "every process can enter: they conflict");
+    }
+}

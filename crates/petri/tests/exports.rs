@@ -268,7 +268,12 @@ fn run_spin(dir: &Path, name: &str, model: &str) -> Spin {
 }
 
 fn compare(dir: &Path, name: &str, net: &Net, iface: &Interface) -> (usize, usize) {
-    let r = verify(net, iface, &VerifyOptions::default());
+    // The full search: its state counts are compared with spin's (run without reduction).
+    let full = VerifyOptions {
+        reduction: false,
+        ..VerifyOptions::default()
+    };
+    let r = verify(net, iface, &full);
     let mut compared = (0, 0);
     for input in [InputMarking::Begin, InputMarking::BeginAbort] {
         let s = run_spin(
@@ -366,11 +371,7 @@ fn spin_agrees_with_the_verifier() {
         let mut b = NetBuilder::new();
         let root = common::build(&mut b, &t);
         let net = b.finish(root).expect("builds");
-        let r = verify(
-            net.net(),
-            &net.interface(),
-            &VerifyOptions { max_states: 20_000 },
-        );
+        let r = verify(net.net(), &net.interface(), &VerifyOptions::bounded(20_000));
         if r.inconclusive.is_some() || r.states() < 20 {
             continue;
         }
@@ -467,7 +468,7 @@ fn imported_nets_are_certified_only_when_they_verify() {
         Ok(_) => panic!("a mutant was certified"),
     }
     // The bound reached gives no certificate either.
-    let tight = VerifyOptions { max_states: 3 };
+    let tight = VerifyOptions::bounded(3);
     assert!(matches!(
         CertifiedNet::import(net.clone(), iface, &tight),
         Err(ImportError::NotProved(r)) if r.inconclusive.is_some()

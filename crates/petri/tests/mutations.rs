@@ -1,6 +1,7 @@
 //! Mutation tests: every single-arc mutant (an arc removed, or redirected to another place)
 //! of correct task nets goes to the verifier. Most must be rejected, each with a
-//! counterexample that replays to the bad marking. The fraction caught is printed.
+//! counterexample that replays to the bad marking, and the verifier with partial-order
+//! reduction must reach the verdicts of the full search. The fraction caught is printed.
 
 mod common;
 
@@ -75,7 +76,7 @@ fn run(name: &str, net: &Net, iface: &Interface) -> (usize, usize) {
     let ms = mutants(net);
     let mut caught = 0;
     for (what, m) in &ms {
-        let r = verify(m, iface, &VerifyOptions::default());
+        let r = common::assert_reduction_agrees(m, iface, 5_000_000);
         for input in [InputMarking::Begin, InputMarking::BeginAbort] {
             common::assert_search_modes_agree(m, &input.marking(m, iface));
         }

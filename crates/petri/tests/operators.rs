@@ -1,8 +1,54 @@
 //! Every built-in template and every operator (over abstract children, aborts racing
 //! completions included) is verified exhaustively; pinned state counts guard the semantics.
 
+mod common;
+
 use petri::operators::{Operator, verify_operator};
 use petri::{PrimitiveKind, Property};
+
+/// The partial-order reduced search reaches the full search's verdict on every template and
+/// every operator shape (over abstract children), and explores fewer markings on the
+/// shapes with parallel branches.
+#[test]
+fn the_reduced_search_agrees_on_every_template_and_operator() {
+    for k in PrimitiveKind::ALL {
+        let t = k.template();
+        let r = common::assert_reduction_agrees(&t.net, &t.interface, 1_000_000);
+        assert!(r.is_proved(), "{}: {}", k.name(), r.render_violations());
+    }
+    let child = petri::template::abstract_child()
+        .certify()
+        .expect("certified");
+    let mut fewer = 0;
+    for op in Operator::ALL {
+        for n in op.verified_arities() {
+            let net = petri::operators::with_abstract_children(op, n, &child).expect("builds");
+            let r = common::assert_reduction_agrees(net.net(), &net.interface(), 1_000_000);
+            assert!(
+                r.is_proved(),
+                "{} n={n}: {}",
+                op.name(),
+                r.render_violations()
+            );
+            let full = petri::verify(
+                net.net(),
+                &net.interface(),
+                &petri::VerifyOptions {
+                    reduction: false,
+                    ..Default::default()
+                },
+            );
+            eprintln!(
+                "operator {:<13} n={n} states reduced {:?} full {:?}",
+                op.name(),
+                r.runs.iter().map(|r| r.states).collect::<Vec<_>>(),
+                full.runs.iter().map(|r| r.states).collect::<Vec<_>>()
+            );
+            fewer += usize::from(r.states() < full.states());
+        }
+    }
+    assert!(fewer > 0, "the reduction never saved a marking");
+}
 
 #[test]
 fn every_builtin_template_is_certified() {

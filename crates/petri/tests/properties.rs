@@ -15,7 +15,9 @@ proptest! {
         let mut b = NetBuilder::new();
         let root = build(&mut b, &t);
         let net = b.finish(root).expect("same builder");
-        let r = verify(net.net(), &net.interface(), &VerifyOptions { max_states: 400_000 });
+        let r = verify(net.net(), &net.interface(), &VerifyOptions::bounded(400_000));
+        // The reduced search (the default) reaches the full search's verdicts.
+        common::assert_reduction_agrees(net.net(), &net.interface(), 400_000);
         prop_assume!(r.inconclusive.is_none());
         if std::env::var("PROP_STATS").is_ok() { eprintln!("states {} places {} proved {}", r.states(), net.net().place_count(), net.certificate().is_proved()); }
         common::check_replays(net.net(), &net.interface(), &r);

@@ -163,3 +163,45 @@ pub fn assert_search_modes_agree(net: &Net, init: &petri::Marking) {
         assert_eq!(full, skipping, "internal only: {internal_only}");
     }
 }
+
+/// Verifies `net` with and without partial-order reduction and checks that both find the
+/// same properties failed under the same input markings, that each counterexample of the
+/// reduced search replays, and (where the reduction was used) that it explored no more
+/// markings than the full search. Returns the reduced report.
+pub fn assert_reduction_agrees(net: &Net, iface: &Interface, max_states: usize) -> Report {
+    use petri::VerifyOptions;
+    use std::collections::BTreeSet;
+    let with = |reduction: bool| {
+        petri::verify(
+            net,
+            iface,
+            &VerifyOptions {
+                max_states,
+                reduction,
+            },
+        )
+    };
+    let (reduced, full) = (with(true), with(false));
+    let failed = |r: &Report| -> BTreeSet<String> {
+        r.violations
+            .iter()
+            .map(|v| format!("{} {:?}", v.property, v.input))
+            .collect()
+    };
+    if reduced.inconclusive.is_none() && full.inconclusive.is_none() {
+        assert_eq!(
+            failed(&reduced),
+            failed(&full),
+            "reduced:\n{}\nfull:\n{}",
+            reduced.render_violations(),
+            full.render_violations()
+        );
+        for (r, f) in reduced.runs.iter().zip(&full.runs) {
+            assert!(!f.reduced);
+            assert!(r.states <= f.states, "{} > {}", r.states, f.states);
+            assert_eq!(r.reduced, reduced.notes.is_empty());
+        }
+    }
+    check_replays(net, iface, &reduced);
+    reduced
+}
