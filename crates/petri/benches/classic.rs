@@ -1,8 +1,9 @@
 //! The explorer on classic nets (`petri::classic`): states/s and bytes per stored state,
 //! with internal edges recorded (as the verifier explores) and without, next to the
 //! reference depth-first search measured in the same run (`explore::reference_counts`).
-//! Each figure is the median of three runs. No reduction exists yet (issue #18): these are
-//! full searches.
+//! Each figure is the median of three runs. Then the partial-order reduced search
+//! (`reduce::explore_reduced`, deadlocks and 1-safety preserved): markings, time, the ratio
+//! of the full search's markings and time to its, and its bytes per marking.
 //!
 //! `cargo bench -p rauvi-petri --bench classic`
 
@@ -10,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use petri::classic::{ClassicNet, independent_rings, mutex, philosophers, token_ring};
 use petri::explore::{ExploreOptions, explore, reference_counts};
+use petri::reduce::{ReduceOptions, explore_reduced};
 
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
@@ -18,6 +20,7 @@ fn median(mut v: Vec<Duration>) -> Duration {
 
 fn measure(name: &str, c: &ClassicNet, reference: bool) {
     let mut line = format!("{name:<24}");
+    let mut full_no_edges = (0, Duration::ZERO);
     for edges in [true, false] {
         let opts = ExploreOptions {
             max_states: 50_000_000,
@@ -34,6 +37,9 @@ fn measure(name: &str, c: &ClassicNet, reference: bool) {
         }
         let s = last.expect("three runs");
         let t = median(times);
+        if !edges {
+            full_no_edges = (s.len(), t);
+        }
         line += &format!(
             "  {}: {:>9} states {:>6.1} M states/s {:>5.1} B/state",
             if edges { "with edges" } else { "no edges" },
@@ -53,6 +59,28 @@ fn measure(name: &str, c: &ClassicNet, reference: bool) {
             );
         }
     }
+    let opts = ReduceOptions {
+        max_states: 50_000_000,
+        goals: Default::default(),
+    };
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..3 {
+        let t = Instant::now();
+        let r = explore_reduced(&c.net, &c.initial, &opts).expect("explores");
+        times.push(t.elapsed());
+        last = Some(r);
+    }
+    let r = last.expect("three runs").space;
+    let t = median(times);
+    line += &format!(
+        "  reduced: {:>9} states in {:.1} ms (full without edges / reduced: {:.0}× the states, {:.2}× the time) {:>5.1} B/state",
+        r.len(),
+        t.as_secs_f64() * 1e3,
+        full_no_edges.0 as f64 / r.len() as f64,
+        full_no_edges.1.as_secs_f64() / t.as_secs_f64(),
+        r.memory_bytes() as f64 / r.len() as f64
+    );
     println!("{line}");
 }
 
