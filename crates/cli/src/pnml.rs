@@ -6,8 +6,9 @@
 use std::path::Path;
 
 use petri::explore::{ExploreOptions, StateSpace, explore};
+use petri::export::pnml::BeyondOne;
 use petri::reduce::{Goals, ReduceOptions, explore_reduced};
-use petri::{Marking, Net, TransitionId, VerifyOptions};
+use petri::{Marking, Net, PlaceId, TransitionId, VerifyOptions};
 use serde_json::json;
 
 use crate::{Exit, Fail};
@@ -28,7 +29,7 @@ fn names(net: &Net, ids: &[String], trace: &[TransitionId]) -> Vec<String> {
 
 /// Explores the net: the full reachability graph, or with `search.reduction` the reduced
 /// one (stubborn sets: every deadlock and the first second token are reached). Returns the
-/// graph and the transitions never enabled: in full, those no edge fires; reduced, those
+/// graph and the transitions never enabled: in full, those enabled in no marking found; reduced, those
 /// no reduced search reaches enabled, where each further search holds the transitions not
 /// yet seen in every stubborn set until one of them is enabled (`Goals::enabling`), so
 /// that it reaches one if any can be.
@@ -48,13 +49,21 @@ fn explore_pnml(
                 internal_only: false,
             },
         )?;
-        let mut fired = vec![false; net.transition_count()];
+        // Never enabled: not fired, and (for those only an unsafe firing could have
+        // enabled) not enabled in any marking found.
+        let mut seen = vec![false; net.transition_count()];
         for s in 0..space.len() as u32 {
             for (_, t) in space.internal_edges(s) {
-                fired[t.index()] = true;
+                seen[t.index()] = true;
             }
         }
-        let dead = all().filter(|t| !fired[t.index()]).collect();
+        let left: Vec<TransitionId> = all().filter(|t| !seen[t.index()]).collect();
+        let dead = left
+            .into_iter()
+            .filter(|&t| {
+                !(0..space.len() as u32).any(|s| net.pre(t).iter().all(|&p| space.has(s, p)))
+            })
+            .collect();
         return Ok((space, dead));
     }
     let run = |enabling: Vec<TransitionId>| {
@@ -102,9 +111,92 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
             format!("cannot read {}: {e}", path.display()),
         )
     })?;
-    let pnml = petri::export::from_pnml(&text)
+    let pnml = petri::export::from_pnml_any(&text)
         .map_err(|e| Fail(Exit::BadInput, format!("{}: {e}", path.display())))?;
     let net = &pnml.net;
+    let place = |p: PlaceId| {
+        let name = net.place(p).name.role.to_string();
+        match pnml.place_ids.get(p.index()) {
+            Some(id) if *id != name => format!("{name} ({id})"),
+            _ => name,
+        }
+    };
+    let beyond: Vec<String> = pnml
+        .beyond_one
+        .iter()
+        .map(|b| match *b {
+            BeyondOne::Marked { place: p, tokens } => {
+                format!("{} holds {tokens} tokens initially", place(p))
+            }
+            BeyondOne::Takes {
+                transition,
+                place: p,
+                weight,
+                ..
+            } => format!(
+                "{} takes {weight} tokens from {} (never enabled while the net is 1-safe)",
+                names(net, &pnml.transition_ids, &[transition]).remove(0),
+                place(p)
+            ),
+            BeyondOne::Puts {
+                transition,
+                place: p,
+                weight,
+                ..
+            } => format!(
+                "{} puts {weight} tokens on {} (any firing of it breaks 1-safety)",
+                names(net, &pnml.transition_ids, &[transition]).remove(0),
+                place(p)
+            ),
+        })
+        .collect();
+    // A marking of more than one token per place is beyond the explorer's bitsets: the net
+    // is not 1-safe from the start, and that is the answer.
+    if let Some((p, tokens)) = pnml.beyond_one.iter().find_map(|b| match *b {
+        BeyondOne::Marked { place: p, tokens } => Some((p, tokens)),
+        _ => None,
+    }) {
+        if json_out {
+            let v = json!({
+                "net": path.display().to_string(),
+                "places": net.place_count(),
+                "transitions": net.transition_count(),
+                "states": 0,
+                "edges": 0,
+                "truncated": false,
+                "explored": false,
+                "deadlocks": null,
+                "safe": false,
+                "unsafe_witness": { "trace": [], "place": place(p), "tokens": tokens },
+                "beyond_one_safe": beyond,
+            });
+            say!(
+                "{}",
+                serde_json::to_string_pretty(&v)
+                    .map_err(|e| Fail(Exit::BadInput, e.to_string()))?
+            );
+        } else {
+            say!(
+                "net {}: {} places, {} transitions",
+                path.display(),
+                net.place_count(),
+                net.transition_count()
+            );
+            say!(
+                "  1-safe: no: the initial marking puts {tokens} tokens on {}; not explored (the explorer reads 1-safe markings only)",
+                place(p)
+            );
+            say!("NOT 1-SAFE");
+        }
+        return Ok(Exit::Failed);
+    }
+    // The places of the file marked initially (not those standing for heavy arcs).
+    let marked = pnml.initial.iter().count()
+        - pnml
+            .beyond_one
+            .iter()
+            .filter(|b| matches!(b, BeyondOne::Puts { .. }))
+            .count();
     let (space, never_enabled) = explore_pnml(net, &pnml.initial, search)
         .map_err(|e| Fail(Exit::BadInput, format!("{}: {e}", path.display())))?;
     // The shortest witness: the exploration is breadth-first, so the first dead state found
@@ -117,12 +209,7 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
     let unsafe_firing = space.unsafe_firing.as_ref().map(|u| {
         let mut trace = names(net, &pnml.transition_ids, &space.trace_to(u.state));
         trace.extend(names(net, &pnml.transition_ids, &[u.transition]));
-        let name = net.place(u.place).name.role.to_string();
-        let place = match pnml.place_ids.get(u.place.index()) {
-            Some(id) if *id != name => format!("{name} ({id})"),
-            _ => name,
-        };
-        (trace, place)
+        (trace, place(u.place))
     });
     let dead: Vec<String> = never_enabled
         .iter()
@@ -135,7 +222,7 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
             "net": path.display().to_string(),
             "places": net.place_count(),
             "transitions": net.transition_count(),
-            "initially_marked": pnml.initial.iter().count(),
+            "initially_marked": marked,
             "states": space.len(),
             "edges": space.edge_count,
             "truncated": space.truncated,
@@ -148,6 +235,7 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
                 "place": place,
             })),
             "dead_transitions": dead,
+            "beyond_one_safe": beyond,
             "elapsed_ms": space.elapsed.as_secs_f64() * 1e3,
         });
         say!(
@@ -160,7 +248,7 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
             path.display(),
             net.place_count(),
             net.transition_count(),
-            pnml.initial.iter().count()
+            marked
         );
         say!(
             "  {}: {} states, {} edges in {:.1} ms{}",
@@ -207,6 +295,9 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
                 format!("{} ({})", dead.len(), dead.join(", "))
             }
         );
+        for b in &beyond {
+            say!("  beyond 1-safe: {b}");
+        }
         say!(
             "{}",
             if ok {

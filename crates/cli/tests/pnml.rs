@@ -217,6 +217,71 @@ fn a_mutex_is_deadlock_free_and_a_second_token_is_reported() {
     }
 }
 
+/// What a 1-safe net cannot hold is reported, not refused: an arc of weight 2 out of a
+/// transition breaks 1-safety when it fires (with its trace), one into a transition makes it
+/// dead, and two tokens in the initial marking make the net unsafe from the start.
+#[test]
+fn weights_and_markings_above_one_are_reported_as_not_one_safe() {
+    // `go` puts two tokens on `b` (two arcs); `both` needs two tokens on `a`.
+    let heavy = PtNet {
+        places: vec![("p".into(), true), ("a".into(), true), ("b".into(), false)],
+        transitions: vec![
+            ("go".into(), vec![0], vec![2, 2]),
+            ("both".into(), vec![1, 1], vec![0]),
+        ],
+    };
+    for full in [true, false] {
+        let (out, v) = verify(&heavy, "heavy", full);
+        assert_eq!(out.status.code(), Some(1), "{v}");
+        assert_eq!(v["safe"], false, "{v}");
+        assert_eq!(
+            v["unsafe_witness"]["trace"],
+            serde_json::json!(["go"]),
+            "{v}"
+        );
+        assert!(
+            v["unsafe_witness"]["place"]
+                .as_str()
+                .is_some_and(|p| p.starts_with("b (puts 2 tokens")),
+            "{v}"
+        );
+        assert_eq!(v["dead_transitions"], serde_json::json!(["both"]), "{v}");
+        assert_eq!(v["initially_marked"], 2, "{v}");
+        assert_eq!(
+            v["beyond_one_safe"].as_array().map(Vec::len),
+            Some(2),
+            "{v}"
+        );
+    }
+    let doc = |tokens: u32| {
+        format!(
+            "<pnml><net id=\"n\" type=\"http://www.pnml.org/version-2009/grammar/ptnet\"><page id=\"g\">\
+             <place id=\"p\"><initialMarking><text>{tokens}</text></initialMarking></place>\
+             <place id=\"q\"/><transition id=\"t\"/>\
+             <arc id=\"a\" source=\"p\" target=\"t\"/><arc id=\"b\" source=\"t\" target=\"q\"/>\
+             </page></net></pnml>"
+        )
+    };
+    let path = std::env::temp_dir().join(format!("rauvi-two-{}.pnml", std::process::id()));
+    for (tokens, code) in [(2, 1), (1, 1)] {
+        std::fs::write(&path, doc(tokens)).expect("write");
+        let out = Command::new(env!("CARGO_BIN_EXE_rauvi-cli"))
+            .args(["verify", path.to_str().expect("utf-8"), "--json"])
+            .output()
+            .expect("runs");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        // One token: t fires once and the net is dead (a deadlock, exit 1, but 1-safe).
+        assert_eq!(out.status.code(), Some(code), "{v}");
+        assert_eq!(v["safe"], tokens == 1, "{v}");
+        if tokens == 2 {
+            assert_eq!(v["explored"], false);
+            assert_eq!(v["unsafe_witness"]["tokens"], 2);
+            assert_eq!(v["unsafe_witness"]["place"], "p");
+        }
+    }
+    let _ = std::fs::remove_file(&path);
+}
+
 #[test]
 fn a_file_that_is_not_pnml_is_bad_input_with_why() {
     let path = std::env::temp_dir().join(format!("rauvi-garbage-{}.pnml", std::process::id()));

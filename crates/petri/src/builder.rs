@@ -128,7 +128,8 @@ pub enum Method {
     Construction,
     /// An imported net, explored exhaustively by [`crate::verify()`].
     Exhaustive {
-        /// Reachable markings explored.
+        /// Reachable markings explored (those of the partial-order reduced graph, unless
+        /// the options turned the reduction off).
         states: u64,
     },
 }

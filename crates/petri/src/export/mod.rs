@@ -7,5 +7,5 @@ pub mod promela;
 
 pub use dot::to_dot;
 pub use json::{from_json, to_json};
-pub use pnml::{from_pnml, to_pnml};
+pub use pnml::{from_pnml, from_pnml_any, to_pnml};
 pub use promela::to_promela;

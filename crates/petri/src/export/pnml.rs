@@ -9,7 +9,7 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesText, Event};
 
 use crate::marking::Marking;
-use crate::net::{LocalName, Net, Origin, OriginKind, PlaceId, Trigger, Verb};
+use crate::net::{LocalName, Net, Origin, OriginKind, PlaceId, TransitionId, Trigger, Verb};
 
 /// PNML namespace of the 2009 grammar.
 pub const NS: &str = "http://www.pnml.org/version-2009/grammar/pnml";
@@ -151,6 +151,47 @@ pub struct PnmlNet {
     pub place_ids: Vec<String>,
     /// Transition ids of the file, in transition order.
     pub transition_ids: Vec<String>,
+    /// What of the file goes beyond a 1-safe net (only [`from_pnml_any`] accepts it).
+    pub beyond_one: Vec<BeyondOne>,
+}
+
+/// Something of a P/T net that a 1-safe net cannot hold, as [`from_pnml_any`] imports it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BeyondOne {
+    /// A place marked with more than one token initially (imported with one): the net is not
+    /// 1-safe from its initial marking.
+    Marked {
+        /// The place.
+        place: PlaceId,
+        /// Its tokens in the file.
+        tokens: u64,
+    },
+    /// A transition that takes `weight` tokens from a place (an arc of weight above 1, or
+    /// several arcs): in a 1-safe marking it is never enabled. Imported as an arc of weight
+    /// 1 and an input place `never` that is never marked.
+    Takes {
+        /// The transition.
+        transition: TransitionId,
+        /// The place.
+        place: PlaceId,
+        /// The weight.
+        weight: u64,
+        /// The input place added.
+        never: PlaceId,
+    },
+    /// A transition that puts `weight` tokens on a place: every firing of it breaks
+    /// 1-safety. Imported as an arc of weight 1 and an output place `second` that is marked
+    /// from the start (so that the explorer reports the firing as unsafe, on `second`).
+    Puts {
+        /// The transition.
+        transition: TransitionId,
+        /// The place.
+        place: PlaceId,
+        /// The weight.
+        weight: u64,
+        /// The output place added.
+        second: PlaceId,
+    },
 }
 
 /// Why a PNML document could not be read.
@@ -224,6 +265,18 @@ fn is_pt(net_type: &str) -> bool {
 /// pair of nodes, a transition without an input place (enabled in every marking), and a net
 /// that does not pass [`Net::validate`].
 pub fn from_pnml(text: &str) -> Result<PnmlNet, PnmlError> {
+    read(text, false)
+}
+
+/// Reads any P/T net as [`from_pnml`] does, but accepts initial markings and arc weights
+/// above 1 (several arcs between the same nodes add up), listed in
+/// [`PnmlNet::beyond_one`] and imported so that the explorer reports the net as not 1-safe
+/// where it is not (see [`BeyondOne`]).
+pub fn from_pnml_any(text: &str) -> Result<PnmlNet, PnmlError> {
+    read(text, true)
+}
+
+fn read(text: &str, any: bool) -> Result<PnmlNet, PnmlError> {
     let mut r = Reader::from_str(text);
     r.config_mut().check_end_names = true;
     let xml_err = |r: &Reader<&[u8]>, e: &dyn std::fmt::Display| PnmlError::Xml {
@@ -393,11 +446,11 @@ pub fn from_pnml(text: &str) -> Result<PnmlNet, PnmlError> {
             "the PNML document has no <net>".into(),
         ));
     }
-    build(net_name, nodes)
+    build(net_name, nodes, any)
 }
 
-/// The net of the nodes read.
-fn build(net_name: String, nodes: Vec<Node>) -> Result<PnmlNet, PnmlError> {
+/// The net of the nodes read (`any`: weights and markings above 1 accepted).
+fn build(net_name: String, nodes: Vec<Node>, any: bool) -> Result<PnmlNet, PnmlError> {
     let mut ids: HashMap<&str, usize> = HashMap::new();
     for (k, n) in nodes.iter().enumerate() {
         if n.id.is_empty() {
@@ -462,6 +515,7 @@ fn build(net_name: String, nodes: Vec<Node>) -> Result<PnmlNet, PnmlError> {
     let mut place_of: HashMap<usize, PlaceId> = HashMap::new();
     let mut initial_places = Vec::new();
     let mut place_ids = Vec::new();
+    let mut beyond_one = Vec::new();
     for (k, n) in nodes
         .iter()
         .enumerate()
@@ -473,6 +527,13 @@ fn build(net_name: String, nodes: Vec<Node>) -> Result<PnmlNet, PnmlError> {
         match number(n, "the initial marking")? {
             0 => {}
             1 => initial_places.push(id),
+            m if any => {
+                initial_places.push(id);
+                beyond_one.push(BeyondOne::Marked {
+                    place: id,
+                    tokens: m,
+                });
+            }
             m => {
                 return Err(PnmlError::Unsupported(format!(
                     "place `{}` has initial marking {m}; only 1-safe nets (0 or 1 token) are accepted",
@@ -491,38 +552,94 @@ fn build(net_name: String, nodes: Vec<Node>) -> Result<PnmlNet, PnmlError> {
         .collect();
     let mut pre: Vec<Vec<PlaceId>> = vec![Vec::new(); transitions.len()];
     let mut post: Vec<Vec<PlaceId>> = vec![Vec::new(); transitions.len()];
-    let mut joined: HashMap<(usize, usize), &str> = HashMap::new();
+    // (source, target) → (first arc's id, weight so far).
+    let mut joined: HashMap<(usize, usize), (&str, u64)> = HashMap::new();
+    // Arcs of weight above 1, in file order: (transition index, place, weight, input?).
+    let mut heavy: Vec<(usize, PlaceId, u64, bool)> = Vec::new();
     for n in nodes.iter().filter(|n| n.kind == Kind::Arc) {
-        match number(n, "the inscription")? {
-            1 => {}
-            w => {
-                return Err(PnmlError::Unsupported(format!(
-                    "arc `{}` has weight {w}; only weight 1 is accepted",
-                    n.id
-                )));
-            }
-        }
-        let (s, t) = (resolve(&n.source, &n.id)?, resolve(&n.target, &n.id)?);
-        if let Some(first) = joined.insert((s, t), &n.id) {
+        let w = number(n, "the inscription")?;
+        if w != 1 && !any {
             return Err(PnmlError::Unsupported(format!(
-                "arcs `{first}` and `{}` both join `{}` to `{}` (a weight of 2); only weight 1 is accepted",
-                n.id, nodes[s].id, nodes[t].id
+                "arc `{}` has weight {w}; only weight 1 is accepted",
+                n.id
             )));
         }
-        match (
+        let (s, t) = (resolve(&n.source, &n.id)?, resolve(&n.target, &n.id)?);
+        let entry = joined.entry((s, t)).or_insert((n.id.as_str(), 0));
+        if entry.1 > 0 && !any {
+            return Err(PnmlError::Unsupported(format!(
+                "arcs `{}` and `{}` both join `{}` to `{}` (a weight of 2); only weight 1 is accepted",
+                entry.0, n.id, nodes[s].id, nodes[t].id
+            )));
+        }
+        let first = entry.1 == 0;
+        entry.1 += w;
+        let total = entry.1;
+        let (place, i, input) = match (
             place_of.get(&s),
             index_of.get(&t),
             index_of.get(&s),
             place_of.get(&t),
         ) {
-            (Some(&p), Some(&i), _, _) => pre[i].push(p),
-            (_, _, Some(&i), Some(&p)) => post[i].push(p),
+            (Some(&p), Some(&i), _, _) => (p, i, true),
+            (_, _, Some(&i), Some(&p)) => (p, i, false),
             _ => {
                 return Err(PnmlError::Structure(format!(
                     "arc `{}` joins `{}` to `{}`: an arc joins a place and a transition",
                     n.id, nodes[s].id, nodes[t].id
                 )));
             }
+        };
+        if first && w > 0 {
+            match input {
+                true => pre[i].push(place),
+                false => post[i].push(place),
+            }
+        }
+        if total > 1 {
+            match heavy
+                .iter_mut()
+                .find(|h| (h.0, h.1, h.3) == (i, place, input))
+            {
+                Some(h) => h.2 = total,
+                None => heavy.push((i, place, total, input)),
+            }
+        }
+    }
+    // The places that stand for what a 1-safe net cannot hold (see `BeyondOne`).
+    for &(i, place, weight, input) in &heavy {
+        let (what, id) = match input {
+            true => (
+                "needs",
+                format!("{}#needs{weight}", place_ids[place.index()]),
+            ),
+            false => ("puts", format!("{}#puts{weight}", place_ids[place.index()])),
+        };
+        let name = format!(
+            "{} ({what} {weight} tokens: `{}`)",
+            net.place(place).name.role,
+            nodes[transitions[i]].id
+        );
+        let extra = net.add_place(o, LocalName::new(name));
+        place_ids.push(id);
+        let transition = TransitionId(i as u32);
+        if input {
+            pre[i].push(extra);
+            beyond_one.push(BeyondOne::Takes {
+                transition,
+                place,
+                weight,
+                never: extra,
+            });
+        } else {
+            post[i].push(extra);
+            initial_places.push(extra);
+            beyond_one.push(BeyondOne::Puts {
+                transition,
+                place,
+                weight,
+                second: extra,
+            });
         }
     }
     let mut transition_ids = Vec::new();
@@ -555,5 +672,6 @@ fn build(net_name: String, nodes: Vec<Node>) -> Result<PnmlNet, PnmlError> {
         initial,
         place_ids,
         transition_ids,
+        beyond_one,
     })
 }
