@@ -5,6 +5,7 @@
 //! Architecture invariant: this crate knows nothing about MCL, vehicles or transports.
 
 pub mod builder;
+pub mod certificate;
 pub mod classic;
 pub mod explore;
 pub mod export;
@@ -20,10 +21,8 @@ pub mod shapes;
 pub mod template;
 pub mod verify;
 
-pub use builder::{
-    BuildError, Certificate, CertifiedNet, Finding, ImportError, Method, NetBuilder, Source,
-    TaskNet,
-};
+pub use builder::{BuildError, NetBuilder, Source, TaskNet};
+pub use certificate::{Certificate, CertifiedNet, Finding, ImportError, Method};
 pub use marking::Marking;
 pub use net::{
     Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TaskOutcome, TransitionId, Trigger,

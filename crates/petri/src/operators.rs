@@ -4,7 +4,8 @@
 
 use serde::Serialize;
 
-use crate::builder::{BuildError, CertifiedNet, NetBuilder, Source, TaskNet};
+use crate::builder::{BuildError, NetBuilder, Source, TaskNet};
+use crate::certificate::CertifiedNet;
 use crate::template::{CertifiedTemplate, abstract_child};
 use crate::verify::{Report, VerifyOptions, verify};
 

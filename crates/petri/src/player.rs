@@ -19,7 +19,7 @@ use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashMap};
 
 use serde::Serialize;
 
-use crate::builder::CertifiedNet;
+use crate::certificate::CertifiedNet;
 use crate::marking::Marking;
 use crate::net::{
     Action, Arg, Interface, Net, PlaceId, TaskId, TaskOutcome, TransitionId, Trigger,

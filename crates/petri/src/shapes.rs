@@ -1,6 +1,7 @@
 //! Reference shapes of composed nets, shared by benchmarks, examples and tests.
 
-use crate::builder::{BuildError, CertifiedNet, NetBuilder, Source, TaskNet};
+use crate::builder::{BuildError, NetBuilder, Source, TaskNet};
+use crate::certificate::CertifiedNet;
 use crate::net::Arg;
 use crate::template::PrimitiveKind;
 
