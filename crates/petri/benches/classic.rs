@@ -13,9 +13,17 @@ use petri::classic::{ClassicNet, independent_rings, mutex, philosophers, token_r
 use petri::explore::{ExploreOptions, explore, reference_counts};
 use petri::reduce::{ReduceOptions, explore_reduced};
 
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
+/// Runs `search` three times: the last result and the median time.
+fn median_of_three<T>(mut search: impl FnMut() -> T) -> (T, Duration) {
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..3 {
+        let t = Instant::now();
+        last = Some(search());
+        times.push(t.elapsed());
+    }
+    times.sort();
+    (last.expect("three runs"), times[1])
 }
 
 fn measure(name: &str, c: &ClassicNet, reference: bool) {
@@ -27,16 +35,7 @@ fn measure(name: &str, c: &ClassicNet, reference: bool) {
             record_internal_edges: edges,
             internal_only: false,
         };
-        let mut times = Vec::new();
-        let mut last = None;
-        for _ in 0..3 {
-            let t = Instant::now();
-            let s = explore(&c.net, &c.initial, &opts).expect("explores");
-            times.push(t.elapsed());
-            last = Some(s);
-        }
-        let s = last.expect("three runs");
-        let t = median(times);
+        let (s, t) = median_of_three(|| explore(&c.net, &c.initial, &opts).expect("explores"));
         if !edges {
             full_no_edges = (s.len(), t);
         }
@@ -63,16 +62,8 @@ fn measure(name: &str, c: &ClassicNet, reference: bool) {
         max_states: 50_000_000,
         goals: Default::default(),
     };
-    let mut times = Vec::new();
-    let mut last = None;
-    for _ in 0..3 {
-        let t = Instant::now();
-        let r = explore_reduced(&c.net, &c.initial, &opts).expect("explores");
-        times.push(t.elapsed());
-        last = Some(r);
-    }
-    let r = last.expect("three runs").space;
-    let t = median(times);
+    let (r, t) = median_of_three(|| explore_reduced(&c.net, &c.initial, &opts).expect("explores"));
+    let r = r.space;
     line += &format!(
         "  reduced: {:>9} states in {:.1} ms (full without edges / reduced: {:.0}× the states, {:.2}× the time) {:>5.1} B/state",
         r.len(),

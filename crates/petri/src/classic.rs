@@ -14,8 +14,9 @@ pub struct ClassicNet {
     pub initial: Marking,
 }
 
-/// Builds a net from places (name, marked) and transitions (name, inputs, outputs).
-fn build(
+/// Builds a net from places (name, marked) and transitions (name, inputs, outputs), all
+/// internal.
+pub(crate) fn build(
     name: &str,
     places: &[(String, bool)],
     transitions: &[(String, Vec<usize>, Vec<usize>)],

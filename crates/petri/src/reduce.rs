@@ -11,10 +11,15 @@
 //! - **D2** `T` holds an enabled transition when one is enabled.
 //!
 //! D1 and D2 preserve every reachable deadlock. The other properties are preserved by
-//! adding to `T` what a path to a bad marking must fire (an *up-set*), by the cycle proviso,
-//! or by expanding fully (see [`Goals`], and `docs/petri.md` for the argument).
+//! *visibility classes* (a set holding an enabled transition of a class holds the class),
+//! by adding to `T` what a path to a sought marking must fire (an *up-set*: the quiescence
+//! and enabling goals), and by the cycle proviso on terminal strongly connected components
+//! (see [`Goals`], and `docs/petri.md` for the argument).
 
 use std::time::Instant;
+
+use hashbrown::HashTable;
+use hashbrown::hash_table::Entry;
 
 use crate::explore::{ExploreError, MAX_PLACES, StateSpace, UnsafeFiring, mix};
 use crate::marking::Marking;
@@ -303,44 +308,6 @@ impl Closure {
     }
 }
 
-/// Open-addressing set of the markings found, as indices into the arena (stored `+ 1`).
-struct Index {
-    slots: Vec<u32>,
-    len: usize,
-}
-
-impl Index {
-    fn find(&self, arena: &[u64], w: usize, m: &[u64], h: u64) -> Result<u32, usize> {
-        let mask = self.slots.len() - 1;
-        let mut i = h as usize & mask;
-        loop {
-            match self.slots[i] {
-                0 => return Err(i),
-                s => {
-                    let s = s - 1;
-                    if &arena[s as usize * w..(s as usize + 1) * w] == m {
-                        return Ok(s);
-                    }
-                }
-            }
-            i = (i + 1) & mask;
-        }
-    }
-    fn grow(&mut self, arena: &[u64], w: usize) {
-        let mut slots = vec![0u32; self.slots.len() * 2];
-        let mask = slots.len() - 1;
-        for &s in self.slots.iter().filter(|&&s| s != 0) {
-            let at = (s - 1) as usize * w;
-            let mut i = mix(&arena[at..at + w]) as usize & mask;
-            while slots[i] != 0 {
-                i = (i + 1) & mask;
-            }
-            slots[i] = s;
-        }
-        self.slots = slots;
-    }
-}
-
 /// The search in progress.
 struct Search<'a> {
     c: Compiled,
@@ -349,7 +316,8 @@ struct Search<'a> {
     max_states: usize,
     arena: Vec<u64>,
     parent: Vec<(u32, u32)>,
-    index: Index,
+    /// The markings found, as their indices into `arena`.
+    index: HashTable<u32>,
     /// The reduced graph's edges, as (source, transition, target), in the order fired.
     edges: Vec<(u32, u32, u32)>,
     dead: Vec<u32>,
@@ -397,22 +365,22 @@ impl Search<'_> {
         for k in 0..w {
             self.next[k] = (self.m[k] & !pre[k]) | post[k];
         }
-        let h = mix(&self.next);
-        let dst = match self.index.find(&self.arena, w, &self.next, h) {
-            Ok(d) => d,
-            Err(_) if self.parent.len() >= self.max_states => {
+        let arena = &self.arena;
+        let at = |i: u32| &arena[i as usize * w..(i as usize + 1) * w];
+        let dst = match self
+            .index
+            .entry(mix(&self.next), |&i| at(i) == self.next, |&i| mix(at(i)))
+        {
+            Entry::Occupied(e) => *e.get(),
+            Entry::Vacant(_) if self.parent.len() >= self.max_states => {
                 self.truncated = true;
                 return;
             }
-            Err(slot) => {
+            Entry::Vacant(e) => {
                 let d = self.parent.len() as u32;
-                self.index.slots[slot] = d + 1;
-                self.index.len += 1;
+                e.insert(d);
                 self.arena.extend_from_slice(&self.next);
                 self.parent.push((s as u32, t));
-                if self.index.len * 2 > self.index.slots.len() {
-                    self.index.grow(&self.arena, w);
-                }
                 d
             }
         };
@@ -667,14 +635,8 @@ pub fn explore_reduced(
     for (k, x) in initial.words().iter().enumerate().take(w) {
         init[k] = *x;
     }
-    let mut index = Index {
-        slots: vec![0; 1024],
-        len: 0,
-    };
-    if let Err(slot) = index.find(&init, w, &init, mix(&init)) {
-        index.slots[slot] = 1;
-        index.len = 1;
-    }
+    let mut index = HashTable::new();
+    index.insert_unique(mix(&init), 0, |_| mix(&init));
     let mut s = Search {
         c,
         goals: &opts.goals,
@@ -729,7 +691,7 @@ pub fn explore_reduced(
     let lookups = s.edges.len() as u64;
     let space = StateSpace {
         words: w,
-        table_bytes: s.index.slots.len() * 4 + s.edges.capacity() * 12,
+        table_bytes: s.index.allocation_size() + s.edges.capacity() * 12,
         states: s.arena,
         parent: s.parent,
         edge_off: Vec::new(),
@@ -823,90 +785,61 @@ pub fn cycle_support(net: &Net, internal: &[TransitionId]) -> Vec<TransitionId> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::net::{LocalName, Origin, OriginKind, Trigger};
+    use crate::classic::build;
+
+    /// An internal-only net from place names (marked or not) and transitions (name,
+    /// input and output place indices).
+    fn net(places: &[(&str, bool)], transitions: &[(&str, &[usize], &[usize])]) -> (Net, Marking) {
+        let places: Vec<(String, bool)> = places.iter().map(|&(p, m)| (p.into(), m)).collect();
+        let transitions: Vec<_> = transitions
+            .iter()
+            .map(|&(t, pre, post)| (t.to_owned(), pre.to_vec(), post.to_vec()))
+            .collect();
+        let c = build("test", &places, &transitions);
+        (c.net, c.initial)
+    }
 
     /// A ring that cycles for ever beside a process whose second step puts a second token
     /// on a place. The stubborn sets pick the ring (its transitions come first) and would
     /// never advance the process: only the cycle proviso finds the unsafe firing.
     #[test]
     fn the_cycle_proviso_finds_what_a_cycling_neighbour_would_hide() {
-        let mut net = Net::new();
-        let o = net.add_origin(Origin {
-            label: "ignoring".into(),
-            kind: OriginKind::Structure,
-            span: None,
-            parent: None,
-        });
-        let p: Vec<PlaceId> = ["a0", "a1", "b0", "b1", "x"]
-            .iter()
-            .map(|n| net.add_place(o, LocalName::new(*n)))
-            .collect();
-        let arcs = [
-            ("ring0", [p[0]], [p[1]]),
-            ("ring1", [p[1]], [p[0]]),
-            ("step", [p[2]], [p[3]]),
-            ("clash", [p[3]], [p[4]]),
-        ];
-        for (name, pre, post) in arcs {
-            net.add_transition(
-                o,
-                LocalName::new(name),
-                Trigger::Internal,
-                None,
-                &pre,
-                &post,
-            );
-        }
-        let mut init = Marking::empty(net.place_count());
-        for k in [0, 2, 4] {
-            init.insert(p[k]);
-        }
+        let (net, init) = net(
+            &[
+                ("a0", true),
+                ("a1", false),
+                ("b0", true),
+                ("b1", false),
+                ("x", true),
+            ],
+            &[
+                ("ring0", &[0], &[1]),
+                ("ring1", &[1], &[0]),
+                ("step", &[2], &[3]),
+                ("clash", &[3], &[4]),
+            ],
+        );
         let opts = ReduceOptions {
             max_states: 100,
             goals: Goals::default(),
         };
         let r = explore_reduced(&net, &init, &opts).expect("explores");
         let u = r.space.unsafe_firing.expect("the second token is found");
-        assert_eq!(net.transition_name(u.transition), "ignoring.clash");
+        assert_eq!(net.transition_name(u.transition), "test.clash");
         assert!(r.full_expansions > 0);
     }
 
     #[test]
     fn a_loop_of_internal_steps_is_a_cycle_support_and_a_chain_is_not() {
-        let mut net = Net::new();
-        let o = net.add_origin(Origin {
-            label: "loops".into(),
-            kind: OriginKind::Structure,
-            span: None,
-            parent: None,
-        });
-        let p: Vec<PlaceId> = (0..4)
-            .map(|k| net.add_place(o, LocalName::new(format!("p{k}"))))
-            .collect();
-        let chain = net.add_transition(
-            o,
-            LocalName::new("chain"),
-            Trigger::Internal,
-            None,
-            &[p[0]],
-            &[p[1]],
+        let (net, _) = net(
+            &[("p0", false), ("p1", false), ("p2", false), ("p3", false)],
+            &[
+                ("chain", &[0], &[1]),
+                ("go", &[2], &[3]),
+                ("back", &[3], &[2]),
+            ],
         );
-        let go = net.add_transition(
-            o,
-            LocalName::new("go"),
-            Trigger::Internal,
-            None,
-            &[p[2]],
-            &[p[3]],
-        );
-        let back = net.add_transition(
-            o,
-            LocalName::new("back"),
-            Trigger::Internal,
-            None,
-            &[p[3]],
-            &[p[2]],
-        );
+        let [chain, go, back] = [0, 1, 2].map(TransitionId);
         assert_eq!(cycle_support(&net, &[chain]), vec![]);
         assert_eq!(cycle_support(&net, &[chain, go, back]), vec![go, back]);
         // Without `back` among them (an event, say), `go` alone cannot cycle.

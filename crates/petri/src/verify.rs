@@ -308,7 +308,8 @@ struct Checker<'a> {
     net: &'a Net,
     iface: Interface,
     rest: Marking,
-    /// For every transition: the (Begin, Abort) of each inner block it begins.
+    /// For every transition: the (Begin, Abort) of each inner block it begins without
+    /// taking that Abort (where a pending Abort would be stale).
     begins_posted: Vec<Vec<(PlaceId, PlaceId)>>,
     /// The transitions that do not wait for an event.
     internal: Vec<TransitionId>,
@@ -401,12 +402,42 @@ impl<'a> Checker<'a> {
         let mut pairs = Vec::new();
         for &t in &self.internal {
             for &(begin, abort) in &self.begins_posted[t.index()] {
-                if !self.net.pre(t).contains(&abort) {
-                    pairs.push((t, begin, abort));
-                }
+                pairs.push((t, begin, abort));
             }
         }
         pairs
+    }
+
+    /// Checks that `t`, firing in `s`, does not begin a block while its Abort from an
+    /// earlier run is pending (`(begin, abort)` one of `t`'s `begins_posted`).
+    #[allow(clippy::too_many_arguments)]
+    fn check_stale(
+        &mut self,
+        input: InputMarking,
+        ss: &StateSpace,
+        s: u32,
+        t: TransitionId,
+        begin: PlaceId,
+        abort: PlaceId,
+    ) {
+        if !ss.has(s, abort) {
+            return;
+        }
+        let detail = format!(
+            "{} begins {} while {} is still pending from an earlier run",
+            self.net.transition_name(t),
+            self.net.place_name(begin),
+            self.net.place_name(abort)
+        );
+        self.violation_with_step(
+            Property::NoStaleAbort,
+            input,
+            ss,
+            s,
+            Some(t),
+            detail,
+            Vec::new(),
+        );
     }
 
     /// The visibility classes of the reduced search (docs/petri.md): for the checks of the
@@ -552,44 +583,14 @@ impl<'a> Checker<'a> {
             if !ss.has_edges() {
                 for (t, begin, abort) in stale.iter().copied() {
                     if ss.has(s, abort) && fires_safely(self.net, ss.state_words(s), t) {
-                        let detail = format!(
-                            "{} begins {} while {} is still pending from an earlier run",
-                            self.net.transition_name(t),
-                            self.net.place_name(begin),
-                            self.net.place_name(abort)
-                        );
-                        self.violation_with_step(
-                            Property::NoStaleAbort,
-                            input,
-                            &ss,
-                            s,
-                            Some(t),
-                            detail,
-                            Vec::new(),
-                        );
+                        self.check_stale(input, &ss, s, t, begin, abort);
                     }
                 }
             }
             for (_, t) in ss.internal_edges(s) {
                 for k in 0..self.begins_posted[t.index()].len() {
                     let (begin, abort) = self.begins_posted[t.index()][k];
-                    if ss.has(s, abort) && !self.net.pre(t).contains(&abort) {
-                        let detail = format!(
-                            "{} begins {} while {} is still pending from an earlier run",
-                            self.net.transition_name(t),
-                            self.net.place_name(begin),
-                            self.net.place_name(abort)
-                        );
-                        self.violation_with_step(
-                            Property::NoStaleAbort,
-                            input,
-                            &ss,
-                            s,
-                            Some(t),
-                            detail,
-                            Vec::new(),
-                        );
-                    }
+                    self.check_stale(input, &ss, s, t, begin, abort);
                 }
             }
         }
@@ -808,6 +809,7 @@ pub fn verify(net: &Net, iface: &Interface, opts: &VerifyOptions) -> Report {
             net.post(t)
                 .iter()
                 .filter_map(|&p| abort_of_begin[p.index()].map(|a| (p, a)))
+                .filter(|(_, a)| !net.pre(t).contains(a))
                 .collect()
         })
         .collect();
