@@ -36,8 +36,9 @@ pub use architecture::{Architecture, Driver, Ended, Request, Running, spawn};
 pub use binding::{BindError, Bindings, Missing, Provider, Route, bind};
 pub use executive::{ExecError, Executive, FaultPolicy, Notice};
 pub use link::{
-    ArchitectureLink, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, HELLO, Incoming, OperatorLink,
-    QUEUE, SUPERVISION_PERIOD,
+    ArchitectureLink, ArchitectureServices, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, HELLO,
+    Incoming, MAX_NOTIFIERS, OperatorLink, OperatorServices, QUEUE, SUPERVISION_PERIOD,
+    architecture_services, operator_services,
 };
 pub use messages::{
     ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,

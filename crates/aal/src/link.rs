@@ -45,10 +45,13 @@ pub const HELLO: EventId = EventId::new(4);
 /// Queued messages per subscriber: a burst larger than this is an error, never a silent loss.
 pub const QUEUE: usize = 1024;
 
-/// The operators' services: commands, and the executive's wake-up.
-struct OperatorServices {
-    commands: PubSubService<Ipc, OperatorMsg, ()>,
-    wake: EventService<Ipc>,
+/// The operators' services: commands, and the executive's wake-up (public for a gateway that
+/// carries them to another host, which must open them exactly as the links do).
+pub struct OperatorServices {
+    /// `rauvi/aal/operator`.
+    pub commands: PubSubService<Ipc, OperatorMsg, ()>,
+    /// `rauvi/aal/wake`.
+    pub wake: EventService<Ipc>,
 }
 
 /// The executive's wake-up, notified by every architecture and operator of the domain.
@@ -66,7 +69,8 @@ fn wake_service(node: &Node<Ipc>) -> Result<EventService<Ipc>, Error> {
 /// Architectures and operators that may be connected to one executive at a time.
 pub const MAX_NOTIFIERS: usize = 64;
 
-fn operator_services(node: &Node<Ipc>) -> Result<OperatorServices, Error> {
+/// Opens (or creates) the operators' services of `node`'s domain.
+pub fn operator_services(node: &Node<Ipc>) -> Result<OperatorServices, Error> {
     Ok(OperatorServices {
         commands: node
             .service_builder(
@@ -114,13 +118,21 @@ impl OperatorLink {
     }
 }
 
-struct Services {
-    actions: PubSubService<Ipc, ActionMsg, ()>,
-    actions_ready: EventService<Ipc>,
-    events: PubSubService<Ipc, EventMsg, ()>,
-    events_ready: EventService<Ipc>,
-    hello: PubSubService<Ipc, Hello, ()>,
-    wake: EventService<Ipc>,
+/// One architecture's services (public for a gateway that carries them to another host, which
+/// must open them exactly as the links do).
+pub struct ArchitectureServices {
+    /// `rauvi/aal/A/actions`.
+    pub actions: PubSubService<Ipc, ActionMsg, ()>,
+    /// `rauvi/aal/A/actions_ready`: [`DATA`] and [`HELLO`] to the architecture.
+    pub actions_ready: EventService<Ipc>,
+    /// `rauvi/aal/A/events`.
+    pub events: PubSubService<Ipc, EventMsg, ()>,
+    /// `rauvi/aal/A/events_ready`: [`HEARTBEAT`] and [`DEAD`] to the executive.
+    pub events_ready: EventService<Ipc>,
+    /// `rauvi/aal/A/hello`.
+    pub hello: PubSubService<Ipc, Hello, ()>,
+    /// `rauvi/aal/wake`, the executive's one wake-up.
+    pub wake: EventService<Ipc>,
 }
 
 fn name(architecture: &str, what: &str) -> Result<ServiceName, Error> {
@@ -145,7 +157,11 @@ fn port_err(e: impl std::error::Error + Send + Sync + 'static) -> Error {
     Error::iox("creating a port", e)
 }
 
-fn services(node: &Node<Ipc>, architecture: &str) -> Result<Services, Error> {
+/// Opens (or creates) the services of `architecture` in `node`'s domain.
+pub fn architecture_services(
+    node: &Node<Ipc>,
+    architecture: &str,
+) -> Result<ArchitectureServices, Error> {
     check_architecture(architecture)?;
     fn pubsub_err(e: impl std::error::Error + Send + Sync + 'static) -> Error {
         Error::iox("opening a publish-subscribe service", e)
@@ -153,7 +169,7 @@ fn services(node: &Node<Ipc>, architecture: &str) -> Result<Services, Error> {
     fn event_err(e: impl std::error::Error + Send + Sync + 'static) -> Error {
         Error::iox("opening an event service", e)
     }
-    Ok(Services {
+    Ok(ArchitectureServices {
         actions: node
             .service_builder(&name(architecture, "actions")?)
             .publish_subscribe::<ActionMsg>()
@@ -217,7 +233,7 @@ pub struct ArchitectureLink {
     wake: Notifier<Ipc>,
     hello: Publisher<Ipc, Hello, ()>,
     seq: u64,
-    _services: Services,
+    _services: ArchitectureServices,
     _node: Arc<Node<Ipc>>,
 }
 
@@ -228,7 +244,7 @@ impl ArchitectureLink {
         architecture: &str,
         primitives: &[&str],
     ) -> Result<Self, Error> {
-        let s = services(&node, architecture)?;
+        let s = architecture_services(&node, architecture)?;
         let hello = Hello::new(architecture, primitives)?;
         let link = Self {
             architecture: architecture.to_owned(),
@@ -424,7 +440,7 @@ struct Peer {
     unwoken: bool,
     dead: bool,
     silent: bool,
-    _services: Services,
+    _services: ArchitectureServices,
 }
 
 impl Peer {
@@ -491,7 +507,7 @@ impl ExecutiveLink {
     ) -> Result<Self, Error> {
         let mut peers = Vec::new();
         for &a in architectures {
-            let s = services(&node, a)?;
+            let s = architecture_services(&node, a)?;
             peers.push(Peer {
                 architecture: a.to_owned(),
                 actions: s.actions.publisher_builder().create().map_err(port_err)?,

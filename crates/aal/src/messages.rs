@@ -5,6 +5,7 @@ use std::borrow::Cow;
 use iceoryx2::prelude::ZeroCopySend;
 use petri::net::{Action, Arg, Net, TaskId, TaskOutcome, Verb};
 use petri::player::Input;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::Error;
 
@@ -68,6 +69,21 @@ impl<const N: usize> FixedStr<N> {
     }
 }
 
+// On a byte stream (the Zenoh gateway) a fixed string is its text: a peer's string that does
+// not fit, or holds a NUL, is refused rather than cut.
+impl<const N: usize> Serialize for FixedStr<N> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de, const N: usize> Deserialize<'de> for FixedStr<N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = Cow::<'de, str>::deserialize(d)?;
+        Self::new(&s).map_err(serde::de::Error::custom)
+    }
+}
+
 impl<const N: usize> std::fmt::Debug for FixedStr<N> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{:?}", self.as_str())
@@ -88,7 +104,7 @@ pub mod arg_kind {
 
 /// One argument of an action.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 pub struct ArgMsg {
     /// One of [`arg_kind`].
     pub kind: u8,
@@ -159,7 +175,7 @@ fn verb_code(v: Verb) -> u8 {
 
 /// An action: enable or disable a primitive instance, or run a command.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 pub struct ActionMsg {
     /// Per link, from 1.
     pub seq: u64,
@@ -276,7 +292,7 @@ impl ActionMsg {
 
 /// An event from an architecture about a task instance.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 pub struct EventMsg {
     /// Per link, from 1.
     pub seq: u64,
@@ -371,6 +387,37 @@ impl Hello {
     }
 }
 
+/// A hello on a byte stream: the used primitives only.
+#[derive(Serialize, Deserialize)]
+struct HelloWire<'a> {
+    architecture: Name,
+    pid: u32,
+    #[serde(borrow)]
+    primitives: Vec<Cow<'a, str>>,
+}
+
+impl Serialize for Hello {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        HelloWire {
+            architecture: self.architecture,
+            pid: self.pid,
+            primitives: self.primitives().map(Cow::Borrowed).collect(),
+        }
+        .serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Hello {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let w = HelloWire::deserialize(d)?;
+        let names: Vec<&str> = w.primitives.iter().map(|p| p.as_ref()).collect();
+        let mut hello =
+            Hello::new(w.architecture.as_str(), &names).map_err(serde::de::Error::custom)?;
+        hello.pid = w.pid;
+        Ok(hello)
+    }
+}
+
 /// Operator commands on the wire.
 pub mod operator {
     /// Stop firing; inputs are queued.
@@ -383,10 +430,11 @@ pub mod operator {
 
 /// A command from an operator (HMI, `rauvi-cli`, a supervisor).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, Serialize, Deserialize)]
 pub struct OperatorMsg {
     /// One of [`operator`].
     pub command: u8,
+    #[serde(skip)]
     _pad: [u8; 7],
     /// Who sent it, for the trace.
     pub who: Name,

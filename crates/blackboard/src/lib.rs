@@ -59,7 +59,9 @@ pub type Nanos = u64;
 
 /// What comes with every value.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct Header {
     /// When the value was true, on the producer's clock.
     pub stamp: Nanos,
@@ -72,7 +74,9 @@ pub struct Header {
 
 /// A value with its header, as stored in the blackboard.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct Stamped<T: ZeroCopySend> {
     /// Stamp, sequence number, writer.
     pub header: Header,
@@ -505,6 +509,19 @@ impl<T: State> BoardWriter<T> {
             value,
         });
         self.seq
+    }
+
+    /// Writes `stamped` as it is, header included: for a relay (the Zenoh gateway) that
+    /// mirrors another host's producer, so that readers see the origin's stamp, sequence and
+    /// incarnation. The relay is the one writer of its host's copy.
+    pub fn relay(&mut self, stamped: Stamped<T>) {
+        self.seq = stamped.header.seq;
+        self.handle.update_with_copy(stamped);
+    }
+
+    /// The incarnation this writer stamps its own updates with.
+    pub fn incarnation(&self) -> u64 {
+        self.incarnation
     }
 
     /// The last sequence number published.

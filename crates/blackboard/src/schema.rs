@@ -8,7 +8,9 @@ pub const VEHICLE: &str = "vehicle";
 
 /// The navigation estimate as the blackboard holds it.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct NavRecord {
     /// Position (NED, m).
     pub position: [f64; 3],
@@ -31,7 +33,9 @@ pub const NAV: Key<NavRecord> = Key::new(1, "nav");
 
 /// The latest camera detection, placed on the seabed.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct TargetRecord {
     /// Where it is (north, east in the mission frame, m): the image centroid projected on
     /// the seabed with the navigation estimate and the altitude.
@@ -51,7 +55,9 @@ pub const SIM: &str = "sim";
 
 /// The simulated world's ground truth as the blackboard holds it.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct TruthRecord {
     /// `CLOCK_MONOTONIC` at the simulation's time zero (ns): the time base every process of
     /// a distributed run shares.

@@ -36,7 +36,9 @@ fn err<E: std::error::Error + Send + Sync + 'static>(what: &'static str) -> impl
 
 /// A reading on the wire.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct ReadingMsg {
     /// 1 DVL, 2 depth, 3 AHRS, 4 USBL, 5 altimeter, 7 arm, 8 safety, 9 GPS (6 was the
     /// camera's detections from ground truth; frames have their own service).
@@ -174,7 +176,9 @@ impl ReadingMsg {
 
 /// An actuator command on the wire.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct CommandMsg {
     /// 1 thrusters, 2 arm joint velocities, 3 jaw velocity, 4 lights, 5 camera recording.
     pub kind: u32,
@@ -199,7 +203,9 @@ impl CommandMsg {
 
 /// A camera frame's header on the wire; the payload is its `width × height` grey levels.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, serde::Serialize, serde::Deserialize,
+)]
 pub struct ImageHeader {
     /// When it was exposed (ns).
     pub stamp: u64,
@@ -209,18 +215,24 @@ pub struct ImageHeader {
     pub height: u32,
 }
 
-struct Services {
-    readings: PubSubService<Ipc, ReadingMsg, ()>,
-    images: PubSubService<Ipc, [u8], ImageHeader>,
-    commands: PubSubService<Ipc, CommandMsg, ()>,
+/// The simulator's services (public for a gateway that carries them to another host, which
+/// must open them exactly as the drivers do).
+pub struct SimServices {
+    /// `rauvi/sim/readings`.
+    pub readings: PubSubService<Ipc, ReadingMsg, ()>,
+    /// `rauvi/sim/images`.
+    pub images: PubSubService<Ipc, [u8], ImageHeader>,
+    /// `rauvi/sim/commands`.
+    pub commands: PubSubService<Ipc, CommandMsg, ()>,
 }
 
 /// Frames a subscriber holds before the oldest is dropped (the vision reads the latest).
 const IMAGE_BUFFER: usize = 4;
 
-fn services(node: &Node<Ipc>) -> Result<Services, IpcError> {
+/// Opens (or creates) the simulator's services of `node`'s domain.
+pub fn sim_services(node: &Node<Ipc>) -> Result<SimServices, IpcError> {
     let name = |n: &str| ServiceName::new(n).map_err(err("service name"));
-    Ok(Services {
+    Ok(SimServices {
         readings: node
             .service_builder(&name("rauvi/sim/readings")?)
             .publish_subscribe::<ReadingMsg>()
@@ -263,14 +275,14 @@ pub struct SimNodeTask {
     steps: u64,
     /// Transport errors (the simulator goes on).
     pub errors: u64,
-    _services: Services,
+    _services: SimServices,
     _node: Arc<Node<Ipc>>,
 }
 
 impl SimNodeTask {
     /// The task for `sim` (its readings tapped here) on `node`.
     pub fn new(sim: SharedSim, node: Arc<Node<Ipc>>) -> Result<Self, IpcError> {
-        let s = services(&node)?;
+        let s = sim_services(&node)?;
         let period = {
             let mut d = lock(&sim);
             d.tap();
@@ -391,7 +403,7 @@ struct Wire {
     images: Option<Subscriber<Ipc, [u8], ImageHeader>>,
     commands: Publisher<Ipc, CommandMsg, ()>,
     clock: Arc<dyn runtime::Clock>,
-    _services: Services,
+    _services: SimServices,
     _node: Arc<Node<Ipc>>,
 }
 
@@ -401,7 +413,7 @@ impl Wire {
         clock: Arc<dyn runtime::Clock>,
         images: bool,
     ) -> Result<Self, IpcError> {
-        let s = services(&node)?;
+        let s = sim_services(&node)?;
         Ok(Self {
             readings: s
                 .readings

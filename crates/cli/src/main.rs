@@ -30,6 +30,7 @@ macro_rules! say_part {
 }
 
 mod campaign;
+mod hosts;
 mod inspect;
 mod pnml;
 mod run;

@@ -156,7 +156,15 @@ enum Side {
     /// In this process, with the executive (lockstep or real time).
     InProcess,
     /// In another process on this domain (`rauvi-cli node architectures`); wait this long.
-    Elsewhere(Box<blackboard::Domain>, Duration),
+    Elsewhere(Box<blackboard::Domain>, Duration, Remote),
+}
+
+/// What an executive whose architectures may be on other hosts adds.
+pub(crate) struct Remote {
+    /// The gateway to the other hosts, if bridged.
+    gateway: Option<gateway::Gateway>,
+    /// The silence limit.
+    silence: Option<Duration>,
 }
 
 /// The scenario file (or the built-in one), with the seed given.
@@ -295,8 +303,9 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
     if realtime {
         config.timing = runner::Timing::RealTime;
     }
-    if let Side::Elsewhere(_, wait) = &side {
+    if let Side::Elsewhere(_, wait, remote) = &side {
         config.hello_timeout = *wait;
+        config.silence = remote.silence;
     }
     // Ctrl-C stops the run at the next executive round: the report and the log still end
     // properly. A second Ctrl-C exits at once (the log is readable up to its last flush).
@@ -331,14 +340,29 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
             let domain = blackboard::Domain::isolated("run");
             runner::run(&compiled.net, &catalog, &domain, &config, observer)
         }
-        Side::Elsewhere(domain, _) => {
+        Side::Elsewhere(domain, _, _) => {
             runner::run_executive(&compiled.net, &catalog, domain, &config, observer)
         }
+    };
+    // A bridged executive's report says what the link measured (the hosts' clocks).
+    let noted = |mut report: runner::Report| {
+        if let Side::Elsewhere(
+            _,
+            _,
+            Remote {
+                gateway: Some(g), ..
+            },
+        ) = &side
+        {
+            report.notes.extend(crate::hosts::notes(&g.stats()));
+        }
+        report
     };
     let (report, stats) = match log {
         Some(log) => {
             let mut both = (console, log);
             let report = go(&mut both).map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
+            let report = noted(report);
             let (console, log) = both;
             console.bar.finish_and_clear();
             let stats = log
@@ -349,7 +373,7 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
         None => {
             let report = go(&mut console).map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
             console.bar.finish_and_clear();
-            (report, None)
+            (noted(report), None)
         }
     };
     let text = if a.json {
@@ -404,6 +428,8 @@ pub struct WorldArgs {
     /// How long a vehicle or arm node waits for the simulator (s).
     #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
     wait: f64,
+    #[command(flatten)]
+    zenoh: crate::hosts::ZenohArgs,
 }
 
 /// `rauvi-cli node`: one part of a distributed run.
@@ -445,6 +471,25 @@ pub enum NodeCmd {
         /// How long to wait for the architectures (s).
         #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
         wait: f64,
+        /// An architecture heard from for this long (s) is silent: its running primitives
+        /// fail as if it had died. Default: 1 s when bridged over Zenoh, otherwise only a
+        /// dead process is a fault.
+        #[arg(long, value_name = "SECONDS")]
+        silence: Option<f64>,
+        #[command(flatten)]
+        zenoh: crate::hosts::ZenohArgs,
+    },
+    /// Only the Zenoh gateway of this host's domain, until Ctrl-C (the other nodes of the
+    /// host run unbridged beside it).
+    #[command(
+        after_help = crate::epilogue("Example:\n  rauvi-cli node gateway --domain demo_ --zenoh-connect tcp/192.168.1.10:7447", &crate::MAKES)
+    )]
+    Gateway {
+        /// The iceoryx2 domain (file prefix) to bridge.
+        #[arg(long, value_name = "PREFIX")]
+        domain: Option<String>,
+        #[command(flatten)]
+        zenoh: crate::hosts::ZenohArgs,
     },
 }
 
@@ -463,10 +508,50 @@ pub fn node(cmd: NodeCmd) -> Result<Exit, Fail> {
             run,
             domain: prefix,
             wait,
+            silence,
+            zenoh,
         } => {
             let wait = seconds("--wait", wait)?;
+            let silence = match silence {
+                Some(s) => Some(seconds("--silence", s)?),
+                None => zenoh.wanted().then_some(Duration::from_secs(1)),
+            };
             let d = domain(prefix.as_deref())?;
-            return run_as(run, Side::Elsewhere(Box::new(d), wait));
+            let gateway = zenoh.start(&d)?;
+            return run_as(
+                run,
+                Side::Elsewhere(Box::new(d), wait, Remote { gateway, silence }),
+            );
+        }
+        NodeCmd::Gateway {
+            domain: prefix,
+            zenoh,
+        } => {
+            if !zenoh.wanted() {
+                return Err(Fail(
+                    Exit::BadInput,
+                    "node gateway needs --zenoh-listen or --zenoh-connect".into(),
+                ));
+            }
+            let d = domain(prefix.as_deref())?;
+            let stop = stop_on_signal();
+            let g = zenoh.start(&d)?;
+            let _ = out(&format!(
+                "gateway up on domain {} ({}; Ctrl-C stops)\n",
+                d.prefix(),
+                zenoh.describe()
+            ));
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            let stats = g
+                .map(|g| g.stop())
+                .transpose()
+                .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
+            if let Some(stats) = stats {
+                let _ = out(&(crate::hosts::notes(&stats).join("\n") + "\n"));
+            }
+            return Ok(Exit::Ok);
         }
         NodeCmd::Architectures(w) => (w, runner::Part::Architectures),
         NodeCmd::Sim(w) => (w, runner::Part::Sim),
@@ -480,6 +565,14 @@ pub fn node(cmd: NodeCmd) -> Result<Exit, Fail> {
     config.hello_timeout = wait;
     let stop = stop_on_signal();
     let prefix = d.prefix().to_owned();
+    // The gateway first: a vehicle or arm node on another host waits for the simulator's
+    // truth, which only the gateway brings.
+    let gateway = w.zenoh.start(&d)?;
+    let link = if gateway.is_some() {
+        format!(", {}", w.zenoh.describe())
+    } else {
+        String::new()
+    };
     let what = match part {
         runner::Part::Architectures => {
             "architectures (sim 500 Hz, arm 20 Hz, vehicle 10 Hz, truth 10 Hz)"
@@ -489,7 +582,9 @@ pub fn node(cmd: NodeCmd) -> Result<Exit, Fail> {
         runner::Part::Arm => "arm (20 Hz)",
     };
     let up = || {
-        let _ = out(&format!("{what} up on domain {prefix} (Ctrl-C stops)\n"));
+        let _ = out(&format!(
+            "{what} up on domain {prefix}{link} (Ctrl-C stops)\n"
+        ));
     };
     let report = runner::run_part(part, &d, &config, &stop, up)
         .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
@@ -508,6 +603,12 @@ pub fn node(cmd: NodeCmd) -> Result<Exit, Fail> {
     }
     for n in &report.notes {
         text += &format!("note: {n}\n");
+    }
+    if let Some(g) = gateway {
+        let stats = g.stop().map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
+        for n in crate::hosts::notes(&stats) {
+            text += &format!("note: {n}\n");
+        }
     }
     let _ = out(&text);
     Ok(Exit::Ok)

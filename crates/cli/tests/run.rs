@@ -487,3 +487,86 @@ fn a_mission_runs_with_the_simulator_and_each_architecture_in_its_own_process() 
     assert!(report["navigation_error"]["max"].as_f64().expect("m") < 0.1);
     assert_eq!(codes, [Some(0); 3]);
 }
+
+/// A free loopback port for a Zenoh endpoint.
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free loopback port")
+}
+
+/// `rauvi-cli node ARGS…`, once it says it is up.
+fn node_with(args: &[&str]) -> std::process::Child {
+    use std::io::BufRead;
+    let mut child = cli()
+        .arg("node")
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    let stdout = child.stdout.take().expect("stdout");
+    let mut lines = std::io::BufReader::new(stdout).lines();
+    let first = lines.next().expect("a line").expect("utf-8");
+    assert!(first.contains(" up on domain"), "{first}");
+    std::thread::spawn(move || for _ in lines {});
+    child
+}
+
+#[test]
+fn a_mission_runs_across_two_hosts_joined_only_by_zenoh() {
+    // Host A: the simulator (bridged) and the vehicle; host B: the arm (bridged) and the MCS.
+    let (a, b) = (
+        format!("rza{}_", std::process::id()),
+        format!("rzb{}_", std::process::id()),
+    );
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let mission = tmp("short_hosts.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    let mut parts = vec![node_with(&[
+        "sim",
+        "--domain",
+        &a,
+        "--zenoh-listen",
+        &endpoint,
+    ])];
+    parts.push(node_with(&["vehicle", "--domain", &a]));
+    parts.push(node_with(&[
+        "arm",
+        "--domain",
+        &b,
+        "--zenoh-connect",
+        &endpoint,
+    ]));
+    let o = out(&[
+        "node",
+        "mcs",
+        mission.to_str().expect("utf-8"),
+        "--param",
+        "TIME=3",
+        "--domain",
+        &b,
+        "--json",
+        "--no-log",
+    ]);
+    for p in &parts {
+        signal(p, "-INT");
+    }
+    let outputs: Vec<_> = parts
+        .into_iter()
+        .map(|p| p.wait_with_output().expect("ends"))
+        .collect();
+    remove_domain(&a);
+    remove_domain(&b);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
+    assert_eq!(report["outcome"], "ok", "{report}");
+    // The truth crossed (samples of the vehicle) and the vehicle held station on host A.
+    assert!(report["navigation_error"]["samples"].as_u64().expect("n") > 10);
+    let from = report["final_state"]["from_recovery"].as_f64().expect("m");
+    assert!(from < 0.1, "{from} m from where it started holding");
+    for (i, o) in outputs.iter().enumerate() {
+        assert_eq!(o.status.code(), Some(0), "part {i}: {}", text(&o.stderr));
+    }
+}

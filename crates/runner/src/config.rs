@@ -37,6 +37,11 @@ pub struct RunConfig {
     pub timing: Timing,
     /// How long the executive waits for the architectures' hellos (wall clock).
     pub hello_timeout: Duration,
+    /// For the executive of a distributed run ([`crate::run_executive`]): an architecture
+    /// heard from neither an event nor a heartbeat for this long (wall clock) is silent, and
+    /// its running primitives fail as if it had died (`None`: only a dead process is a
+    /// fault). Across hosts, a lost link is seen this way.
+    pub silence: Option<Duration>,
     /// Set from elsewhere (a Ctrl-C handler) to stop the run: it ends as
     /// [`crate::RunOutcome::Interrupted`], with its report.
     pub stop: Option<Arc<AtomicBool>>,
@@ -59,6 +64,7 @@ impl RunConfig {
             stop: None,
             timing: Timing::Lockstep,
             hello_timeout: Duration::from_secs(5),
+            silence: None,
         }
     }
 }

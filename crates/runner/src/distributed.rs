@@ -213,7 +213,9 @@ pub fn run_executive(
     // The simulator's epoch (its blackboard exists from then on).
     let epoch = simulator_epoch(domain, config.hello_timeout)?;
     let reader = BoardReader::open(domain.node("observer")?, SIM, TRUTH, 1_000_000_000)?;
-    let (nav_reader, elink) = executive_side(domain)?;
+    // On another host the vehicle's blackboard is mirrored here once its first record came.
+    vehicle_board(domain, config.hello_timeout)?;
+    let (nav_reader, elink) = executive_side(domain, config.silence)?;
     let view = TruthView {
         reader,
         faults: Mutex::new(Vec::new()),

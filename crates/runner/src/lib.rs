@@ -83,7 +83,7 @@ pub fn run(
     if observer.wants_readings() {
         lock(&parts.shared).tap();
     }
-    let (nav_reader, elink) = executive_side(domain)?;
+    let (nav_reader, elink) = executive_side(domain, None)?;
     let tasks = std::mem::take(&mut parts.tasks);
     let (mut driver, scheduled) = match config.timing {
         Timing::Lockstep => {

@@ -27,13 +27,15 @@ pub(crate) struct Parts {
     _producer: blackboard::Producer,
 }
 
-/// The executive's side: its link to the architectures and its view of the navigation.
+/// The executive's side: its link to the architectures (with the silence limit `silence`)
+/// and its view of the navigation.
 pub(crate) fn executive_side(
     domain: &Domain,
+    silence: Option<std::time::Duration>,
 ) -> Result<(BoardReader<NavRecord>, ExecutiveLink), RunError> {
     let enode = domain.node("mcs")?;
     let nav_reader = BoardReader::open(enode.clone(), "vehicle", NAV, 300_000_000)?;
-    let elink = ExecutiveLink::new(enode, &["vehicle", "arm"], None)?;
+    let elink = ExecutiveLink::new(enode, &["vehicle", "arm"], silence)?;
     Ok((nav_reader, elink))
 }
 
