@@ -471,9 +471,9 @@ pub enum NodeCmd {
         /// How long to wait for the architectures (s).
         #[arg(long, default_value_t = 30.0, value_name = "SECONDS")]
         wait: f64,
-        /// An architecture heard from for this long (s) is silent: its running primitives
-        /// fail as if it had died. Default: 1 s when bridged over Zenoh, otherwise only a
-        /// dead process is a fault.
+        /// An architecture not heard from for this long (s) is silent: its running
+        /// primitives fail as if it had died. Default: 1 s when the domain is bridged over
+        /// Zenoh (by this node or another), otherwise only a dead process is a fault.
         #[arg(long, value_name = "SECONDS")]
         silence: Option<f64>,
         #[command(flatten)]
@@ -512,12 +512,15 @@ pub fn node(cmd: NodeCmd) -> Result<Exit, Fail> {
             zenoh,
         } => {
             let wait = seconds("--wait", wait)?;
-            let silence = match silence {
-                Some(s) => Some(seconds("--silence", s)?),
-                None => zenoh.wanted().then_some(Duration::from_secs(1)),
-            };
             let d = domain(prefix.as_deref())?;
             let gateway = zenoh.start(&d)?;
+            // Bridged by this node or by another of the host: a lost link is a silence.
+            let silence = match silence {
+                Some(s) => Some(seconds("--silence", s)?),
+                None => {
+                    (gateway.is_some() || gateway::bridged(&d)).then_some(Duration::from_secs(1))
+                }
+            };
             return run_as(
                 run,
                 Side::Elsewhere(Box::new(d), wait, Remote { gateway, silence }),

@@ -570,3 +570,60 @@ fn a_mission_runs_across_two_hosts_joined_only_by_zenoh() {
         assert_eq!(o.status.code(), Some(0), "part {i}: {}", text(&o.stderr));
     }
 }
+
+#[test]
+fn a_link_cut_for_five_seconds_fails_the_running_primitive_through_the_missions_structure() {
+    let (a, b) = (
+        format!("rca{}_", std::process::id()),
+        format!("rcb{}_", std::process::id()),
+    );
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let mission = tmp("cut_hosts.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    // Host A's link is a gateway of its own, so that it can be killed alone.
+    let gateway = || node_with(&["gateway", "--domain", &a, "--zenoh-listen", &endpoint]);
+    let mut link = gateway();
+    let mut parts = vec![node_with(&["sim", "--domain", &a])];
+    parts.push(node_with(&["vehicle", "--domain", &a]));
+    parts.push(node_with(&[
+        "arm",
+        "--domain",
+        &b,
+        "--zenoh-connect",
+        &endpoint,
+    ]));
+    let mcs = cli()
+        .args(["node", "mcs"])
+        .arg(&mission)
+        .args(["--param", "TIME=20", "--domain", &b, "--no-log"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    std::thread::sleep(Duration::from_secs(4));
+    link.kill().expect("SIGKILL");
+    link.wait().expect("reaped");
+    let cut = std::time::Instant::now();
+    std::thread::sleep(Duration::from_secs(5));
+    let mut link = gateway();
+    let o = mcs.wait_with_output().expect("ends");
+    let ended = cut.elapsed();
+    signal(&link, "-INT");
+    let _ = link.wait();
+    for p in &parts {
+        signal(p, "-INT");
+    }
+    let codes: Vec<Option<i32>> = parts
+        .into_iter()
+        .map(|p| p.wait_with_output().expect("ends").status.code())
+        .collect();
+    remove_domain(&a);
+    remove_domain(&b);
+    let s = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
+    assert!(s.contains("silent"), "the lost link is told: {s}");
+    assert!(s.contains("fail  StationKeeping()"), "{s}");
+    // It failed through the mission's structure, long before the mission's own 20 s.
+    assert!(ended < Duration::from_secs(12), "{ended:?}");
+    assert_eq!(codes, [Some(0); 3], "every part outlives the cut");
+}

@@ -255,6 +255,15 @@ pub struct Gateway {
     _token: zenoh::liveliness::LivelinessToken,
 }
 
+/// Whether a live gateway bridges `domain` (started by any node of the host).
+pub fn bridged(domain: &Domain) -> bool {
+    domain
+        .node("probe")
+        .ok()
+        .and_then(|n| blackboard::BoardReader::open(n, "gateway", CLAIM, u64::MAX).ok())
+        .is_some_and(|r| r.read(0).writer() == blackboard::WriterState::Alive)
+}
+
 /// The claim of a domain by its gateway (the process id).
 const CLAIM: blackboard::Key<u64> = blackboard::Key::new(1, "pid");
 

@@ -148,34 +148,53 @@ fn pose(p: [f64; 7]) -> Option<([f64; 3], [f64; 4])> {
         .then_some(([p[0], p[1], p[2]], [p[3], p[4], p[5], p[6]]))
 }
 
+/// A sample from truth record `r` at `t`.
+fn to_sample(t: Nanos, r: &TruthRecord, nav: Option<NavRecord>, active: Vec<String>) -> Sample {
+    Sample {
+        t,
+        truth: sim::VehicleTruth {
+            position: r.position,
+            quaternion: r.quaternion,
+            rpy: r.rpy,
+            body_velocity: r.body_velocity,
+            body_rates: r.body_rates,
+            world_velocity: r.world_velocity,
+            submerged: r.submerged,
+        },
+        nav,
+        joints: r.joints.to_vec(),
+        opening: r.opening.is_finite().then_some(r.opening),
+        tool: pose(r.tool),
+        object: pose(r.object).map(|(position, quaternion)| ObjectState {
+            position,
+            quaternion,
+            held: r.held == 1,
+        }),
+        battery: r.battery,
+        lights: r.lights == 1,
+        thrusters: r.thrusters[..(r.thruster_count as usize).min(8)].to_vec(),
+        active,
+    }
+}
+
+impl TruthView {
+    /// The sample of the last truth record, however old (`None` if none came).
+    fn last(&self, t: Nanos, nav: Option<NavRecord>) -> Option<(Sample, Nanos)> {
+        let read = self.reader.read(t);
+        if read.freshness() == Freshness::NeverWritten {
+            return None;
+        }
+        Some((
+            to_sample(t, read.value(), nav, Vec::new()),
+            read.header().stamp,
+        ))
+    }
+}
+
 impl WorldView for TruthView {
     fn sample(&self, t: Nanos, nav: Option<NavRecord>, active: Vec<String>) -> Option<Sample> {
         let r = *self.reader.read(t).fresh()?;
-        Some(Sample {
-            t,
-            truth: sim::VehicleTruth {
-                position: r.position,
-                quaternion: r.quaternion,
-                rpy: r.rpy,
-                body_velocity: r.body_velocity,
-                body_rates: r.body_rates,
-                world_velocity: r.world_velocity,
-                submerged: r.submerged,
-            },
-            nav,
-            joints: r.joints.to_vec(),
-            opening: r.opening.is_finite().then_some(r.opening),
-            tool: pose(r.tool),
-            object: pose(r.object).map(|(position, quaternion)| ObjectState {
-                position,
-                quaternion,
-                held: r.held == 1,
-            }),
-            battery: r.battery,
-            lights: r.lights == 1,
-            thrusters: r.thrusters[..(r.thruster_count as usize).min(8)].to_vec(),
-            active,
-        })
+        Some(to_sample(t, &r, nav, active))
     }
 
     fn faults(&self) -> Vec<(Nanos, String)> {
@@ -232,9 +251,26 @@ pub fn run_executive(
         &mut driver,
         observer,
     )?;
-    let final_sample = view
-        .sample(end, fresh_nav(&nav_reader, end), Vec::new())
-        .ok_or_else(|| RunError::NoTruth("the simulator's truth went stale".into()))?;
+    let mut notes = vec![
+        "the architectures ran in another process: their tasks' statistics are in its output"
+            .to_owned(),
+    ];
+    // A truth gone stale (the simulator's host unreachable at the end) still makes a report:
+    // the final state is its last record, and the report says how old.
+    let final_sample = match view.sample(end, fresh_nav(&nav_reader, end), Vec::new()) {
+        Some(s) => s,
+        None => {
+            let (s, stamp) = view
+                .last(end, fresh_nav(&nav_reader, end))
+                .ok_or_else(|| RunError::NoTruth("no truth record came".into()))?;
+            notes.push(format!(
+                "the simulator's truth was stale at the end: the final state is its last record, from {:.2} s ({:.2} s before the end)",
+                stamp as f64 * 1e-9,
+                end.saturating_sub(stamp) as f64 * 1e-9
+            ));
+            s
+        }
+    };
     let world = state.world(&final_sample, config.scenario.recovery, view.faults());
     Ok(state.finish(
         report::Finish {
@@ -243,10 +279,7 @@ pub fn run_executive(
             wall: wall.elapsed(),
             player: stats,
             tasks: Vec::new(),
-            notes: vec![
-            "the architectures ran in another process: their tasks' statistics are in its output"
-                .into(),
-        ],
+            notes,
             realtime: true,
         },
         world,
