@@ -117,8 +117,14 @@ pub fn notes(stats: &gateway::GatewayStats) -> Vec<String> {
         ));
     }
     out.push(format!(
-        "zenoh gateway: {} messages sent, {} received, {} malformed, {} refused, {} stale records dropped",
-        stats.sent, stats.received, stats.malformed, stats.refused, stats.stale
+        "zenoh gateway: {} messages ({:.1} kB) sent, {} ({:.1} kB) received, {} malformed, {} refused, {} stale records dropped",
+        stats.sent,
+        stats.bytes_sent as f64 * 1e-3,
+        stats.received,
+        stats.bytes_received as f64 * 1e-3,
+        stats.malformed,
+        stats.refused,
+        stats.stale
     ));
     out.extend(stats.errors.iter().map(|e| format!("zenoh gateway: {e}")));
     out

@@ -346,15 +346,15 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
     };
     // A bridged executive's report says what the link measured (the hosts' clocks).
     let noted = |mut report: runner::Report| {
-        if let Side::Elsewhere(
-            _,
-            _,
-            Remote {
-                gateway: Some(g), ..
-            },
-        ) = &side
-        {
-            report.notes.extend(crate::hosts::notes(&g.stats()));
+        if let Side::Elsewhere(domain, _, Remote { gateway, .. }) = &side {
+            // This node's gateway, or the one another node of the host runs.
+            let stats = match gateway {
+                Some(g) => Some(g.stats()),
+                None => gateway::link(domain),
+            };
+            if let Some(stats) = stats {
+                report.notes.extend(crate::hosts::notes(&stats));
+            }
         }
         report
     };

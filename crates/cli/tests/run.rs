@@ -369,20 +369,7 @@ fn architectures(prefix: &str) -> std::process::Child {
 
 /// `rauvi-cli node PART` on `prefix`, once it says it is up.
 fn node(part: &str, prefix: &str) -> std::process::Child {
-    use std::io::BufRead;
-    let mut child = cli()
-        .args(["node", part, "--domain", prefix])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawns");
-    let stdout = child.stdout.take().expect("stdout");
-    let mut lines = std::io::BufReader::new(stdout).lines();
-    let first = lines.next().expect("a line").expect("utf-8");
-    assert!(first.contains(" up on domain"), "{first}");
-    // Keep draining its output so that it never blocks on a full pipe.
-    std::thread::spawn(move || for _ in lines {});
-    child
+    node_with(&[part, "--domain", prefix])
 }
 
 #[test]
@@ -514,16 +501,15 @@ fn node_with(args: &[&str]) -> std::process::Child {
     child
 }
 
-#[test]
-fn a_mission_runs_across_two_hosts_joined_only_by_zenoh() {
-    // Host A: the simulator (bridged) and the vehicle; host B: the arm (bridged) and the MCS.
+/// `node mcs ARGS… --domain B --json --no-log` on two "hosts": domain A (the simulator,
+/// bridged, and the vehicle) and B (the arm, bridged, and the MCS), joined only by Zenoh on
+/// loopback. Returns the MCS's output and the other parts' (stopped with Ctrl-C after it).
+fn mcs_on_two_hosts(tag: &str, args: &[&str]) -> (Output, Vec<Output>) {
     let (a, b) = (
-        format!("rza{}_", std::process::id()),
-        format!("rzb{}_", std::process::id()),
+        format!("{tag}a{}_", std::process::id()),
+        format!("{tag}b{}_", std::process::id()),
     );
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let mission = tmp("short_hosts.mcl");
-    std::fs::write(&mission, SHORT).expect("write");
     let mut parts = vec![node_with(&[
         "sim",
         "--domain",
@@ -539,26 +525,29 @@ fn a_mission_runs_across_two_hosts_joined_only_by_zenoh() {
         "--zenoh-connect",
         &endpoint,
     ]));
-    let o = out(&[
-        "node",
-        "mcs",
-        mission.to_str().expect("utf-8"),
-        "--param",
-        "TIME=3",
-        "--domain",
-        &b,
-        "--json",
-        "--no-log",
-    ]);
+    let mut all = vec!["node", "mcs"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--domain", &b, "--json", "--no-log"]);
+    let o = out(&all);
     for p in &parts {
         signal(p, "-INT");
     }
-    let outputs: Vec<_> = parts
+    let outputs = parts
         .into_iter()
         .map(|p| p.wait_with_output().expect("ends"))
         .collect();
     remove_domain(&a);
     remove_domain(&b);
+    (o, outputs)
+}
+
+#[test]
+fn a_mission_runs_across_two_hosts_joined_only_by_zenoh() {
+    // Host A: the simulator (bridged) and the vehicle; host B: the arm (bridged) and the MCS.
+    let mission = tmp("short_hosts.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    let path = mission.to_str().expect("utf-8");
+    let (o, outputs) = mcs_on_two_hosts("rz", &[path, "--param", "TIME=3"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
     assert_eq!(report["outcome"], "ok", "{report}");
@@ -566,6 +555,18 @@ fn a_mission_runs_across_two_hosts_joined_only_by_zenoh() {
     assert!(report["navigation_error"]["samples"].as_u64().expect("n") > 10);
     let from = report["final_state"]["from_recovery"].as_f64().expect("m");
     assert!(from < 0.1, "{from} m from where it started holding");
+    // The MCS's host is bridged by the arm's node: the report says the clock offset that
+    // gateway measured to the simulator's host.
+    let notes: Vec<&str> = report["notes"]
+        .as_array()
+        .expect("notes")
+        .iter()
+        .filter_map(|n| n.as_str())
+        .collect();
+    assert!(
+        notes.iter().any(|n| n.contains("clock offset")),
+        "{notes:?}"
+    );
     for (i, o) in outputs.iter().enumerate() {
         assert_eq!(o.status.code(), Some(0), "part {i}: {}", text(&o.stderr));
     }
@@ -626,4 +627,15 @@ fn a_link_cut_for_five_seconds_fails_the_running_primitive_through_the_missions_
     // It failed through the mission's structure, long before the mission's own 20 s.
     assert!(ended < Duration::from_secs(12), "{ended:?}");
     assert_eq!(codes, [Some(0); 3], "every part outlives the cut");
+}
+
+#[test]
+fn the_object_recovery_mission_runs_across_two_hosts_and_brings_the_object_back() {
+    // The paper's Fig. 5 mission (its corrected loop): simulator and vehicle on host A, the
+    // arm and the MCS on host B, joined only by Zenoh; about 190 s of wall-clock time.
+    let (o, _) = mcs_on_two_hosts("rf", &["missions/object_recovery.mcl"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
+    assert_eq!(report["outcome"], "ok", "{report}");
+    assert_eq!(report["final_state"]["object_held"], true, "{report}");
 }

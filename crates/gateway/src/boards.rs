@@ -221,8 +221,12 @@ impl Outbound for Boards {
             }
             for (e, p) in b.entries.iter_mut().zip(&b.publishers) {
                 if let Some(bytes) = e.poll(shared, again) {
+                    let n = bytes.len() as u64;
                     p.put(bytes).wait().map_err(zenoh_err("sending a record"))?;
-                    shared.count(|c| c.sent += 1);
+                    shared.count(|c| {
+                        c.sent += 1;
+                        c.bytes_sent += n;
+                    });
                 }
             }
         }
@@ -277,6 +281,7 @@ pub(crate) fn boards(
                 .allowed_origin(Locality::Remote)
                 .callback(move |sample| {
                     let payload = sample.payload().to_bytes();
+                    s.count(|c| c.bytes_received += payload.len() as u64);
                     let mut boards = all.lock().unwrap_or_else(|e| e.into_inner());
                     let b = &mut boards[bi];
                     if !mirror(&s, &node, b) {

@@ -113,6 +113,10 @@ pub struct GatewayStats {
     pub sent: u64,
     /// Peers' messages delivered here.
     pub received: u64,
+    /// Payload bytes sent to the peers.
+    pub bytes_sent: u64,
+    /// Payload bytes that came from the peers.
+    pub bytes_received: u64,
     /// Peers' messages that did not decode (dropped, each counted; the first few named in
     /// `errors`).
     pub malformed: u64,
@@ -223,6 +227,32 @@ impl Shared {
             .and_then(|a| a.hello)
     }
 
+    fn stats(&self) -> GatewayStats {
+        let mut s = self.stats.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        s.peers = self
+            .peers
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .cloned()
+            .collect();
+        s.clocks = self
+            .clocks
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .filter_map(|(peer, e)| {
+                e.best().map(|(offset, rtt)| PeerClock {
+                    peer: peer.clone(),
+                    offset,
+                    rtt,
+                    rounds: e.rounds(),
+                })
+            })
+            .collect();
+        s
+    }
+
     fn snapshot_round(&self) -> u64 {
         self.snapshot.load(Ordering::Acquire)
     }
@@ -264,8 +294,96 @@ pub fn bridged(domain: &Domain) -> bool {
         .is_some_and(|r| r.read(0).writer() == blackboard::WriterState::Alive)
 }
 
+/// What a domain's gateway knows of the link, as it stands, read by the host's other nodes
+/// (a bridged `node mcs` whose own node is not the gateway reports the hosts' clocks from
+/// it); `None` if no live gateway bridges the domain.
+pub fn link(domain: &Domain) -> Option<GatewayStats> {
+    let node = domain.node("probe").ok()?;
+    let r = blackboard::BoardReader::open(node, "gateway", LINK, u64::MAX).ok()?;
+    let read = r.read(0);
+    (read.writer() == blackboard::WriterState::Alive
+        && read.freshness() != blackboard::Freshness::NeverWritten)
+        .then(|| read.value().stats())
+}
+
 /// The claim of a domain by its gateway (the process id).
 const CLAIM: blackboard::Key<u64> = blackboard::Key::new(1, "pid");
+
+/// The link as the gateway publishes it on its domain's `gateway` blackboard.
+const LINK: blackboard::Key<LinkRecord> = blackboard::Key::new(2, "link");
+
+/// Peers a [`LinkRecord`] names.
+const LINK_PEERS: usize = 4;
+
+/// The link's state on the `gateway` blackboard (twice a second).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+struct LinkRecord {
+    peers: u32,
+    clocks: u32,
+    peer: [[u8; 32]; LINK_PEERS],
+    offset: [i64; LINK_PEERS],
+    rtt: [u64; LINK_PEERS],
+    rounds: [u64; LINK_PEERS],
+    sent: u64,
+    received: u64,
+    bytes_sent: u64,
+    bytes_received: u64,
+    malformed: u64,
+    refused: u64,
+    stale: u64,
+}
+
+impl LinkRecord {
+    fn of(s: &GatewayStats) -> Self {
+        let mut r = LinkRecord {
+            peers: s.peers.len() as u32,
+            clocks: s.clocks.len().min(LINK_PEERS) as u32,
+            sent: s.sent,
+            received: s.received,
+            bytes_sent: s.bytes_sent,
+            bytes_received: s.bytes_received,
+            malformed: s.malformed,
+            refused: s.refused,
+            stale: s.stale,
+            ..LinkRecord::default()
+        };
+        for (i, c) in s.clocks.iter().take(LINK_PEERS).enumerate() {
+            let n = c.peer.len().min(32);
+            r.peer[i][..n].copy_from_slice(&c.peer.as_bytes()[..n]);
+            r.offset[i] = c.offset;
+            r.rtt[i] = c.rtt;
+            r.rounds[i] = c.rounds;
+        }
+        r
+    }
+
+    fn stats(&self) -> GatewayStats {
+        let n = (self.clocks as usize).min(LINK_PEERS);
+        let name = |b: &[u8; 32]| {
+            let end = b.iter().position(|&x| x == 0).unwrap_or(32);
+            String::from_utf8_lossy(&b[..end]).into_owned()
+        };
+        GatewayStats {
+            sent: self.sent,
+            received: self.received,
+            bytes_sent: self.bytes_sent,
+            bytes_received: self.bytes_received,
+            malformed: self.malformed,
+            refused: self.refused,
+            stale: self.stale,
+            clocks: (0..n)
+                .map(|i| PeerClock {
+                    peer: name(&self.peer[i]),
+                    offset: self.offset[i],
+                    rtt: self.rtt[i],
+                    rounds: self.rounds[i],
+                })
+                .collect(),
+            ..GatewayStats::default()
+        }
+    }
+}
 
 /// `CLOCK_MONOTONIC` (ns).
 fn mono() -> u64 {
@@ -305,14 +423,16 @@ impl Gateway {
         });
         let node = domain.node("gateway")?;
         // One gateway per domain: its claim is the one writer of the `gateway` blackboard.
-        let claim = match ProducerBuilder::new(Arc::clone(&node), "gateway")
+        let (claim, link) = match ProducerBuilder::new(Arc::clone(&node), "gateway")
             .entry(CLAIM)
+            .entry(LINK)
             .create()
         {
             Ok(mut p) => {
                 let mut w = p.writer(CLAIM)?;
                 w.publish(0, u64::from(std::process::id()));
-                (p, w)
+                let link = p.writer(LINK)?;
+                ((p, w), link)
             }
             Err(blackboard::Error::WriterAlive { .. }) => {
                 return Err(GatewayError::AlreadyBridged(domain.prefix().to_owned()));
@@ -449,7 +569,7 @@ impl Gateway {
                 .name("gateway".into())
                 .spawn(move || {
                     let _services = (services, sim, operator, claim);
-                    run(&shared, &stop, poll, outbound, wakers, ping, node)
+                    run(&shared, &stop, poll, outbound, wakers, ping, link)
                 })
                 .map_err(|e| GatewayError::Thread(e.to_string()))?
         };
@@ -470,36 +590,7 @@ impl Gateway {
 
     /// What it did so far, the peers connected and their clocks.
     pub fn stats(&self) -> GatewayStats {
-        let mut s = self
-            .shared
-            .stats
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .clone();
-        s.peers = self
-            .shared
-            .peers
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .iter()
-            .cloned()
-            .collect();
-        s.clocks = self
-            .shared
-            .clocks
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .iter()
-            .filter_map(|(peer, e)| {
-                e.best().map(|(offset, rtt)| PeerClock {
-                    peer: peer.clone(),
-                    offset,
-                    rtt,
-                    rounds: e.rounds(),
-                })
-            })
-            .collect();
-        s
+        self.shared.stats()
     }
 
     /// Waits until a peer is connected, at most `timeout`; `true` if one is.
@@ -568,7 +659,7 @@ fn run(
     mut outbound: Vec<Box<dyn Outbound>>,
     wakers: Vec<Listener<Ipc>>,
     ping: zenoh::pubsub::Publisher<'static>,
-    _node: Arc<Node<Ipc>>,
+    mut link: blackboard::BoardWriter<LinkRecord>,
 ) -> Result<(), GatewayError> {
     let waitset = WaitSetBuilder::new()
         .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -608,6 +699,7 @@ fn run(
             if let Ok(bytes) = postcard::to_allocvec(&msg) {
                 let _ = ping.put(bytes).wait();
             }
+            link.publish(mono(), LinkRecord::of(&shared.stats()));
         }
     }
     drop(guards);
@@ -625,6 +717,7 @@ fn clock_routes(
         .allowed_origin(Locality::Remote)
         .callback(move |sample| {
             let payload = sample.payload().to_bytes();
+            s.count(|c| c.bytes_received += payload.len() as u64);
             let Ok(p) = postcard::from_bytes::<PingMsg>(&payload) else {
                 return s.malformed("gw/ping", "not a ping");
             };
@@ -650,6 +743,7 @@ fn clock_routes(
         .callback(move |sample| {
             let t2 = mono();
             let payload = sample.payload().to_bytes();
+            s.count(|c| c.bytes_received += payload.len() as u64);
             let Ok(p) = postcard::from_bytes::<PongMsg>(&payload) else {
                 return s.malformed("gw/pong", "not a pong");
             };

@@ -109,11 +109,15 @@ impl<T: Msg> Outbound for Out<T> {
             key: self.key.clone(),
             reason: e.to_string(),
         })?;
+        let n = bytes.len() as u64;
         self.publisher
             .put(bytes)
             .wait()
             .map_err(zenoh_err("sending"))?;
-        shared.count(|c| c.sent += self.batch.len() as u64);
+        shared.count(|c| {
+            c.sent += self.batch.len() as u64;
+            c.bytes_sent += n;
+        });
         Ok(())
     }
 }
@@ -197,6 +201,7 @@ pub(crate) fn route<T: Msg>(
         .allowed_origin(Locality::Remote)
         .callback(move |sample| {
             let payload = sample.payload().to_bytes();
+            s.count(|c| c.bytes_received += payload.len() as u64);
             let i = i.lock().unwrap_or_else(|e| e.into_inner());
             i.deliver(&s, &k, &payload);
         })
@@ -271,11 +276,15 @@ impl Outbound for ImagesOut {
                 key: self.key.clone(),
                 reason: e.to_string(),
             })?;
+            let n = bytes.len() as u64;
             self.publisher
                 .put(bytes)
                 .wait()
                 .map_err(zenoh_err("sending a frame"))?;
-            shared.count(|c| c.sent += 1);
+            shared.count(|c| {
+                c.sent += 1;
+                c.bytes_sent += n;
+            });
         }
         Ok(())
     }
@@ -308,6 +317,7 @@ pub(crate) fn images(
         .allowed_origin(Locality::Remote)
         .callback(move |sample| {
             let payload = sample.payload().to_bytes();
+            s.count(|c| c.bytes_received += payload.len() as u64);
             let frame: Frame = match postcard::from_bytes(&payload) {
                 Ok(f) => f,
                 Err(e) => return s.malformed(&k, &e.to_string()),

@@ -85,8 +85,12 @@ impl Outbound for Signals {
                     key: self.architecture.clone(),
                     reason: e.to_string(),
                 })?;
+                let n = bytes.len() as u64;
                 self.alive.put(bytes).wait().map_err(zenoh_err("sending"))?;
-                shared.count(|c| c.sent += 1);
+                shared.count(|c| {
+                    c.sent += 1;
+                    c.bytes_sent += n;
+                });
                 Ok(())
             };
             if beat {
@@ -168,6 +172,7 @@ pub(crate) fn signals(
         .allowed_origin(Locality::Remote)
         .callback(move |sample| {
             let payload = sample.payload().to_bytes();
+            s.count(|c| c.bytes_received += payload.len() as u64);
             let alive: Alive = match postcard::from_bytes(&payload) {
                 Ok(x) => x,
                 Err(e) => return s.malformed(&k, &e.to_string()),
@@ -224,8 +229,11 @@ pub(crate) fn signals(
 /// Sends the kept `hello` to the peers (as the hello route does: a batch of one).
 pub(crate) fn answer(shared: &Shared, publisher: &zenoh::pubsub::Publisher<'static>, hello: Hello) {
     match postcard::to_allocvec(&vec![hello]) {
-        Ok(bytes) => match publisher.put(bytes).wait() {
-            Ok(()) => shared.count(|c| c.sent += 1),
+        Ok(bytes) => match publisher.put(bytes.clone()).wait() {
+            Ok(()) => shared.count(|c| {
+                c.sent += 1;
+                c.bytes_sent += bytes.len() as u64;
+            }),
             Err(e) => shared.error(format!("answering a hello request: {e}")),
         },
         Err(e) => shared.error(format!("encoding a hello: {e}")),
