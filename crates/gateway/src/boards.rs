@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use zenoh::Wait;
 use zenoh::sample::Locality;
 
-use crate::pubsub::{declare_publisher, zenoh_err};
+use crate::pubsub::{declare_publisher, put, zenoh_err};
 use crate::{GatewayError, Outbound, Routes, Shared};
 
 /// How often a producer not known yet is looked for here.
@@ -221,12 +221,7 @@ impl Outbound for Boards {
             }
             for (e, p) in b.entries.iter_mut().zip(&b.publishers) {
                 if let Some(bytes) = e.poll(shared, again) {
-                    let n = bytes.len() as u64;
-                    p.put(bytes).wait().map_err(zenoh_err("sending a record"))?;
-                    shared.count(|c| {
-                        c.sent += 1;
-                        c.bytes_sent += n;
-                    });
+                    put(shared, p, bytes, 1)?;
                 }
             }
         }

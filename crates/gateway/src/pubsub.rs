@@ -55,6 +55,37 @@ pub(crate) struct RouteSpec<T> {
     pub history: bool,
 }
 
+/// Puts `bytes` (carrying `messages` messages) on `publisher` and counts them.
+pub(crate) fn put(
+    shared: &Shared,
+    publisher: &zenoh::pubsub::Publisher<'static>,
+    bytes: Vec<u8>,
+    messages: u64,
+) -> Result<(), GatewayError> {
+    let n = bytes.len() as u64;
+    publisher.put(bytes).wait().map_err(zenoh_err("sending"))?;
+    shared.count(|c| {
+        c.sent += messages;
+        c.bytes_sent += n;
+    });
+    Ok(())
+}
+
+/// Encodes `value` for the link (postcard) and [`put`]s it.
+pub(crate) fn send<T: Serialize + ?Sized>(
+    shared: &Shared,
+    publisher: &zenoh::pubsub::Publisher<'static>,
+    key: &str,
+    value: &T,
+    messages: u64,
+) -> Result<(), GatewayError> {
+    let bytes = postcard::to_allocvec(value).map_err(|e| GatewayError::Encode {
+        key: key.to_owned(),
+        reason: e.to_string(),
+    })?;
+    put(shared, publisher, bytes, messages)
+}
+
 pub(crate) fn zenoh_err(what: &'static str) -> impl Fn(zenoh::Error) -> GatewayError {
     move |e| GatewayError::Zenoh {
         what,
@@ -105,19 +136,8 @@ impl<T: Msg> Outbound for Out<T> {
         if self.batch.is_empty() {
             return Ok(());
         }
-        let bytes = postcard::to_allocvec(&self.batch).map_err(|e| GatewayError::Encode {
-            key: self.key.clone(),
-            reason: e.to_string(),
-        })?;
-        let n = bytes.len() as u64;
-        self.publisher
-            .put(bytes)
-            .wait()
-            .map_err(zenoh_err("sending"))?;
-        shared.count(|c| {
-            c.sent += self.batch.len() as u64;
-            c.bytes_sent += n;
-        });
+        let n = self.batch.len() as u64;
+        send(shared, &self.publisher, &self.key, &self.batch, n)?;
         Ok(())
     }
 }
@@ -272,19 +292,7 @@ impl Outbound for ImagesOut {
                 header: *sample.user_header(),
                 pixels: sample.payload(),
             };
-            let bytes = postcard::to_allocvec(&frame).map_err(|e| GatewayError::Encode {
-                key: self.key.clone(),
-                reason: e.to_string(),
-            })?;
-            let n = bytes.len() as u64;
-            self.publisher
-                .put(bytes)
-                .wait()
-                .map_err(zenoh_err("sending a frame"))?;
-            shared.count(|c| {
-                c.sent += 1;
-                c.bytes_sent += n;
-            });
+            send(shared, &self.publisher, &self.key, &frame, 1)?;
         }
         Ok(())
     }

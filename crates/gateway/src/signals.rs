@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use zenoh::Wait;
 use zenoh::sample::Locality;
 
-use crate::pubsub::{declare_publisher, iox_err, zenoh_err};
+use crate::pubsub::{declare_publisher, iox_err, send, zenoh_err};
 use crate::{GatewayError, Location, Outbound, Routes, Shared};
 
 /// What `aal/A/alive` carries.
@@ -80,25 +80,13 @@ impl Outbound for Signals {
             }
         }
         if here == Location::Local {
-            let send = |a: Alive| -> Result<(), GatewayError> {
-                let bytes = postcard::to_allocvec(&a).map_err(|e| GatewayError::Encode {
-                    key: self.architecture.clone(),
-                    reason: e.to_string(),
-                })?;
-                let n = bytes.len() as u64;
-                self.alive.put(bytes).wait().map_err(zenoh_err("sending"))?;
-                shared.count(|c| {
-                    c.sent += 1;
-                    c.bytes_sent += n;
-                });
-                Ok(())
-            };
+            let tell = |a: Alive| send(shared, &self.alive, &self.architecture, &a, 1);
             if beat {
                 self.heard = now;
-                send(Alive::Beat)?;
+                tell(Alive::Beat)?;
             }
             if dead {
-                send(Alive::Dead)?;
+                tell(Alive::Dead)?;
             }
             if now.duration_since(self.heard) >= QUIET && now.duration_since(self.cleaned) >= QUIET
             {
@@ -228,14 +216,7 @@ pub(crate) fn signals(
 
 /// Sends the kept `hello` to the peers (as the hello route does: a batch of one).
 pub(crate) fn answer(shared: &Shared, publisher: &zenoh::pubsub::Publisher<'static>, hello: Hello) {
-    match postcard::to_allocvec(&vec![hello]) {
-        Ok(bytes) => match publisher.put(bytes.clone()).wait() {
-            Ok(()) => shared.count(|c| {
-                c.sent += 1;
-                c.bytes_sent += bytes.len() as u64;
-            }),
-            Err(e) => shared.error(format!("answering a hello request: {e}")),
-        },
-        Err(e) => shared.error(format!("encoding a hello: {e}")),
+    if let Err(e) = send(shared, publisher, "a hello", [hello].as_slice(), 1) {
+        shared.error(format!("answering a hello request: {e}"));
     }
 }
