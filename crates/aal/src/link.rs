@@ -14,6 +14,7 @@
 //! and reads the per-architecture listeners (heartbeats, deaths) only when it supervises.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use blackboard::Ipc;
@@ -25,6 +26,7 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::event::PortFactory as EventService;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubService;
+use runtime::Clock as _;
 
 use crate::Error;
 use crate::binding::Provider;
@@ -32,7 +34,8 @@ use crate::messages::{ActionMsg, EventMsg, Hello, OperatorMsg};
 
 /// Event id: data was published.
 pub const DATA: EventId = EventId::new(1);
-/// Event id: the architecture is alive (sent by [`ArchitectureLink::heartbeat`]).
+/// Event id: the architecture is alive (sent by [`ArchitectureLink::heartbeat`]); on an
+/// architecture's `actions_ready`, the executive is (sent every [`SUPERVISION_PERIOD`]).
 pub const HEARTBEAT: EventId = EventId::new(2);
 /// Event id: iceoryx2's notifier-dead event (the peer's process died).
 pub const DEAD: EventId = EventId::new(3);
@@ -233,6 +236,9 @@ pub struct ArchitectureLink {
     wake: Notifier<Ipc>,
     hello: Publisher<Ipc, Hello, ()>,
     seq: u64,
+    /// When the executive was last heard (`CLOCK_MONOTONIC` ns; 0: never): an action's
+    /// wake-up or its heartbeat.
+    heard: AtomicU64,
     _services: ArchitectureServices,
     _node: Arc<Node<Ipc>>,
 }
@@ -263,6 +269,7 @@ impl ArchitectureLink {
             wake: s.wake.notifier_builder().create().map_err(port_err)?,
             hello: s.hello.publisher_builder().create().map_err(port_err)?,
             seq: 0,
+            heard: AtomicU64::new(0),
             _services: s,
             _node: node,
         };
@@ -291,14 +298,20 @@ impl ArchitectureLink {
     /// Every queued action, and how many receive errors were met (a periodic architecture
     /// calls this once per cycle, instead of [`wait`](Self::wait)).
     pub fn drain(&mut self) -> (Vec<ActionMsg>, u64) {
-        let mut asked = false;
+        let (mut asked, mut heard) = (false, false);
         let mut errors = u64::from(
             self.actions_ready
-                .try_wait(|e| asked |= e.id == HELLO)
+                .try_wait(|e| {
+                    asked |= e.id == HELLO;
+                    heard |= e.id != HELLO;
+                })
                 .is_err(),
         );
         if asked {
             self.answer_hello();
+        }
+        if heard {
+            self.heard_now();
         }
         let mut actions = Vec::new();
         loop {
@@ -325,15 +338,13 @@ impl ArchitectureLink {
     /// Blocks until an action arrives or `timeout` passes, consuming the wake-ups; `true` if
     /// woken by the executive. Then [`try_recv`](Self::try_recv) until it returns `None`.
     pub fn wait(&self, timeout: Duration) -> Result<bool, Error> {
-        let (mut woken, mut asked) = (false, false);
+        let (mut woken, mut asked, mut heard) = (false, false, false);
         self.actions_ready
             .timed_wait(
                 |e| {
-                    if e.id == HELLO {
-                        asked = true;
-                    } else {
-                        woken = true;
-                    }
+                    asked |= e.id == HELLO;
+                    heard |= e.id != HELLO;
+                    woken |= e.id == DATA;
                 },
                 timeout,
             )
@@ -341,7 +352,27 @@ impl ArchitectureLink {
         if asked {
             self.answer_hello();
         }
+        if heard {
+            self.heard_now();
+        }
         Ok(woken)
+    }
+
+    fn heard_now(&self) {
+        self.heard
+            .store(runtime::Monotonic.now().max(1), Ordering::Relaxed);
+    }
+
+    /// How long since the executive was last heard (an action, or its heartbeat, which it
+    /// sends every [`SUPERVISION_PERIOD`]), on `CLOCK_MONOTONIC`; `None` if it never was.
+    /// Read after [`drain`](Self::drain) or [`wait`](Self::wait), which take the wake-ups.
+    pub fn executive_silence(&self) -> Option<Duration> {
+        match self.heard.load(Ordering::Relaxed) {
+            0 => None,
+            t => Some(Duration::from_nanos(
+                runtime::Monotonic.now().saturating_sub(t),
+            )),
+        }
     }
 
     /// Hands the hello (kept as history) and the events to an executive that connected
@@ -661,6 +692,11 @@ impl ExecutiveLink {
             return Ok(());
         }
         self.supervised = now;
+        // The executive's own heartbeat: an architecture that stops hearing it (a lost link)
+        // may take its own safety measures.
+        for p in self.peers.iter().filter(|p| !p.dead) {
+            let _ = p.actions_ready.notify_with_custom_event_id(HEARTBEAT);
+        }
         self.listen(out)?;
         let quiet = self
             .peers

@@ -639,3 +639,92 @@ fn the_object_recovery_mission_runs_across_two_hosts_and_brings_the_object_back(
     assert_eq!(report["outcome"], "ok", "{report}");
     assert_eq!(report["final_state"]["object_held"], true, "{report}");
 }
+
+/// The simulator's true depth on domain `prefix`, if its truth is there.
+fn true_depth(prefix: &str) -> Option<f64> {
+    use blackboard::schema::{SIM, TRUTH};
+    let domain = blackboard::Domain::with_prefix(prefix).ok()?;
+    let r = blackboard::BoardReader::open(domain.node("probe").ok()?, SIM, TRUTH, u64::MAX).ok()?;
+    let read = r.read(0);
+    (read.header().seq > 0).then(|| read.value().position[2])
+}
+
+/// Holds at 4 m (altitude 8 m over the 12 m seabed) while the executive is heard.
+const HOLD_WATCHED: &str = "mission {
+  Vehicle(ON);
+  parallel { SurfaceOnLostLink(2) } or { KeepAltitude(8) } or { Timeout(60) };
+  Vehicle(OFF)
+}
+";
+
+#[test]
+fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_says_so() {
+    let (a, b) = (
+        format!("rsa{}_", std::process::id()),
+        format!("rsb{}_", std::process::id()),
+    );
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    // The vehicle starts at 4 m.
+    let nominal = std::fs::read_to_string(root().join("missions/scenarios/nominal.toml"))
+        .expect("the nominal scenario");
+    let deep = nominal.replace("start = [0.0, 0.0, 0.3]", "start = [0.0, 0.0, 4.0]");
+    assert_ne!(deep, nominal);
+    let scenario = tmp("deep.toml");
+    std::fs::write(&scenario, deep).expect("write");
+    let mission = tmp("hold_watched.mcl");
+    std::fs::write(&mission, HOLD_WATCHED).expect("write");
+    let mut link = node_with(&["gateway", "--domain", &a, "--zenoh-listen", &endpoint]);
+    let scenario = scenario.to_str().expect("utf-8");
+    let mut parts = vec![node_with(&["sim", "--domain", &a, "--scenario", scenario])];
+    parts.push(node_with(&["vehicle", "--domain", &a]));
+    parts.push(node_with(&[
+        "arm",
+        "--domain",
+        &b,
+        "--zenoh-connect",
+        &endpoint,
+    ]));
+    let mcs = cli()
+        .args(["node", "mcs"])
+        .arg(&mission)
+        .args(["--domain", &b, "--no-log"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    std::thread::sleep(Duration::from_secs(8));
+    let before = true_depth(&a).expect("the truth");
+    // The link is cut for good: the executive cannot tell the vehicle anything.
+    link.kill().expect("SIGKILL");
+    link.wait().expect("reaped");
+    let cut = Instant::now();
+    let mut surfaced = None;
+    while cut.elapsed() < Duration::from_secs(40) {
+        if true_depth(&a).is_some_and(|d| d < 0.5) {
+            surfaced = Some(cut.elapsed());
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let o = mcs.wait_with_output().expect("ends");
+    for p in &parts {
+        signal(p, "-INT");
+    }
+    for p in parts {
+        let _ = p.wait_with_output();
+    }
+    remove_domain(&a);
+    remove_domain(&b);
+    let s = text(&o.stdout);
+    assert!(
+        before > 3.0,
+        "held at depth while the executive was heard: {before} m"
+    );
+    assert!(
+        surfaced.is_some(),
+        "the vehicle surfaced by itself after the cut; the MCS said: {s}"
+    );
+    // On the MCS's side, the vehicle fell silent and the mission failed through its structure.
+    assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
+    assert!(s.contains("silent"), "{s}");
+}

@@ -3,7 +3,10 @@
 //! - its heartbeats and its death (`events_ready`: [`aal::HEARTBEAT`], [`aal::DEAD`]) go from
 //!   its host to the others, which notify them on their own `events_ready`;
 //! - an executive's request for its hello ([`aal::HELLO`] on `actions_ready`) goes from the
-//!   other hosts to its host, whose gateway answers with the hello it keeps.
+//!   other hosts to its host, whose gateway answers with the hello it keeps;
+//! - the executive's heartbeat ([`aal::HEARTBEAT`] on `actions_ready`) goes from the other
+//!   hosts to its host, whose gateway notifies it there (the architecture's own safety
+//!   measures on a lost link rest on it).
 //!
 //! A gateway never notifies what it forwards, so no wake-up comes back. It notifies
 //! `events_ready` only once the architecture is known to be elsewhere: its notifier's death
@@ -50,6 +53,7 @@ pub(crate) struct Signals {
     alive: zenoh::pubsub::Publisher<'static>,
     hello_request: zenoh::pubsub::Publisher<'static>,
     hello: zenoh::pubsub::Publisher<'static>,
+    executive: zenoh::pubsub::Publisher<'static>,
     heard: Instant,
     cleaned: Instant,
     asked: Option<Instant>,
@@ -66,9 +70,12 @@ impl Outbound for Signals {
                 dead |= e.id == DEAD;
             })
             .map_err(iox_err("reading heartbeats"))?;
-        let mut asked = false;
+        let (mut asked, mut executive) = (false, false);
         self.actions_ready
-            .try_wait(|e| asked |= e.id == HELLO)
+            .try_wait(|e| {
+                asked |= e.id == HELLO;
+                executive |= e.id == HEARTBEAT;
+            })
             .map_err(iox_err("reading hello requests"))?;
         let now = Instant::now();
         // A peer that (re)connected gets the hello again.
@@ -93,17 +100,27 @@ impl Outbound for Signals {
                 self.cleaned = now;
                 let _ = self.node.try_cleanup_dead_nodes();
             }
-        } else if asked
-            && self
-                .asked
-                .is_none_or(|t| now.duration_since(t) >= REQUEST_GAP)
-        {
-            self.asked = Some(now);
-            self.hello_request
-                .put(Vec::<u8>::new())
-                .wait()
-                .map_err(zenoh_err("asking for a hello"))?;
-            shared.count(|c| c.sent += 1);
+        } else {
+            if asked
+                && self
+                    .asked
+                    .is_none_or(|t| now.duration_since(t) >= REQUEST_GAP)
+            {
+                self.asked = Some(now);
+                self.hello_request
+                    .put(Vec::<u8>::new())
+                    .wait()
+                    .map_err(zenoh_err("asking for a hello"))?;
+                shared.count(|c| c.sent += 1);
+            }
+            // The executive here heartbeats an architecture that is elsewhere.
+            if executive {
+                self.executive
+                    .put(Vec::<u8>::new())
+                    .wait()
+                    .map_err(zenoh_err("sending the executive's heartbeat"))?;
+                shared.count(|c| c.sent += 1);
+            }
         }
         Ok(())
     }
@@ -126,6 +143,7 @@ pub(crate) fn signals(
     services: &ArchitectureServices,
 ) -> Result<Routes, GatewayError> {
     let alive_key = shared.key(&format!("aal/{architecture}/alive"));
+    let executive_key = shared.key(&format!("aal/{architecture}/executive_alive"));
     let request_key = shared.key(&format!("aal/{architecture}/hello_request"));
     let hello_key = shared.key(&format!("aal/{architecture}/hello"));
     let listener = |s: &EventService<Ipc>| {
@@ -141,6 +159,7 @@ pub(crate) fn signals(
         alive: declare_publisher(session, &alive_key, true)?,
         hello_request: declare_publisher(session, &request_key, true)?,
         hello: declare_publisher(session, &hello_key, true)?,
+        executive: declare_publisher(session, &executive_key, true)?,
         heard: Instant::now(),
         cleaned: Instant::now(),
         asked: None,
@@ -211,7 +230,29 @@ pub(crate) fn signals(
         })
         .wait()
         .map_err(zenoh_err("subscribing"))?;
-    Ok((Box::new(out), vec![alive_sub, request_sub]))
+    // The executive's heartbeat, for an architecture that lives here.
+    let notifier = services
+        .actions_ready
+        .notifier_builder()
+        .create()
+        .map_err(iox_err("creating the gateway's notifier"))?;
+    let (s, a) = (Arc::clone(shared), architecture.to_owned());
+    let executive_sub = session
+        .declare_subscriber(executive_key)
+        .allowed_origin(Locality::Remote)
+        .callback(move |sample| {
+            s.count(|c| c.bytes_received += sample.payload().len() as u64);
+            if s.location(&a) != Location::Local {
+                return;
+            }
+            match notifier.notify_with_custom_event_id(HEARTBEAT) {
+                Ok(_) => s.count(|c| c.received += 1),
+                Err(e) => s.error(format!("notifying the executive's heartbeat to {a}: {e}")),
+            }
+        })
+        .wait()
+        .map_err(zenoh_err("subscribing"))?;
+    Ok((Box::new(out), vec![alive_sub, request_sub, executive_sub]))
 }
 
 /// Sends the kept `hello` to the peers (as the hello route does: a batch of one).

@@ -41,6 +41,7 @@ pub const PRIMITIVES: &[&str] = &[
     "Surface",
     "LowBattery",
     "WaterLeakage",
+    "SurfaceOnLostLink",
     "AbortMission",
 ];
 
@@ -374,6 +375,11 @@ enum Kind {
         level: f64,
     },
     WaterLeakage,
+    /// The vehicle's own safety on a lost link: when the executive is not heard for this long
+    /// (s, wall clock), every primitive stops and the vehicle surfaces by itself.
+    SurfaceOnLostLink {
+        timeout: f64,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -426,6 +432,11 @@ pub struct VehicleArchitecture {
     frames: Vec<Image>,
     /// The detections of one target, fused.
     track: Option<Track>,
+    /// How long the executive has not been heard (its link's measure; `None`: unknown).
+    executive_silence: Option<std::time::Duration>,
+    /// Surfacing on its own after a lost link (`SurfaceOnLostLink`), holding this position
+    /// once it has one, until the executive starts something again.
+    failsafe: Option<Option<[f64; 2]>>,
 }
 
 /// One target's detections fused: a running mean over the last
@@ -519,7 +530,54 @@ impl VehicleArchitecture {
             recording: false,
             camera_on: false,
             frames: Vec::new(),
+            executive_silence: None,
+            failsafe: None,
         }
+    }
+
+    /// How long the executive has not been heard, as its link measures it (the vehicle task
+    /// tells it every cycle); `SurfaceOnLostLink` acts on it.
+    pub fn set_executive_silence(&mut self, silence: Option<std::time::Duration>) {
+        self.executive_silence = silence;
+    }
+
+    /// Whether the vehicle is surfacing on its own after a lost link.
+    pub fn surfacing_on_lost_link(&self) -> bool {
+        self.failsafe.is_some()
+    }
+
+    /// `SurfaceOnLostLink`: when the executive has been silent for longer than a running
+    /// watch's timeout, every running primitive ends (failed, the watch ok, each with the
+    /// reason) and the vehicle surfaces by itself. The events are sent as any others; an
+    /// executive cut off from the vehicle does not get them (it fails the vehicle's running
+    /// primitives on its own when the vehicle falls silent).
+    fn lost_link(&mut self, now: Nanos, events: &mut Vec<EventMsg>) {
+        let Some(silence) = self.executive_silence else {
+            return;
+        };
+        let s = silence.as_secs_f64();
+        let tripped = self
+            .active
+            .iter()
+            .any(|i| matches!(i.kind, Kind::SurfaceOnLostLink { timeout } if s > timeout));
+        if !tripped {
+            return;
+        }
+        for inst in self.active.drain(..) {
+            let (outcome, why) = match inst.kind {
+                Kind::SurfaceOnLostLink { .. } => (
+                    TaskOutcome::Ok,
+                    format!("no word from the executive for {s:.1} s: the vehicle surfaces"),
+                ),
+                _ => (
+                    TaskOutcome::Fail,
+                    format!("the link to the executive is lost ({s:.1} s): the vehicle surfaces"),
+                ),
+            };
+            events.push(EventMsg::outcome(TaskId(inst.task), outcome, &why, now));
+        }
+        self.looking_for = None;
+        self.failsafe = Some(None);
     }
 
     /// `Survey(north_min, east_min, north_max, east_max, altitude, overlap)`: the lawnmower
@@ -766,11 +824,17 @@ impl VehicleArchitecture {
                         None => return fail("bad arguments: LowBattery(level %)"),
                     },
                     "WaterLeakage" => Kind::WaterLeakage,
+                    "SurfaceOnLostLink" => match a.number_arg(0) {
+                        Some(t) if t > 0.0 => Kind::SurfaceOnLostLink { timeout: t },
+                        _ => return fail("bad arguments: SurfaceOnLostLink(timeout > 0)"),
+                    },
                     other => {
                         return fail(&format!("primitive {other} is not provided by the vehicle"));
                     }
                 };
                 self.order += 1;
+                // The executive is back in charge: the vehicle's own surfacing ends.
+                self.failsafe = None;
                 // A new claimant of an axis keeps the loops' integrators: they hold the
                 // current's drag and the buoyancy, which do not change with the primitive
                 // (resetting them at each hand-over let the vehicle drift 5-10 cm
@@ -862,6 +926,7 @@ impl VehicleArchitecture {
         self.last_step = Some(now);
 
         let mut events = Vec::new();
+        self.lost_link(now, &mut events);
         let mut vertical: Option<(u64, Setpoint)> = None;
         let mut horizontal: Option<(u64, [f64; 2], Setpoint)> = None;
         let p = self.params.clone();
@@ -1220,6 +1285,8 @@ impl VehicleArchitecture {
                     .is_some_and(|b| b < *level)
                     .then(|| (TaskOutcome::Ok, String::new())),
                 Kind::WaterLeakage => senses.leak.then(|| (TaskOutcome::Ok, String::new())),
+                // It acts before this loop (`lost_link`).
+                Kind::SurfaceOnLostLink { .. } => None,
             };
             if let Some((e, why)) = outcome {
                 events.push(EventMsg::outcome(TaskId(inst.task), e, &why, now));
@@ -1231,6 +1298,14 @@ impl VehicleArchitecture {
         self.senses.target = None;
         self.senses.looked = false;
 
+        // Surfacing on its own: up, holding the position it had when it knew it.
+        if let Some(hold) = &mut self.failsafe {
+            vertical = claim(vertical, 0, Setpoint::Position(0.0));
+            if nav.valid {
+                let pos = *hold.get_or_insert([nav.position[0], nav.position[1]]);
+                horizontal = claim_h(horizontal, 0, pos, Setpoint::Position(nav.rpy[2]));
+            }
+        }
         // A primitive moving in the plane with none holding the vertical holds the depth the
         // vertical axis was left at (carrying an object, the vehicle would otherwise sink).
         match (vertical, horizontal) {

@@ -91,6 +91,8 @@ impl<Io: VehicleIo + Send> Periodic for VehicleTask<Io> {
         for action in actions {
             events.extend(self.arch.handle(now, &action, &mut self.io));
         }
+        self.arch
+            .set_executive_silence(self.link.executive_silence());
         events.extend(self.arch.step(now, &mut self.io));
         self.errors += self.link.finish_cycle(events);
         if let (Some(w), Some(n)) = (&mut self.nav, self.arch.navigation()) {
