@@ -15,7 +15,10 @@
 //!   [`Fault::Silent`]; [`fault_events`] turns a fault into the `fail` events of the
 //!   primitives that peer was running, so the mission's own structure reacts (its catch
 //!   blocks, an abort and surface).
-//! - **Operators** ([`OperatorLink`]): pause, resume and abort, from any process of the domain.
+//! - **Operators** ([`OperatorLink`]): pause, resume and abort, from any process of the domain;
+//!   from another host only with the operator's [`AccessToken`], which the gateway checks.
+//! - **The mission's view** ([`view`]): what the executive's run publishes for observers of
+//!   its domain (an HMI attached from another host), and their requests for the story so far.
 //! - **The executive** ([`Executive`]): the Mission Control System's loop — binds the
 //!   mission, starts the player, and then, event-driven ([`Executive::run`]) or one round per
 //!   release of a lockstep scheduler ([`Executive::step`]), feeds it events, operator commands,
@@ -31,6 +34,8 @@ mod binding;
 mod executive;
 mod link;
 mod messages;
+mod token;
+pub mod view;
 
 pub use architecture::{Architecture, Driver, Ended, Request, Running, spawn};
 pub use binding::{BindError, Bindings, Missing, Provider, Route, bind};
@@ -46,6 +51,8 @@ pub use messages::{
 };
 /// Re-exported so that an architecture needs no dependency on `petri`.
 pub use petri::net::{Arg, TaskId, TaskOutcome, Verb};
+pub use token::{AccessToken, same as same_secret};
+pub use view::{ViewAsk, ViewReceiver, ViewSender, ViewServices, view_services};
 
 use petri::net::Net;
 use petri::player::Input;
@@ -79,6 +86,12 @@ pub enum Error {
         /// The parameter.
         param: String,
     },
+    /// An access token too short to guard anything.
+    #[error(
+        "an access token must have at least {} characters",
+        token::AccessToken::MIN_LEN
+    )]
+    WeakToken,
     /// A name that cannot be part of a service name.
     #[error("`{0}` is not an architecture name: use 1 to 32 letters, digits, `_` or `-`")]
     ArchitectureName(String),

@@ -26,12 +26,36 @@ pub struct ZenohArgs {
     /// The `user:password` lines accepted from peers.
     #[arg(long, value_name = "FILE", requires = "zenoh_user")]
     zenoh_users: Option<PathBuf>,
+    /// A file holding the operator's access token (at least 16 characters): operators'
+    /// commands from other hosts are taken only if they carry it, and this host's carry it.
+    /// Without it, other hosts cannot command this one.
+    #[arg(long, value_name = "FILE")]
+    pub operator_token_file: Option<PathBuf>,
 }
 
 impl ZenohArgs {
     /// Whether a gateway is asked for.
     pub fn wanted(&self) -> bool {
         !self.zenoh_listen.is_empty() || !self.zenoh_connect.is_empty() || self.zenoh_discovery
+    }
+
+    /// The operator's access token, if a file was given.
+    pub fn operator_token(&self) -> Result<Option<gateway::AccessToken>, Fail> {
+        let Some(file) = &self.operator_token_file else {
+            return Ok(None);
+        };
+        let text = std::fs::read_to_string(file).map_err(|e| {
+            Fail(
+                Exit::BadInput,
+                format!("--operator-token-file {}: {e}", file.display()),
+            )
+        })?;
+        gateway::AccessToken::new(&text).map(Some).map_err(|e| {
+            Fail(
+                Exit::BadInput,
+                format!("--operator-token-file {}: {e}", file.display()),
+            )
+        })
     }
 
     /// The gateway's configuration.
@@ -63,6 +87,7 @@ impl ZenohArgs {
             connect: self.zenoh_connect.clone(),
             discovery: self.zenoh_discovery,
             auth,
+            operator_token: self.operator_token()?,
             ..gateway::GatewayConfig::default()
         };
         config

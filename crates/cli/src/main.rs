@@ -300,6 +300,17 @@ struct HmiArgs {
     /// temporary directory, rauvi-hmi-runs/).
     #[arg(long, value_name = "DIR")]
     logs: Option<PathBuf>,
+    /// Follow the mission that `node mcs` runs on the domain (this host's, or another
+    /// host's through --zenoh-connect/--zenoh-listen) instead of running missions here:
+    /// read-only unless --operator-token-file is given.
+    #[arg(long)]
+    attach: bool,
+    /// The iceoryx2 domain (file prefix) to attach to; RAUVI_IOX2_PREFIX or `rauvi_` if
+    /// absent.
+    #[arg(long, value_name = "PREFIX", requires = "attach")]
+    domain: Option<String>,
+    #[command(flatten)]
+    zenoh: hosts::ZenohArgs,
 }
 
 /// `rauvi-cli hmi`: serves the page until Ctrl-C.
@@ -316,11 +327,46 @@ fn hmi_serve(a: HmiArgs) -> Result<Exit, Fail> {
             format!("--mosaic {}: no mosaic.png in it", m.display()),
         ));
     }
+    if !a.attach && (a.zenoh.wanted() || a.zenoh.operator_token_file.is_some()) {
+        return Err(Fail(
+            Exit::BadInput,
+            "--zenoh-* and --operator-token-file are for an HMI that attaches to a mission: add --attach".into(),
+        ));
+    }
+    // Attached: the domain, its gateway (kept while the page is served), and whether the
+    // operator's commands go.
+    let mut gateway = None;
+    let attach = if a.attach {
+        let d = run::domain(a.domain.as_deref())?;
+        let commands = a.zenoh.operator_token()?.is_some();
+        gateway = a.zenoh.start(&d)?;
+        eprintln!(
+            "attached to the mission of domain {}{}, {}",
+            d.prefix(),
+            if gateway.is_some() {
+                format!(", {}", a.zenoh.describe())
+            } else {
+                String::new()
+            },
+            if commands {
+                "commands with the operator's token"
+            } else {
+                "read-only"
+            }
+        );
+        Some(hmi::Attach {
+            domain: d,
+            commands,
+        })
+    } else {
+        None
+    };
     let config = hmi::Config {
         root: a.root,
         mosaic: a.mosaic,
         token: a.token,
         logs: a.logs,
+        attach,
     };
     let runtime = tokio::runtime::Runtime::new().map_err(|e| {
         Fail(
@@ -332,6 +378,10 @@ fn hmi_serve(a: HmiArgs) -> Result<Exit, Fail> {
     runtime
         .block_on(hmi::serve(a.listen, config))
         .map_err(bad)?;
+    if let Some(g) = gateway {
+        let stats = g.stop().map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
+        eprintln!("{}", hosts::notes(&stats).join("\n"));
+    }
     Ok(Exit::Ok)
 }
 

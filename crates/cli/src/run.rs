@@ -341,7 +341,27 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
             runner::run(&compiled.net, &catalog, &domain, &config, observer)
         }
         Side::Elsewhere(domain, _, _) => {
-            runner::run_executive(&compiled.net, &catalog, domain, &config, observer)
+            // The mission's live view, for an HMI attached from this host or another.
+            let s = &config.scenario;
+            let mut view = runner::view::ViewPublisher::open(
+                domain,
+                serde_json::json!({
+                    "mission": a.m.mission.display().to_string(),
+                    "limit": config.limit,
+                    "start": s.start,
+                    "recovery": s.recovery,
+                    "object": s.object.as_ref().map(|o| serde_json::json!({"position": o.position, "yaw": o.yaw, "size": o.size})),
+                }),
+            )?;
+            let mut report = runner::run_executive(
+                &compiled.net,
+                &catalog,
+                domain,
+                &config,
+                &mut (observer, &mut view),
+            )?;
+            report.notes.extend(view.errors().iter().cloned());
+            Ok(report)
         }
     };
     // A bridged executive's report says what the link measured (the hosts' clocks).
@@ -493,7 +513,7 @@ pub enum NodeCmd {
     },
 }
 
-fn domain(prefix: Option<&str>) -> Result<blackboard::Domain, Fail> {
+pub(crate) fn domain(prefix: Option<&str>) -> Result<blackboard::Domain, Fail> {
     match prefix {
         Some(p) => blackboard::Domain::with_prefix(p),
         None => blackboard::Domain::from_env(),

@@ -728,3 +728,202 @@ fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_say
     assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
     assert!(s.contains("silent"), "{s}");
 }
+
+/// One HTTP request to `127.0.0.1:port` (the HMI): its status and body; `None` if nothing
+/// answers there yet.
+fn http(port: u16, method: &str, path: &str, body: Option<&str>) -> Option<(u16, String)> {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).ok()?;
+    s.set_read_timeout(Some(Duration::from_secs(10))).ok()?;
+    let body = body.unwrap_or("");
+    let request = format!(
+        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+        body.len()
+    );
+    s.write_all(request.as_bytes()).ok()?;
+    let mut answer = String::new();
+    let _ = s.read_to_string(&mut answer);
+    let code = answer.split(' ').nth(1)?.parse().ok()?;
+    let body = answer.split_once("\r\n\r\n").map(|(_, b)| b.to_owned())?;
+    Some((code, body))
+}
+
+/// What `GET /api/run/events` says within `within`.
+fn events_for(port: u16, within: Duration) -> String {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).expect("the HMI answers");
+    s.set_read_timeout(Some(Duration::from_millis(200)))
+        .expect("timeout");
+    s.write_all(b"GET /api/run/events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")
+        .expect("request");
+    let (mut all, mut buf) = (Vec::new(), [0u8; 65536]);
+    let deadline = std::time::Instant::now() + within;
+    while std::time::Instant::now() < deadline {
+        match s.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => all.extend_from_slice(&buf[..n]),
+            Err(_) => {}
+        }
+    }
+    text(&all)
+}
+
+/// `rauvi-cli hmi --attach ARGS…` on a free port, once it answers.
+fn attached_hmi(args: &[&str]) -> (std::process::Child, u16) {
+    let port = free_port();
+    let child = cli()
+        .args(["hmi", "--attach", "--listen", &format!("127.0.0.1:{port}")])
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    let up = (0..200).any(|_| {
+        std::thread::sleep(Duration::from_millis(50));
+        http(port, "GET", "/api/run", None).is_some_and(|(c, _)| c == 200)
+    });
+    assert!(up, "the attached HMI answers");
+    (child, port)
+}
+
+/// The HMI's `GET /api/run`.
+fn run_state(port: u16) -> serde_json::Value {
+    let (code, body) = http(port, "GET", "/api/run", None).expect("the HMI answers");
+    assert_eq!(code, 200, "{body}");
+    serde_json::from_str(&body).expect("JSON")
+}
+
+#[test]
+fn an_hmi_on_the_surface_attaches_read_only_and_commands_only_with_the_operators_token() {
+    let tag = std::process::id();
+    let (v, s1, s2) = (
+        format!("rhv{tag}_"),
+        format!("rhs{tag}_"),
+        format!("rht{tag}_"),
+    );
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let token = tmp("operator.token");
+    std::fs::write(&token, "a3f9c0de5b7e41d2-operator\n").expect("write");
+    let token = token.to_str().expect("utf-8");
+    let mission = tmp("attach.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    // The vehicle's host: its architectures (bridged, with the operator's token) and the MCS.
+    let arch = node_with(&[
+        "architectures",
+        "--domain",
+        &v,
+        "--zenoh-listen",
+        &endpoint,
+        "--operator-token-file",
+        token,
+    ]);
+    let mcs = cli()
+        .args(["node", "mcs"])
+        .arg(&mission)
+        .args(["--param", "TIME=60", "--domain", &v, "--no-log"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    // The surface station: an HMI without the token, attached over Zenoh.
+    let (ro, ro_port) = attached_hmi(&["--domain", &s1, "--zenoh-connect", &endpoint]);
+    let st = run_state(ro_port);
+    assert_eq!(st["attached"]["domain"], s1.as_str(), "{st}");
+    assert_eq!(st["attached"]["commands"], false, "{st}");
+    let running = (0..300).any(|_| {
+        std::thread::sleep(Duration::from_millis(100));
+        let st = run_state(ro_port);
+        st["state"] == "running" && st["t"].as_f64().is_some_and(|t| t > 3.0)
+    });
+    assert!(
+        running,
+        "the mission's view crosses: {}",
+        run_state(ro_port)
+    );
+    let seen = events_for(ro_port, Duration::from_millis(1500));
+    assert!(
+        seen.contains("event: start") && seen.contains("digraph"),
+        "{seen}"
+    );
+    assert!(seen.contains("event: sample"), "{seen}");
+    assert!(seen.contains("start StationKeeping()"), "{seen}");
+    assert!(seen.contains("event: marking"), "{seen}");
+    // Read-only: no command, no run of its own.
+    let (code, body) = http(
+        ro_port,
+        "POST",
+        "/api/run/command",
+        Some(r#"{"command":"abort"}"#),
+    )
+    .expect("answers");
+    assert_eq!(code, 403, "{body}");
+    assert!(body.contains("read-only"), "{body}");
+    let (code, body) = http(
+        ro_port,
+        "POST",
+        "/api/run",
+        Some(r#"{"source":"mission { Vehicle(ON) }"}"#),
+    )
+    .expect("answers");
+    assert_eq!(code, 409, "{body}");
+
+    // A second HMI, late and with the token: it gets the story, and its abort reaches the MCS.
+    let (op, op_port) = attached_hmi(&[
+        "--domain",
+        &s2,
+        "--zenoh-connect",
+        &endpoint,
+        "--operator-token-file",
+        token,
+    ]);
+    let told = (0..100).any(|_| {
+        std::thread::sleep(Duration::from_millis(100));
+        run_state(op_port)["state"] == "running"
+    });
+    assert!(
+        told,
+        "the late HMI is told the story: {}",
+        run_state(op_port)
+    );
+    let story = events_for(op_port, Duration::from_millis(800));
+    assert!(
+        story.contains("start StationKeeping()") && story.contains("digraph"),
+        "{story}"
+    );
+    let (code, body) = http(
+        op_port,
+        "POST",
+        "/api/run/command",
+        Some(r#"{"command":"abort"}"#),
+    )
+    .expect("answers");
+    assert_eq!(code, 200, "{body}");
+    let o = mcs.wait_with_output().expect("ends");
+    let out = text(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "aborted: {out}{}",
+        text(&o.stderr)
+    );
+    assert!(out.contains("operator hmi: Abort"), "{out}");
+    let ended = (0..100).any(|_| {
+        std::thread::sleep(Duration::from_millis(100));
+        let st = run_state(ro_port);
+        st["state"] == "ended" && st["outcome"] == "aborted"
+    });
+    assert!(
+        ended,
+        "the read-only HMI sees the end: {}",
+        run_state(ro_port)
+    );
+    for p in [&ro, &op, &arch] {
+        signal(p, "-INT");
+    }
+    for p in [ro, op, arch] {
+        let _ = p.wait_with_output();
+    }
+    for d in [&v, &s1, &s2] {
+        remove_domain(d);
+    }
+}

@@ -34,6 +34,12 @@ pub struct GatewayConfig {
     pub discovery: bool,
     /// Authentication of the link.
     pub auth: Option<Auth>,
+    /// The operator's access token. Operators' commands from other hosts are published here
+    /// only if they carry it; the commands this host's operators send carry it. Without
+    /// one, this host takes no command from elsewhere (read-only from the other hosts) and
+    /// its own operators' commands are refused there. It travels with each command: use TLS
+    /// on a link others can read.
+    pub operator_token: Option<aal::AccessToken>,
     /// How often the services without a wake-up of their own (sensor readings, commands,
     /// blackboard records) are read; AAL events and actions are carried when they arrive.
     pub poll: Duration,
@@ -50,6 +56,7 @@ impl Default for GatewayConfig {
             namespace: "rauvi".into(),
             discovery: false,
             auth: None,
+            operator_token: None,
             poll: Duration::from_millis(2),
             lease: Duration::from_secs(2),
         }

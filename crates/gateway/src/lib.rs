@@ -52,6 +52,7 @@ use runtime::Clock;
 use zenoh::Wait;
 use zenoh::sample::{Locality, SampleKind};
 
+pub use aal::AccessToken;
 pub use clock::PeerClock;
 pub use config::{Auth, GatewayConfig};
 
@@ -163,6 +164,8 @@ pub(crate) struct Shared {
     peers: Mutex<BTreeSet<String>>,
     /// Bumped when a peer appears: every local entry and hello is sent again.
     snapshot: AtomicU64,
+    /// What the operators' commands must carry (`GatewayConfig::operator_token`).
+    operator_token: Option<aal::AccessToken>,
 }
 
 impl Shared {
@@ -420,6 +423,7 @@ impl Gateway {
             clocks: Mutex::new(BTreeMap::new()),
             peers: Mutex::new(BTreeSet::new()),
             snapshot: AtomicU64::new(0),
+            operator_token: config.operator_token.clone(),
         });
         let node = domain.node("gateway")?;
         // One gateway per domain: its claim is the one writer of the `gateway` blackboard.
@@ -470,6 +474,7 @@ impl Gateway {
                     })),
                     critical: true,
                     history: true,
+                    guarded: false,
                 },
             )?;
             outbound.push(o);
@@ -485,6 +490,7 @@ impl Gateway {
                     incoming: None,
                     critical: true,
                     history: false,
+                    guarded: false,
                 },
             )?;
             outbound.push(o);
@@ -509,6 +515,7 @@ impl Gateway {
                     })),
                     critical: true,
                     history: false,
+                    guarded: false,
                 },
             )?;
             outbound.push(o);
@@ -532,6 +539,7 @@ impl Gateway {
                 incoming: None,
                 critical: true,
                 history: false,
+                guarded: true,
             },
         )?;
         outbound.push(out);
@@ -545,7 +553,46 @@ impl Gateway {
         let (o, sub) = pubsub::route(&session, &shared, &sim.commands, plain("sim/commands"))?;
         outbound.push(o);
         subscribers.push(sub);
-        let (o, sub) = pubsub::images(&session, &shared, &sim.images)?;
+        let (o, sub) = pubsub::slices(
+            &session,
+            &shared,
+            &sim.images,
+            pubsub::SliceSpec {
+                key: "sim/images",
+                initial_len: 640 * 480,
+                check: |h: &bridge::ipc::ImageHeader, pixels| {
+                    if u64::from(h.width) * u64::from(h.height) == pixels.len() as u64 {
+                        Ok(())
+                    } else {
+                        Err("a frame whose size is not width × height")
+                    }
+                },
+            },
+        )?;
+        outbound.push(o);
+        subscribers.push(sub);
+
+        // The mission's live view, for observers on any host, and their asks for its story.
+        let view = aal::view_services(&node)?;
+        let (o, sub) = pubsub::slices(
+            &session,
+            &shared,
+            &view.view,
+            pubsub::SliceSpec {
+                key: "mission/view",
+                initial_len: 4096,
+                check: |_: &(), bytes| {
+                    if bytes.is_empty() {
+                        Err("an empty mission view message")
+                    } else {
+                        Ok(())
+                    }
+                },
+            },
+        )?;
+        outbound.push(o);
+        subscribers.push(sub);
+        let (o, sub) = pubsub::route(&session, &shared, &view.ask, plain("mission/ask"))?;
         outbound.push(o);
         subscribers.push(sub);
 
@@ -568,7 +615,7 @@ impl Gateway {
             std::thread::Builder::new()
                 .name("gateway".into())
                 .spawn(move || {
-                    let _services = (services, sim, operator, claim);
+                    let _services = (services, sim, operator, view, claim);
                     run(&shared, &stop, poll, outbound, wakers, ping, link)
                 })
                 .map_err(|e| GatewayError::Thread(e.to_string()))?
@@ -647,6 +694,7 @@ fn plain<T>(key: &str) -> RouteSpec<T> {
         incoming: None,
         critical: false,
         history: false,
+        guarded: false,
     }
 }
 

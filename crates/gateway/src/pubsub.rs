@@ -53,6 +53,17 @@ pub(crate) struct RouteSpec<T> {
     /// A service with history (the hellos): the gateway's publisher hands it to subscribers
     /// that connect after it published.
     pub history: bool,
+    /// The operators' commands: what is sent carries this gateway's operator token
+    /// ([`crate::GatewayConfig::operator_token`]); what comes is published here only if it
+    /// carries the same, and refused otherwise.
+    pub guarded: bool,
+}
+
+/// A guarded route's batch on the link: the sender's token, if it has one, and the messages.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Guarded<'a, T> {
+    token: Option<&'a str>,
+    batch: Vec<T>,
 }
 
 /// Puts `bytes` (carrying `messages` messages) on `publisher` and counts them.
@@ -111,6 +122,7 @@ struct Out<T: Msg> {
     key: String,
     inbound: Arc<Mutex<In<T>>>,
     history: bool,
+    guarded: bool,
 }
 
 impl<T: Msg> Outbound for Out<T> {
@@ -137,7 +149,16 @@ impl<T: Msg> Outbound for Out<T> {
             return Ok(());
         }
         let n = self.batch.len() as u64;
-        send(shared, &self.publisher, &self.key, &self.batch, n)?;
+        if self.guarded {
+            let g = Guarded {
+                token: shared.operator_token.as_ref().map(aal::AccessToken::secret),
+                batch: std::mem::take(&mut self.batch),
+            };
+            send(shared, &self.publisher, &self.key, &g, n)?;
+            self.batch = g.batch;
+        } else {
+            send(shared, &self.publisher, &self.key, &self.batch, n)?;
+        }
         Ok(())
     }
 }
@@ -146,16 +167,48 @@ struct In<T: Msg> {
     publisher: Publisher<Ipc, T, ()>,
     wake: Option<Notifier<Ipc>>,
     incoming: Option<Hook<T>>,
+    guarded: bool,
 }
 
 impl<T: Msg> In<T> {
-    fn deliver(&self, shared: &Shared, key: &str, payload: &[u8]) {
-        let batch: Vec<T> = match postcard::from_bytes(payload) {
-            Ok(b) => b,
+    /// The batch a peer sent, if it may be published here.
+    fn unpack(&self, shared: &Shared, key: &str, payload: &[u8]) -> Option<Vec<T>> {
+        let decoded = if self.guarded {
+            postcard::from_bytes::<Guarded<T>>(payload).map(|g| {
+                let admitted = match (&shared.operator_token, g.token) {
+                    (Some(mine), Some(theirs)) => mine.matches(theirs.as_bytes()),
+                    _ => false,
+                };
+                (admitted, g.batch)
+            })
+        } else {
+            postcard::from_bytes::<Vec<T>>(payload).map(|b| (true, b))
+        };
+        match decoded {
+            Ok((true, batch)) => Some(batch),
+            Ok((false, batch)) => {
+                shared.count(|c| c.refused += batch.len() as u64);
+                shared.error(format!(
+                    "{} message(s) on {key} refused: {}",
+                    batch.len(),
+                    if shared.operator_token.is_some() {
+                        "they do not carry this host's operator token"
+                    } else {
+                        "this host takes no operator commands from other hosts (no operator token given)"
+                    }
+                ));
+                None
+            }
             Err(e) => {
                 shared.malformed(key, &e.to_string());
-                return;
+                None
             }
+        }
+    }
+
+    fn deliver(&self, shared: &Shared, key: &str, payload: &[u8]) {
+        let Some(batch) = self.unpack(shared, key, payload) else {
+            return;
         };
         let mut published = 0u64;
         for m in batch {
@@ -212,6 +265,7 @@ pub(crate) fn route<T: Msg>(
         publisher,
         wake,
         incoming: spec.incoming,
+        guarded: spec.guarded,
     }));
     let i = Arc::clone(&inbound);
     let s = Arc::clone(shared);
@@ -237,6 +291,7 @@ pub(crate) fn route<T: Msg>(
             key,
             inbound,
             history: spec.history,
+            guarded: spec.guarded,
         }),
         sub,
     ))
@@ -262,98 +317,114 @@ pub(crate) fn declare_publisher(
     b.wait().map_err(zenoh_err("declaring a publisher"))
 }
 
-/// The camera's frames (a slice of grey levels with an [`bridge::ipc::ImageHeader`]): each
-/// frame one Zenoh message, dropped under congestion.
-struct ImagesOut {
-    subscriber: Subscriber<Ipc, [u8], bridge::ipc::ImageHeader>,
+/// How a service of byte slices is carried (the camera's frames, the mission's view): each
+/// slice one Zenoh message, with its user header.
+pub(crate) struct SliceSpec<H> {
+    /// The key expression's tail (after the namespace).
+    pub key: &'static str,
+    /// The first allocation of the gateway's publisher (it grows for larger slices).
+    pub initial_len: usize,
+    /// Why a peer's slice is refused (`Err`), if it is.
+    pub check: fn(&H, &[u8]) -> Result<(), &'static str>,
+}
+
+/// A header the gateway can carry with a slice.
+pub(crate) trait SliceHeader: Msg + Default {}
+impl<T: Msg + Default> SliceHeader for T {}
+
+struct SlicesOut<H: SliceHeader> {
+    subscriber: Subscriber<Ipc, [u8], H>,
     own: iceoryx2::identifiers::UniquePublisherId,
     publisher: zenoh::pubsub::Publisher<'static>,
     key: String,
 }
 
 #[derive(serde::Serialize, serde::Deserialize)]
-struct Frame<'a> {
-    header: bridge::ipc::ImageHeader,
+struct Slice<'a, H> {
+    header: H,
     #[serde(borrow)]
-    pixels: &'a [u8],
+    bytes: &'a [u8],
 }
 
-impl Outbound for ImagesOut {
+impl<H: SliceHeader> Outbound for SlicesOut<H> {
     fn poll(&mut self, shared: &Shared) -> Result<(), GatewayError> {
         while let Some(sample) = self
             .subscriber
             .receive()
-            .map_err(iox_err("receiving a frame"))?
+            .map_err(iox_err("receiving a slice"))?
         {
             if sample.origin() == self.own {
                 continue;
             }
-            let frame = Frame {
+            let slice = Slice {
                 header: *sample.user_header(),
-                pixels: sample.payload(),
+                bytes: sample.payload(),
             };
-            send(shared, &self.publisher, &self.key, &frame, 1)?;
+            send(shared, &self.publisher, &self.key, &slice, 1)?;
         }
         Ok(())
     }
 }
 
-/// Carries the camera's frames both ways.
-pub(crate) fn images(
+/// Carries a service of byte slices both ways, dropped under congestion (the next one
+/// supersedes a frame; the mission's view asks for its story when it sees a gap).
+pub(crate) fn slices<H: SliceHeader>(
     session: &zenoh::Session,
     shared: &Arc<Shared>,
-    service: &PubSubService<Ipc, [u8], bridge::ipc::ImageHeader>,
+    service: &PubSubService<Ipc, [u8], H>,
+    spec: SliceSpec<H>,
 ) -> Result<Route, GatewayError> {
-    let key = shared.key("sim/images");
+    let key = shared.key(spec.key);
     let publisher = service
         .publisher_builder()
-        .initial_max_slice_len(640 * 480)
+        .initial_max_slice_len(spec.initial_len)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
-        .map_err(iox_err("creating the gateway's frame publisher"))?;
+        .map_err(iox_err("creating the gateway's slice publisher"))?;
     let subscriber = service
         .subscriber_builder()
         .create()
-        .map_err(iox_err("creating the gateway's frame subscriber"))?;
+        .map_err(iox_err("creating the gateway's slice subscriber"))?;
     let own = publisher.id();
     let zpub = declare_publisher(session, &key, false)?;
     let publisher = Mutex::new(publisher);
     let s = Arc::clone(shared);
     let k = key.clone();
+    let check = spec.check;
     let sub = session
         .declare_subscriber(key.clone())
         .allowed_origin(Locality::Remote)
         .callback(move |sample| {
             let payload = sample.payload().to_bytes();
             s.count(|c| c.bytes_received += payload.len() as u64);
-            let frame: Frame = match postcard::from_bytes(&payload) {
+            let slice: Slice<H> = match postcard::from_bytes(&payload) {
                 Ok(f) => f,
                 Err(e) => return s.malformed(&k, &e.to_string()),
             };
-            let h = frame.header;
-            if u64::from(h.width) * u64::from(h.height) != frame.pixels.len() as u64 {
-                return s.malformed(&k, "a frame whose size is not width × height");
+            let h = slice.header;
+            if let Err(why) = check(&h, slice.bytes) {
+                return s.malformed(&k, why);
             }
             let p = publisher.lock().unwrap_or_else(|e| e.into_inner());
             let sent = p
-                .loan_slice_uninit(frame.pixels.len())
+                .loan_slice_uninit(slice.bytes.len())
                 .map_err(|e| e.to_string())
                 .and_then(|mut sample| {
                     *sample.user_header_mut() = h;
                     sample
-                        .write_from_slice(frame.pixels)
+                        .write_from_slice(slice.bytes)
                         .send()
                         .map_err(|e| e.to_string())
                 });
             match sent {
                 Ok(_) => s.count(|c| c.received += 1),
-                Err(e) => s.error(format!("publishing a frame here: {e}")),
+                Err(e) => s.error(format!("publishing {k} here: {e}")),
             }
         })
         .wait()
-        .map_err(zenoh_err("subscribing to frames"))?;
+        .map_err(zenoh_err("subscribing to slices"))?;
     Ok((
-        Box::new(ImagesOut {
+        Box::new(SlicesOut {
             subscriber,
             own,
             publisher: zpub,

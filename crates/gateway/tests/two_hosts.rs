@@ -1,6 +1,7 @@
 //! Two "hosts" in one process: two iceoryx2 domains (separate prefixes), joined only by two
-//! gateways over loopback. The AAL (hello, actions, events, heartbeats, operator commands),
-//! the blackboard and the link's loss and return.
+//! gateways over loopback. The AAL (hello, actions, events, heartbeats, operator commands
+//! with and without the operator's token), the mission's view, the blackboard and the link's
+//! loss and return.
 
 use std::time::{Duration, Instant};
 
@@ -27,6 +28,15 @@ fn connecting(port: u16) -> GatewayConfig {
     GatewayConfig {
         connect: vec![format!("tcp/127.0.0.1:{port}")],
         ..GatewayConfig::default()
+    }
+}
+
+const TOKEN: &str = "0123456789abcdef-operator";
+
+fn with_token(config: GatewayConfig, token: &str) -> GatewayConfig {
+    GatewayConfig {
+        operator_token: Some(gateway::AccessToken::new(token).expect("a long enough token")),
+        ..config
     }
 }
 
@@ -67,8 +77,8 @@ fn an_executive_drives_an_architecture_on_another_host_and_reads_its_blackboard(
     let a = Domain::isolated("gwa");
     let b = Domain::isolated("gwb");
     let port = free_port();
-    let ga = start(&a, &listening(port));
-    let gb = start(&b, &connecting(port));
+    let ga = start(&a, &with_token(listening(port), TOKEN));
+    let gb = start(&b, &with_token(connecting(port), TOKEN));
     assert!(ga.wait_for_peer(Duration::from_secs(10)), "the peers meet");
     assert!(gb.wait_for_peer(Duration::from_secs(10)));
 
@@ -154,7 +164,7 @@ fn an_executive_drives_an_architecture_on_another_host_and_reads_its_blackboard(
     assert_eq!(read.header().incarnation, producer.incarnation());
     assert_eq!(read.freshness(), Freshness::Fresh);
 
-    // An operator on A reaches the executive on B.
+    // An operator on A reaches the executive on B (both hosts have the operator's token).
     let op = OperatorLink::connect(a.node("hmi").expect("node"), "operator").expect("operator");
     op.send(petri_command()).expect("command");
     let incoming = events_of(&mut elink, Duration::from_millis(500));
@@ -371,4 +381,97 @@ fn what_a_peer_sends_for_a_producer_that_lives_here_is_refused_and_garbage_is_co
         stats.errors
     );
     let _ = z.close().wait();
+}
+
+/// The commands an executive on `b` hears within `within` after an operator on `a` sent one.
+fn operators_heard(a: &Domain, elink: &mut ExecutiveLink, within: Duration) -> usize {
+    let op = OperatorLink::connect(a.node("op").expect("node"), "surface").expect("operator");
+    let mut heard = 0;
+    let deadline = Instant::now() + within;
+    let mut sent = false;
+    while Instant::now() < deadline {
+        if !sent {
+            sent = op.send(petri_command()).is_ok();
+        }
+        let mut out = Vec::new();
+        let _ = elink.wait(Duration::from_millis(20), &mut out);
+        heard += out
+            .iter()
+            .filter(|i| matches!(i, Incoming::Operator { who, .. } if who == "surface"))
+            .count();
+    }
+    heard
+}
+
+#[test]
+fn operators_command_another_host_only_with_its_token_and_the_mission_view_crosses() {
+    let ship = Domain::isolated("gwvs");
+    let vehicle = Domain::isolated("gwvv");
+    let port = free_port();
+    // The vehicle's host: the executive, its view, the operator's token.
+    let gv = start(&vehicle, &with_token(listening(port), TOKEN));
+    let mut elink =
+        ExecutiveLink::new(vehicle.node("mcs").expect("node"), &[], None).expect("link");
+    let view = aal::ViewSender::open(vehicle.node("view").expect("node")).expect("view");
+
+    // A surface station without the token: the view crosses, commands do not.
+    let gs = start(&ship, &connecting(port));
+    assert!(gs.wait_for_peer(Duration::from_secs(10)));
+    assert!(gv.wait_for_peer(Duration::from_secs(10)));
+    let mut watcher = aal::ViewReceiver::open(ship.node("hmi").expect("node")).expect("watcher");
+    let got = eventually(Duration::from_secs(3), || {
+        let _ = view.send(br#"{"hello": "surface"}"#);
+        let m = watcher.receive().expect("receive");
+        m.into_iter().next()
+    })
+    .expect("the view crosses");
+    assert_eq!(got, br#"{"hello": "surface"}"#);
+    watcher.ask().expect("ask");
+    assert!(
+        eventually(Duration::from_secs(3), || view
+            .asked()
+            .expect("asks")
+            .then_some(()))
+        .is_some(),
+        "the surface's ask for the story reaches the executive"
+    );
+    let refused = gv.stats().refused;
+    assert_eq!(
+        operators_heard(&ship, &mut elink, Duration::from_millis(800)),
+        0
+    );
+    assert!(gv.stats().refused > refused, "{:?}", gv.stats());
+    assert!(
+        gv.stats()
+            .errors
+            .iter()
+            .any(|e| e.contains("do not carry this host's operator token")),
+        "{:?}",
+        gv.stats().errors
+    );
+    gs.stop().expect("stop");
+
+    // A wrong token: refused too.
+    let gs = start(
+        &ship,
+        &with_token(connecting(port), "fedcba9876543210-wrong"),
+    );
+    assert!(gs.wait_for_peer(Duration::from_secs(10)));
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(
+        operators_heard(&ship, &mut elink, Duration::from_millis(800)),
+        0
+    );
+    gs.stop().expect("stop");
+
+    // The right one: the command reaches the executive, once.
+    let gs = start(&ship, &with_token(connecting(port), TOKEN));
+    assert!(gs.wait_for_peer(Duration::from_secs(10)));
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(
+        operators_heard(&ship, &mut elink, Duration::from_millis(800)),
+        1
+    );
+    gs.stop().expect("stop");
+    gv.stop().expect("stop");
 }

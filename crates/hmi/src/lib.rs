@@ -14,6 +14,7 @@
 
 #![deny(unsafe_code)]
 
+mod attach;
 pub mod intervention;
 pub mod live;
 pub mod monitors;
@@ -54,6 +55,20 @@ pub struct Config {
     /// Where the runs started from the page write their MCAP logs (the system's temporary
     /// directory, `rauvi-hmi-runs/`, if not given).
     pub logs: Option<PathBuf>,
+    /// Attached to the mission of a domain (`rauvi-cli hmi --attach`): the run panel shows
+    /// that mission's live view and starts nothing.
+    pub attach: Option<Attach>,
+}
+
+/// A mission running elsewhere that the HMI follows.
+#[derive(Clone, Debug)]
+pub struct Attach {
+    /// The domain whose executive publishes the view (this host's, or one a Zenoh gateway
+    /// joins to the executive's host).
+    pub domain: blackboard::Domain,
+    /// Whether the operator's commands go (the HMI was given the operator's access token);
+    /// read-only otherwise.
+    pub commands: bool,
 }
 
 /// Why the server does not start.
@@ -101,6 +116,13 @@ pub fn router(config: Config) -> Router {
         runs: live::Runs::new(),
         replay: Mutex::new(None),
     });
+    if let Some(a) = &state.config.attach
+        && let Err(
+            live::Refusal::Bad(why) | live::Refusal::Busy(why) | live::Refusal::ReadOnly(why),
+        ) = state.runs.attach(a.domain.clone(), a.commands)
+    {
+        eprintln!("warning: the HMI could not attach: {why}");
+    }
     let guarded = Router::new()
         .route("/api/status", get(status))
         .route("/api/missions", get(missions))
@@ -220,7 +242,7 @@ async fn guard(State(server): State<Shared>, request: Request, next: Next) -> Re
             .map(str::to_owned)
     });
     let given = bearer.map(str::to_owned).or(query);
-    if given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {
+    if given.is_some_and(|g| aal::same_secret(g.as_bytes(), token.as_bytes())) {
         next.run(request).await
     } else {
         fail(
@@ -228,11 +250,6 @@ async fn guard(State(server): State<Shared>, request: Request, next: Next) -> Re
             "this HMI needs its access token (Authorization: Bearer …, or ?token=…)",
         )
     }
-}
-
-/// Equal bytes, in a time that does not depend on where they differ.
-fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
 async fn index() -> Response {
@@ -718,6 +735,7 @@ async fn run_start(
         Ok(Ok(id)) => (StatusCode::ACCEPTED, axum::Json(json!({ "id": id }))).into_response(),
         Ok(Err(live::Refusal::Bad(why))) => fail(StatusCode::BAD_REQUEST, why),
         Ok(Err(live::Refusal::Busy(why))) => fail(StatusCode::CONFLICT, why),
+        Ok(Err(live::Refusal::ReadOnly(why))) => fail(StatusCode::FORBIDDEN, why),
         Err(e) => fail(StatusCode::INTERNAL_SERVER_ERROR, format!("the run: {e}")),
     }
 }
@@ -758,6 +776,7 @@ async fn run_command(
     match server.runs.command(command) {
         Ok(id) => axum::Json(json!({ "id": id, "command": request.command })).into_response(),
         Err(live::Refusal::Busy(why) | live::Refusal::Bad(why)) => fail(StatusCode::CONFLICT, why),
+        Err(live::Refusal::ReadOnly(why)) => fail(StatusCode::FORBIDDEN, why),
     }
 }
 

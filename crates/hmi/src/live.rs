@@ -64,8 +64,10 @@ pub enum Command {
 pub enum Refusal {
     /// Bad input: what and why.
     Bad(String),
-    /// Another run is going.
+    /// Another run is going, or the server is attached to a mission elsewhere.
     Busy(String),
+    /// Attached without the operator's access token: commands are refused (403).
+    ReadOnly(String),
 }
 
 /// The runs of one server: the one going, the messages so far, the pages listening.
@@ -81,6 +83,8 @@ struct Current {
     commands: mpsc::Sender<Command>,
     stop: Arc<AtomicBool>,
     done: Arc<AtomicBool>,
+    /// Attached to the mission of this domain (`crate::attach`), and whether commands go.
+    attached: Option<(String, bool)>,
 }
 
 /// One message to the pages: its number, its SSE event name and its JSON.
@@ -157,6 +161,15 @@ impl Runs {
     /// Sends `command` to the running mission.
     pub fn command(&self, command: Command) -> Result<u64, Refusal> {
         let current = lock(&self.current);
+        if let Some(Current {
+            attached: Some((domain, false)),
+            ..
+        }) = current.as_ref()
+        {
+            return Err(Refusal::ReadOnly(format!(
+                "attached to the mission of domain {domain} read-only: commands need the operator's access token (rauvi-cli hmi --attach --operator-token-file FILE)"
+            )));
+        }
         match current.as_ref() {
             Some(c) if !c.done.load(Ordering::Relaxed) => {
                 c.commands
@@ -179,6 +192,15 @@ impl Runs {
     /// its id.
     pub fn start(&self, root: &Path, logs: &Path, request: RunRequest) -> Result<u64, Refusal> {
         let mut current = lock(&self.current);
+        if let Some(Current {
+            attached: Some((domain, _)),
+            ..
+        }) = current.as_ref()
+        {
+            return Err(Refusal::Busy(format!(
+                "this HMI is attached to the mission of domain {domain}: it starts no run"
+            )));
+        }
         if let Some(c) = current.as_ref()
             && !c.done.load(Ordering::Relaxed)
         {
@@ -198,12 +220,7 @@ impl Runs {
             story: self.story.clone(),
             live: self.live.clone(),
         };
-        {
-            let mut story = lock(&self.story);
-            story.kept.clear();
-            story.last_sample = None;
-            story.last_kept_sample_t = None;
-        }
+        publisher.restart();
         publisher.send(
             "start",
             json!({
@@ -257,8 +274,53 @@ impl Runs {
             commands: tx,
             stop,
             done,
+            attached: None,
         });
         Ok(id)
+    }
+
+    /// Follows the mission of `domain` from now on (`crate::attach`): its live view is told
+    /// to the pages as a run of this server's would be; commands go only if `may_command`.
+    /// No run may be going.
+    pub fn attach(&self, domain: blackboard::Domain, may_command: bool) -> Result<(), Refusal> {
+        let mut current = lock(&self.current);
+        if current.is_some() {
+            return Err(Refusal::Busy("a run has already been started here".into()));
+        }
+        let (tx, rx) = mpsc::channel();
+        let stop = Arc::new(AtomicBool::new(false));
+        let done = Arc::new(AtomicBool::new(false));
+        let publisher = Publisher {
+            story: self.story.clone(),
+            live: self.live.clone(),
+        };
+        let prefix = domain.prefix().to_owned();
+        publisher.status(json!({
+            "state": "idle",
+            "attached": { "domain": prefix, "commands": may_command },
+        }));
+        let (s, d) = (stop.clone(), done.clone());
+        std::thread::Builder::new()
+            .name("hmi-attach".into())
+            .spawn(move || {
+                if let Err(why) = crate::attach::follow(&domain, &publisher, &rx, may_command, &s) {
+                    publisher.send("error", json!({ "error": why }));
+                    publisher.update_status(|st| {
+                        st["state"] = json!("failed");
+                        st["error"] = json!(why);
+                    });
+                }
+                d.store(true, Ordering::Relaxed);
+            })
+            .map_err(|e| Refusal::Bad(format!("cannot attach: {e}")))?;
+        *current = Some(Current {
+            id: 0,
+            commands: tx,
+            stop,
+            done,
+            attached: Some((prefix, may_command)),
+        });
+        Ok(())
     }
 }
 
@@ -337,13 +399,21 @@ fn prepare(root: &Path, logs: &Path, r: &RunRequest, id: u64) -> Result<Prepared
 }
 
 /// Tells the pages, and keeps the story for late ones.
-struct Publisher {
+pub(crate) struct Publisher {
     story: Arc<Mutex<Story>>,
     live: tokio::sync::broadcast::Sender<Arc<Message>>,
 }
 
 impl Publisher {
-    fn send(&self, event: &'static str, mut data: Value) {
+    /// A new run: a late page is told its story only.
+    pub(crate) fn restart(&self) {
+        let mut story = lock(&self.story);
+        story.kept.clear();
+        story.last_sample = None;
+        story.last_kept_sample_t = None;
+    }
+
+    pub(crate) fn send(&self, event: &'static str, mut data: Value) {
         let mut story = lock(&self.story);
         story.n += 1;
         let n = story.n;
@@ -373,10 +443,16 @@ impl Publisher {
     }
 
     fn status(&self, status: Value) {
-        lock(&self.story).status = status;
+        let mut story = lock(&self.story);
+        // Attached stays said whatever the run's state.
+        let attached = story.status.get_mut("attached").map(Value::take);
+        story.status = status;
+        if let (Some(a), Some(st)) = (attached, story.status.as_object_mut()) {
+            st.insert("attached".into(), a);
+        }
     }
 
-    fn update_status(&self, f: impl FnOnce(&mut Value)) {
+    pub(crate) fn update_status(&self, f: impl FnOnce(&mut Value)) {
         f(&mut lock(&self.story).status);
     }
 }
@@ -437,20 +513,9 @@ impl runner::Observer for Live<'_> {
         if now >= self.next_sample {
             self.next_sample = now + Duration::from_secs_f64(1.0 / SAMPLE_RATE_HZ);
             let t = s.t as f64 / 1e9;
-            self.publisher.send(
-                "sample",
-                json!({
-                    "t": t,
-                    "t_ns": s.t,
-                    "truth": [s.truth.position[0], s.truth.position[1], s.truth.position[2], s.truth.rpy[2]],
-                    "nav": s.nav.as_ref().map(|n| [n.position[0], n.position[1], n.position[2], n.rpy[2]]),
-                    "battery": s.battery,
-                    "lights": s.lights,
-                    "active": s.active,
-                    "object": s.object.as_ref().map(|o| o.position),
-                    "paused": self.paused,
-                }),
-            );
+            let mut sample = runner::view::sample_json(s);
+            sample["paused"] = json!(self.paused);
+            self.publisher.send("sample", sample);
             let paused = self.paused;
             self.publisher.update_status(|st| {
                 st["t"] = json!(t);
@@ -463,22 +528,41 @@ impl runner::Observer for Live<'_> {
         if let Some(log) = &mut self.log {
             log.record(r);
         }
-        let t = r.t as f64 / 1e9;
-        if self.monitors.record(t, &r.kind) {
-            let mut readout = json!(self.monitors.readout());
-            readout["t"] = json!(t);
-            self.publisher.send("monitors", readout);
-        }
-        match &r.kind {
-            runner::RecordKind::Marking { places, ids } => self
-                .publisher
-                .send("marking", json!({ "t": t, "places": places, "ids": ids })),
-            runner::RecordKind::Fired { .. } => {}
-            _ => {
-                if let Some(line) = r.line() {
-                    self.publisher
-                        .send("record", json!({ "t": t, "line": line }));
-                }
+        let record = serde_json::to_value(r).unwrap_or(Value::Null);
+        let line = r.line();
+        tell_record(
+            self.publisher,
+            &mut self.monitors,
+            r.t as f64 / 1e9,
+            &record,
+            line.as_deref(),
+        );
+    }
+}
+
+/// Tells the pages one mission record (`runner::Record` as JSON, as the log and the mission's
+/// view carry it): the safety monitors when they change, the marking, or its line.
+pub(crate) fn tell_record(
+    publisher: &Publisher,
+    monitors: &mut crate::monitors::Monitors,
+    t: f64,
+    record: &Value,
+    line: Option<&str>,
+) {
+    if monitors.record_json(t, record) {
+        let mut readout = json!(monitors.readout());
+        readout["t"] = json!(t);
+        publisher.send("monitors", readout);
+    }
+    match record["kind"].as_str() {
+        Some("marking") => publisher.send(
+            "marking",
+            json!({ "t": t, "places": record["places"], "ids": record["ids"] }),
+        ),
+        Some("fired") => {}
+        _ => {
+            if let Some(line) = line {
+                publisher.send("record", json!({ "t": t, "line": line }));
             }
         }
     }

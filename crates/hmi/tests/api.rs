@@ -34,6 +34,7 @@ fn config(mosaic: Option<PathBuf>, token: Option<&str>) -> hmi::Config {
         mosaic,
         token: token.map(str::to_owned),
         logs: None,
+        attach: None,
     }
 }
 

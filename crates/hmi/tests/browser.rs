@@ -75,6 +75,7 @@ fn serve(
         mosaic,
         token: None,
         logs,
+        attach: None,
     };
     rt.spawn(async move {
         axum::serve(listener, hmi::router(config))
@@ -122,6 +123,7 @@ fn the_page_in_chromium_lists_the_missions_and_shows_a_verification() {
         mosaic: None,
         token: None,
         logs: None,
+        attach: None,
     });
     let read = |p: &str| std::fs::read_to_string(root().join(p)).expect("a shipped file");
     let request = serde_json::json!({
@@ -548,6 +550,7 @@ fn a_replay_scrubs_to_a_given_time() {
         mosaic: None,
         token: None,
         logs: Some(logs.clone()),
+        attach: None,
     });
     let (name, timeline) = rt.block_on(async {
         let run = serde_json::json!({
@@ -668,6 +671,7 @@ fn a_survey_planned_on_the_base_map_is_proved_and_starts_from_the_page() {
         mosaic: None,
         token: None,
         logs: None,
+        attach: None,
     });
     rt.block_on(async {
         let c = session(&driver, &browser, &base.join("profile")).await;

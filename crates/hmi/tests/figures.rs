@@ -84,6 +84,7 @@ async fn figures_server_cpu_per_connected_page() {
         mosaic: None,
         token: None,
         logs: Some(logs.clone()),
+        attach: None,
     });
     let (cpu0, wall0, _) = watched(&app, 0).await;
     let (cpu_n, wall_n, bytes) = watched(&app, PAGES).await;

@@ -25,6 +25,7 @@ fn app_with(dir: Option<PathBuf>) -> axum::Router {
         mosaic: dir,
         token: None,
         logs: None,
+        attach: None,
     })
 }
 
@@ -356,6 +357,7 @@ async fn a_mosaic_uploaded_is_checked_kept_and_shown() {
         mosaic: None,
         token: None,
         logs: Some(logs.clone()),
+        attach: None,
     });
     let png = std::fs::read(dir.join("mosaic.png")).expect("png");
     let georef = std::fs::read_to_string(dir.join("georef.toml")).expect("georef");

@@ -21,6 +21,7 @@ fn app(logs: &Path) -> axum::Router {
         mosaic: None,
         token: None,
         logs: Some(logs.to_owned()),
+        attach: None,
     })
 }
 

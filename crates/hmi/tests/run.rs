@@ -8,7 +8,6 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use axum::http::StatusCode;
-use http_body_util::BodyExt;
 use serde_json::{Value, json};
 
 mod common;
@@ -23,6 +22,7 @@ fn app(logs: &std::path::Path) -> axum::Router {
         mosaic: None,
         token: None,
         logs: Some(logs.to_owned()),
+        attach: None,
     })
 }
 
@@ -42,44 +42,6 @@ async fn wait_for(app: &axum::Router, what: &str, done: impl Fn(&Value) -> bool)
         }
         assert!(Instant::now() < deadline, "waited for {what}: {s}");
         tokio::time::sleep(Duration::from_millis(50)).await;
-    }
-}
-
-/// The SSE messages of a body read so far: (event, data).
-fn messages(text: &str) -> Vec<(String, Value)> {
-    text.split("\n\n")
-        .filter_map(|block| {
-            let event = block.lines().find_map(|l| l.strip_prefix("event: "))?;
-            let data = block.lines().find_map(|l| l.strip_prefix("data: "))?;
-            Some((event.to_owned(), serde_json::from_str(data).ok()?))
-        })
-        .collect()
-}
-
-/// Reads the events stream until `until` holds of what came, or `limit` passes; then drops
-/// it (the page goes away).
-async fn read_events(
-    app: &axum::Router,
-    until: impl Fn(&[(String, Value)]) -> bool,
-) -> Vec<(String, Value)> {
-    let mut body = common::open_events(app).await;
-    let mut text = String::new();
-    let deadline = Instant::now() + Duration::from_secs(180);
-    loop {
-        let m = messages(&text);
-        if until(&m) {
-            return m;
-        }
-        assert!(Instant::now() < deadline, "the events: {text}");
-        match tokio::time::timeout(Duration::from_secs(5), body.frame()).await {
-            Ok(Some(Ok(f))) => {
-                if let Ok(d) = f.into_data() {
-                    text.push_str(&String::from_utf8_lossy(&d));
-                }
-            }
-            Ok(_) => return messages(&text),
-            Err(_) => {}
-        }
     }
 }
 
@@ -111,7 +73,7 @@ async fn one_run_at_a_time_paused_resumed_and_its_log_complete_after_the_page_le
         "{r}"
     );
     // A page reads until the vehicle heads north, then goes away.
-    let seen = read_events(&app, |m| {
+    let seen = common::read_events(&app, |m| {
         m.iter()
             .any(|(e, d)| e == "record" && d["line"] == "start Goto(4, 0)")
     })
@@ -123,8 +85,10 @@ async fn one_run_at_a_time_paused_resumed_and_its_log_complete_after_the_page_le
     let paused = wait_for(&app, "the pause", |s| s["paused"] == true).await;
     // Paused: the primitives run on, but no transition fires, so nothing new starts.
     tokio::time::sleep(Duration::from_secs(4)).await;
-    let late = read_events(&app, |m| {
+    let late = common::read_events(&app, |m| {
         m.iter().any(|(e, d)| e == "sample" && d["paused"] == true)
+            && m.iter()
+                .any(|(e, d)| e == "record" && d["line"] == "note  operator hmi: Pause")
     })
     .await;
     let lines: Vec<&str> = late
@@ -142,7 +106,7 @@ async fn one_run_at_a_time_paused_resumed_and_its_log_complete_after_the_page_le
     let end = wait_for(&app, "the end", |s| s["state"] == "ended").await;
     assert_eq!(end["outcome"], "ok", "{end}");
     // The late page was told the whole story, numbered, once each.
-    let all = read_events(&app, |m| m.iter().any(|(e, _)| e == "end")).await;
+    let all = common::read_events(&app, |m| m.iter().any(|(e, _)| e == "end")).await;
     let ns: Vec<u64> = all.iter().filter_map(|(_, d)| d["n"].as_u64()).collect();
     assert!(ns.windows(2).all(|w| w[0] < w[1]), "{ns:?}");
     let lines: Vec<&str> = all.iter().filter_map(|(_, d)| d["line"].as_str()).collect();

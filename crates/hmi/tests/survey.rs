@@ -17,6 +17,7 @@ fn app() -> axum::Router {
         mosaic: None,
         token: None,
         logs: None,
+        attach: None,
     })
 }
 

@@ -21,6 +21,7 @@ async fn survey_run_mosaic_target_and_intervention_from_the_api() {
         mosaic: None,
         token: None,
         logs: Some(logs.clone()),
+        attach: None,
     });
     let plan = json!({ "area": [10.5, -5.5, 13.5, -2.5], "altitude": 2.5, "overlap": 0.5 });
     let (s, r) = common::post_text(&app, "/api/survey", &plan.to_string()).await;

@@ -14,6 +14,9 @@
   let drawing = false;
   const net = markedNet($("live-net"), $("live-net-svg"));
   let monitors = null; // the last `monitors` readout
+  // {domain, commands} when the server follows a mission that runs elsewhere (`--attach`):
+  // it starts nothing, and commands only with the operator's token.
+  let attached = null;
   // The mosaic the server shows, drawn under the track (fetched at each run's start).
   let mosaicUnder = null;
   async function fetchMosaic() {
@@ -36,15 +39,17 @@
     s.dataset.state = state;
     s.textContent = text;
     const live = state === "running" || state === "paused";
-    $("pause").disabled = !live || state === "paused";
-    $("resume").disabled = state !== "paused";
-    $("abort").disabled = !live;
-    $("run").disabled = live;
+    const commands = !attached || attached.commands;
+    $("pause").disabled = !commands || !live || state === "paused";
+    $("resume").disabled = !commands || state !== "paused";
+    $("abort").disabled = !commands || !live;
+    $("run").disabled = live || attached !== null;
   }
 
   function facts(sample) {
     const dl = $("run-facts");
     dl.replaceChildren();
+    if (attached) fact(dl, "attached", "the mission of domain " + attached.domain + (attached.commands ? " · commands with the operator's token" : " · read-only"));
     if (run) fact(dl, "mission", run.mission + " · " + run.scenario + " · ×" + run.speed);
     if (!sample) return;
     fact(dl, "time", sample.t.toFixed(1) + " s");
@@ -134,7 +139,7 @@
       status("ended", "mission " + m.outcome + " after " + m.duration.toFixed(1) + " s");
       const dl = $("run-facts");
       fact(dl, "distance", m.distance.toFixed(1) + " m");
-      fact(dl, "log", m.log + " (" + m.log_messages + " messages)");
+      fact(dl, "log", m.log + (m.log_messages != null ? " (" + m.log_messages + " messages)" : ""));
     },
     error(m) {
       status("failed", "the run failed: " + m.error);
@@ -198,7 +203,12 @@
       if (source) return;
       try {
         const r = await api("/api/run");
-        if (r.state !== "idle") listen();
+        if (r.attached && !attached) {
+          attached = r.attached;
+          status(r.state === "idle" ? "idle" : r.state, "attached to the mission of domain " + attached.domain + (attached.commands ? "" : " (read-only)"));
+          facts(null);
+        }
+        if (r.state !== "idle" || attached) listen();
       } catch (e) {
         // the next look tells
       }

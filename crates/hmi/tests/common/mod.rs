@@ -5,6 +5,7 @@
 #![allow(dead_code)] // each test crate uses a part
 
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 use axum::body::Body;
 use axum::http::{Request, StatusCode, header};
@@ -159,4 +160,42 @@ pub fn golden(dir: &Path) -> String {
         "APPEARANCE",
         &format!("    <TargetAppearance>{}</TargetAppearance>\n", a.encode()),
     )
+}
+
+/// The SSE messages of a body read so far: (event, data).
+pub fn messages(text: &str) -> Vec<(String, Value)> {
+    text.split("\n\n")
+        .filter_map(|block| {
+            let event = block.lines().find_map(|l| l.strip_prefix("event: "))?;
+            let data = block.lines().find_map(|l| l.strip_prefix("data: "))?;
+            Some((event.to_owned(), serde_json::from_str(data).ok()?))
+        })
+        .collect()
+}
+
+/// Reads the events stream until `until` holds of what came, or `limit` passes; then drops
+/// it (the page goes away).
+pub async fn read_events(
+    app: &axum::Router,
+    until: impl Fn(&[(String, Value)]) -> bool,
+) -> Vec<(String, Value)> {
+    let mut body = open_events(app).await;
+    let mut text = String::new();
+    let deadline = Instant::now() + Duration::from_secs(180);
+    loop {
+        let m = messages(&text);
+        if until(&m) {
+            return m;
+        }
+        assert!(Instant::now() < deadline, "the events: {text}");
+        match tokio::time::timeout(Duration::from_secs(5), body.frame()).await {
+            Ok(Some(Ok(f))) => {
+                if let Ok(d) = f.into_data() {
+                    text.push_str(&String::from_utf8_lossy(&d));
+                }
+            }
+            Ok(_) => return messages(&text),
+            Err(_) => {}
+        }
+    }
 }
