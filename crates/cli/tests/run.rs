@@ -485,10 +485,15 @@ fn free_port() -> u16 {
 
 /// `rauvi-cli node ARGS…`, once it says it is up.
 fn node_with(args: &[&str]) -> std::process::Child {
+    let mut c = cli();
+    c.arg("node").args(args);
+    up(c)
+}
+
+/// Spawns `command` (a `rauvi-cli node …`) and returns once it says it is up.
+fn up(mut command: Command) -> std::process::Child {
     use std::io::BufRead;
-    let mut child = cli()
-        .arg("node")
-        .args(args)
+    let mut child = command
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -926,4 +931,134 @@ fn an_hmi_on_the_surface_attaches_read_only_and_commands_only_with_the_operators
     for d in [&v, &s1, &s2] {
         remove_domain(d);
     }
+}
+
+/// Two network namespaces joined by a veth pair, deleted (with the pair) on drop.
+struct Namespaces {
+    names: [String; 2],
+}
+
+impl Namespaces {
+    /// `a` at 10.213.7.1 and `b` at 10.213.7.2 on a /30, each end's egress limited to `rate`
+    /// by `tc … tbf`; `None` where namespaces cannot be made (not root, no iproute2).
+    fn new(a: &str, b: &str, rate: &str) -> Option<Self> {
+        let ip = |args: &[&str]| {
+            Command::new("ip")
+                .args(args)
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success())
+        };
+        if !ip(&["netns", "add", a]) {
+            return None;
+        }
+        let ns = Self {
+            names: [a.to_owned(), b.to_owned()],
+        };
+        let (va, vb) = (format!("{a}v"), format!("{b}v"));
+        let steps: Vec<Vec<&str>> = vec![
+            vec!["netns", "add", b],
+            vec!["link", "add", &va, "type", "veth", "peer", "name", &vb],
+            vec!["link", "set", &va, "netns", a],
+            vec!["link", "set", &vb, "netns", b],
+            vec!["-n", a, "addr", "add", "10.213.7.1/30", "dev", &va],
+            vec!["-n", b, "addr", "add", "10.213.7.2/30", "dev", &vb],
+            vec!["-n", a, "link", "set", &va, "up"],
+            vec!["-n", b, "link", "set", &vb, "up"],
+            vec!["-n", a, "link", "set", "lo", "up"],
+            vec!["-n", b, "link", "set", "lo", "up"],
+        ];
+        for step in &steps {
+            assert!(ip(step), "ip {}", step.join(" "));
+        }
+        for (n, dev) in [(a, &va), (b, &vb)] {
+            let ok = Command::new("ip")
+                .args([
+                    "netns", "exec", n, "tc", "qdisc", "add", "dev", dev, "root", "tbf",
+                ])
+                .args(["rate", rate, "burst", "4kb", "latency", "500ms"])
+                .status()
+                .is_ok_and(|s| s.success());
+            assert!(ok, "tc tbf on {dev}");
+        }
+        Some(ns)
+    }
+
+    /// `rauvi-cli` run inside namespace `n`.
+    fn cli(&self, n: usize) -> Command {
+        let mut c = Command::new("ip");
+        c.args([
+            "netns",
+            "exec",
+            &self.names[n],
+            env!("CARGO_BIN_EXE_rauvi-cli"),
+        ])
+        .current_dir(root());
+        c
+    }
+}
+
+impl Drop for Namespaces {
+    fn drop(&mut self) {
+        for n in &self.names {
+            let _ = Command::new("ip").args(["netns", "del", n]).status();
+        }
+    }
+}
+
+#[test]
+fn a_mission_runs_over_a_rate_limited_link_between_two_network_namespaces() {
+    // The vehicle (its architectures) in one namespace, the MCS in another, joined only by a
+    // veth pair limited to 256 kbit/s each way: addresses inside the namespaces only.
+    let tag = std::process::id() % 100_000;
+    let Some(ns) = Namespaces::new(&format!("rvn{tag}"), &format!("rsn{tag}"), "256kbit") else {
+        eprintln!("skipped: network namespaces need root and iproute2");
+        return;
+    };
+    let (v, s) = (format!("rnv{tag}_"), format!("rns{tag}_"));
+    let mission = tmp("netns.mcl");
+    std::fs::write(&mission, SHORT).expect("write");
+    let mut vehicle = ns.cli(0);
+    vehicle.args(["node", "architectures", "--domain", &v]);
+    vehicle.args(["--zenoh-listen", "tcp/10.213.7.1:7447"]);
+    let vehicle = up(vehicle);
+    let started = std::time::Instant::now();
+    let o = ns
+        .cli(1)
+        .args(["node", "mcs"])
+        .arg(&mission)
+        .args(["--param", "TIME=10", "--domain", &s, "--json", "--no-log"])
+        .args(["--zenoh-connect", "tcp/10.213.7.1:7447"])
+        .output()
+        .expect("runs");
+    let wall = started.elapsed();
+    signal(&vehicle, "-INT");
+    let v_out = vehicle.wait_with_output().expect("ends");
+    drop(ns);
+    remove_domain(&v);
+    remove_domain(&s);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON report");
+    assert_eq!(report["outcome"], "ok", "{report}");
+    let from = report["final_state"]["from_recovery"].as_f64().expect("m");
+    assert!(from < 0.2, "{from} m from where it started holding");
+    let notes: Vec<&str> = report["notes"]
+        .as_array()
+        .expect("notes")
+        .iter()
+        .filter_map(|n| n.as_str())
+        .collect();
+    assert!(
+        notes.iter().any(|n| n.contains("clock offset")),
+        "{notes:?}"
+    );
+    let link = notes
+        .iter()
+        .find(|n| n.starts_with("zenoh gateway:"))
+        .expect("the link's counts");
+    eprintln!(
+        "over 256 kbit/s, {:.1} s of wall-clock time: {link}",
+        wall.as_secs_f64()
+    );
+    assert_eq!(v_out.status.code(), Some(0), "{}", text(&v_out.stderr));
 }
