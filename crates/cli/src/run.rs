@@ -342,8 +342,9 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
         }
         Side::Elsewhere(domain, _, _) => {
             // The mission's live view, for an HMI attached from this host or another.
+            // Without it (its services refused) the mission runs all the same, and says so.
             let s = &config.scenario;
-            let mut view = runner::view::ViewPublisher::open(
+            let (mut view, mut notes) = match runner::view::ViewPublisher::open(
                 domain,
                 serde_json::json!({
                     "mission": a.m.mission.display().to_string(),
@@ -352,7 +353,13 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
                     "recovery": s.recovery,
                     "object": s.object.as_ref().map(|o| serde_json::json!({"position": o.position, "yaw": o.yaw, "size": o.size})),
                 }),
-            )?;
+            ) {
+                Ok(v) => (Some(v), Vec::new()),
+                Err(e) => (
+                    None,
+                    vec![format!("the mission's view is not published: {e}")],
+                ),
+            };
             let mut report = runner::run_executive(
                 &compiled.net,
                 &catalog,
@@ -360,7 +367,8 @@ fn run_as(mut a: RunArgs, side: Side) -> Result<Exit, Fail> {
                 &config,
                 &mut (observer, &mut view),
             )?;
-            report.notes.extend(view.errors().iter().cloned());
+            notes.extend(view.iter().flat_map(|v| v.errors().iter().cloned()));
+            report.notes.extend(notes);
             Ok(report)
         }
     };

@@ -194,6 +194,38 @@ impl<T: Observer + ?Sized> Observer for &mut T {
     }
 }
 
+/// An observer that may be absent (`None` ignores everything).
+impl<T: Observer> Observer for Option<T> {
+    fn mission(&mut self, net: &CertifiedNet, t: Nanos) {
+        if let Some(o) = self {
+            o.mission(net, t);
+        }
+    }
+    fn sample(&mut self, s: &Sample) {
+        if let Some(o) = self {
+            o.sample(s);
+        }
+    }
+    fn record(&mut self, r: &Record) {
+        if let Some(o) = self {
+            o.record(r);
+        }
+    }
+    fn wants_readings(&self) -> bool {
+        self.as_ref().is_some_and(Observer::wants_readings)
+    }
+    fn reading(&mut self, r: &sim::Reading) {
+        if let Some(o) = self {
+            o.reading(r);
+        }
+    }
+    fn image(&mut self, i: &ImageSample) {
+        if let Some(o) = self {
+            o.image(i);
+        }
+    }
+}
+
 /// Two observers, told in order.
 impl<A: Observer, B: Observer> Observer for (A, B) {
     fn mission(&mut self, net: &CertifiedNet, t: Nanos) {
