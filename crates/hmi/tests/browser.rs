@@ -65,18 +65,21 @@ fn serve(
     mosaic: Option<PathBuf>,
     logs: Option<PathBuf>,
 ) -> (tokio::runtime::Runtime, std::net::SocketAddr) {
-    let rt = tokio::runtime::Runtime::new().expect("runtime");
-    let listener = rt
-        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
-        .expect("bind");
-    let addr = listener.local_addr().expect("addr");
-    let config = hmi::Config {
+    serve_config(hmi::Config {
         root: root(),
         mosaic,
         token: None,
         logs,
         attach: None,
-    };
+    })
+}
+
+fn serve_config(config: hmi::Config) -> (tokio::runtime::Runtime, std::net::SocketAddr) {
+    let rt = tokio::runtime::Runtime::new().expect("runtime");
+    let listener = rt
+        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
+        .expect("bind");
+    let addr = listener.local_addr().expect("addr");
     rt.spawn(async move {
         axum::serve(listener, hmi::router(config))
             .await
@@ -824,5 +827,84 @@ fn figures_a_4096_pixel_mosaic_shows_and_the_time_is_reported() {
         c.close().await.expect("close");
     });
     drop(driver);
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn an_attached_page_shows_the_mission_run_elsewhere_and_offers_no_command_read_only() {
+    let Some((browser, driver, base)) = webdriver("rauvi-hmi-attached") else {
+        return;
+    };
+    // The executive's side of the view, on real iceoryx2 services; the HMI attached read-only.
+    let domain = blackboard::Domain::isolated("hmibrat");
+    let view = aal::ViewSender::open(domain.node("mcs").expect("node")).expect("view");
+    let (rt, addr) = serve_config(hmi::Config {
+        root: root(),
+        mosaic: None,
+        token: None,
+        logs: None,
+        attach: Some(hmi::Attach {
+            domain: domain.clone(),
+            commands: false,
+        }),
+    });
+    let asked = (0..250).any(|_| {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        view.asked().expect("asks")
+    });
+    assert!(asked, "the attached HMI asks for the story");
+    let send = |seq: u64, event: &str, data: serde_json::Value| {
+        let m = runner::view::ViewMessage {
+            from: 3,
+            seq,
+            event: event.into(),
+            data,
+        };
+        view.send(&serde_json::to_vec(&m).expect("JSON"))
+            .expect("sent");
+    };
+    send(
+        1,
+        "start",
+        serde_json::json!({ "mission": "far_away.mcl", "dot": "", "start": [0.0, 0.0, 0.0], "recovery": [0.0, 0.0, 0.0], "object": null, "limit": 60.0 }),
+    );
+    send(
+        2,
+        "sample",
+        serde_json::json!({ "t": 12.5, "truth": [1.0, 2.0, 3.0, 0.0], "nav": [1.1, 2.0, 3.0, 0.0], "battery": 0.75, "lights": true, "active": ["StationKeeping()"], "object": null }),
+    );
+    let prefix = domain.prefix().to_owned();
+    rt.block_on(async {
+        let c = session(&driver, &browser, &base.join("profile")).await;
+        c.goto(&format!("http://{addr}/")).await.expect("the page");
+        until(
+            &c,
+            "the attached mission's sample",
+            "document.getElementById('run-facts').textContent.includes('StationKeeping()')",
+            30,
+        )
+        .await;
+        let facts = text_of(&c, "run-facts").await;
+        assert!(
+            facts.contains(&format!("the mission of domain {prefix} · read-only")),
+            "{facts}"
+        );
+        assert!(facts.contains("far_away.mcl"), "{facts}");
+        for button in ["run", "pause", "resume", "abort"] {
+            let disabled = c
+                .execute(
+                    &format!("return document.getElementById('{button}').disabled"),
+                    vec![],
+                )
+                .await
+                .expect("the page answers");
+            assert_eq!(disabled, serde_json::Value::Bool(true), "{button}");
+        }
+        let shots = root().join("target/hmi-screenshots");
+        std::fs::create_dir_all(&shots).expect("screenshot dir");
+        let png = c.screenshot().await.expect("a screenshot");
+        std::fs::write(shots.join("attached.png"), png).expect("saved");
+        let _ = c.close().await;
+    });
     let _ = std::fs::remove_dir_all(&base);
 }
