@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use crate::{Exit, Fail};
 
 /// How a node joins the other hosts (none of these: it stays on its own host).
-#[derive(clap::Args, Clone, Debug, Default)]
+#[derive(clap::Args, Clone, Debug)]
 pub struct ZenohArgs {
     /// Bridge this host's domain over Zenoh, listening on ENDPOINT (e.g.
     /// `tcp/127.0.0.1:7447`; repeatable). One bridged node per host is enough.
@@ -20,6 +20,10 @@ pub struct ZenohArgs {
     /// given are contacted).
     #[arg(long)]
     zenoh_discovery: bool,
+    /// The first segment of every key this host's gateway uses: missions that share a Zenoh
+    /// network (or a host's ports) keep apart by using different ones.
+    #[arg(long, value_name = "NAME", default_value = "rauvi")]
+    zenoh_namespace: String,
     /// The user this host presents on the link (with RAUVI_ZENOH_PASSWORD).
     #[arg(long, value_name = "USER", requires = "zenoh_users")]
     zenoh_user: Option<String>,
@@ -88,6 +92,7 @@ impl ZenohArgs {
             discovery: self.zenoh_discovery,
             auth,
             operator_token: self.operator_token()?,
+            namespace: self.zenoh_namespace.clone(),
             ..gateway::GatewayConfig::default()
         };
         config

@@ -475,6 +475,77 @@ fn a_mission_runs_with_the_simulator_and_each_architecture_in_its_own_process() 
     assert_eq!(codes, [Some(0); 3]);
 }
 
+/// A `node mcs` whose standard output is read as it comes (a test waits for a line).
+struct Watched {
+    child: std::process::Child,
+    out: std::sync::Arc<std::sync::Mutex<String>>,
+    reader: std::thread::JoinHandle<()>,
+}
+
+impl Watched {
+    fn spawn(mut command: Command) -> Self {
+        use std::io::BufRead;
+        let mut child = command
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawns");
+        let stdout = child.stdout.take().expect("stdout");
+        let out = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+        let o = out.clone();
+        let reader = std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stdout)
+                .lines()
+                .map_while(Result::ok)
+            {
+                let mut o = o.lock().unwrap_or_else(|p| p.into_inner());
+                o.push_str(&line);
+                o.push('\n');
+            }
+        });
+        Self { child, out, reader }
+    }
+
+    /// Whether `text` was printed within `secs`.
+    fn printed(&self, text: &str, secs: u64) -> bool {
+        let deadline = Instant::now() + Duration::from_secs(secs);
+        while Instant::now() < deadline {
+            if self
+                .out
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .contains(text)
+            {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        false
+    }
+
+    /// Its exit code, standard output and error, killed after `secs`.
+    fn finish(self, secs: u64) -> (Option<i32>, String, String) {
+        let o = output_within(self.child, secs);
+        let _ = self.reader.join();
+        let out = self.out.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        (o.status.code(), out, text(&o.stderr))
+    }
+}
+
+/// Waits for `child` (its output piped), killing it after `secs` (a hung process fails the
+/// test instead of hanging the suite).
+fn output_within(child: std::process::Child, secs: u64) -> Output {
+    let pid = child.id().to_string();
+    std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_secs(secs));
+        let _ = Command::new("kill")
+            .args(["-9", &pid])
+            .stderr(Stdio::null())
+            .status();
+    });
+    child.wait_with_output().expect("ends")
+}
+
 /// A free loopback port for a Zenoh endpoint.
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
@@ -515,12 +586,16 @@ fn mcs_on_two_hosts(tag: &str, args: &[&str]) -> (Output, Vec<Output>) {
         format!("{tag}b{}_", std::process::id()),
     );
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    // A namespace of the test's own: another test's peer on a reused port hears nothing.
+    let ns = format!("{tag}{}", std::process::id());
     let mut parts = vec![node_with(&[
         "sim",
         "--domain",
         &a,
         "--zenoh-listen",
         &endpoint,
+        "--zenoh-namespace",
+        &ns,
     ])];
     parts.push(node_with(&["vehicle", "--domain", &a]));
     parts.push(node_with(&[
@@ -529,6 +604,8 @@ fn mcs_on_two_hosts(tag: &str, args: &[&str]) -> (Output, Vec<Output>) {
         &b,
         "--zenoh-connect",
         &endpoint,
+        "--zenoh-namespace",
+        &ns,
     ]));
     let mut all = vec!["node", "mcs"];
     all.extend_from_slice(args);
@@ -587,7 +664,18 @@ fn a_link_cut_for_five_seconds_fails_the_running_primitive_through_the_missions_
     let mission = tmp("cut_hosts.mcl");
     std::fs::write(&mission, SHORT).expect("write");
     // Host A's link is a gateway of its own, so that it can be killed alone.
-    let gateway = || node_with(&["gateway", "--domain", &a, "--zenoh-listen", &endpoint]);
+    let ns = format!("rc{}", std::process::id());
+    let gateway = || {
+        node_with(&[
+            "gateway",
+            "--domain",
+            &a,
+            "--zenoh-listen",
+            &endpoint,
+            "--zenoh-namespace",
+            &ns,
+        ])
+    };
     let mut link = gateway();
     let mut parts = vec![node_with(&["sim", "--domain", &a])];
     parts.push(node_with(&["vehicle", "--domain", &a]));
@@ -597,22 +685,26 @@ fn a_link_cut_for_five_seconds_fails_the_running_primitive_through_the_missions_
         &b,
         "--zenoh-connect",
         &endpoint,
+        "--zenoh-namespace",
+        &ns,
     ]));
-    let mcs = cli()
-        .args(["node", "mcs"])
+    let mut c = cli();
+    c.args(["node", "mcs"])
         .arg(&mission)
-        .args(["--param", "TIME=20", "--domain", &b, "--no-log"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawns");
-    std::thread::sleep(Duration::from_secs(4));
+        .args(["--param", "TIME=20", "--domain", &b, "--no-log"]);
+    let mcs = Watched::spawn(c);
+    // Cut once the primitive runs (a loaded machine may take long to start the mission).
+    assert!(
+        mcs.printed("start StationKeeping()", 60),
+        "the mission started"
+    );
+    std::thread::sleep(Duration::from_secs(1));
     link.kill().expect("SIGKILL");
     link.wait().expect("reaped");
     let cut = std::time::Instant::now();
     std::thread::sleep(Duration::from_secs(5));
     let mut link = gateway();
-    let o = mcs.wait_with_output().expect("ends");
+    let (code, s, err) = mcs.finish(60);
     let ended = cut.elapsed();
     signal(&link, "-INT");
     let _ = link.wait();
@@ -625,8 +717,7 @@ fn a_link_cut_for_five_seconds_fails_the_running_primitive_through_the_missions_
         .collect();
     remove_domain(&a);
     remove_domain(&b);
-    let s = text(&o.stdout);
-    assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
+    assert_eq!(code, Some(1), "{s}{err}");
     assert!(s.contains("silent"), "the lost link is told: {s}");
     assert!(s.contains("fail  StationKeeping()"), "{s}");
     // It failed through the mission's structure, long before the mission's own 20 s.
@@ -678,7 +769,16 @@ fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_say
     std::fs::write(&scenario, deep).expect("write");
     let mission = tmp("hold_watched.mcl");
     std::fs::write(&mission, HOLD_WATCHED).expect("write");
-    let mut link = node_with(&["gateway", "--domain", &a, "--zenoh-listen", &endpoint]);
+    let ns = format!("rs{}", std::process::id());
+    let mut link = node_with(&[
+        "gateway",
+        "--domain",
+        &a,
+        "--zenoh-listen",
+        &endpoint,
+        "--zenoh-namespace",
+        &ns,
+    ]);
     let scenario = scenario.to_str().expect("utf-8");
     let mut parts = vec![node_with(&["sim", "--domain", &a, "--scenario", scenario])];
     parts.push(node_with(&["vehicle", "--domain", &a]));
@@ -688,16 +788,19 @@ fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_say
         &b,
         "--zenoh-connect",
         &endpoint,
+        "--zenoh-namespace",
+        &ns,
     ]));
-    let mcs = cli()
-        .args(["node", "mcs"])
+    let mut c = cli();
+    c.args(["node", "mcs"])
         .arg(&mission)
-        .args(["--domain", &b, "--no-log"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawns");
-    std::thread::sleep(Duration::from_secs(8));
+        .args(["--domain", &b, "--no-log"]);
+    let mcs = Watched::spawn(c);
+    assert!(
+        mcs.printed("start KeepAltitude(8)", 60),
+        "the mission started"
+    );
+    std::thread::sleep(Duration::from_secs(4));
     let before = true_depth(&a).expect("the truth");
     // The link is cut for good: the executive cannot tell the vehicle anything.
     link.kill().expect("SIGKILL");
@@ -711,7 +814,7 @@ fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_say
         }
         std::thread::sleep(Duration::from_millis(200));
     }
-    let o = mcs.wait_with_output().expect("ends");
+    let (code, s, err) = mcs.finish(90);
     for p in &parts {
         signal(p, "-INT");
     }
@@ -720,7 +823,6 @@ fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_say
     }
     remove_domain(&a);
     remove_domain(&b);
-    let s = text(&o.stdout);
     assert!(
         before > 3.0,
         "held at depth while the executive was heard: {before} m"
@@ -730,7 +832,7 @@ fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_say
         "the vehicle surfaced by itself after the cut; the MCS said: {s}"
     );
     // On the MCS's side, the vehicle fell silent and the mission failed through its structure.
-    assert_eq!(o.status.code(), Some(1), "{s}{}", text(&o.stderr));
+    assert_eq!(code, Some(1), "{s}{err}");
     assert!(s.contains("silent"), "{s}");
 }
 
@@ -813,12 +915,15 @@ fn an_hmi_on_the_surface_attaches_read_only_and_commands_only_with_the_operators
     let mission = tmp("attach.mcl");
     std::fs::write(&mission, SHORT).expect("write");
     // The vehicle's host: its architectures (bridged, with the operator's token) and the MCS.
+    let ns = format!("rh{tag}");
     let arch = node_with(&[
         "architectures",
         "--domain",
         &v,
         "--zenoh-listen",
         &endpoint,
+        "--zenoh-namespace",
+        &ns,
         "--operator-token-file",
         token,
     ]);
@@ -831,7 +936,14 @@ fn an_hmi_on_the_surface_attaches_read_only_and_commands_only_with_the_operators
         .spawn()
         .expect("spawns");
     // The surface station: an HMI without the token, attached over Zenoh.
-    let (ro, ro_port) = attached_hmi(&["--domain", &s1, "--zenoh-connect", &endpoint]);
+    let (ro, ro_port) = attached_hmi(&[
+        "--domain",
+        &s1,
+        "--zenoh-connect",
+        &endpoint,
+        "--zenoh-namespace",
+        &ns,
+    ]);
     let st = run_state(ro_port);
     assert_eq!(st["attached"]["domain"], s1.as_str(), "{st}");
     assert_eq!(st["attached"]["commands"], false, "{st}");
@@ -878,6 +990,8 @@ fn an_hmi_on_the_surface_attaches_read_only_and_commands_only_with_the_operators
         &s2,
         "--zenoh-connect",
         &endpoint,
+        "--zenoh-namespace",
+        &ns,
         "--operator-token-file",
         token,
     ]);
@@ -903,7 +1017,7 @@ fn an_hmi_on_the_surface_attaches_read_only_and_commands_only_with_the_operators
     )
     .expect("answers");
     assert_eq!(code, 200, "{body}");
-    let o = mcs.wait_with_output().expect("ends");
+    let o = output_within(mcs, 60);
     let out = text(&o.stdout);
     assert_eq!(
         o.status.code(),
