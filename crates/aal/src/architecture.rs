@@ -13,8 +13,8 @@ use std::time::Duration;
 
 use blackboard::Ipc;
 use iceoryx2::prelude::Node;
-use petri::net::{Arg, TaskId, TaskOutcome, Verb};
-use runtime::{Clock, Nanos};
+use mission::{Arg, Nanos, TaskId, TaskOutcome, Verb};
+use runtime::Clock;
 
 use crate::Error;
 use crate::link::ArchitectureLink;

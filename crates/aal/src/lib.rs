@@ -1,61 +1,50 @@
 //! The Architecture Abstraction Layer: the seam between the mission executive and any
 //! vehicle or arm architecture.
 //!
+//! It links neither the MCL compiler nor the Petri-net core: its mission types (task ids,
+//! verbs, arguments, the player's inputs) come from the small `mission` crate, and the
+//! executive that binds and plays a mission over these links is the `mcs` crate above it.
+//!
 //! - **Actions out** ([`ActionMsg`]): enable or disable a primitive instance with its resolved
 //!   arguments, or run a command. **Events in** ([`EventMsg`]): a primitive instance ended
 //!   ok, failed (with a reason), or reported a template's own event.
-//! - **Bindings** ([`bind`]): driven by the same primitive catalog as the compiler. Every
-//!   architecture announces the primitives it executes ([`Hello`]); a mission that uses a
-//!   primitive nobody provides is refused before it starts, with the complete list.
+//! - **Hellos** ([`Hello`], read as [`Provider`]s): every architecture announces the
+//!   primitives it executes; the executive (the `mcs` crate) binds a mission to them.
 //! - **Transport** ([`ArchitectureLink`], [`ExecutiveLink`]): iceoryx2 publish-subscribe for
 //!   actions and events and the Event service to wake the receiver, across processes or within
 //!   one (the same services either way).
 //! - **Dead peers**: a crashed architecture process is reported as [`Fault::Dead`] (iceoryx2's
 //!   notifier-dead event, delivered when the executive cleans up dead nodes), a silent one as
-//!   [`Fault::Silent`]; [`fault_events`] turns a fault into the `fail` events of the
+//!   [`Fault::Silent`]; the executive turns a fault into the `fail` events of the
 //!   primitives that peer was running, so the mission's own structure reacts (its catch
 //!   blocks, an abort and surface).
 //! - **Operators** ([`OperatorLink`]): pause, resume and abort, from any process of the domain;
 //!   from another host only with the operator's [`AccessToken`], which the gateway checks.
 //! - **The mission's view** ([`view`]): what the executive's run publishes for observers of
 //!   its domain (an HMI attached from another host), and their requests for the story so far.
-//! - **The executive** ([`Executive`]): the Mission Control System's loop — binds the
-//!   mission, starts the player, and then, event-driven ([`Executive::run`]) or one round per
-//!   release of a lockstep scheduler ([`Executive::step`]), feeds it events, operator commands,
-//!   faults and timer expiries and dispatches the actions it fires; it tells the operator what
-//!   happened ([`Notice`]).
 //! - **Architectures** ([`Architecture`], [`Driver`], [`spawn`]): an own vehicle or arm as a
 //!   trait — typed requests in, outcomes with reasons out — with the link handled for it.
 
 #![deny(unsafe_code)]
 
 mod architecture;
-mod binding;
-mod executive;
 mod link;
 mod messages;
 mod token;
 pub mod view;
 
 pub use architecture::{Architecture, Driver, Ended, Request, Running, spawn};
-pub use binding::{BindError, Bindings, Missing, Provider, Route, bind};
-pub use executive::{ExecError, Executive, FaultPolicy, Notice};
 pub use link::{
     ArchitectureLink, ArchitectureServices, DATA, DEAD, ExecutiveLink, Fault, HEARTBEAT, HELLO,
-    Incoming, MAX_NOTIFIERS, OperatorLink, OperatorServices, QUEUE, SUPERVISION_PERIOD,
+    Incoming, MAX_NOTIFIERS, OperatorLink, OperatorServices, Provider, QUEUE, SUPERVISION_PERIOD,
     architecture_services, operator_services,
 };
 pub use messages::{
     ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,
     OperatorMsg, TEXT_LEN, Text, arg_kind, operator, verb,
 };
-/// Re-exported so that an architecture needs no dependency on `petri`.
-pub use petri::net::{Arg, TaskId, TaskOutcome, Verb};
 pub use token::{AccessToken, same as same_secret};
 pub use view::{ViewAsk, ViewReceiver, ViewSender, ViewServices, view_services};
-
-use petri::net::Net;
-use petri::player::Input;
 
 /// Errors of the AAL.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -133,22 +122,4 @@ impl Error {
             source: blackboard::IoxError::new(e),
         }
     }
-}
-
-/// The inputs a fault of architecture `n` gives the player: a `fail` event for each of the
-/// `active` tasks routed to that architecture, so every primitive it was running ends as
-/// failed and the mission's structure decides what to do. (Events no transition waits for
-/// are dropped by the player, so passing every active task is safe.)
-pub fn fault_events(
-    net: &Net,
-    bindings: &Bindings,
-    architecture: usize,
-    active: &[TaskId],
-) -> Vec<Input> {
-    active
-        .iter()
-        .filter(|&&t| bindings.route(t) == Route::Architecture(architecture))
-        .filter(|&&t| t.index() < net.tasks().len())
-        .map(|&task| Input::outcome(task, TaskOutcome::Fail))
-        .collect()
 }

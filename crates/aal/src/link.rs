@@ -29,7 +29,6 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubSer
 use runtime::Clock as _;
 
 use crate::Error;
-use crate::binding::Provider;
 use crate::messages::{ActionMsg, EventMsg, Hello, OperatorMsg};
 
 /// Event id: data was published.
@@ -112,7 +111,7 @@ impl OperatorLink {
     }
 
     /// Sends `command`.
-    pub fn send(&self, command: petri::player::Command) -> Result<(), Error> {
+    pub fn send(&self, command: mission::Command) -> Result<(), Error> {
         send_and_wake(
             &self.commands,
             &self.wake,
@@ -452,7 +451,7 @@ pub enum Incoming {
     /// An operator's command.
     Operator {
         /// The command.
-        command: petri::player::Command,
+        command: mission::Command,
         /// Who sent it.
         who: String,
     },
@@ -578,7 +577,7 @@ impl ExecutiveLink {
     }
 
     /// Waits until every architecture has said hello (at most `timeout`), and returns what
-    /// each provides, for [`crate::bind`].
+    /// each provides, for the executive to bind a mission to (`mcs::bind`).
     pub fn providers(&mut self, timeout: Duration) -> Result<Vec<Provider>, Error> {
         let deadline = Instant::now() + timeout;
         loop {
@@ -803,4 +802,14 @@ impl ExecutiveLink {
     pub fn is_silent(&self, n: usize) -> bool {
         self.peers.get(n).is_some_and(|p| p.silent)
     }
+}
+
+/// An architecture and the primitives it executes (from its [`Hello`], or given by an
+/// in-process integration).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Provider {
+    /// Its name (`vehicle`, `arm`).
+    pub architecture: String,
+    /// The primitives.
+    pub primitives: Vec<String>,
 }

@@ -3,8 +3,7 @@
 use std::borrow::Cow;
 
 use iceoryx2::prelude::ZeroCopySend;
-use petri::net::{Action, Arg, Net, TaskId, TaskOutcome, Verb};
-use petri::player::Input;
+use mission::{Action, Arg, Input, TaskId, TaskOutcome, Verb};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::Error;
@@ -214,36 +213,41 @@ impl ActionMsg {
         Ok(msg)
     }
 
-    /// The message for `action` of `net`, stamped `stamp`.
-    pub fn from_action(net: &Net, action: &Action, stamp: u64) -> Result<Self, Error> {
-        let task = net.task(action.task);
+    /// The message for `action` on a task of `primitive` with its resolved `args` (the
+    /// compiled net's task), stamped `stamp`. An unbound parameter is refused.
+    pub fn for_task(
+        action: &Action,
+        primitive: &str,
+        args: &[Arg],
+        stamp: u64,
+    ) -> Result<Self, Error> {
         let mut msg = ActionMsg {
             stamp,
             task: action.task.0,
             verb: verb_code(action.verb),
-            primitive: Name::new(&task.primitive)?,
+            primitive: Name::new(primitive)?,
             ..ActionMsg::default()
         };
-        if task.args.len() > MAX_ARGS {
+        if args.len() > MAX_ARGS {
             return Err(Error::TooManyArgs {
-                primitive: task.primitive.to_string(),
-                count: task.args.len(),
+                primitive: primitive.to_owned(),
+                count: args.len(),
             });
         }
-        for (slot, arg) in msg.args.iter_mut().zip(&task.args) {
+        for (slot, arg) in msg.args.iter_mut().zip(args) {
             *slot = match arg {
                 Arg::Number(x) => ArgMsg::number(*x),
                 Arg::Symbol(s) => ArgMsg::symbol(s)?,
                 Arg::Text(s) => ArgMsg::text(s)?,
                 Arg::Param(p) => {
                     return Err(Error::Unbound {
-                        primitive: task.primitive.to_string(),
+                        primitive: primitive.to_owned(),
                         param: p.clone(),
                     });
                 }
             };
         }
-        msg.nargs = task.args.len() as u8;
+        msg.nargs = args.len() as u8;
         Ok(msg)
     }
 
@@ -442,12 +446,12 @@ pub struct OperatorMsg {
 
 impl OperatorMsg {
     /// The message for `command`, from `who`.
-    pub fn new(command: petri::player::Command, who: &str) -> Self {
+    pub fn new(command: mission::Command, who: &str) -> Self {
         Self {
             command: match command {
-                petri::player::Command::Pause => operator::PAUSE,
-                petri::player::Command::Resume => operator::RESUME,
-                petri::player::Command::Abort => operator::ABORT,
+                mission::Command::Pause => operator::PAUSE,
+                mission::Command::Resume => operator::RESUME,
+                mission::Command::Abort => operator::ABORT,
             },
             who: Name::truncated(who),
             ..Self::default()
@@ -455,11 +459,11 @@ impl OperatorMsg {
     }
 
     /// The player's command (`None` for an unknown code, which is dropped).
-    pub fn command(&self) -> Option<petri::player::Command> {
+    pub fn command(&self) -> Option<mission::Command> {
         match self.command {
-            operator::PAUSE => Some(petri::player::Command::Pause),
-            operator::RESUME => Some(petri::player::Command::Resume),
-            operator::ABORT => Some(petri::player::Command::Abort),
+            operator::PAUSE => Some(mission::Command::Pause),
+            operator::RESUME => Some(mission::Command::Resume),
+            operator::ABORT => Some(mission::Command::Abort),
             _ => None,
         }
     }

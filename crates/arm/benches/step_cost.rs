@@ -5,9 +5,10 @@
 
 use std::hint::black_box;
 
-use aal::{ActionMsg, ArgMsg, Verb};
+use aal::{ActionMsg, ArgMsg};
 use arm::{ArmArchitecture, ArmIo, ArmModel, ArmPrimitiveParams, ArmReading, VehiclePose};
 use criterion::{Criterion, criterion_group, criterion_main};
+use mission::Verb;
 
 struct Fake {
     t: u64,

@@ -1,14 +1,11 @@
 //! The arm architecture: the catalog's `arm` primitives run from the executive's actions.
 
-use aal::{ActionMsg, EventMsg, TaskOutcome, Verb};
+use aal::{ActionMsg, EventMsg};
+use mission::{Nanos, TaskId, TaskOutcome, Verb};
 use nalgebra::{Matrix3, Vector3};
-use petri::net::TaskId;
 use serde::{Deserialize, Serialize};
 
 use crate::kinematics::ArmModel;
-
-/// Nanoseconds.
-pub type Nanos = u64;
 
 /// What the arm's driver reports.
 #[derive(Clone, Copy, Debug, PartialEq)]

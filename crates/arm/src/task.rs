@@ -4,7 +4,8 @@
 use aal::ArchitectureLink;
 use blackboard::BoardReader;
 use blackboard::schema::{NavRecord, TargetRecord};
-use runtime::{Nanos, Periodic, Release, Step};
+use mission::Nanos;
+use runtime::{Periodic, Release, Step};
 
 use crate::architecture::{ArmArchitecture, ArmIo, PRIMITIVES, VehiclePose};
 

@@ -27,6 +27,7 @@ mod domain;
 pub mod harness;
 pub mod schema;
 
+use mission::Nanos;
 use std::marker::PhantomData;
 use std::sync::Arc;
 
@@ -53,9 +54,6 @@ pub const MAX_GENERATIONS: u32 = 32;
 
 /// Readers per generation (each [`BoardReader`] is one).
 pub const MAX_READERS: usize = 64;
-
-/// Nanoseconds on the producer's clock (simulated time under the simulator).
-pub type Nanos = u64;
 
 /// What comes with every value.
 #[repr(C)]

@@ -5,9 +5,10 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use aal::{ActionMsg, ArchitectureLink, ArgMsg, EventMsg, ExecutiveLink, Incoming, Verb};
+use aal::{ActionMsg, ArchitectureLink, ArgMsg, EventMsg, ExecutiveLink, Incoming};
 use blackboard::{BoardReader, Domain, Freshness, ProducerBuilder};
 use bridge::{SharedSim, SharedVehicleIo, SimDrivers, SimTask};
+use mission::Verb;
 use runtime::Lockstep;
 use sim::{Scenario, Simulation, VehicleParams};
 use vehicle::{

@@ -726,7 +726,7 @@ fn final_check(
     let catalog = load_catalog(&m.catalogs)?;
     let moves = |name: &str| {
         catalog.get(name).is_some_and(|p| {
-            p.subsystem == mcl::catalog::Subsystem::Vehicle
+            p.subsystem == mission::Subsystem::Vehicle
                 && matches!(p.kind.name().as_str(), "action" | "behaviour")
         })
     };
@@ -765,7 +765,7 @@ fn final_check(
             );
         }
         Some(v) => {
-            let call = |t: petri::net::TaskId| {
+            let call = |t: mission::TaskId| {
                 let task = net.net().task(t);
                 let args: Vec<String> = task.args.iter().map(ToString::to_string).collect();
                 format!("{}({})", task.primitive, args.join(", "))
@@ -782,7 +782,7 @@ fn final_check(
             );
             for &t in &v.trace {
                 let tr = net.net().transition(t);
-                let verb = |a: &petri::net::Action| {
+                let verb = |a: &mission::Action| {
                     let v = format!("{:?}", a.verb).to_lowercase();
                     format!("{v} {}", call(a.task))
                 };

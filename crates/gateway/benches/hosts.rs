@@ -197,8 +197,8 @@ fn main() {
             let _ = link.wait(Duration::from_millis(20));
             while let Ok(Some(a)) = link.try_recv() {
                 let _ = link.send(EventMsg::outcome(
-                    aal::TaskId(a.task),
-                    aal::TaskOutcome::Ok,
+                    mission::TaskId(a.task),
+                    mission::TaskOutcome::Ok,
                     "",
                     0,
                 ));

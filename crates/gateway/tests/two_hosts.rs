@@ -127,8 +127,8 @@ fn an_executive_drives_an_architecture_on_another_host_and_reads_its_blackboard(
     assert_eq!(got.task, 7);
     assert_eq!(got.primitive.as_str(), "Goto");
     arch.send(EventMsg::outcome(
-        aal::TaskId(7),
-        aal::TaskOutcome::Ok,
+        mission::TaskId(7),
+        mission::TaskOutcome::Ok,
         "",
         123,
     ))
@@ -248,8 +248,8 @@ fn an_executive_drives_an_architecture_on_another_host_and_reads_its_blackboard(
     drop(ga);
 }
 
-fn petri_command() -> petri::player::Command {
-    petri::player::Command::Pause
+fn petri_command() -> mission::Command {
+    mission::Command::Pause
 }
 
 #[test]

@@ -128,9 +128,9 @@ pub(crate) fn follow(
         while let Ok(c) = commands.try_recv() {
             let Some(op) = &operator else { continue };
             let sent = op.send(match c {
-                Command::Pause => petri::player::Command::Pause,
-                Command::Resume => petri::player::Command::Resume,
-                Command::Abort => petri::player::Command::Abort,
+                Command::Pause => mission::Command::Pause,
+                Command::Resume => mission::Command::Resume,
+                Command::Abort => mission::Command::Abort,
             });
             match (sent, run.as_mut()) {
                 (Ok(()), Some(r)) => match c {

@@ -572,9 +572,9 @@ impl Live<'_> {
     fn take_commands(&mut self) {
         while let Ok(c) = self.commands.try_recv() {
             let command = match c {
-                Command::Pause => petri::player::Command::Pause,
-                Command::Resume => petri::player::Command::Resume,
-                Command::Abort => petri::player::Command::Abort,
+                Command::Pause => mission::Command::Pause,
+                Command::Resume => mission::Command::Resume,
+                Command::Abort => mission::Command::Abort,
             };
             match self.operator.send(command) {
                 Ok(()) => match c {

@@ -203,7 +203,7 @@ async fn with_the_token_an_attached_hmi_commands_the_executive_of_its_domain() {
     assert!(
         matches!(
             heard.as_slice(),
-            [aal::Incoming::Operator { who, command: petri::player::Command::Pause }] if who == "hmi"
+            [aal::Incoming::Operator { who, command: mission::Command::Pause }] if who == "hmi"
         ),
         "{heard:?}"
     );

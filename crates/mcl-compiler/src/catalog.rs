@@ -5,23 +5,12 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 use std::sync::Arc;
 
+use mission::Subsystem;
 use petri::{CertifiedTemplate, PrimitiveKind};
 use serde::{Deserialize, Serialize};
 
 /// The catalog shipped with rauvi (`catalog/rauvi.toml`).
 pub const BUILTIN_TOML: &str = include_str!("../../../catalog/rauvi.toml");
-
-/// Which subsystem executes a primitive.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Subsystem {
-    /// The vehicle architecture.
-    Vehicle,
-    /// The arm architecture.
-    Arm,
-    /// The mission executive itself (timers, constants, loggers).
-    Executive,
-}
 
 /// The type of a parameter.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -70,7 +59,7 @@ pub struct Param {
     pub max: Option<f64>,
     /// The value a call that leaves this (trailing) argument out gets.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub default: Option<petri::net::Arg>,
+    pub default: Option<mission::Arg>,
     /// A text that is a list `key=value;key=value` (the HMI's characterisations) with at
     /// least these keys, their values numbers: checked when the mission is compiled, not
     /// when it runs.
@@ -138,7 +127,7 @@ impl Param {
             None => format!("{}: {ty}", self.name),
         };
         match &self.default {
-            Some(petri::net::Arg::Text(t)) => format!("{s} = {t:?}"),
+            Some(mission::Arg::Text(t)) => format!("{s} = {t:?}"),
             Some(d) => format!("{s} = {d}"),
             None => s,
         }
@@ -476,8 +465,8 @@ fn default_value(
     ty: &ParamType,
     min: Option<f64>,
     max: Option<f64>,
-) -> Result<petri::net::Arg, String> {
-    use petri::net::Arg;
+) -> Result<mission::Arg, String> {
+    use mission::Arg;
     let number = match v {
         toml::Value::Float(x) => Some(*x),
         toml::Value::Integer(i) => Some(*i as f64),

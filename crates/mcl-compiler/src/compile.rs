@@ -3,7 +3,8 @@
 
 use std::collections::BTreeMap;
 
-use petri::{Arg, CertifiedNet, NetBuilder, Source, Span, TaskNet};
+use mission::Arg;
+use petri::{CertifiedNet, NetBuilder, Source, Span, TaskNet};
 use serde::Serialize;
 
 use crate::analysis::{LoopReport, analyse_loops_in};

@@ -132,7 +132,7 @@ fn bound_parameters_are_checked_against_their_type() {
         .collect();
     assert_eq!(
         modes[0].args,
-        vec![petri::Arg::Symbol("DEAD_RECKONING".into())],
+        vec![mission::Arg::Symbol("DEAD_RECKONING".into())],
         "the paper's spelling is an alias"
     );
     b.insert("OBJECT_X".to_string(), "twelve".to_string());
@@ -213,7 +213,7 @@ fn a_trailing_argument_with_a_default_may_be_left_out() {
     .expect("compiles");
     let task = &c.net.net().tasks()[0];
     assert_eq!(task.args.len(), 2, "{:?}", task.args);
-    assert_eq!(task.args[1], petri::net::Arg::Number(2.0));
+    assert_eq!(task.args[1], mission::Arg::Number(2.0));
     // Too many, or too few of the required ones.
     let out = errors(r#"mission { SearchObject("width=1;height=2", 3, 4) }"#);
     assert!(out.contains("takes 1 to 2 arguments, 3 given"), "{out}");

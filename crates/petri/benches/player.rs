@@ -6,7 +6,8 @@ use std::borrow::Cow;
 use std::time::Instant;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use petri::player::{Input, Player};
+use mission::Input;
+use petri::player::Player;
 use petri::{CertifiedNet, NetBuilder, PrimitiveKind, Source};
 
 fn long_sequence(n: usize) -> CertifiedNet {
@@ -60,7 +61,7 @@ fn bench(c: &mut Criterion) {
             p.input(
                 1,
                 Input::Event {
-                    task: petri::TaskId(first),
+                    task: mission::TaskId(first),
                     event: Cow::Borrowed("ok"),
                 },
             )
@@ -109,7 +110,7 @@ fn bench(c: &mut Criterion) {
             lat.push(t0.elapsed().as_nanos() as u64);
             next = acts
                 .iter()
-                .find(|a| a.verb == petri::Verb::Enable)
+                .find(|a| a.verb == mission::Verb::Enable)
                 .map(|a| a.task);
         }
     }

@@ -12,7 +12,7 @@ fn main() {
         size_of::<petri::net::Transition>(),
         size_of::<petri::net::Origin>(),
         size_of::<petri::net::Task>(),
-        size_of::<petri::net::Arg>()
+        size_of::<mission::Arg>()
     );
     for tasks in [10_000usize, 100_000, 100_000, 10_000] {
         let t0 = Instant::now();

@@ -11,10 +11,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::certificate::{Certificate, CertifiedNet, Finding};
 use crate::net::{
-    Action, Arg, Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Span, Task,
-    TaskId, Trigger,
+    Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Span, Task, Trigger,
 };
 use crate::template::{CertifiedTemplate, Facts, interface_places};
+use mission::{Action, Arg, TaskId};
 
 static NEXT_BUILDER: AtomicU64 = AtomicU64::new(1);
 

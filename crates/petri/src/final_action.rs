@@ -14,7 +14,8 @@
 
 use crate::explore::{ExploreError, ExploreOptions, explore};
 use crate::marking::Marking;
-use crate::net::{LocalName, Net, PlaceId, Task, TaskId, TransitionId, Verb};
+use crate::net::{LocalName, Net, PlaceId, Task, TransitionId};
+use mission::{TaskId, Verb};
 
 /// A path on which the last tracked primitive started is not an allowed one.
 #[derive(Clone, Debug, PartialEq)]

@@ -24,9 +24,6 @@ pub mod verify;
 pub use builder::{BuildError, NetBuilder, Source, TaskNet};
 pub use certificate::{Certificate, CertifiedNet, Finding, ImportError, Method};
 pub use marking::Marking;
-pub use net::{
-    Action, Arg, Interface, Net, PlaceId, Span, Task, TaskId, TaskOutcome, TransitionId, Trigger,
-    Verb,
-};
+pub use net::{Interface, Net, PlaceId, Span, Task, TransitionId, Trigger};
 pub use template::{CertifiedTemplate, Facts, PrimitiveKind, Template, TemplateBuilder};
 pub use verify::{Property, Report, VerifyOptions, verify};

@@ -7,6 +7,7 @@ use std::borrow::Cow;
 use std::fmt;
 use std::sync::Arc;
 
+use mission::{Action, Arg, TaskId, Verb};
 use serde::{Deserialize, Serialize};
 
 macro_rules! id_type {
@@ -36,10 +37,6 @@ id_type!(
 id_type!(
     /// A node of the provenance tree: a task or a structure of the source.
     OriginId
-);
-id_type!(
-    /// An instance of a primitive task: the unit actions go to and events come from.
-    TaskId
 );
 
 /// A byte range in the source a net was compiled from.
@@ -154,63 +151,6 @@ impl Trigger {
     }
 }
 
-/// What an action does to its primitive.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Verb {
-    /// Start a primitive (behaviour, monitor, timer) with its arguments.
-    Enable,
-    /// Stop it.
-    Disable,
-    /// Run an instantaneous command.
-    Execute,
-}
-
-/// How a task's primitive ended, as its architecture reports it: the two events every
-/// action and condition template waits for. Written once here, so a misspelt outcome does not
-/// compile (events of a template's own, like a timer's `expired`, stay names).
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TaskOutcome {
-    /// It did what it was asked.
-    Ok,
-    /// It could not (the architecture gives the reason alongside).
-    Fail,
-}
-
-impl TaskOutcome {
-    /// The event's name in nets and on the wire.
-    pub const fn event(self) -> &'static str {
-        match self {
-            TaskOutcome::Ok => "ok",
-            TaskOutcome::Fail => "fail",
-        }
-    }
-    /// The outcome an event name stands for, if it is one.
-    pub fn from_event(event: &str) -> Option<Self> {
-        match event {
-            "ok" => Some(TaskOutcome::Ok),
-            "fail" => Some(TaskOutcome::Fail),
-            _ => None,
-        }
-    }
-}
-
-impl fmt::Display for TaskOutcome {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.event())
-    }
-}
-
-/// An action dispatched when a transition fires.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Action {
-    /// The task instance (primitive and resolved arguments).
-    pub task: TaskId,
-    /// What to do.
-    pub verb: Verb,
-}
-
 /// A transition.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Transition {
@@ -224,30 +164,6 @@ pub struct Transition {
     pub action: Option<Action>,
     pub(crate) pre: (u32, u32),
     pub(crate) post: (u32, u32),
-}
-
-/// An argument of a primitive, as resolved by the compiler.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "kind", content = "value")]
-pub enum Arg {
-    /// A number (SI units as the catalog says).
-    Number(f64),
-    /// A symbolic constant such as `ON` or `USBL`.
-    Symbol(String),
-    /// A string.
-    Text(String),
-    /// A template parameter that is still unbound.
-    Param(String),
-}
-
-impl fmt::Display for Arg {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Arg::Number(x) => write!(f, "{x}"),
-            Arg::Symbol(s) | Arg::Param(s) => f.write_str(s),
-            Arg::Text(s) => write!(f, "{s:?}"),
-        }
-    }
 }
 
 /// A primitive task instance: what the AAL needs to execute actions and route events.

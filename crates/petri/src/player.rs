@@ -21,54 +21,8 @@ use serde::Serialize;
 
 use crate::certificate::CertifiedNet;
 use crate::marking::Marking;
-use crate::net::{
-    Action, Arg, Interface, Net, PlaceId, TaskId, TaskOutcome, TransitionId, Trigger,
-};
-
-/// Nanoseconds on the caller's clock.
-pub type Nanos = u64;
-
-/// An input to the player.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Input {
-    /// An event from an architecture: `task` reports `event` (a [`TaskOutcome`]'s, or a
-    /// template's own such as a timer's `expired`).
-    Event {
-        /// The task instance.
-        task: TaskId,
-        /// The event's name.
-        event: Cow<'static, str>,
-    },
-    /// An operator command.
-    Operator {
-        /// Which.
-        command: Command,
-    },
-}
-
-impl Input {
-    /// `task` ended with `outcome`.
-    pub fn outcome(task: TaskId, outcome: TaskOutcome) -> Self {
-        Input::Event {
-            task,
-            event: Cow::Borrowed(outcome.event()),
-        }
-    }
-}
-
-/// Operator commands.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Command {
-    /// Stop firing; inputs are queued until `Resume`, in order, a queued `Pause` included.
-    Pause,
-    /// Process queued inputs in order, up to the next queued `Pause` (the rest waits for the
-    /// next `Resume`), and go on.
-    Resume,
-    /// Abort the mission through its own structure (every running primitive is disabled).
-    Abort,
-}
+use crate::net::{Interface, Net, PlaceId, TransitionId, Trigger};
+use mission::{Action, Arg, Command, Input, Nanos, TaskId};
 
 /// How the mission ended.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Serialize)]
@@ -176,8 +130,8 @@ pub enum PlayerError {
 /// Deterministic: the same inputs give the same actions and the same trace.
 ///
 /// ```
-/// use petri::net::{TaskOutcome, Verb};
-/// use petri::player::{Input, Outcome, Player};
+/// use mission::{Input, TaskOutcome, Verb};
+/// use petri::player::{Outcome, Player};
 /// use petri::{NetBuilder, PrimitiveKind, Source};
 ///
 /// let action = PrimitiveKind::Action.certified().expect("a built-in template");
@@ -402,7 +356,7 @@ impl<'n> Player<'n> {
             self.log(TraceEntry::Action { at: now, action: a });
             if let Some(d) = self.timer_task.get(a.task.index()).copied().flatten() {
                 match a.verb {
-                    crate::net::Verb::Enable => {
+                    mission::Verb::Enable => {
                         self.timers.insert((now.saturating_add(d), a.task), ());
                     }
                     _ => self.timers.retain(|&(_, task), _| task != a.task),

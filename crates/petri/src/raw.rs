@@ -8,9 +8,9 @@
 use std::ops::Deref;
 
 use crate::net::{
-    Action, Interface, LocalName, Net, Origin, OriginId, PlaceId, Task, TaskId, TransitionId,
-    Trigger,
+    Interface, LocalName, Net, Origin, OriginId, PlaceId, Task, TransitionId, Trigger,
 };
+use mission::{Action, TaskId};
 
 /// A net under construction or surgery.
 #[derive(Clone, Debug, Default)]

@@ -2,8 +2,8 @@
 
 use crate::builder::{BuildError, NetBuilder, Source, TaskNet};
 use crate::certificate::CertifiedNet;
-use crate::net::Arg;
 use crate::template::PrimitiveKind;
+use mission::Arg;
 
 /// `parallel {A1; A2; ...; Ak} and ... and {...}`: `branches` branches of `per_branch`
 /// action tasks in sequence (the explorer benchmark's shape).

@@ -6,11 +6,9 @@ use std::sync::{Arc, OnceLock};
 
 use serde::{Deserialize, Serialize};
 
-use crate::net::{
-    Action, Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Task, TaskId,
-    TaskOutcome, Trigger, Verb,
-};
+use crate::net::{Interface, LocalName, Net, Origin, OriginId, OriginKind, PlaceId, Task, Trigger};
 use crate::verify::{self, Report, VerifyOptions};
+use mission::{Action, TaskId, TaskOutcome, Verb};
 
 /// The built-in kinds of primitive tasks (see `docs/petri.md` for their nets).
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -6,8 +6,9 @@ use petri::raw::RawNet;
 use petri::template::TemplateBuilder;
 mod common;
 use common::check_replays;
+use mission::Verb;
 use petri::verify::{InputMarking, Report};
-use petri::{NetBuilder, PrimitiveKind, Property, Source, Verb, VerifyOptions, verify};
+use petri::{NetBuilder, PrimitiveKind, Property, Source, VerifyOptions, verify};
 
 /// A template that enables its primitive on Begin and ends Ok on the `ok` event, with no
 /// abort handling yet: the common start of several broken nets below.

@@ -20,7 +20,7 @@ fn mission_like() -> petri::CertifiedNet {
     let on = b.task(
         k(PrimitiveKind::Command),
         "Vehicle",
-        vec![petri::Arg::Symbol("ON".into())],
+        vec![mission::Arg::Symbol("ON".into())],
         Source::label("Vehicle(ON)"),
     );
     let alt = b.task(

@@ -2,8 +2,9 @@
 //! task started is an allowed one. Shown on small compositions both ways, and its
 //! counterexample replays with `Marking::fire` to a terminal marking.
 
+use mission::Verb;
 use petri::final_action::check_final_action;
-use petri::net::{Task, Verb};
+use petri::net::Task;
 use petri::verify::InputMarking;
 use petri::{CertifiedNet, NetBuilder, PrimitiveKind, Source, TaskNet};
 

@@ -7,11 +7,12 @@ mod common;
 use std::borrow::Cow;
 use std::collections::HashSet;
 
+use mission::{Arg, Command, Input, TaskId, TaskOutcome, Verb};
 use petri::explore::{ExploreOptions, explore};
-use petri::net::{TaskOutcome, Trigger, Verb};
-use petri::player::{Command, Input, Outcome, Player, TraceEntry};
+use petri::net::Trigger;
+use petri::player::{Outcome, Player, TraceEntry};
 use petri::shapes::generated_mission;
-use petri::{Arg, CertifiedNet, NetBuilder, PrimitiveKind, Source, TaskId};
+use petri::{CertifiedNet, NetBuilder, PrimitiveKind, Source};
 
 /// A deterministic environment: answers enabled tasks with `ok` or `fail` chosen by a
 /// linear congruential generator.

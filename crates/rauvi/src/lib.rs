@@ -1,7 +1,8 @@
 //! rauvi as one dependency.
 //!
-//! The crates of the workspace, re-exported under their own names (`rauvi::mcl`,
-//! `rauvi::petri`, `rauvi::aal`, ...), and a [`prelude`] with what the examples use:
+//! The crates of the workspace, re-exported under their own names (`rauvi::mission`,
+//! `rauvi::mcl`, `rauvi::petri`, `rauvi::aal`, `rauvi::mcs`, ...), and a [`prelude`] with
+//! what the examples use:
 //!
 //! - `examples/verify_and_export.rs`: compile a mission from a string, read its proof,
 //!   export the net (DOT, PNML).
@@ -16,7 +17,8 @@
 //!
 //! Each runs with `cargo run -p rauvi --example NAME`; `cargo test -p rauvi` runs them all.
 
-pub use {aal, blackboard, mcl, petri, runner, runtime, sim};
+pub use ::mission;
+pub use {aal, blackboard, mcl, mcs, petri, runner, runtime, sim};
 
 /// `mission!`: an MCL mission compiled and proved while Rust compiles (`mcl_macros`), with
 /// an own catalog and parameters if given; it names `rauvi::mcl` in its expansion when the
@@ -25,17 +27,17 @@ pub use mcl_macros::mission;
 
 /// What a program that embeds rauvi usually needs.
 pub mod prelude {
-    pub use aal::{
-        Architecture, Driver, Ended, ExecError, Executive, ExecutiveLink, FaultPolicy, Request,
-        Running, TaskId, spawn,
-    };
+    pub use aal::{Architecture, Driver, Ended, ExecutiveLink, Request, Running, spawn};
     pub use blackboard::Domain;
     pub use mcl::{Catalog, compile_source};
+    pub use mcs::{ExecError, Executive, FaultPolicy};
+    pub use mission::Arg;
+    pub use mission::Nanos;
+    pub use mission::TaskId;
     pub use petri::CertifiedNet;
-    pub use petri::net::Arg;
     pub use petri::player::Outcome;
     pub use runner::own::{MissionConfig, run_architectures};
     pub use runner::{Observer, Record, RecordKind, Report, RunConfig, RunOutcome, Sample};
-    pub use runtime::{Clock, Monotonic, Nanos, SECOND};
+    pub use runtime::{Clock, Monotonic, SECOND};
     pub use sim::{Scenario, VehicleDescription};
 }

@@ -5,9 +5,9 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use aal::ExecError;
 use arm::ArmPrimitiveParams;
-use runtime::Nanos;
+use mcs::ExecError;
+use mission::Nanos;
 use sim::{Scenario, VehicleDescription};
 use vehicle::PrimitiveParams;
 

@@ -16,8 +16,9 @@ use blackboard::schema::{SIM, TRUTH, TruthRecord};
 use blackboard::{BoardReader, BoardWriter, Domain, Freshness, ProducerBuilder};
 use bridge::SharedSim;
 use mcl::Catalog;
+use mission::Nanos;
 use petri::CertifiedNet;
-use runtime::{Nanos, Periodic, Release, Step, TaskStats};
+use runtime::{Periodic, Release, Step, TaskStats};
 
 use crate::{
     Driver, NavRecord, ObjectState, Observer, Report, RunConfig, RunError, Sample, Scheduled,

@@ -7,13 +7,15 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use aal::{Executive, ExecutiveLink, FaultPolicy, Notice};
+use aal::ExecutiveLink;
 use blackboard::BoardReader;
 use mcl::Catalog;
+use mcs::{Executive, FaultPolicy, Notice};
+use mission::{Input, Nanos, TaskId, Verb};
 use petri::CertifiedNet;
-use petri::net::{Net, TaskId, Verb};
-use petri::player::{Input, Outcome, TraceEntry};
-use runtime::{Lockstep, Nanos};
+use petri::net::Net;
+use petri::player::{Outcome, TraceEntry};
+use runtime::Lockstep;
 use vehicle::NavRecord;
 
 use crate::report;

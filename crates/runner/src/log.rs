@@ -20,7 +20,7 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use base64::Engine as _;
-use runtime::Nanos;
+use mission::Nanos;
 use serde_json::{Value, json};
 
 use crate::{Observer, Record, RecordKind, Sample};
@@ -692,11 +692,7 @@ impl Observer for McapLog {
         if let Some(line) = r.line() {
             // foxglove.Log levels: 2 info, 3 warning, 4 error.
             let level = match &r.kind {
-                RecordKind::Event { event, .. }
-                    if event == petri::net::TaskOutcome::Fail.event() =>
-                {
-                    3
-                }
+                RecordKind::Event { event, .. } if event == mission::TaskOutcome::Fail.event() => 3,
                 RecordKind::Fault { .. } => 4,
                 RecordKind::End { outcome } if *outcome != crate::RunOutcome::Ok => 4,
                 _ => 2,

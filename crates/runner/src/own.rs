@@ -14,8 +14,8 @@ use std::time::{Duration, Instant};
 use aal::{Architecture, ExecutiveLink};
 use blackboard::Domain;
 use mcl::Catalog;
+use mission::Nanos;
 use petri::CertifiedNet;
-use runtime::Nanos;
 
 use crate::report::{self, Report};
 use crate::{Driver, Observer, RunError, Sample, WorldView, drive};
@@ -71,7 +71,8 @@ impl WorldView for NoWorld {
 /// back (to look at what they did).
 ///
 /// ```
-/// use aal::{Architecture, Ended, Request, TaskId};
+/// use aal::{Architecture, Ended, Request};
+/// use mission::TaskId;
 /// use runner::own::{MissionConfig, run_architectures};
 ///
 /// /// A vehicle that does every primitive by its next step.

@@ -1,9 +1,9 @@
 //! What a run tells: the samples of the world and the estimate, the mission's records, the
 //! camera's images with their navigation, and the [`Observer`] that is told them.
 
+use mission::{Nanos, TaskId};
 use petri::CertifiedNet;
-use petri::net::{Net, TaskId};
-use runtime::Nanos;
+use petri::net::Net;
 use vehicle::NavRecord;
 
 use crate::RunOutcome;

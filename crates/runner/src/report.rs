@@ -5,10 +5,11 @@ use std::collections::BTreeMap;
 use std::fmt::{self, Write as _};
 use std::time::Duration;
 
-use aal::Notice;
-use petri::net::{Net, TaskId};
+use mcs::Notice;
+use mission::{Nanos, TaskId};
+use petri::net::Net;
 use petri::player::{PlayerStats, TraceEntry};
-use runtime::{Nanos, TaskStats};
+use runtime::TaskStats;
 use serde::Serialize;
 
 use crate::{Record, RecordKind, Sample, call, event_of, notice_text, verb_name};
@@ -599,7 +600,7 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use petri::player::Input;
+    use mission::Input;
 
     #[test]
     fn unexpected_events_become_notices_even_for_tasks_not_in_the_mission() {

@@ -8,7 +8,8 @@ use aal::{ArchitectureLink, ExecutiveLink};
 use arm::{ArmArchitecture, ArmTask};
 use blackboard::{BoardReader, Domain, ProducerBuilder};
 use bridge::{SharedArmIo, SharedSim, SharedVehicleIo, SimDrivers, SimTask};
-use runtime::{Nanos, Periodic, RealTime, RealTimeOptions, RealTimeReport};
+use mission::Nanos;
+use runtime::{Periodic, RealTime, RealTimeOptions, RealTimeReport};
 use sim::Simulation;
 use vehicle::{
     ControlParams, Controller, Mode, NAV, NavRecord, Navigator, NavigatorParams, PrimitiveParams,

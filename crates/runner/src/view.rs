@@ -17,7 +17,7 @@ use petri::CertifiedNet;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
-use runtime::Nanos;
+use mission::Nanos;
 
 use crate::{Observer, Record, RecordKind, Sample};
 

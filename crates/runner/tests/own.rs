@@ -7,8 +7,9 @@
 
 use std::sync::{Arc, Mutex};
 
-use aal::{Architecture, Ended, Request, TaskId};
+use aal::{Architecture, Ended, Request};
 use blackboard::Domain;
+use mission::TaskId;
 use runner::own::{MissionConfig, run_architectures};
 use runner::{Observer, Record, RecordKind, RunOutcome};
 

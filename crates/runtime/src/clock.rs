@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use rustix::thread::{ClockId, Timespec};
 
-use crate::Nanos;
+use mission::Nanos;
 
 /// Where a scheduler gets its time and how it waits.
 pub trait Clock: Send + Sync {

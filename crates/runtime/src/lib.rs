@@ -24,13 +24,12 @@ mod lockstep;
 mod realtime;
 mod stats;
 
+use mission::Nanos;
+
 pub use clock::{Clock, Elapsed, Monotonic, Simulated};
 pub use lockstep::{Lockstep, LockstepReport};
 pub use realtime::{Privileges, RealTime, RealTimeOptions, RealTimeReport, StopHandle};
 pub use stats::{Percentiles, TaskStats};
-
-/// Nanoseconds.
-pub type Nanos = u64;
 
 /// One nanosecond per unit: helpers for periods.
 pub const MILLISECOND: Nanos = 1_000_000;

@@ -5,7 +5,8 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::stats::Recorder;
-use crate::{Error, Nanos, Periodic, Release, Step, TaskStats};
+use crate::{Error, Periodic, Release, Step, TaskStats};
+use mission::Nanos;
 
 struct Slot {
     task: Box<dyn Periodic>,

@@ -9,7 +9,8 @@ use thread_priority::{
 };
 
 use crate::stats::Recorder;
-use crate::{Clock, Error, Nanos, Periodic, Release, Step, TaskStats};
+use crate::{Clock, Error, Periodic, Release, Step, TaskStats};
+use mission::Nanos;
 
 /// How to run.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]

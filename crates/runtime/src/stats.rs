@@ -3,7 +3,7 @@
 use hdrhistogram::Histogram;
 use serde::Serialize;
 
-use crate::Nanos;
+use mission::Nanos;
 
 /// p50/p99/max of a distribution (ns).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Serialize)]

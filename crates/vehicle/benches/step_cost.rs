@@ -5,8 +5,9 @@
 
 use std::hint::black_box;
 
-use aal::{ActionMsg, ArgMsg, Verb};
+use aal::{ActionMsg, ArgMsg};
 use criterion::{Criterion, criterion_group, criterion_main};
+use mission::Verb;
 use vehicle::{
     Allocator, ControlParams, Controller, Measurement, Mode, Navigator, NavigatorParams,
     PrimitiveParams, ThrusterModel, VehicleArchitecture, VehicleIo,

@@ -17,12 +17,12 @@
 //! in pixels from the altitude, its appearance when the characterisation carries one. The
 //! detections feed `SearchObject` and the fused target the arm aims at.
 
-use aal::{ActionMsg, EventMsg, TaskOutcome, Verb};
-use petri::net::TaskId;
+use aal::{ActionMsg, EventMsg};
+use mission::{Nanos, TaskId, TaskOutcome, Verb};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{Allocator, ControlParams, Controller, Goal, Setpoint};
-use crate::io::{Image, Measurement, Nanos, VehicleIo};
+use crate::io::{Image, Measurement, VehicleIo};
 use crate::navigator::{Mode, NavState, Navigator};
 
 /// The primitives this architecture provides (the AAL checks missions against it).

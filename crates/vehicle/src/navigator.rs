@@ -14,7 +14,8 @@ use std::collections::VecDeque;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::io::{Measurement, Nanos};
+use crate::io::Measurement;
+use mission::Nanos;
 
 type V6 = SVector<f64, 6>;
 type M6 = SMatrix<f64, 6, 6>;

@@ -4,7 +4,8 @@
 use aal::ArchitectureLink;
 use blackboard::BoardWriter;
 pub use blackboard::schema::{NAV, NavRecord, TARGET, TargetRecord};
-use runtime::{Nanos, Periodic, Release, Step};
+use mission::Nanos;
+use runtime::{Periodic, Release, Step};
 
 use crate::architecture::{PRIMITIVES, VehicleArchitecture};
 use crate::io::VehicleIo;

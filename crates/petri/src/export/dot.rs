@@ -4,7 +4,8 @@
 
 use std::fmt::Write as _;
 
-use crate::net::{Net, OriginKind, Trigger, Verb};
+use crate::net::{Net, OriginKind, Trigger};
+use mission::Verb;
 
 fn esc(s: &str) -> String {
     s.replace('\\', "\\\\").replace('"', "\\\"")

@@ -4,7 +4,8 @@ use std::borrow::Cow;
 
 use serde::{Deserialize, Serialize};
 
-use crate::net::{Action, Interface, LocalName, Net, Origin, OriginId, PlaceId, Task, Trigger};
+use crate::net::{Interface, LocalName, Net, Origin, OriginId, PlaceId, Task, Trigger};
+use mission::Action;
 
 /// The `format` field of every file.
 pub const FORMAT: &str = "rauvi-petri-net";

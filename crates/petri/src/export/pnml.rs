@@ -9,7 +9,8 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesText, Event};
 
 use crate::marking::Marking;
-use crate::net::{LocalName, Net, Origin, OriginKind, PlaceId, TransitionId, Trigger, Verb};
+use crate::net::{LocalName, Net, Origin, OriginKind, PlaceId, TransitionId, Trigger};
+use mission::Verb;
 
 /// PNML namespace of the 2009 grammar.
 pub const NS: &str = "http://www.pnml.org/version-2009/grammar/pnml";

@@ -83,7 +83,7 @@ pub fn build(b: &mut NetBuilder, t: &Tree) -> TaskNet {
         Tree::Leaf(k) => {
             // Timers need a duration for the player.
             let args = if *k == PrimitiveKind::Timer {
-                vec![petri::Arg::Number(1.0)]
+                vec![mission::Arg::Number(1.0)]
             } else {
                 vec![]
             };

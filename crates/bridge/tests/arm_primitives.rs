@@ -2,9 +2,10 @@
 //! the manipulation primitives in the simulator (reshape, reach, grasp, take; a slip is
 //! reported by LostTargetContact).
 
-use aal::{ActionMsg, ArgMsg, EventMsg, Verb};
+use aal::{ActionMsg, ArgMsg, EventMsg};
 use arm::{ArmArchitecture, ArmModel, ArmPrimitiveParams, IkError, VehiclePose};
 use bridge::SimDrivers;
+use mission::Verb;
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use sim::{ArmParams, Scenario, Simulation, VehicleParams};

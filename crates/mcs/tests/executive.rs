@@ -10,15 +10,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use aal::{
-    ActionMsg, ArchitectureLink, EventMsg, ExecError, Executive, ExecutiveLink, Fault, FaultPolicy,
-    Notice, OperatorLink, Verb,
-};
+use aal::{ActionMsg, ArchitectureLink, EventMsg, ExecutiveLink, Fault, OperatorLink};
 use blackboard::Domain;
 use mcl::Catalog;
+use mcs::{ExecError, Executive, FaultPolicy, Notice};
+use mission::{Command as OpCommand, TaskId, Verb};
 use petri::CertifiedNet;
-use petri::net::TaskId;
-use petri::player::{Command as OpCommand, Outcome};
+use petri::player::Outcome;
 use runtime::{Clock, Monotonic, SECOND};
 
 const MISSION: &str = "mission {

@@ -9,15 +9,16 @@ use std::collections::VecDeque;
 use std::time::Duration;
 
 use mcl::Catalog;
+use mission::{Action, Arg, Input, Nanos, TaskId, TaskOutcome, Verb};
 use petri::CertifiedNet;
-use petri::net::{Action, Arg, Net, TaskId, TaskOutcome, Verb};
-use petri::player::{Input, Outcome, Player, PlayerError};
-use runtime::{Clock, Nanos};
+use petri::net::Net;
+use petri::player::{Outcome, Player, PlayerError};
+use runtime::Clock;
+
+use aal::{Error, ExecutiveLink, Fault, Incoming};
 
 use crate::binding::{BindError, Bindings, Route, bind};
-use crate::link::{ExecutiveLink, Fault, Incoming};
-use crate::messages::ActionMsg;
-use crate::{Error, fault_events};
+use crate::{action_message, fault_events};
 
 /// How the executive reacts to faults.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -47,7 +48,7 @@ pub enum Notice {
     /// An operator's command was applied.
     Operator {
         /// The command.
-        command: petri::player::Command,
+        command: mission::Command,
         /// Who sent it.
         who: String,
     },
@@ -265,7 +266,7 @@ impl<'n> Executive<'n> {
                     // nothing more until it is heard again: what it is asked to start fails
                     // at once, like on a dead one.
                     let refused = self.policy.fail_on_silence && self.link.is_silent(n);
-                    let msg = ActionMsg::from_action(self.net, &action, now)?;
+                    let msg = action_message(self.net, &action, now)?;
                     let sent = if refused {
                         Err(Error::PeerDead(self.bindings.architectures()[n].clone()))
                     } else {

@@ -34,12 +34,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use aal::{
-    ActionMsg, ArchitectureLink, EventMsg, Executive, ExecutiveLink, FaultPolicy, Incoming, Verb,
-};
+use aal::{ActionMsg, ArchitectureLink, EventMsg, ExecutiveLink, Incoming};
 use blackboard::{Domain, PREFIX_ENV};
 use mcl::Catalog;
-use petri::net::TaskId;
+use mcs::{Executive, FaultPolicy};
+use mission::{TaskId, Verb};
 use petri::player::{Outcome, Player};
 use petri::{CertifiedNet, NetBuilder, PrimitiveKind, Source};
 use runtime::{Clock, Monotonic};
@@ -474,7 +473,7 @@ fn breakdown(n: usize) {
         .start(clock.now())
         .expect("start")
         .iter()
-        .map(|a| ActionMsg::from_action(net.net(), a, 0).expect("action"))
+        .map(|a| mcs::action_message(net.net(), a, 0).expect("action"))
         .collect();
     for m in pending.drain(..) {
         exec.dispatch(0, m).expect("dispatch");
@@ -513,7 +512,7 @@ fn breakdown(n: usize) {
         pending.extend(
             fired
                 .iter()
-                .map(|a| ActionMsg::from_action(net.net(), a, t6).expect("action")),
+                .map(|a| mcs::action_message(net.net(), a, t6).expect("action")),
         );
         let t7 = clock.now();
         for m in pending.drain(..) {

@@ -2,18 +2,11 @@
 
 use std::collections::BTreeMap;
 
-use mcl::catalog::{Catalog, Subsystem};
-use petri::net::{Net, TaskId};
+use mcl::catalog::Catalog;
+use mission::{Subsystem, TaskId};
+use petri::net::Net;
 
-/// An architecture and the primitives it executes (from its [`crate::Hello`], or given by an
-/// in-process integration).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Provider {
-    /// Its name (`vehicle`, `arm`).
-    pub architecture: String,
-    /// The primitives.
-    pub primitives: Vec<String>,
-}
+use aal::Provider;
 
 /// Who executes a task's actions.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]

@@ -10,14 +10,12 @@ use std::path::Path;
 use std::process::Child;
 use std::time::{Duration, Instant};
 
-use aal::{
-    ActionMsg, ArchitectureLink, BindError, EventMsg, ExecutiveLink, Fault, Incoming, Provider,
-    Route, Verb, bind, fault_events,
-};
+use aal::{ActionMsg, ArchitectureLink, EventMsg, ExecutiveLink, Fault, Incoming, Provider};
 use blackboard::Domain;
 use mcl::Catalog;
-use petri::net::{Action, Arg, TaskId};
-use petri::player::{Input, Player};
+use mcs::{BindError, Route, bind, fault_events};
+use mission::{Action, Arg, Input, TaskId, Verb};
+use petri::player::Player;
 
 fn mission() -> (petri::CertifiedNet, Catalog) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions");
@@ -29,7 +27,7 @@ fn mission() -> (petri::CertifiedNet, Catalog) {
     (compiled.net, catalog)
 }
 
-fn provider(name: &str, catalog: &Catalog, subsystem: mcl::catalog::Subsystem) -> Provider {
+fn provider(name: &str, catalog: &Catalog, subsystem: mission::Subsystem) -> Provider {
     Provider {
         architecture: name.into(),
         primitives: catalog
@@ -42,7 +40,7 @@ fn provider(name: &str, catalog: &Catalog, subsystem: mcl::catalog::Subsystem) -
 }
 
 fn a_mission_binds_when_every_primitive_is_provided_and_is_refused_with_the_full_list_otherwise() {
-    use mcl::catalog::Subsystem;
+    use mission::Subsystem;
     let (net, catalog) = mission();
     let vehicle = provider("vehicle", &catalog, Subsystem::Vehicle);
     let arm = provider("arm", &catalog, Subsystem::Arm);
@@ -108,7 +106,7 @@ fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
         task: TaskId(id as u32),
         verb: Verb::Enable,
     };
-    let msg = ActionMsg::from_action(net.net(), &action, 42).expect("fits");
+    let msg = mcs::action_message(net.net(), &action, 42).expect("fits");
     assert_eq!(msg.primitive.as_str(), "Goto");
     assert_eq!(msg.kind(), Ok(Verb::Enable));
     assert_eq!(msg.stamp, 42);
@@ -122,7 +120,7 @@ fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
         .enumerate()
         .find(|(_, t)| &*t.primitive == "ReshapeHand")
         .expect("ReshapeHand");
-    let msg = ActionMsg::from_action(
+    let msg = mcs::action_message(
         net.net(),
         &Action {
             task: TaskId(rid as u32),
@@ -148,7 +146,7 @@ fn actions_carry_the_resolved_arguments_and_refuse_unbound_ones() {
         .enumerate()
         .find(|(_, t)| &*t.primitive == "Goto")
         .expect("Goto");
-    let err = ActionMsg::from_action(
+    let err = mcs::action_message(
         unbound.net.net(),
         &Action {
             task: TaskId(gid as u32),
@@ -531,8 +529,8 @@ fn a_killed_architecture_process_is_reported_dead_and_fails_its_running_primitiv
         net.net(),
         &catalog,
         &[
-            provider("vehicle", &catalog, mcl::catalog::Subsystem::Vehicle),
-            provider("arm", &catalog, mcl::catalog::Subsystem::Arm),
+            provider("vehicle", &catalog, mission::Subsystem::Vehicle),
+            provider("arm", &catalog, mission::Subsystem::Arm),
         ],
     )
     .expect("binds");

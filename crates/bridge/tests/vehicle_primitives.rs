@@ -2,8 +2,9 @@
 //! it reaches its goal under noise and current and reports ok; it fails with the right reason
 //! when it cannot; it stops when disabled.
 
-use aal::{ActionMsg, ArgMsg, EventMsg, Verb};
+use aal::{ActionMsg, ArgMsg, EventMsg};
 use bridge::SimDrivers;
+use mission::Verb;
 use sim::{Scenario, Simulation, VehicleParams};
 use vehicle::{
     ControlParams, Controller, Mode, Navigator, NavigatorParams, PrimitiveParams,
