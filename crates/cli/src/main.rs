@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use mcl::{Catalog, Compiled, Diagnostic};
-use petri::verify::{InputMarking, VerifyOptions};
+use petri::{InputMarking, VerifyOptions};
 use serde_json::json;
 
 /// `println!` that a closed standard output (`rauvi-cli verify ... | head`) does not turn
@@ -787,10 +787,10 @@ fn final_check(
                     format!("{v} {}", call(a.task))
                 };
                 let what = match (&tr.action, &tr.trigger) {
-                    (Some(a), petri::net::Trigger::Event { task, event }) => {
+                    (Some(a), petri::Trigger::Event { task, event }) => {
                         format!("{event} from {}, {}", call(*task), verb(a))
                     }
-                    (None, petri::net::Trigger::Event { task, event }) => {
+                    (None, petri::Trigger::Event { task, event }) => {
                         format!("{event} from {}", call(*task))
                     }
                     (Some(a), _) => verb(a),

@@ -222,7 +222,7 @@ fn compile_writes_every_format() {
     let json = std::fs::read_to_string(dir.join("m.json")).expect("json");
     let (net, root) = petri::export::from_json(&json).expect("reads back");
     assert!(
-        !petri::verify::instant_facts(&net, &root).instant_ok,
+        !petri::instant_facts(&net, &root).instant_ok,
         "the mission waits for events"
     );
     let _ = std::fs::remove_dir_all(&dir);

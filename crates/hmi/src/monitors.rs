@@ -70,7 +70,7 @@ impl Monitors {
                 .filter(|p| {
                     matches!(
                         p.kind,
-                        mcl::catalog::Kind::Builtin(petri::template::PrimitiveKind::Condition)
+                        mcl::catalog::Kind::Builtin(petri::PrimitiveKind::Condition)
                     )
                 })
                 .map(|p| p.name.to_string())

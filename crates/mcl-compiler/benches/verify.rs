@@ -17,8 +17,8 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mcl::{Catalog, compile_source};
+use petri::InputMarking;
 use petri::export::to_promela;
-use petri::verify::InputMarking;
 use petri::{Interface, Net, VerifyOptions, verify};
 
 mod counting;

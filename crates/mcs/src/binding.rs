@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use mcl::catalog::Catalog;
 use mission::{Subsystem, TaskId};
-use petri::net::Net;
+use petri::Net;
 
 use aal::Provider;
 

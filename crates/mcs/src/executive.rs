@@ -11,7 +11,7 @@ use std::time::Duration;
 use mcl::Catalog;
 use mission::{Action, Arg, Input, Nanos, TaskId, TaskOutcome, Verb};
 use petri::CertifiedNet;
-use petri::net::Net;
+use petri::Net;
 use petri::player::{Outcome, Player, PlayerError};
 use runtime::Clock;
 

@@ -27,7 +27,7 @@ pub use executive::{ExecError, Executive, FaultPolicy, Notice};
 
 use aal::ActionMsg;
 use mission::{Action, Input, TaskId, TaskOutcome};
-use petri::net::Net;
+use petri::Net;
 
 /// The AAL's message for `action` of `net` (its task's primitive and resolved arguments),
 /// stamped `stamp`; an unbound parameter or too many arguments is refused.

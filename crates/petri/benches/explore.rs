@@ -8,10 +8,10 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use petri::InputMarking;
 use petri::explore::{ExploreOptions, explore, reference_counts};
 use petri::export::to_promela;
 use petri::shapes::parallel_and_of_sequences;
-use petri::verify::InputMarking;
 
 fn pan_for(n: usize, dir: &std::path::Path) -> Option<PathBuf> {
     let net = parallel_and_of_sequences(n, 3).ok()?;

@@ -8,10 +8,10 @@ fn main() {
     use std::mem::size_of;
     println!(
         "sizes: place {} transition {} origin {} task {} arg {}",
-        size_of::<petri::net::Place>(),
-        size_of::<petri::net::Transition>(),
-        size_of::<petri::net::Origin>(),
-        size_of::<petri::net::Task>(),
+        size_of::<petri::Place>(),
+        size_of::<petri::Transition>(),
+        size_of::<petri::Origin>(),
+        size_of::<petri::Task>(),
         size_of::<mission::Arg>()
     );
     for tasks in [10_000usize, 100_000, 100_000, 10_000] {

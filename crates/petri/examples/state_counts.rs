@@ -3,9 +3,9 @@
 //! N = 5, as the verifier does (internal edges recorded, for the liveness checks).
 //! `cargo run --release -p rauvi-petri --example state_counts -- 5`
 
+use petri::InputMarking;
 use petri::explore::{ExploreOptions, explore};
 use petri::shapes::parallel_and_of_sequences;
-use petri::verify::InputMarking;
 
 fn main() {
     let max_n: usize = std::env::args()

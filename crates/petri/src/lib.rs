@@ -4,26 +4,37 @@
 //!
 //! Architecture invariant: this crate knows nothing about MCL, vehicles or transports.
 
-pub mod builder;
-pub mod certificate;
+mod builder;
+mod certificate;
 pub mod classic;
 pub mod explore;
 pub mod export;
 pub mod final_action;
-pub mod marking;
-pub mod net;
+mod marking;
+mod net;
 pub mod operators;
 pub mod player;
 #[cfg(feature = "test-support")]
 pub mod raw;
 pub mod reduce;
 pub mod shapes;
-pub mod template;
-pub mod verify;
+mod template;
+mod verify;
 
-pub use builder::{BuildError, NetBuilder, Source, TaskNet};
+// The core's types at the root, each by this one path (their modules are private); the
+// modules that stay public (`player`, `explore`, `export`, ...) are not re-exported here.
+pub use builder::{BROADCAST_MAX_BRANCHES, BuildError, NetBuilder, Source, TaskNet};
 pub use certificate::{Certificate, CertifiedNet, Finding, ImportError, Method};
-pub use marking::Marking;
-pub use net::{Interface, Net, PlaceId, Span, Task, TransitionId, Trigger};
-pub use template::{CertifiedTemplate, Facts, PrimitiveKind, Template, TemplateBuilder};
-pub use verify::{Property, Report, VerifyOptions, verify};
+pub use marking::{FireError, Marking};
+pub use net::{
+    Interface, LocalName, Net, NetError, Origin, OriginId, OriginKind, Place, PlaceId, Span, Task,
+    Transition, TransitionId, Trigger,
+};
+pub use template::{
+    CertifiedTemplate, CertifyError, Facts, PrimitiveKind, Template, TemplateBuilder,
+    abstract_child,
+};
+pub use verify::{
+    InputMarking, Property, Report, RunStats, VerifyOptions, Violation, instant_facts, replay,
+    verify,
+};

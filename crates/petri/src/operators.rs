@@ -1,6 +1,6 @@
-//! The operators as objects of proof: each operator's glue (the code in
-//! [`crate::builder`]) composed with abstract child blocks and verified exhaustively,
-//! aborts racing completions included.
+//! The operators as objects of proof: each operator's glue (the code of [`NetBuilder`])
+//! composed with abstract child blocks and verified exhaustively, aborts racing completions
+//! included.
 
 use serde::Serialize;
 

@@ -1,6 +1,6 @@
 //! Editing nets by hand, for tests and tools that study broken nets (feature `test-support`).
 //!
-//! A [`RawNet`] is any net at all: it can be given to [`crate::verify`], the explorer and the
+//! A [`RawNet`] is any net at all: it can be given to [`crate::verify()`], the explorer and the
 //! exports, but there is no way from it to a [`crate::CertifiedNet`] other than
 //! [`crate::CertifiedNet::import`], which verifies it. `Net`'s own mutators are private to this
 //! crate, so the net inside a certified net cannot be edited.

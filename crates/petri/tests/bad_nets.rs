@@ -1,13 +1,13 @@
 //! Known-bad nets, one per property: each is rejected for the right reason, and every
 //! counterexample replays, with the player's firing rule, to the bad marking it reports.
 
-use petri::net::{Interface, LocalName, Net, Origin, OriginId, OriginKind, Trigger};
+use petri::TemplateBuilder;
 use petri::raw::RawNet;
-use petri::template::TemplateBuilder;
+use petri::{Interface, LocalName, Net, Origin, OriginId, OriginKind, Trigger};
 mod common;
 use common::check_replays;
 use mission::Verb;
-use petri::verify::{InputMarking, Report};
+use petri::{InputMarking, Report};
 use petri::{NetBuilder, PrimitiveKind, Property, Source, VerifyOptions, verify};
 
 /// A template that enables its primitive on Begin and ends Ok on the `ok` event, with no

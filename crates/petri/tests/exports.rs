@@ -6,13 +6,13 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
+use petri::InputMarking;
 use petri::export::{from_json, from_pnml, to_dot, to_json, to_pnml, to_promela};
-use petri::net::{Interface, Net};
 use petri::operators::{Operator, with_abstract_children};
 use petri::raw::RawNet;
-use petri::template::{TemplateBuilder, abstract_child};
-use petri::verify::InputMarking;
+use petri::{Interface, Net};
 use petri::{Marking, NetBuilder, PrimitiveKind, Property, Source, Trigger, VerifyOptions, verify};
+use petri::{TemplateBuilder, abstract_child};
 
 fn mission_like() -> petri::CertifiedNet {
     let k = |k: PrimitiveKind| k.certified().expect("builtin");
@@ -334,7 +334,7 @@ fn compare(dir: &Path, name: &str, net: &Net, iface: &Interface) -> (usize, usiz
     compared
 }
 
-fn is_dead_unclean(net: &Net, v: &petri::verify::Violation) -> bool {
+fn is_dead_unclean(net: &Net, v: &petri::Violation) -> bool {
     net.transitions().all(|(t, _)| !v.marking.enables(net, t))
 }
 

@@ -3,9 +3,9 @@
 //! counterexample replays with `Marking::fire` to a terminal marking.
 
 use mission::Verb;
+use petri::InputMarking;
+use petri::Task;
 use petri::final_action::check_final_action;
-use petri::net::Task;
-use petri::verify::InputMarking;
 use petri::{CertifiedNet, NetBuilder, PrimitiveKind, Source, TaskNet};
 
 fn action(b: &mut NetBuilder, name: &'static str) -> TaskNet {

@@ -5,12 +5,12 @@
 
 mod common;
 
-use petri::net::{Net, PlaceId, TransitionId};
+use petri::InputMarking;
+use petri::abstract_child;
 use petri::operators::{Operator, with_abstract_children};
 use petri::raw::RawNet;
-use petri::template::abstract_child;
-use petri::verify::InputMarking;
 use petri::{Interface, PrimitiveKind, VerifyOptions, verify};
+use petri::{Net, PlaceId, TransitionId};
 
 /// All single-arc mutants of a net: each input or output arc removed, and each redirected
 /// to every other place (a deterministic sample of them for large nets).

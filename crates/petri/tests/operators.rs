@@ -16,9 +16,7 @@ fn the_reduced_search_agrees_on_every_template_and_operator() {
         let r = common::assert_reduction_agrees(&t.net, &t.interface, 1_000_000);
         assert!(r.is_proved(), "{}: {}", k.name(), r.render_violations());
     }
-    let child = petri::template::abstract_child()
-        .certify()
-        .expect("certified");
+    let child = petri::abstract_child().certify().expect("certified");
     let mut fewer = 0;
     for op in Operator::ALL {
         for n in op.verified_arities() {
@@ -92,11 +90,9 @@ fn every_operator_is_verified_over_abstract_children() {
 /// of semantics shows here first. Both the explorer and the depth-first reference agree.
 #[test]
 fn pinned_state_counts_of_reference_models() {
+    use petri::InputMarking;
     use petri::explore::{ExploreOptions, explore, reference_counts};
-    use petri::verify::InputMarking;
-    let child = petri::template::abstract_child()
-        .certify()
-        .expect("certified");
+    let child = petri::abstract_child().certify().expect("certified");
     let cases: [(Operator, usize, [usize; 2]); 8] = [
         (Operator::Sequence, 3, [8, 9]),
         (Operator::TryCatchDo, 3, [38, 80]),

@@ -8,8 +8,8 @@ use std::borrow::Cow;
 use std::collections::HashSet;
 
 use mission::{Arg, Command, Input, TaskId, TaskOutcome, Verb};
+use petri::Trigger;
 use petri::explore::{ExploreOptions, explore};
-use petri::net::Trigger;
 use petri::player::{Outcome, Player, TraceEntry};
 use petri::shapes::generated_mission;
 use petri::{CertifiedNet, NetBuilder, PrimitiveKind, Source};
@@ -295,7 +295,7 @@ fn every_marking_the_player_reaches_was_explored_by_the_verifier() {
         if !net.certificate().is_proved() {
             continue; // an eventless loop: the player would spin
         }
-        let init = petri::verify::InputMarking::Begin.marking(net.net(), &net.interface());
+        let init = petri::InputMarking::Begin.marking(net.net(), &net.interface());
         let Ok(ss) = explore(
             net.net(),
             &init,
@@ -340,7 +340,7 @@ fn op(command: Command) -> Input {
 }
 
 /// The transitions fired, in order (the times differ when inputs wait for a Resume).
-fn fired(trace: &[TraceEntry]) -> Vec<petri::net::TransitionId> {
+fn fired(trace: &[TraceEntry]) -> Vec<petri::TransitionId> {
     trace
         .iter()
         .filter_map(|e| match e {
@@ -434,7 +434,7 @@ fn pauses_and_resumes_anywhere_lose_no_input() {
 /// `Fired` entry fired there, which must be enabled; an accepted operator Abort puts the
 /// root's Abort token) reaches the player's marking.
 fn assert_replays(net: &CertifiedNet, p: &Player, case: u64) {
-    let mut m = petri::verify::InputMarking::Begin.marking(net.net(), &net.interface());
+    let mut m = petri::InputMarking::Begin.marking(net.net(), &net.interface());
     for (k, e) in p.trace().iter().enumerate() {
         match e {
             TraceEntry::Fired { transition, .. } => {

@@ -38,7 +38,7 @@ proptest! {
             prop_assert!(!net.certificate().is_proved());
         }
         // The fast explorer agrees with the reference search on both input markings.
-        for input in [petri::verify::InputMarking::Begin, petri::verify::InputMarking::BeginAbort] {
+        for input in [petri::InputMarking::Begin, petri::InputMarking::BeginAbort] {
             let init = input.marking(net.net(), &net.interface());
             if let Some(want) = petri::explore::reference_counts(net.net(), &init, 50_000) {
                 let ss = petri::explore::explore(net.net(), &init, &petri::explore::ExploreOptions::default()).expect("explores");
@@ -48,7 +48,7 @@ proptest! {
             }
         }
         // The certificate's facts agree with the exploration's.
-        let facts = petri::verify::instant_facts(net.net(), &net.interface());
+        let facts = petri::instant_facts(net.net(), &net.interface());
         if net.certificate().is_proved() {
             prop_assert_eq!(facts, net.facts());
         }

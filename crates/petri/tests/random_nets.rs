@@ -11,8 +11,8 @@ mod common;
 use std::borrow::Cow;
 use std::sync::Arc;
 
-use petri::net::{Interface, LocalName, Origin, OriginKind, PlaceId, Task, Trigger};
 use petri::raw::RawNet;
+use petri::{Interface, LocalName, Origin, OriginKind, PlaceId, Task, Trigger};
 use proptest::prelude::*;
 
 /// A transition as drawn: inputs and outputs as indices (inner places first, then Begin,

@@ -5,10 +5,10 @@
 
 mod common;
 
+use petri::InputMarking;
+use petri::Trigger;
 use petri::explore::{ExploreOptions, StateSpace, explore, reference_counts};
-use petri::net::Trigger;
 use petri::shapes::parallel_and_of_sequences;
-use petri::verify::InputMarking;
 use petri::{Marking, TemplateBuilder};
 
 fn without_edges() -> ExploreOptions {

@@ -2,7 +2,7 @@
 //! net. `cargo run -p rauvi --example verify_and_export [OUT_DIR]`
 
 use rauvi::petri::export;
-use rauvi::petri::verify::{InputMarking, VerifyOptions, verify};
+use rauvi::petri::{InputMarking, VerifyOptions, verify};
 use rauvi::prelude::*;
 
 const MISSION: &str = "mission {

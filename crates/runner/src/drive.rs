@@ -13,7 +13,7 @@ use mcl::Catalog;
 use mcs::{Executive, FaultPolicy, Notice};
 use mission::{Input, Nanos, TaskId, Verb};
 use petri::CertifiedNet;
-use petri::net::Net;
+use petri::Net;
 use petri::player::{Outcome, TraceEntry};
 use runtime::Lockstep;
 use vehicle::NavRecord;

@@ -3,7 +3,7 @@
 
 use mission::{Nanos, TaskId};
 use petri::CertifiedNet;
-use petri::net::Net;
+use petri::Net;
 use vehicle::NavRecord;
 
 use crate::RunOutcome;

@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use mcs::Notice;
 use mission::{Nanos, TaskId};
-use petri::net::Net;
+use petri::Net;
 use petri::player::{PlayerStats, TraceEntry};
 use runtime::TaskStats;
 use serde::Serialize;

@@ -2,7 +2,7 @@ fn main() {
     let m: mcl::Embedded = mcl_macros::mission!(file = "../../../../missions/object_recovery.mcl");
     let (net, root) = m.net().expect("embedded net reads back");
     assert!(m.unbound.contains(&"OBJECT_X"));
-    let r = petri::verify::instant_facts(&net, &root);
+    let r = petri::instant_facts(&net, &root);
     assert!(!r.instant_ok);
     let inline = mcl_macros::mission!("mission { Goto(1, 2); Surface() }");
     let (net, root) = inline.net().expect("reads back");

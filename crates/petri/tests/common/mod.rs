@@ -1,9 +1,9 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use petri::net::{Interface, Net};
-use petri::verify::{Report, replay};
+use petri::{Interface, Net};
 use petri::{NetBuilder, PrimitiveKind, Property, Source, TaskNet};
+use petri::{Report, replay};
 use proptest::prelude::*;
 
 /// Replays every counterexample of `r` with the player's firing rule and checks that it

@@ -1,6 +1,6 @@
 // The net inside a certified net cannot be edited: it is reachable only as `&Net`, and
 // `Net`'s mutators are private to the petri crate.
-use petri::net::{LocalName, OriginId};
+use petri::{LocalName, OriginId};
 
 fn edit(certified: &mut petri::CertifiedNet) {
     let _ = certified.net.add_place(OriginId(0), LocalName::new("extra"));
