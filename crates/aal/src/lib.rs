@@ -20,7 +20,7 @@
 //!   blocks, an abort and surface).
 //! - **Operators** ([`OperatorLink`]): pause, resume and abort, from any process of the domain;
 //!   from another host only with the operator's [`AccessToken`], which the gateway checks.
-//! - **The mission's view** ([`view`]): what the executive's run publishes for observers of
+//! - **The mission's view** (`view.rs`): what the executive's run publishes for observers of
 //!   its domain (an HMI attached from another host), and their requests for the story so far.
 //! - **Architectures** ([`Architecture`], [`Driver`], [`spawn`]): an own vehicle or arm as a
 //!   trait — typed requests in, outcomes with reasons out — with the link handled for it.
@@ -31,7 +31,7 @@ mod architecture;
 mod link;
 mod messages;
 mod token;
-pub mod view;
+mod view;
 
 pub use architecture::{Architecture, Driver, Ended, Request, Running, spawn};
 pub use link::{

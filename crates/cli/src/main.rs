@@ -445,7 +445,7 @@ fn bindings(
                 format!("cannot read parameters {}: {e}", path.display()),
             )
         })?;
-        out = mcl::compile::params_from_toml(&text, &path.display().to_string())
+        out = mcl::params_from_toml(&text, &path.display().to_string())
             .map_err(|e| Fail(Exit::BadInput, e))?;
     }
     for p in params {
@@ -456,7 +456,7 @@ fn bindings(
             ));
         };
         let k = k.trim();
-        if !mcl::compile::is_param_name(k) {
+        if !mcl::is_param_name(k) {
             return Err(Fail(
                 Exit::BadInput,
                 format!(

@@ -177,7 +177,7 @@ pub struct MosaicArgs {
 /// `rauvi-cli mosaic`.
 pub fn mosaic(a: MosaicArgs) -> Result<Exit, Fail> {
     let bad = |e: mosaic::Error| Fail(Exit::BadInput, e.to_string());
-    let survey = mosaic::input::read_log(&a.log).map_err(bad)?;
+    let survey = mosaic::read_log(&a.log).map_err(bad)?;
     if let Some(m) = a.metres_per_pixel
         && !(m.is_finite() && m > 0.0)
     {

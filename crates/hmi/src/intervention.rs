@@ -291,14 +291,11 @@ pub fn values(
     let mut values = BTreeMap::new();
     let own = template.with_extension("params.toml");
     if let Ok(text) = std::fs::read_to_string(&own) {
-        values.extend(mcl::compile::params_from_toml(
-            &text,
-            &own.display().to_string(),
-        )?);
+        values.extend(mcl::params_from_toml(&text, &own.display().to_string())?);
     }
     values.extend(mcl::hmi::bindings(i, g));
     if let Some(text) = params {
-        values.extend(mcl::compile::params_from_toml(text, "params")?);
+        values.extend(mcl::params_from_toml(text, "params")?);
     }
     Ok(values)
 }

@@ -454,7 +454,7 @@ pub fn verify_mission(request: &VerifyRequest) -> Result<VerifyReply, String> {
     let name = request.name.as_deref().unwrap_or("mission");
     let catalog = mcl::Catalog::builtin().map_err(|e| format!("the catalog: {e}"))?;
     let bindings = match &request.params {
-        Some(text) => mcl::compile::params_from_toml(text, "params")?,
+        Some(text) => mcl::params_from_toml(text, "params")?,
         None => BTreeMap::new(),
     };
     Ok(reply(
@@ -1057,7 +1057,7 @@ async fn mosaic_build(
                     )
                 })?;
             let unusable = |why: String| fail(StatusCode::UNPROCESSABLE_ENTITY, why);
-            let survey = mosaic::input::read_log(&path).map_err(|e| unusable(e.to_string()))?;
+            let survey = mosaic::read_log(&path).map_err(|e| unusable(e.to_string()))?;
             let m = mosaic::build(&survey, &mosaic::Options::default(), &mut |_, _, _| {})
                 .map_err(|e| unusable(e.to_string()))?;
             let stem = path
@@ -1175,7 +1175,7 @@ fn survey_mission(
 ) -> Result<(String, Vec<String>, VerifyReply), Response> {
     let own = root.join("missions/survey.params.toml");
     let mut values = match std::fs::read_to_string(&own) {
-        Ok(text) => mcl::compile::params_from_toml(&text, "missions/survey.params.toml")
+        Ok(text) => mcl::params_from_toml(&text, "missions/survey.params.toml")
             .map_err(|why| fail(StatusCode::INTERNAL_SERVER_ERROR, why))?,
         Err(_) => BTreeMap::new(),
     };

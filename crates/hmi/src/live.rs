@@ -357,7 +357,7 @@ fn prepare(root: &Path, logs: &Path, r: &RunRequest, id: u64) -> Result<Prepared
     }
     let mut bindings = file.params.clone();
     if let Some(text) = &r.params {
-        bindings.extend(mcl::compile::params_from_toml(text, "params").map_err(bad)?);
+        bindings.extend(mcl::params_from_toml(text, "params").map_err(bad)?);
     }
     let name = r.name.clone().unwrap_or_else(|| "mission".into());
     let catalog = mcl::Catalog::builtin().map_err(|e| bad(format!("the catalog: {e}")))?;

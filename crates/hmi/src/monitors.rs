@@ -67,12 +67,7 @@ impl Monitors {
             conditions: catalog
                 .primitives()
                 .iter()
-                .filter(|p| {
-                    matches!(
-                        p.kind,
-                        mcl::catalog::Kind::Builtin(petri::PrimitiveKind::Condition)
-                    )
-                })
+                .filter(|p| matches!(p.kind, mcl::Kind::Builtin(petri::PrimitiveKind::Condition)))
                 .map(|p| p.name.to_string())
                 .collect(),
             ..Self::default()

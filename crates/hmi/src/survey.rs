@@ -1,7 +1,7 @@
 //! Survey planning (issue #16, part 1; Fig. 2a of the paper): the base map of a scenario (its
 //! area, the known obstacles, the start and the recovery point — never the object, which the
 //! survey is for), and the plan of a survey the operator draws on it: the lawnmower the
-//! vehicle's `Survey` primitive will fly (`vehicle::architecture::Path::lawnmower`, the same
+//! vehicle's `Survey` primitive will fly (`vehicle::Path::lawnmower`, the same
 //! function), its length with the approach and the return, the duration at the primitives'
 //! speeds, the energy, the seabed the camera covers and the images it takes; the survey XML
 //! and `missions/survey.mcl` instantiated from it, compiled and proved.
@@ -99,7 +99,7 @@ pub fn plan(
         .map_err(|e| e.to_string())?;
     let camera = bridge::camera_model(&vehicle.vehicle.camera);
     let footprint = camera.footprint(r.altitude);
-    let path = vehicle::architecture::Path::lawnmower([n0, e0], [n1, e1], footprint, r.overlap);
+    let path = vehicle::Path::lawnmower([n0, e0], [n1, e1], footprint, r.overlap);
     let tracks = path.corners();
     let first = tracks.first().copied().unwrap_or([n0, e0]);
     let last = tracks.last().copied().unwrap_or([n1, e1]);

@@ -93,7 +93,7 @@ fn pan(dir: &Path, net: &Net, iface: &Interface, input: InputMarking) -> Option<
 
 fn bench(c: &mut Criterion) {
     let cat = Catalog::builtin().expect("catalog");
-    let params = mcl::compile::params_from_toml(
+    let params = mcl::params_from_toml(
         include_str!("../../../missions/object_recovery.params.toml"),
         "object_recovery.params.toml",
     )

@@ -6,18 +6,20 @@
 
 pub mod analysis;
 pub mod ast;
-pub mod catalog;
-pub mod compile;
-pub mod diag;
+mod catalog;
+mod compile;
+mod diag;
 pub mod hmi;
 pub mod lexer;
-pub mod parser;
+mod parser;
 
 use std::collections::BTreeMap;
 
-pub use catalog::Catalog;
-pub use compile::{Compiled, compile_mission};
-pub use diag::{Diagnostic, Severity, render};
+pub use catalog::{BUILTIN_TOML, Catalog, CatalogError, Kind, Param, ParamType, Primitive};
+pub use compile::{
+    Compiled, ParamUse, compile_mission, is_param_name, params_from_table, params_from_toml,
+};
+pub use diag::{Diagnostic, LineIndex, MAX_ECHOED, MAX_RENDERED, Severity, line_col, render};
 pub use parser::{Parsed, parse};
 
 /// Parses and compiles MCL source. On failure, every diagnostic found (errors and warnings).

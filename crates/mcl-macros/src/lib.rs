@@ -213,7 +213,7 @@ pub fn mission(input: TokenStream) -> TokenStream {
                     return compile_error(&format!("mission!: {e}"), l.span());
                 }
             }
-            "params" => match mcl::compile::params_from_toml(&text, &rel) {
+            "params" => match mcl::params_from_toml(&text, &rel) {
                 Ok(p) => params.extend(p),
                 Err(e) => return compile_error(&format!("mission!: {e}"), l.span()),
             },

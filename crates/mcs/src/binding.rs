@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 
-use mcl::catalog::Catalog;
+use mcl::Catalog;
 use mission::{Subsystem, TaskId};
 use petri::Net;
 

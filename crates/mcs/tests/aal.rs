@@ -21,7 +21,7 @@ fn mission() -> (petri::CertifiedNet, Catalog) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../missions");
     let src = std::fs::read_to_string(root.join("object_recovery.mcl")).expect("mission");
     let params = std::fs::read_to_string(root.join("object_recovery.params.toml")).expect("params");
-    let params = mcl::compile::params_from_toml(&params, "params").expect("params parse");
+    let params = mcl::params_from_toml(&params, "params").expect("params parse");
     let catalog = Catalog::builtin().expect("catalog");
     let compiled = mcl::compile_source(&src, &catalog, &params).expect("compiles");
     (compiled.net, catalog)

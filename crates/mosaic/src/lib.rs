@@ -1,7 +1,7 @@
 //! The survey's photo-mosaic, navigation-aided as the Girona group builds it (Ferrer et al.
 //! 2007; Elibol et al. 2011):
 //!
-//! 1. [`input`]: the images, each with the navigation estimate at its time, out of the log.
+//! 1. [`read_log`] (`input.rs`): the images, each with the navigation estimate at its time, out of the log.
 //! 2. Key images: one each time the footprint has moved a share of its length (or the
 //!    heading has turned), so that neighbours overlap by about two thirds.
 //! 3. Each key image rectified onto the seabed by its navigation (north up, the mosaic's
@@ -23,13 +23,13 @@
 
 pub mod align;
 pub mod features;
-pub mod input;
+mod input;
 pub mod quality;
 
 use serde::{Deserialize, Serialize};
 
 use align::{Link, Prior, Similarity};
-pub use input::{Nav, Shot, Survey, Truth};
+pub use input::{Nav, Shot, Survey, Truth, read_bytes, read_log};
 
 /// Why there is no mosaic.
 #[derive(Debug, thiserror::Error)]

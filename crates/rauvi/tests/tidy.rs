@@ -1,6 +1,7 @@
-//! The workspace's own house rules, checked on the sources (issue #20, item 4): every Rust
-//! file opens with its `//!` line saying what it is, and ARCHITECTURE.md's code map names
-//! every module of every crate (in that crate's section). Trybuild inputs (`tests/ui/`,
+//! The workspace's own house rules, checked on the sources (issue #20, items 3 and 4): every
+//! Rust file opens with its `//!` line saying what it is, ARCHITECTURE.md's code map names
+//! every module of every crate (in that crate's section), and no crate root both makes a
+//! module public and re-exports from it (one public path per type). Trybuild inputs (`tests/ui/`,
 //! `tests/sealed/`) are compiler fixtures whose expected errors carry line numbers, and are
 //! left out.
 
@@ -119,7 +120,33 @@ fn the_code_map_names_every_module() {
     );
 }
 
-/// The checks catch what they check: a file without its line, a module nobody names.
+/// The modules of a crate root (`lib.rs` text) that are public *and* re-exported from: each
+/// of their re-exported types would have two public paths.
+fn doubled_modules(lib: &str) -> Vec<String> {
+    lib.lines()
+        .filter_map(|l| l.strip_prefix("pub mod ")?.strip_suffix(';'))
+        .filter(|m| lib.contains(&format!("\npub use {m}::")))
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn every_type_has_one_public_path() {
+    let mut doubled = Vec::new();
+    for c in crates() {
+        let lib = c.join("src/lib.rs");
+        let Ok(text) = std::fs::read_to_string(&lib) else {
+            continue;
+        };
+        for m in doubled_modules(&text) {
+            doubled.push(format!("{}: pub mod {m} and pub use {m}::…", lib.display()));
+        }
+    }
+    assert!(doubled.is_empty(), "{doubled:#?}");
+}
+
+/// The checks catch what they check: a file without its line, a module nobody names, a
+/// module public and re-exported from.
 #[test]
 fn the_checks_catch_a_missing_line_and_an_unnamed_module() {
     let dir = std::env::temp_dir().join(format!("rauvi-tidy-{}", std::process::id()));
@@ -137,5 +164,7 @@ fn the_checks_catch_a_missing_line_and_an_unnamed_module() {
     assert!(names(s, Path::new("export/dot.rs")));
     assert!(!names(s, Path::new("executive.rs")));
     assert!(!section(text, "crates/y").is_some_and(|s| s.contains("link.rs")));
+    let lib = "//! A crate.\npub mod net;\nmod builder;\npub mod player;\npub use net::Net;\npub use builder::NetBuilder;\n";
+    assert_eq!(doubled_modules(lib), ["net"]);
     let _ = std::fs::remove_dir_all(&dir);
 }

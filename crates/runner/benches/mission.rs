@@ -16,7 +16,7 @@ const PARAMS: &str = include_str!("../../../missions/object_recovery.params.toml
 
 fn once(log: Option<&PathBuf>) -> (f64, Report) {
     let catalog = mcl::Catalog::builtin().expect("catalog");
-    let binds = mcl::compile::params_from_toml(PARAMS, "params").expect("params");
+    let binds = mcl::params_from_toml(PARAMS, "params").expect("params");
     let t0 = Instant::now();
     let compiled = mcl::compile_source(MISSION, &catalog, &binds).expect("compiles");
     let scenario = Scenario::default_scenario().expect("scenario");

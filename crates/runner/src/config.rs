@@ -183,8 +183,8 @@ impl ScenarioFile {
                 "unknown key `mission.{k}` (the [mission] table holds `params`)"
             )));
         }
-        let params = mcl::compile::params_from_table(params, &format!("{origin} [mission.params]"))
-            .map_err(file)?;
+        let params =
+            mcl::params_from_table(params, &format!("{origin} [mission.params]")).map_err(file)?;
         let rest = toml::to_string(&table).map_err(|e| file(e.to_string()))?;
         let scenario = Scenario::from_toml(&rest).map_err(|source| ScenarioError::Sim {
             origin: origin.to_owned(),

@@ -215,7 +215,7 @@ impl RunConfig {
             settle: self.vehicle_period.max(self.arm_period),
             hello_timeout: self.hello_timeout,
             stop: self.stop.clone(),
-            camera: Some(sim::render::camera_of(&self.vehicle.vehicle.camera)),
+            camera: Some(sim::camera_of(&self.vehicle.vehicle.camera)),
         }
     }
 }

@@ -17,8 +17,7 @@ fn root() -> &'static Path {
 
 fn mission() -> (mcl::Catalog, mcl::Compiled) {
     let catalog = mcl::Catalog::builtin().expect("catalog");
-    let binds: BTreeMap<String, String> =
-        mcl::compile::params_from_toml(PARAMS, "params").expect("params");
+    let binds: BTreeMap<String, String> = mcl::params_from_toml(PARAMS, "params").expect("params");
     let src = std::fs::read_to_string(root().join("missions/object_recovery.mcl")).expect("read");
     let compiled = mcl::compile_source(&src, &catalog, &binds).expect("compiles");
     (catalog, compiled)

@@ -58,7 +58,7 @@ fn run_on(
     let text = std::fs::read_to_string(&path).expect("scenario file");
     let file = ScenarioFile::parse(&text, scenario).expect("scenario");
     let mut binds: BTreeMap<String, String> =
-        mcl::compile::params_from_toml(PARAMS, "params").expect("params");
+        mcl::params_from_toml(PARAMS, "params").expect("params");
     binds.extend(file.params);
     for (k, v) in params {
         binds.insert((*k).into(), (*v).into());
@@ -396,7 +396,7 @@ fn the_arm_aims_at_what_the_camera_sees() {
     }
     let outcome = |refine: f64| {
         let catalog = mcl::Catalog::builtin().expect("catalog");
-        let binds = mcl::compile::params_from_toml(PARAMS, "params").expect("params");
+        let binds = mcl::params_from_toml(PARAMS, "params").expect("params");
         let src =
             std::fs::read_to_string(root().join("missions/object_recovery.mcl")).expect("mission");
         let compiled = mcl::compile_source(&src, &catalog, &binds).expect("compiles");

@@ -1,7 +1,7 @@
 //! The simulator: a Girona 500-class vehicle as a Rapier rigid body (double precision,
 //! `rapier3d-f64`) with Fossen's 6-DOF hydrodynamics applied as external forces every step.
 //!
-//! - [`params`]: the vehicle description (defaults: Girona 500), TOML.
+//! - `params.rs`: the vehicle description (defaults: Girona 500), TOML.
 //! - [`hydro`]: damping, weight, buoyancy (scaled by the submerged fraction at the surface),
 //!   the added-mass method, thrusters with thrust curves, saturation and first-order dynamics.
 //! - [`Sim`]: the world; deterministic (same description, same steps → the same state, bit
@@ -11,14 +11,14 @@
 
 #![deny(unsafe_code)]
 
-pub mod arm;
-pub mod grasp;
+mod arm;
+mod grasp;
 pub mod hydro;
-pub mod params;
-pub mod render;
-pub mod scenario;
+mod params;
+mod render;
+mod scenario;
 pub mod seabed;
-pub mod sensors;
+mod sensors;
 mod world;
 
 /// Collision groups: the hull and the arm's links do not collide with each other (the arm is
@@ -45,15 +45,17 @@ pub(crate) mod groups {
     }
 }
 
-pub use arm::{Arm, ArmParams, JointParams};
-pub use grasp::{JawParams, ObjectParams};
+pub use arm::{Arm, ArmParams, JointParams, joint_transform, link_transform};
+pub use grasp::{ATTACH_STEPS, CONTACT_DISTANCE, Gripper, JawParams, Object, ObjectParams};
 pub use params::{
     Buoyancy, CameraParams, GIRONA500_TOML, ThrusterParams, VehicleDescription, VehicleParams,
     WaterParams,
 };
-pub use render::{Frame, Optics, Renderer};
+pub use render::{
+    AUTO_EXPOSURE_CLIP, AUTO_EXPOSURE_MEAN, Body, Frame, Optics, Renderer, camera_of,
+};
 pub use scenario::{BatteryParams, DEFAULT_SCENARIO, FaultKind, FaultSpec, Scenario, Simulation};
-pub use sensors::{Reading, SensorParams, Sensors};
+pub use sensors::{ArmTruth, Environment, Reading, SensorParams, Sensors};
 pub use world::{Obstacle, Sim, VehicleTruth, WorldConfig};
 
 /// Errors.

@@ -68,8 +68,8 @@ fn the_lights_light_the_centre_and_without_them_the_image_is_dark() {
         let bright = f.pixels.iter().filter(|&&p| p > 240).count() as f64 / f.pixels.len() as f64;
         assert!(clipped <= 0.006, "{clipped}");
         assert!(
-            (m - sim::render::AUTO_EXPOSURE_MEAN).abs() < 3.0
-                || (m < sim::render::AUTO_EXPOSURE_MEAN && bright >= 0.003),
+            (m - sim::AUTO_EXPOSURE_MEAN).abs() < 3.0
+                || (m < sim::AUTO_EXPOSURE_MEAN && bright >= 0.003),
             "mean {m}, {bright} of the pixels above 240"
         );
     }

@@ -36,7 +36,7 @@ pub fn survey(pattern: Pattern, seed: u64, noise: f64, drift: bool) -> Survey {
     scenario.seed = seed;
     let mut d = VehicleDescription::girona500_arm5e();
     d.vehicle.camera.noise = noise;
-    let camera = sim::render::camera_of(&d.vehicle.camera);
+    let camera = sim::camera_of(&d.vehicle.camera);
     let mut w = Simulation::of(scenario, &d).expect("world");
     w.set_lights(true);
     let depth = w.scenario().seabed_depth;
