@@ -18,7 +18,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use blackboard::Ipc;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -338,16 +338,16 @@ impl ArchitectureLink {
     /// woken by the executive. Then [`try_recv`](Self::try_recv) until it returns `None`.
     pub fn wait(&self, timeout: Duration) -> Result<bool, Error> {
         let (mut woken, mut asked, mut heard) = (false, false, false);
-        self.actions_ready
-            .timed_wait(
-                |e| {
-                    asked |= e.id == HELLO;
-                    heard |= e.id != HELLO;
-                    woken |= e.id == DATA;
-                },
-                timeout,
-            )
-            .map_err(|e| Error::iox("waiting for actions", e))?;
+        wait_at_most(
+            &self.actions_ready,
+            |e| {
+                asked |= e.id == HELLO;
+                heard |= e.id != HELLO;
+                woken |= e.id == DATA;
+            },
+            timeout,
+        )
+        .map_err(|e| Error::iox("waiting for actions", e))?;
         if asked {
             self.answer_hello();
         }
@@ -781,9 +781,7 @@ impl ExecutiveLink {
                 timeout = timeout.min((p.heard + limit).saturating_duration_since(now));
             }
         }
-        self.wake
-            .timed_wait(|_| {}, timeout)
-            .map_err(|e| Error::iox("waiting", e))?;
+        wait_at_most(&self.wake, |_| {}, timeout).map_err(|e| Error::iox("waiting", e))?;
         self.collect(out)
     }
 
@@ -801,6 +799,23 @@ impl ExecutiveLink {
     /// be heard again).
     pub fn is_silent(&self, n: usize) -> bool {
         self.peers.get(n).is_some_and(|p| p.silent)
+    }
+}
+
+/// Waits on `listener` for at most `timeout`. iceoryx2's `timed_wait` sets the socket's
+/// receive timeout, whose resolution is a microsecond, and a receive timeout of zero means
+/// none: a wait for less than a microsecond blocked until the next wake-up, possibly for ever
+/// (an executive whose supervision or timer was due right then hung in CI). Such a wait only
+/// takes what is there.
+fn wait_at_most<F: FnMut(EventActivation)>(
+    listener: &Listener<Ipc>,
+    callback: F,
+    timeout: Duration,
+) -> Result<u64, ListenerWaitError> {
+    if timeout < Duration::from_micros(1) {
+        listener.try_wait(callback)
+    } else {
+        listener.timed_wait(callback, timeout)
     }
 }
 

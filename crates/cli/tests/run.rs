@@ -654,14 +654,8 @@ fn a_mission_runs_across_two_hosts_joined_only_by_zenoh() {
     }
 }
 
-/// The tests that SIGKILL a gateway take turns. Run side by side, one of their executives
-/// sometimes never reported its silent vehicle (seen in CI twice and three times in a row by
-/// hand; each alone has always passed); the cause is not found (issue #19's note).
-static CUTS: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 #[test]
 fn a_link_cut_for_five_seconds_fails_the_running_primitive_through_the_missions_structure() {
-    let _turn = CUTS.lock().unwrap_or_else(|p| p.into_inner());
     let (a, b) = (
         format!("rca{}_", std::process::id()),
         format!("rcb{}_", std::process::id()),
@@ -761,7 +755,6 @@ const HOLD_WATCHED: &str = "mission {
 
 #[test]
 fn a_vehicle_cut_off_from_its_executive_surfaces_on_its_own_when_the_mission_says_so() {
-    let _turn = CUTS.lock().unwrap_or_else(|p| p.into_inner());
     let (a, b) = (
         format!("rsa{}_", std::process::id()),
         format!("rsb{}_", std::process::id()),
