@@ -37,7 +37,7 @@ pub(crate) async fn scenarios(State(server): State<Shared>) -> Response {
     axum::Json(json!({ "scenarios": found })).into_response()
 }
 
-pub(crate) fn collect_files(root: &Path, dir: &Path, ext: &str, out: &mut Vec<String>) {
+fn collect_files(root: &Path, dir: &Path, ext: &str, out: &mut Vec<String>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };

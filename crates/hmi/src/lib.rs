@@ -27,14 +27,8 @@ mod runs;
 pub mod survey;
 mod verification;
 
-use files::*;
-use logs::*;
 pub use mosaics::MAX_MOSAIC_SIDE;
-use mosaics::*;
 pub use planning::InterventionRequest;
-use planning::*;
-use runs::*;
-use verification::*;
 pub use verification::{VerifyReply, VerifyRequest, verify_mission};
 
 use std::collections::BTreeMap;
@@ -140,34 +134,34 @@ pub fn router(config: Config) -> Router {
         eprintln!("warning: the HMI could not attach: {why}");
     }
     let guarded = Router::new()
-        .route("/api/status", get(status))
-        .route("/api/missions", get(missions))
-        .route("/api/mission", get(mission))
-        .route("/api/verify", post(verify))
-        .route("/api/tasks", get(tasks))
-        .route("/api/mosaic", get(mosaic_info))
-        .route("/api/mosaic/build", post(mosaic_build))
+        .route("/api/status", get(files::status))
+        .route("/api/missions", get(files::missions))
+        .route("/api/mission", get(files::mission))
+        .route("/api/verify", post(verification::verify))
+        .route("/api/tasks", get(files::tasks))
+        .route("/api/mosaic", get(mosaics::mosaic_info))
+        .route("/api/mosaic/build", post(mosaics::mosaic_build))
         .route(
             "/api/mosaic/upload",
-            post(mosaic_upload).layer(axum::extract::DefaultBodyLimit::max(MAX_UPLOAD)),
+            post(mosaics::mosaic_upload).layer(axum::extract::DefaultBodyLimit::max(MAX_UPLOAD)),
         )
-        .route("/api/intervention", post(characterise))
-        .route("/api/instantiate", post(import_xml))
-        .route("/api/scenarios", get(scenarios))
-        .route("/api/scenario", get(scenario_map))
-        .route("/api/survey", post(survey_plan))
-        .route("/api/run", get(run_status).post(run_start))
-        .route("/api/run/command", post(run_command))
-        .route("/api/run/events", get(run_events))
+        .route("/api/intervention", post(planning::characterise))
+        .route("/api/instantiate", post(planning::import_xml))
+        .route("/api/scenarios", get(files::scenarios))
+        .route("/api/scenario", get(planning::scenario_map))
+        .route("/api/survey", post(planning::survey_plan))
+        .route("/api/run", get(runs::run_status).post(runs::run_start))
+        .route("/api/run/command", post(runs::run_command))
+        .route("/api/run/events", get(runs::run_events))
         .route(
             "/api/logs",
-            get(logs_list)
-                .post(logs_upload)
+            get(logs::logs_list)
+                .post(logs::logs_upload)
                 .layer(axum::extract::DefaultBodyLimit::max(MAX_UPLOAD)),
         )
-        .route("/api/replay", get(replay_timeline))
-        .route("/api/replay/image", get(replay_image))
-        .route("/files/mosaic/{*path}", get(mosaic_file))
+        .route("/api/replay", get(logs::replay_timeline))
+        .route("/api/replay/image", get(logs::replay_image))
+        .route("/files/mosaic/{*path}", get(mosaics::mosaic_file))
         .route_layer(middleware::from_fn_with_state(state.clone(), guard));
     Router::new()
         .route("/", get(index))

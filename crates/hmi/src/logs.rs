@@ -68,7 +68,7 @@ pub(crate) struct ReplayQuery {
 }
 
 /// The log `name` of the logs directory, read (once; again when its file changes).
-pub(crate) fn open_replay(server: &Server, name: &str) -> Result<Arc<replay::Replay>, Response> {
+fn open_replay(server: &Server, name: &str) -> Result<Arc<replay::Replay>, Response> {
     let dir = server.logs();
     let path = confined(&dir, name)
         .filter(|p| p.extension().is_some_and(|x| x == "mcap"))

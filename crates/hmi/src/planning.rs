@@ -2,6 +2,8 @@
 //! characterised on the mosaic (`POST /api/intervention`) and an intervention XML imported.
 
 use super::*;
+use crate::mosaics::load_mosaic;
+use crate::verification::reply;
 
 /// `POST /api/intervention`'s body.
 #[derive(Deserialize)]
@@ -42,7 +44,7 @@ pub(crate) async fn characterise(
     .await
 }
 
-pub(crate) fn characterise_blocking(
+fn characterise_blocking(
     server: &Server,
     request: &InterventionRequest,
 ) -> Result<Value, Response> {
@@ -103,7 +105,7 @@ pub(crate) struct ScenarioQuery {
     path: Option<String>,
 }
 
-pub(crate) fn scenario_of(root: &Path, rel: Option<&str>) -> Result<sim::Scenario, Response> {
+fn scenario_of(root: &Path, rel: Option<&str>) -> Result<sim::Scenario, Response> {
     scenario_file(root, rel)
         .map(|f| f.scenario)
         .map_err(|why| fail(StatusCode::NOT_FOUND, why))
@@ -162,7 +164,7 @@ pub(crate) async fn survey_plan(
 /// names), compiled and proved, as `rauvi-cli instantiate` does: the mission's source, the
 /// parameters bound, and the verification of the result (or of the template, if it is the
 /// template that does not compile).
-pub(crate) fn instantiate_template(
+fn instantiate_template(
     root: &Path,
     rel: &str,
     kind: &str,
@@ -206,7 +208,7 @@ pub(crate) fn instantiate_template(
 
 /// `missions/survey.mcl` instantiated for a survey request (its own parameter file for the
 /// rest).
-pub(crate) fn survey_mission(
+fn survey_mission(
     root: &Path,
     req: &mcl::hmi::SurveyRequest,
 ) -> Result<(String, Vec<String>, VerifyReply), Response> {
