@@ -24,12 +24,20 @@
 //!   its domain (an HMI attached from another host), and their requests for the story so far.
 //! - **Architectures** ([`Architecture`], [`Driver`], [`spawn`]): an own vehicle or arm as a
 //!   trait — typed requests in, outcomes with reasons out — with the link handled for it.
+//! - **Primitives as units** ([`Primitive`], [`primitives!`], [`Tasks`]): one type per
+//!   primitive (its catalog entry, start, step, outcome with a reason), the dispatch written
+//!   from the list of them, and the skeleton the built-in vehicle and arm architectures share.
 
 #![deny(unsafe_code)]
+
+// The `primitives!` macro names the mission types through this path.
+#[doc(hidden)]
+pub use mission as __mission;
 
 mod architecture;
 mod link;
 mod messages;
+mod primitive;
 mod token;
 mod view;
 
@@ -43,6 +51,7 @@ pub use messages::{
     ActionMsg, ArgMsg, EventMsg, FixedStr, Hello, MAX_ARGS, MAX_PRIMITIVES, NAME_LEN, Name,
     OperatorMsg, TEXT_LEN, Text, arg_kind, operator, verb,
 };
+pub use primitive::{Dispatch, Handled, Instance, Outcome, Primitive, Tasks, Tick, runs_as};
 pub use token::{AccessToken, same as same_secret};
 pub use view::{ViewAsk, ViewReceiver, ViewSender, ViewServices, view_services};
 

@@ -7,7 +7,9 @@ use blackboard::schema::{NavRecord, TargetRecord};
 use mission::Nanos;
 use runtime::{Periodic, Release, Step};
 
-use crate::architecture::{ArmArchitecture, ArmIo, PRIMITIVES, VehiclePose};
+use crate::PRIMITIVES;
+use crate::architecture::ArmArchitecture;
+use crate::io::{ArmIo, Seen, VehiclePose};
 
 /// The arm architecture's periodic task.
 pub struct ArmTask<Io: ArmIo + Send> {
@@ -50,8 +52,8 @@ impl<Io: ArmIo + Send> ArmTask<Io> {
     }
 
     /// The primitives it announces.
-    pub fn primitives() -> &'static [&'static str] {
-        PRIMITIVES
+    pub fn primitives() -> Vec<&'static str> {
+        PRIMITIVES.iter().map(|s| s.name).collect()
     }
 }
 
@@ -78,7 +80,7 @@ impl<Io: ArmIo + Send> Periodic for ArmTask<Io> {
             .target
             .as_ref()
             .and_then(|t| t.read(now).fresh().copied())
-            .map(|v| crate::Seen {
+            .map(|v| Seen {
                 position: v.position,
                 orientation: v.orientation,
             });

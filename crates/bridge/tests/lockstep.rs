@@ -39,7 +39,7 @@ fn vehicle_task(
     let link = ArchitectureLink::connect(
         vnode.clone(),
         "vehicle",
-        VehicleTask::<SharedVehicleIo>::primitives(),
+        &VehicleTask::<SharedVehicleIo>::primitives(),
     )
     .expect("link");
     let mut producer = ProducerBuilder::new(vnode, "vehicle")
@@ -172,7 +172,7 @@ fn both_architectures_take_the_object_through_the_aal_in_lockstep() {
     let (sim, vtask, _producer) = vehicle_task(&domain, scenario, true);
     let anode = domain.node("arm").expect("node");
     let alink =
-        ArchitectureLink::connect(anode.clone(), "arm", ArmTask::<SharedArmIo>::primitives())
+        ArchitectureLink::connect(anode.clone(), "arm", &ArmTask::<SharedArmIo>::primitives())
             .expect("link");
     let nav = BoardReader::open(anode, "vehicle", NAV, 300_000_000).expect("nav reader");
     let atask = ArmTask::new(

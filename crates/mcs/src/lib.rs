@@ -12,6 +12,8 @@
 //! - **Faults** ([`fault_events`]): a dead or silent architecture (as the AAL's
 //!   [`aal::Fault`] says) becomes the `fail` events of the primitives it was running, so the
 //!   mission's own structure reacts (its catch blocks, an abort and surface).
+//! - **Its own primitives** ([`PRIMITIVES`]): `Logs`, `True`, `False`, `Timeout`, as catalog
+//!   entries (the shipped catalog is generated from these and the architectures' lists).
 //!
 //! Architecture invariant: this is the one onboard crate that links the compiler's catalog
 //! and the Petri-net core (the player and the sealed certified net); the AAL below it and the
@@ -21,9 +23,11 @@
 
 mod binding;
 mod executive;
+mod primitives;
 
 pub use binding::{BindError, Bindings, Missing, Route, bind};
 pub use executive::{ExecError, Executive, FaultPolicy, Notice};
+pub use primitives::PRIMITIVES;
 
 use aal::ActionMsg;
 use mission::{Action, Input, TaskId, TaskOutcome};

@@ -2,7 +2,8 @@
 //! the AAL and the vehicle and arm architectures below. A task instance ([`TaskId`]), what
 //! an action does to it ([`Verb`], [`Action`]) with its resolved arguments ([`Arg`]), how it
 //! ended ([`TaskOutcome`]), what the executive takes in ([`Input`], operator [`Command`]s),
-//! which subsystem runs a primitive ([`Subsystem`]) and the one time type ([`Nanos`]).
+//! which subsystem runs a primitive ([`Subsystem`]), a primitive's catalog entry as the code
+//! that runs it declares it ([`PrimitiveSpec`]) and the one time type ([`Nanos`]).
 //!
 //! Architecture invariant: this crate depends on nothing of rauvi, so the crates that run on
 //! the robot (the AAL, the architectures, the blackboard) share these types without linking
@@ -10,10 +11,14 @@
 
 #![deny(unsafe_code)]
 
+mod spec;
+
 use std::borrow::Cow;
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
+
+pub use spec::{ParamSpec, ParamType, PrimitiveSpec};
 
 /// Nanoseconds on the caller's clock (the simulation's, or `CLOCK_MONOTONIC`).
 pub type Nanos = u64;

@@ -60,7 +60,7 @@ pub(crate) fn vehicle_task<Io: vehicle::VehicleIo + Send + 'static>(
 ) -> Result<(VehicleTask<Io>, blackboard::Producer), RunError> {
     let vnode = domain.node("vehicle")?;
     let vlink =
-        ArchitectureLink::connect(vnode.clone(), "vehicle", VehicleTask::<Io>::primitives())?;
+        ArchitectureLink::connect(vnode.clone(), "vehicle", &VehicleTask::<Io>::primitives())?;
     let mut producer = ProducerBuilder::new(vnode, "vehicle")
         .entry(NAV)
         .entry(TARGET)
@@ -96,7 +96,7 @@ pub(crate) fn arm_task<Io: arm::ArmIo + Send + 'static>(
     let params = config.vehicle.arm.as_ref().ok_or(RunError::NoArm)?;
     let model = bridge::arm_model(params).ok_or(RunError::ArmMount)?;
     let anode = domain.node("arm")?;
-    let alink = ArchitectureLink::connect(anode.clone(), "arm", ArmTask::<Io>::primitives())?;
+    let alink = ArchitectureLink::connect(anode.clone(), "arm", &ArmTask::<Io>::primitives())?;
     let nav = BoardReader::open(anode.clone(), "vehicle", NAV, 300_000_000)?;
     // The last detection, for 20 s: at the work point the object is out of the camera's
     // view (it sees 0.64 m ahead at 1.25 m altitude), so the arm aims with what the camera

@@ -1,8 +1,7 @@
 //! The robot interface: what the vehicle architecture reads and commands. The simulator and a
 //! hardware driver both implement [`VehicleIo`]; the architecture never sees more.
 
-/// Nanoseconds on the vehicle's clock (simulated time under the simulator).
-pub type Nanos = u64;
+use mission::Nanos;
 
 /// One sensor measurement, stamped with the time it is true.
 #[derive(Clone, Copy, Debug, PartialEq)]

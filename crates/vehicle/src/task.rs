@@ -7,7 +7,8 @@ pub use blackboard::schema::{NAV, NavRecord, TARGET, TargetRecord};
 use mission::Nanos;
 use runtime::{Periodic, Release, Step};
 
-use crate::architecture::{PRIMITIVES, VehicleArchitecture};
+use crate::PRIMITIVES;
+use crate::architecture::VehicleArchitecture;
 use crate::io::VehicleIo;
 use crate::navigator::{Mode, NavState};
 
@@ -64,9 +65,9 @@ impl<Io: VehicleIo + Send> VehicleTask<Io> {
         self
     }
 
-    /// The primitives it announces.
-    pub fn primitives() -> &'static [&'static str] {
-        PRIMITIVES
+    /// The primitives it announces (the names of [`PRIMITIVES`]).
+    pub fn primitives() -> Vec<&'static str> {
+        PRIMITIVES.iter().map(|s| s.name).collect()
     }
 
     /// The architecture (tests, logs).
