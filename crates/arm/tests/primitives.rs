@@ -20,6 +20,8 @@ struct Script {
     object: Option<f64>,
     /// The jaws do not move (a jammed gripper).
     jammed: bool,
+    /// The joints do not move (a seized arm).
+    seized: bool,
     force: [f64; 3],
     commanded: [f64; 4],
     jaw: f64,
@@ -78,6 +80,7 @@ impl Rig {
                 opening: 0.05,
                 object: None,
                 jammed: false,
+                seized: false,
                 force: [0.0; 3],
                 commanded: [0.0; 4],
                 jaw: 0.0,
@@ -119,8 +122,10 @@ impl Rig {
     fn cycle(&mut self) -> Vec<EventMsg> {
         let dt = CYCLE as f64 * 1e-9;
         self.io.t += CYCLE;
-        for (q, v) in self.io.joints.iter_mut().zip(self.io.commanded) {
-            *q += v * dt;
+        if !self.io.seized {
+            for (q, v) in self.io.joints.iter_mut().zip(self.io.commanded) {
+                *q += v * dt;
+            }
         }
         if !self.io.jammed {
             let floor = if self.io.jaw < 0.0 {
@@ -403,4 +408,26 @@ fn a_disabled_instance_ends_without_an_event() {
     assert!(r.arch.active_tasks().is_empty());
     r.io.force = [0.0, 0.0, 50.0];
     assert_eq!(r.run(2.0), Vec::new());
+}
+
+#[test]
+fn a_jammed_gripper_or_a_seized_arm_times_out() {
+    let mut r = Rig::new();
+    r.io.seized = true;
+    let t = r
+        .enable("ReachTarget", &[num(10.0), num(5.0)])
+        .expect("starts");
+    assert_eq!(r.until_end(t, 70.0).map(|e| e.0), Some(fail("timeout")));
+    r.io.object = Some(0.1);
+    r.io.opening = 0.1;
+    let t = r.enable("TakeObject", &[]).expect("starts");
+    assert_eq!(r.until_end(t, 70.0).map(|e| e.0), Some(fail("timeout")));
+    r.io.seized = false;
+    r.io.object = None;
+    r.io.opening = 0.2;
+    r.io.jammed = true;
+    let g = r.enable("Grasp", &[]).expect("starts");
+    let (ended, after) = r.until_end(g, 70.0).expect("ends");
+    assert_eq!(ended, fail("timeout"));
+    assert!((59.9..=60.2).contains(&after), "after {after} s");
 }

@@ -9,7 +9,7 @@ use aal::{ActionMsg, ArgMsg, EventMsg};
 use mission::{Nanos, Verb};
 use vehicle::{
     Allocator, ControlParams, Controller, Image, Measurement, Mode, Navigator, NavigatorParams,
-    PrimitiveParams, ThrusterModel, VehicleArchitecture, VehicleIo,
+    Path, PrimitiveParams, ThrusterModel, VehicleArchitecture, VehicleIo,
 };
 
 const CYCLE: Nanos = 100_000_000;
@@ -34,6 +34,9 @@ struct Script {
     thrusters: Vec<f64>,
     lights: Option<bool>,
     camera: Option<bool>,
+    /// A bright box on the seabed (north, east, length along north, width; m) the camera
+    /// sees while it is on.
+    object: Option<[f64; 4]>,
 }
 
 impl VehicleIo for Script {
@@ -87,7 +90,58 @@ impl VehicleIo for Script {
     fn set_camera(&mut self, on: bool) {
         self.camera = Some(on);
     }
-    fn images(&mut self, _: &mut Vec<Image>) {}
+    fn images(&mut self, out: &mut Vec<Image>) {
+        if self.camera != Some(true) {
+            return;
+        }
+        let (Some([n, e, l, w]), Some(altitude)) = (self.object, self.altitude) else {
+            return;
+        };
+        // At 2 Hz, as the camera gives them.
+        if !self.cycles.is_multiple_of(5) {
+            return;
+        }
+        // The box's top face, pixel by pixel (within its corners' pixels) through the
+        // camera's geometry.
+        let params = PrimitiveParams::default();
+        let cam = params.camera.camera();
+        let pose = camera::Pose {
+            position: self.position,
+            rpy: [0.0, 0.0, self.yaw],
+        };
+        let top = self.position[2] + altitude - params.target_height;
+        let [width, height] = params.camera.resolution.map(|x| x as u32);
+        let mut pixels = vec![40u8; (width * height) as usize];
+        let corners: Vec<[f64; 2]> = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+            .iter()
+            .filter_map(|(a, b)| cam.to_pixel(&pose, [n + a * l / 2.0, e + b * w / 2.0, top]))
+            .collect();
+        let span = |k: usize, size: u32| {
+            let lo = corners.iter().map(|c| c[k]).fold(f64::INFINITY, f64::min);
+            let hi = corners
+                .iter()
+                .map(|c| c[k])
+                .fold(f64::NEG_INFINITY, f64::max);
+            (lo.floor().max(0.0) as u32)..(hi.ceil().clamp(0.0, f64::from(size)) as u32)
+        };
+        for v in span(1, height) {
+            for u in span(0, width) {
+                let centre = [f64::from(u) + 0.5, f64::from(v) + 0.5];
+                if let Some([pn, pe]) = cam.to_seabed(&pose, top, centre)
+                    && (pn - n).abs() <= l / 2.0
+                    && (pe - e).abs() <= w / 2.0
+                {
+                    pixels[(v * width + u) as usize] = 220;
+                }
+            }
+        }
+        out.push(Image {
+            stamp: self.t,
+            width,
+            height,
+            pixels,
+        });
+    }
 }
 
 struct Rig {
@@ -100,7 +154,19 @@ struct Rig {
 type Ended = (String, String);
 
 impl Rig {
+    /// The vehicle at 10 m depth, 5 m above the seabed, with USBL fixes, its thrusters on.
     fn new(params: PrimitiveParams) -> Self {
+        let nav = Navigator::new(
+            NavigatorParams::default(),
+            Mode::Usbl,
+            [0.0, 0.0, 10.0],
+            0.5,
+        );
+        Self::with(nav, params, true)
+    }
+
+    /// With navigator `nav`; USBL fixes if `usbl`.
+    fn with(nav: Navigator, params: PrimitiveParams, usbl: bool) -> Self {
         let t = |p: [f64; 3], d: [f64; 3]| ThrusterModel {
             position: p,
             direction: d,
@@ -113,12 +179,6 @@ impl Rig {
             t([-0.58, 0.0, -0.31], [0.0, 0.0, 1.0]),
             t([-0.06, 0.03, -0.02], [0.0, 1.0, 0.0]),
         ]);
-        let nav = Navigator::new(
-            NavigatorParams::default(),
-            Mode::Usbl,
-            [0.0, 0.0, 10.0],
-            0.5,
-        );
         let arch = VehicleArchitecture::new(
             nav,
             Controller::new(ControlParams::default()),
@@ -135,16 +195,17 @@ impl Rig {
                 dvl: true,
                 yaw: 0.0,
                 altitude: Some(5.0),
-                usbl: true,
+                usbl,
                 battery: 0.9,
                 leak: false,
                 thrusters: Vec::new(),
                 lights: None,
                 camera: None,
+                object: None,
             },
             next_task: 100,
         };
-        // A first fix, then the thrusters on.
+        // A first fix (with USBL), then the thrusters on.
         rig.run(2.0);
         assert!(rig.command("Vehicle", &[sym("ON")]).is_empty());
         rig
@@ -221,6 +282,32 @@ impl Rig {
         }
         self.io.velocity = [0.0; 3];
         events
+    }
+
+    /// Moves the vehicle along `path` at `speed` from its start (where it must be), stepping,
+    /// until `task` ends or the path is done and `extra` seconds have passed.
+    fn follow(&mut self, path: &Path, speed: f64, task: u32, extra: f64) -> Option<Ended> {
+        let mut s = 0.0;
+        let mut after = 0.0;
+        while after < extra {
+            s += speed * CYCLE as f64 * 1e-9;
+            if s > path.length() {
+                after += CYCLE as f64 * 1e-9;
+            }
+            let [n, e] = path.at(s.min(path.length()));
+            let dt = CYCLE as f64 * 1e-9;
+            self.io.velocity = [
+                (n - self.io.position[0]) / dt,
+                (e - self.io.position[1]) / dt,
+                0.0,
+            ];
+            let events = self.run(0.1);
+            self.io.velocity = [0.0; 3];
+            if let Some(e) = events.iter().find(|e| e.task == task) {
+                return Some((e.event.as_str().to_owned(), e.reason.as_str().to_owned()));
+            }
+        }
+        None
     }
 
     fn thrusting(&self) -> bool {
@@ -560,4 +647,176 @@ fn surface_on_lost_link_surfaces_when_the_executive_is_silent() {
     // The executive back: a new primitive ends the vehicle's own surfacing.
     r.enable("StationKeeping", &[]).expect("starts");
     assert!(!r.arch.surfacing_on_lost_link());
+}
+
+#[test]
+fn moving_primitives_wait_for_a_first_fix_and_then_give_up() {
+    // A vehicle that never had a fix: its position is unknown, not lost.
+    let mut r = Rig::with(
+        Navigator::awaiting_fix(NavigatorParams::default(), Mode::Usbl),
+        PrimitiveParams::default(),
+        false,
+    );
+    let fix = "no position fix (GPS at the surface, or USBL)";
+    let g = r.enable("Goto", &[num(5.0), num(0.0)]).expect("starts");
+    let s = r.enable("StationKeeping", &[]).expect("starts");
+    let v = r
+        .enable(
+            "Survey",
+            &[num(0.0), num(0.0), num(10.0), num(10.0), num(3.0), num(0.3)],
+        )
+        .expect("starts");
+    let o = r
+        .enable(
+            "SearchObject",
+            &[text("length=0.3;width=0.1;height=0.1"), num(2.0)],
+        )
+        .expect("starts");
+    assert_eq!(r.run(59.0), Vec::new(), "they wait for fix_wait (60 s)");
+    let mut events = r.run(2.0);
+    events.sort_by_key(|e| e.task);
+    let got: Vec<(u32, &str, &str)> = events
+        .iter()
+        .map(|e| (e.task, e.event.as_str(), e.reason.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            (g, "fail", fix),
+            (s, "fail", fix),
+            (v, "fail", fix),
+            (o, "fail", fix)
+        ]
+    );
+}
+
+#[test]
+fn survey_ends_ok_once_the_pattern_is_flown() {
+    let mut r = rig();
+    let p = PrimitiveParams::default();
+    let (min, max) = ([2.0, 1.0], [6.0, 5.0]);
+    let path = Path::lawnmower(min, max, p.camera.footprint(3.0), 0.3);
+    let v = r
+        .enable(
+            "Survey",
+            &[
+                num(min[0]),
+                num(min[1]),
+                num(max[0]),
+                num(max[1]),
+                num(3.0),
+                num(0.3),
+            ],
+        )
+        .expect("starts");
+    let [n, e] = path.at(0.0);
+    assert!(r.glide([n, e, 10.0]).is_empty(), "on its way to the start");
+    assert_eq!(r.follow(&path, p.survey_speed, v, 5.0), Some(ok()));
+}
+
+#[test]
+fn survey_fails_when_navigation_is_lost_or_the_battery_would_not_last() {
+    let mut r = Rig::new(PrimitiveParams {
+        max_position_sigma: 0.8,
+        ..PrimitiveParams::default()
+    });
+    // 1 % a second for 40 s: a 10 × 10 m pattern would leave less than the reserve.
+    for _ in 0..40 {
+        r.io.battery -= 0.01;
+        r.run(1.0);
+    }
+    let area = [num(0.0), num(0.0), num(40.0), num(40.0), num(3.0), num(0.3)];
+    let why = r.enable("Survey", &area).expect_err("refused");
+    assert!(
+        why.starts_with("the survey cannot be flown within the battery: "),
+        "{why}"
+    );
+    let mut r2 = Rig::new(PrimitiveParams {
+        max_position_sigma: 0.8,
+        ..PrimitiveParams::default()
+    });
+    let v = r2.enable("Survey", &area).expect("starts");
+    r2.io.usbl = false;
+    r2.io.dvl = false;
+    assert_eq!(
+        r2.until_end(v, 600.0).map(|e| e.0),
+        Some(fail("lost navigation"))
+    );
+}
+
+#[test]
+fn search_object_fails_when_the_pattern_is_done_or_not_flown_in_time() {
+    let mut r = rig();
+    let p = PrimitiveParams::default();
+    let o = r
+        .enable(
+            "SearchObject",
+            &[text("length=0.3;width=0.1;height=0.1"), num(2.0)],
+        )
+        .expect("starts");
+    let path = Path::search([0.0, 0.0], 2.0, p.camera.footprint(5.0), p.search_overlap);
+    let ended = r.follow(&path, p.search_speed, o, 5.0).expect("ends");
+    assert_eq!(ended.0, "fail");
+    assert!(
+        ended.1.starts_with("no matching target within 2.0 m of (")
+            && ended.1.ends_with("): the search pattern is done"),
+        "{}",
+        ended.1
+    );
+
+    // The vehicle does not move: the pattern's time runs out.
+    let o = r
+        .enable(
+            "SearchObject",
+            &[text("length=0.3;width=0.1;height=0.1"), num(2.0)],
+        )
+        .expect("starts");
+    let (ended, _) = r.until_end(o, 600.0).expect("times out");
+    assert_eq!(ended.0, "fail");
+    assert!(
+        ended.1.starts_with("timeout: the search pattern around (")
+            && ended.1.contains("was not flown in time"),
+        "{}",
+        ended.1
+    );
+}
+
+#[test]
+fn search_object_finds_the_target_in_the_frames_and_places_it() {
+    // The box 0.5 m north and 0.3 m east of the vehicle, 2 m below it: in view at once.
+    let target = "width=0.3;height=0.1;orientation=0";
+    let place = |work_point| {
+        let mut r = Rig::new(PrimitiveParams {
+            work_point,
+            ..PrimitiveParams::default()
+        });
+        r.io.altitude = Some(2.0);
+        r.io.object = Some([0.5, 0.3, 0.3, 0.1]);
+        r.run(1.0);
+        let o = r
+            .enable("SearchObject", &[text(target), num(2.0)])
+            .expect("starts");
+        let ended = r.until_end(o, 200.0).expect("ends");
+        (ended, r)
+    };
+    // Found and confirmed; with no work point, placed where it is.
+    let ((ended, _), r) = place(None);
+    assert_eq!(ended, ok());
+    let t = r.arch.target().expect("the fused target");
+    assert!(
+        (t.position[0] - 0.5).abs() < 0.05 && (t.position[1] - 0.3).abs() < 0.05,
+        "seen at {:?}",
+        t.position
+    );
+    // The vehicle (scripted) does not move to the work point: fails after place_time.
+    let ((ended, after), _) = place(Some([0.85, -0.05]));
+    assert_eq!(ended.0, "fail");
+    assert!(
+        ended.1.starts_with(
+            "found the target at (0.50, 0.30) but could not place it at the work point: "
+        ) && ended.1.ends_with(" m off after 90 s"),
+        "{}",
+        ended.1
+    );
+    assert!((90.0..=95.0).contains(&after), "after {after} s");
 }
