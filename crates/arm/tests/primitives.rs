@@ -431,3 +431,27 @@ fn a_jammed_gripper_or_a_seized_arm_times_out() {
     assert_eq!(ended, fail("timeout"));
     assert!((59.9..=60.2).contains(&after), "after {after} s");
 }
+
+#[test]
+fn every_primitive_disabled_is_silent_and_lets_go() {
+    for (name, args) in [
+        ("ReshapeHand", vec![text("length=0.12;orientation=30")]),
+        ("ReachTarget", vec![num(10.0), num(5.0)]),
+        ("Grasp", vec![]),
+        ("TakeObject", vec![]),
+        ("LostTargetContact", vec![]),
+        ("ForceAbove", vec![num(1.0)]),
+    ] {
+        let mut r = Rig::new();
+        r.io.object = Some(0.1);
+        r.io.opening = 0.1;
+        let t = r.enable(name, &args).expect("starts");
+        r.run(0.5);
+        assert!(r.send(t, Verb::Disable, "", &[]).is_empty());
+        // What would end each: contact lost, a large force, the jaws closed on nothing.
+        r.io.object = None;
+        r.io.force = [0.0, 0.0, 50.0];
+        assert_eq!(r.run(5.0), Vec::new(), "{name}: no event once disabled");
+        assert!(r.arch.active_tasks().is_empty(), "{name}");
+    }
+}

@@ -820,3 +820,81 @@ fn search_object_finds_the_target_in_the_frames_and_places_it() {
     );
     assert!((90.0..=95.0).contains(&after), "after {after} s");
 }
+
+#[test]
+fn every_primitive_disabled_is_silent_and_lets_go() {
+    let target = text("width=0.3;height=0.1");
+    let area = [num(0.0), num(0.0), num(10.0), num(10.0), num(3.0), num(0.3)];
+    for (name, args) in [
+        ("HeartBeat", vec![num(1.0)]),
+        ("AchieveAltitude", vec![num(2.0)]),
+        ("KeepAltitude", vec![num(3.0)]),
+        ("Goto", vec![num(20.0), num(0.0)]),
+        ("SearchObject", vec![target.clone(), num(2.0)]),
+        ("Survey", area.to_vec()),
+        ("StationKeeping", vec![]),
+        ("Surface", vec![]),
+        ("LowBattery", vec![num(95.0)]),
+        ("WaterLeakage", vec![]),
+        ("SurfaceOnLostLink", vec![num(1.0)]),
+        ("AbortMission", vec![]),
+    ] {
+        let mut r = rig();
+        r.io.usbl = false;
+        let t = r.enable(name, &args).expect("starts");
+        r.run(0.5);
+        r.disable(t);
+        r.io.leak = true;
+        r.arch
+            .set_executive_silence(Some(std::time::Duration::from_secs(5)));
+        assert_eq!(r.run(3.0), Vec::new(), "{name}: no event once disabled");
+        assert!(r.arch.active_tasks().is_empty(), "{name}");
+        assert!(!r.thrusting(), "{name}: nothing claims the thrusters");
+    }
+}
+
+#[test]
+fn search_fails_when_navigation_is_lost_and_survey_when_its_pattern_is_not_flown() {
+    let mut r = Rig::new(PrimitiveParams {
+        max_position_sigma: 0.8,
+        ..PrimitiveParams::default()
+    });
+    let o = r
+        .enable("SearchObject", &[text("width=0.3;height=0.1"), num(2.0)])
+        .expect("starts");
+    r.run(2.0);
+    r.io.usbl = false;
+    r.io.dvl = false;
+    assert_eq!(
+        r.until_end(o, 600.0).map(|e| e.0),
+        Some(fail("lost navigation"))
+    );
+
+    // On the pattern's first track, then the vehicle stops.
+    let mut r = rig();
+    let p = PrimitiveParams::default();
+    let (min, max) = ([2.0, 1.0], [6.0, 5.0]);
+    let path = Path::lawnmower(min, max, p.camera.footprint(3.0), 0.3);
+    let v = r
+        .enable(
+            "Survey",
+            &[
+                num(min[0]),
+                num(min[1]),
+                num(max[0]),
+                num(max[1]),
+                num(3.0),
+                num(0.3),
+            ],
+        )
+        .expect("starts");
+    let [n, e] = path.at(0.0);
+    assert!(r.glide([n, e, 10.0]).is_empty());
+    let (ended, _) = r.until_end(v, 600.0).expect("times out");
+    assert_eq!(ended.0, "fail");
+    assert!(
+        ended.1.starts_with("timeout: ") && ended.1.contains(" of the pattern's "),
+        "{}",
+        ended.1
+    );
+}
