@@ -830,7 +830,7 @@ fn every_primitive_disabled_is_silent_and_lets_go() {
         ("AchieveAltitude", vec![num(2.0)]),
         ("KeepAltitude", vec![num(3.0)]),
         ("Goto", vec![num(20.0), num(0.0)]),
-        ("SearchObject", vec![target.clone(), num(2.0)]),
+        ("SearchObject", vec![target, num(2.0)]),
         ("Survey", area.to_vec()),
         ("StationKeeping", vec![]),
         ("Surface", vec![]),
