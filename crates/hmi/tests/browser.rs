@@ -172,31 +172,49 @@ impl Drop for Driver {
 }
 
 /// The installed chromedriver (`None`: the test says so; in CI it fails).
+///
+/// The port is one the kernel had free a moment before, so a test running beside this one
+/// may take it first (its server, or its own chromedriver): this chromedriver then exits at
+/// once while the port answers for the other. A driver that is not running once its port
+/// answers is started again on another port.
 fn chromedriver() -> Option<Driver> {
     let path = PathBuf::from("/usr/bin/chromedriver");
     if !path.is_file() {
         return None;
     }
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .expect("a free port")
-        .port();
-    let child = Command::new(path)
-        .arg(format!("--port={port}"))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("chromedriver starts");
-    let driver = Driver { child, port };
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "chromedriver does not listen on {port}"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(50));
+    for _ in 0..5 {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .expect("a free port")
+            .port();
+        let child = Command::new(&path)
+            .arg(format!("--port={port}"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("chromedriver starts");
+        let mut driver = Driver { child, port };
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        let mut exited = false;
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "chromedriver does not listen on {port}"
+            );
+            if matches!(driver.child.try_wait(), Ok(Some(_))) {
+                exited = true;
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        // A driver that could not bind its port exits within milliseconds.
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        if !exited && matches!(driver.child.try_wait(), Ok(None)) {
+            return Some(driver);
+        }
+        eprintln!("chromedriver on port {port} exited (the port was taken): another port");
     }
-    Some(driver)
+    panic!("chromedriver exits on five ports in a row")
 }
 
 /// Debian's chromium and a chromedriver for it, and a fresh directory for the test's files
