@@ -13,12 +13,13 @@ use std::time::Duration;
 
 use blackboard::Ipc;
 use iceoryx2::prelude::Node;
-use mission::{Arg, Nanos, TaskId, TaskOutcome, Verb};
+use mission::{Arg, Nanos, TaskId, Verb};
 use runtime::Clock;
 
 use crate::Error;
 use crate::link::ArchitectureLink;
-use crate::messages::{ActionMsg, EventMsg};
+use crate::messages::ActionMsg;
+use crate::primitive::Outcome;
 
 /// What the executive asks an architecture to do.
 #[derive(Clone, Debug, PartialEq)]
@@ -139,20 +140,12 @@ impl<A: Architecture> Driver<A> {
         let mut events = Vec::new();
         for action in &actions {
             if let Some(reason) = self.take(now, action) {
-                events.push(EventMsg::outcome(
-                    TaskId(action.task),
-                    TaskOutcome::Fail,
-                    &reason,
-                    now,
-                ));
+                events.push(Outcome::fail(reason).event(TaskId(action.task), now));
             }
         }
         self.architecture.step(now, &mut self.ended);
         for (task, ended) in self.ended.drain(..) {
-            events.push(match ended {
-                Ended::Ok => EventMsg::outcome(task, TaskOutcome::Ok, "", now),
-                Ended::Fail(reason) => EventMsg::outcome(task, TaskOutcome::Fail, &reason, now),
-            });
+            events.push(Outcome::from(ended).event(task, now));
         }
         self.errors += self.link.finish_cycle(events);
         Ok(taken)

@@ -10,10 +10,13 @@
 
 use mission::{Nanos, PrimitiveSpec, TaskId, TaskOutcome, Verb};
 
+use crate::architecture::Ended;
 use crate::messages::{ActionMsg, EventMsg};
 
 /// How a primitive instance ended, with the reason (for the operator and the log; may be
-/// empty for an ok).
+/// empty for an ok): what a built-in primitive's step returns, and what an
+/// [`Architecture`](crate::Architecture)'s [`Ended`] becomes (`From`); [`Outcome::event`] is
+/// its one way onto the link.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Outcome {
     /// Ok or fail.
@@ -41,6 +44,20 @@ impl Outcome {
         Self {
             outcome: TaskOutcome::Fail,
             reason: reason.into(),
+        }
+    }
+
+    /// The event that tells the executive instance `task` ended so, stamped `now`.
+    pub fn event(&self, task: TaskId, now: Nanos) -> EventMsg {
+        EventMsg::outcome(task, self.outcome, &self.reason, now)
+    }
+}
+
+impl From<Ended> for Outcome {
+    fn from(e: Ended) -> Self {
+        match e {
+            Ended::Ok => Outcome::ok(),
+            Ended::Fail(reason) => Outcome::fail(reason),
         }
     }
 }
@@ -239,14 +256,8 @@ impl<P> Tasks<P> {
     where
         P: Dispatch<Cx>,
     {
-        let refuse = |why: String| {
-            Handled::Refused(Box::new(EventMsg::outcome(
-                TaskId(a.task),
-                TaskOutcome::Fail,
-                &why,
-                now,
-            )))
-        };
+        let refuse =
+            |why: String| Handled::Refused(Box::new(Outcome::fail(why).event(TaskId(a.task), now)));
         let name = a.primitive.as_str();
         let verb = match a.kind() {
             Ok(Verb::Disable) => {
@@ -306,7 +317,7 @@ impl<P> Tasks<P> {
             };
             match inst.primitive.step(&tick, cx) {
                 Some(o) => {
-                    events.push(EventMsg::outcome(inst.task, o.outcome, &o.reason, now));
+                    events.push(o.event(inst.task, now));
                     false
                 }
                 None => true,
@@ -324,7 +335,7 @@ impl<P> Tasks<P> {
     ) {
         for inst in self.active.drain(..) {
             let o = why(&inst.primitive);
-            events.push(EventMsg::outcome(inst.task, o.outcome, &o.reason, now));
+            events.push(o.event(inst.task, now));
         }
     }
 }

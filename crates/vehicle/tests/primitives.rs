@@ -310,6 +310,22 @@ impl Rig {
         None
     }
 
+    /// Enables a Survey of north 2..6, east 1..5 at 3 m altitude (overlap 0.3) and glides the
+    /// vehicle to its pattern's start: the task and the pattern, as the primitive plans it.
+    fn survey_from_its_start(&mut self) -> (u32, Path) {
+        let p = PrimitiveParams::default();
+        let (min, max) = ([2.0, 1.0], [6.0, 5.0]);
+        let path = Path::lawnmower(min, max, p.camera.footprint(3.0), 0.3);
+        let area = [min[0], min[1], max[0], max[1], 3.0, 0.3].map(num);
+        let task = self.enable("Survey", &area).expect("starts");
+        let [n, e] = path.at(0.0);
+        assert!(
+            self.glide([n, e, 10.0]).is_empty(),
+            "on its way to the start"
+        );
+        (task, path)
+    }
+
     fn thrusting(&self) -> bool {
         self.io.thrusters.iter().any(|c| c.abs() > 1e-9)
     }
@@ -693,25 +709,9 @@ fn moving_primitives_wait_for_a_first_fix_and_then_give_up() {
 #[test]
 fn survey_ends_ok_once_the_pattern_is_flown() {
     let mut r = rig();
-    let p = PrimitiveParams::default();
-    let (min, max) = ([2.0, 1.0], [6.0, 5.0]);
-    let path = Path::lawnmower(min, max, p.camera.footprint(3.0), 0.3);
-    let v = r
-        .enable(
-            "Survey",
-            &[
-                num(min[0]),
-                num(min[1]),
-                num(max[0]),
-                num(max[1]),
-                num(3.0),
-                num(0.3),
-            ],
-        )
-        .expect("starts");
-    let [n, e] = path.at(0.0);
-    assert!(r.glide([n, e, 10.0]).is_empty(), "on its way to the start");
-    assert_eq!(r.follow(&path, p.survey_speed, v, 5.0), Some(ok()));
+    let (v, path) = r.survey_from_its_start();
+    let speed = PrimitiveParams::default().survey_speed;
+    assert_eq!(r.follow(&path, speed, v, 5.0), Some(ok()));
 }
 
 #[test]
@@ -872,24 +872,7 @@ fn search_fails_when_navigation_is_lost_and_survey_when_its_pattern_is_not_flown
 
     // On the pattern's first track, then the vehicle stops.
     let mut r = rig();
-    let p = PrimitiveParams::default();
-    let (min, max) = ([2.0, 1.0], [6.0, 5.0]);
-    let path = Path::lawnmower(min, max, p.camera.footprint(3.0), 0.3);
-    let v = r
-        .enable(
-            "Survey",
-            &[
-                num(min[0]),
-                num(min[1]),
-                num(max[0]),
-                num(max[1]),
-                num(3.0),
-                num(0.3),
-            ],
-        )
-        .expect("starts");
-    let [n, e] = path.at(0.0);
-    assert!(r.glide([n, e, 10.0]).is_empty());
+    let (v, _) = r.survey_from_its_start();
     let (ended, _) = r.until_end(v, 600.0).expect("times out");
     assert_eq!(ended.0, "fail");
     assert!(
