@@ -5,9 +5,39 @@ use std::fmt::Write as _;
 use crate::net::{Net, PlaceId, TransitionId};
 
 /// A marking of a 1-safe net: the set of marked places.
-#[derive(Clone, Debug, PartialEq, Eq, Hash, Default)]
+///
+/// Two markings are equal when they mark the same places, whatever their word counts: the
+/// explorer pads its markings to a word count it has code for (3 words are stored as 4),
+/// while [`Marking::empty`] uses as few as the net needs.
+#[derive(Clone, Debug, Default)]
 pub struct Marking {
     words: Vec<u64>,
+}
+
+impl Marking {
+    /// The words up to the last non-zero one.
+    fn significant(&self) -> &[u64] {
+        let n = self
+            .words
+            .iter()
+            .rposition(|&w| w != 0)
+            .map_or(0, |i| i + 1);
+        &self.words[..n]
+    }
+}
+
+impl PartialEq for Marking {
+    fn eq(&self, other: &Self) -> bool {
+        self.significant() == other.significant()
+    }
+}
+
+impl Eq for Marking {}
+
+impl std::hash::Hash for Marking {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.significant().hash(state);
+    }
 }
 
 /// Why a transition could not fire.

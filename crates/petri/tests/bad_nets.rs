@@ -270,6 +270,65 @@ fn eventless_loop_is_a_livelock_for_both_checks() {
     );
 }
 
+/// `Lights(ON); ...; while (True()) { Lights(ON) }` with `before` commands first: a net as
+/// wide as wanted, with the livelock at its end.
+fn eventless_loop_after(before: usize) -> petri::CertifiedNet {
+    let cmd = PrimitiveKind::Command.certified().expect("certified");
+    let tru = PrimitiveKind::ConstantOk.certified().expect("certified");
+    let mut b = NetBuilder::new();
+    let mut blocks: Vec<_> = (0..before)
+        .map(|i| b.task(cmd, "Lights", vec![], Source::label(format!("Lights{i}"))))
+        .collect();
+    let c = b.task(tru, "True", vec![], Source::label("True()"));
+    let body = b.task(cmd, "Lights", vec![], Source::label("Lights(ON)"));
+    let w = b
+        .while_do(Source::label("while"), c, body)
+        .expect("same builder");
+    blocks.push(w);
+    let root = b
+        .sequence(Source::label("seq"), blocks)
+        .expect("same builder");
+    b.finish(root).expect("same builder")
+}
+
+/// The explorer stores a marking of 3 words as 4 (and 5 to 7 as 8): the marking a
+/// counterexample reports must still equal the one its trace replays to, whatever the width.
+/// (Seen in CI: a random net of 3 words whose livelock marking compared unequal.)
+#[test]
+fn a_livelock_in_a_net_of_any_width_replays_to_its_marking() {
+    let mut widths = std::collections::BTreeSet::new();
+    for before in [0, 40, 80, 120, 160, 200, 240, 280] {
+        let net = eventless_loop_after(before);
+        widths.insert(net.net().place_count().div_ceil(64));
+        for reduction in [true, false] {
+            let opts = VerifyOptions {
+                reduction,
+                ..VerifyOptions::default()
+            };
+            let r = verify(net.net(), &net.interface(), &opts);
+            assert!(r.fails(Property::LivelockFree), "{}", r.render_violations());
+            check_replays(net.net(), &net.interface(), &r);
+        }
+    }
+    assert!(
+        widths.contains(&3) && widths.contains(&5),
+        "the nets cover the padded widths: {widths:?}"
+    );
+}
+
+#[test]
+fn markings_of_different_widths_marking_the_same_places_are_equal() {
+    use std::hash::BuildHasher;
+    let three = petri::Marking::from_words(&[2048, 0, 0]);
+    let four = petri::Marking::from_words(&[2048, 0, 0, 0]);
+    assert_eq!(three, four);
+    let h = std::collections::hash_map::RandomState::new();
+    assert_eq!(h.hash_one(&three), h.hash_one(&four));
+    assert_ne!(three, petri::Marking::from_words(&[2048, 0, 0, 1]));
+    assert_ne!(three, petri::Marking::from_words(&[2048, 1]));
+    assert_eq!(petri::Marking::empty(200), petri::Marking::default());
+}
+
 #[test]
 fn a_loop_that_waits_for_an_event_is_not_a_livelock() {
     let cond = PrimitiveKind::Condition.certified().expect("certified");
