@@ -11,8 +11,10 @@ use crate::Error;
 /// Bytes in a [`Name`].
 pub const NAME_LEN: usize = 32;
 /// Bytes in a [`Text`]: a target characterisation with its appearance cropped from the
-/// mosaic (`…;appearance=16x10:BASE64`, about 280 bytes) fits.
-pub const TEXT_LEN: usize = 320;
+/// mosaic fits, up to the largest grid (`…;appearance=16x16:BASE64`, about 400 bytes; a
+/// grid is 16 cells along and as many across as the region's aspect gives, so a nearly
+/// square region on a mosaic needs more than the 16 × 10 of a 0.3 × 0.19 m box).
+pub const TEXT_LEN: usize = 512;
 /// Arguments an action carries at most.
 pub const MAX_ARGS: usize = 8;
 /// Primitives an architecture can announce.

@@ -61,6 +61,26 @@ pub struct CampaignArgs {
     /// The summary and every world as JSON on standard output (and nothing else there).
     #[arg(long)]
     pub json: bool,
+    /// The whole survey loop in each world: MISSION is the survey (its images logged), then
+    /// the mosaic from its log, the target found on the mosaic, this intervention template
+    /// instantiated from that pick and run in the same world. The object is drawn 0–1.5 m
+    /// from the base position unless `--vary offset=` says otherwise (the survey's area
+    /// must contain it); a world succeeds when the intervention does.
+    #[arg(long, value_name = "TEMPLATE.mcl")]
+    pub intervention: Option<PathBuf>,
+    /// With --intervention: the template's parameters file (TEMPLATE's
+    /// `.params.toml` next to it if absent).
+    #[arg(long, value_name = "FILE", requires = "intervention")]
+    pub intervention_params: Option<PathBuf>,
+    /// With --intervention: the target's LENGTH,WIDTH (m) the operator looks for on the
+    /// mosaic; the base scenario's object if absent.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "LENGTH,WIDTH",
+        requires = "intervention"
+    )]
+    pub target_size: Vec<f64>,
 }
 
 /// `--success`.
@@ -86,6 +106,67 @@ fn shell(s: &str) -> String {
     }
 }
 
+/// The object's largest distance from its base position in a survey-loop campaign (m):
+/// the default survey area reaches 3 m east and west of it, 4 m north and south.
+const LOOP_OFFSET: f64 = 1.5;
+
+/// The survey loop of `--intervention`: the template read, its parameters bound, the
+/// target's size.
+fn survey_loop<'a>(
+    a: &CampaignArgs,
+    template: &Path,
+    survey: &'a petri::CertifiedNet,
+    catalog: &'a mcl::Catalog,
+    config: &'a CampaignConfig,
+    dir: &Path,
+) -> Result<runner::survey_loop::SurveyLoop<'a>, Fail> {
+    let source = std::fs::read_to_string(template).map_err(|e| {
+        Fail(
+            Exit::BadInput,
+            format!("cannot read {}: {e}", template.display()),
+        )
+    })?;
+    let params = a
+        .intervention_params
+        .clone()
+        .or_else(|| default_params(template));
+    let values = crate::bindings(params.as_deref(), &[])?;
+    let size = match a.target_size[..] {
+        [] => {
+            let Some(o) = &config.base.object else {
+                return Err(Fail(
+                    Exit::BadInput,
+                    "--intervention: the base scenario has no object; give --target-size LENGTH,WIDTH".into(),
+                ));
+            };
+            [o.size[0].max(o.size[1]), o.size[0].min(o.size[1])]
+        }
+        [l, w] if l > 0.0 && w > 0.0 && l.is_finite() && w.is_finite() => [l, w],
+        _ => {
+            return Err(Fail(
+                Exit::BadInput,
+                "--target-size needs LENGTH,WIDTH: two positive sizes in metres".into(),
+            ));
+        }
+    };
+    Ok(runner::survey_loop::SurveyLoop {
+        survey,
+        template: source,
+        template_name: template.display().to_string(),
+        values,
+        params,
+        catalog,
+        config,
+        size,
+        height: TARGET_HEIGHT,
+        dir: dir.to_owned(),
+    })
+}
+
+/// The target's top above the seabed for the pick's parallax correction (m): the
+/// vehicle's `target_height`, as `rauvi-cli target`'s default.
+const TARGET_HEIGHT: f64 = 0.1;
+
 /// Runs `rauvi-cli campaign`. Exit codes: 0 done (and the success rate at least
 /// --min-success), 1 below it, 2 bad input.
 pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
@@ -109,6 +190,12 @@ pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
         ));
     }
     let mut ranges = Ranges::default();
+    if a.intervention.is_some() {
+        ranges.offset = Some(runner::campaign::Interval {
+            min: 0.0,
+            max: LOOP_OFFSET,
+        });
+    }
     for v in &a.vary {
         ranges
             .vary(v)
@@ -170,8 +257,18 @@ pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
             ));
         }
     };
-    let report = runner::campaign::run_campaign(&compiled.net, &catalog, &config, &done)
-        .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
+    let mut loop_size = [0.0; 2];
+    let mut intervention_params = None;
+    let report = match &a.intervention {
+        None => runner::campaign::run_campaign(&compiled.net, &catalog, &config, &done),
+        Some(template) => {
+            let l = survey_loop(&a, template, &compiled.net, &catalog, &config, &dir)?;
+            loop_size = l.size;
+            intervention_params = l.params.clone();
+            runner::campaign::run_worlds(&config, Success::Held, &|w| l.world(w), &done)
+        }
+    }
+    .map_err(|e| Fail(Exit::BadInput, e.to_string()))?;
     bar.finish_and_clear();
     let summary = report.summary(a.worst);
     // The worst worlds' scenarios too (the runner wrote those of the failures), so that
@@ -201,6 +298,36 @@ pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
             cmd += &format!(" --vehicle {}", shell(&v.display().to_string()));
         }
         cmd += &format!(" --scenario {}", shell(&scenario.display().to_string()));
+        let Some(template) = &a.intervention else {
+            return cmd;
+        };
+        // The loop's stages, one command each, into the world's directory.
+        let w = runner::survey_loop::world_dir(&dir, k);
+        let at = |f: &str| shell(&w.join(f).display().to_string());
+        let world = shell(&scenario.display().to_string());
+        cmd += &format!(" --log {}", at("survey.mcap"));
+        cmd += &format!(
+            " && rauvi-cli mosaic {} -o {}",
+            at("survey.mcap"),
+            at("mosaic")
+        );
+        let [l, wd] = loop_size;
+        cmd += &format!(
+            " && rauvi-cli target {} --size {l},{wd} -o {}",
+            at("mosaic"),
+            at("target.xml")
+        );
+        cmd += &format!(
+            " && rauvi-cli instantiate --hmi {} --template {} --georef {}",
+            at("target.xml"),
+            shell(&template.display().to_string()),
+            shell(&w.join("mosaic").join("georef.toml").display().to_string())
+        );
+        if let Some(p) = &intervention_params {
+            cmd += &format!(" --params {}", shell(&p.display().to_string()));
+        }
+        cmd += &format!(" -o {}", at("mission.mcl"));
+        cmd += &format!(" && rauvi-cli run {} --scenario {world}", at("mission.mcl"));
         cmd
     };
     let json = serde_json::json!({
@@ -289,6 +416,13 @@ fn table(
         let _ = writeln!(
             t,
             "{name:<28} {:>8.1} {:>8.1} {:>8.1} {:>8.1}",
+            v.p50, v.p90, v.max, v.mean
+        );
+    }
+    for (name, v) in &s.figures {
+        let _ = writeln!(
+            t,
+            "{name:<28} {:>8.3} {:>8.3} {:>8.3} {:>8.3}",
             v.p50, v.p90, v.max, v.mean
         );
     }

@@ -419,7 +419,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_catalog(extra: &[PathBuf]) -> Result<Catalog, Fail> {
+pub(crate) fn load_catalog(extra: &[PathBuf]) -> Result<Catalog, Fail> {
     let mut c = Catalog::builtin()?;
     for path in extra {
         let text = std::fs::read_to_string(path).map_err(|e| {
@@ -433,7 +433,7 @@ fn load_catalog(extra: &[PathBuf]) -> Result<Catalog, Fail> {
     Ok(c)
 }
 
-fn bindings(
+pub(crate) fn bindings(
     params_file: Option<&Path>,
     params: &[String],
 ) -> Result<BTreeMap<String, String>, Fail> {

@@ -35,18 +35,14 @@ pub struct SeabedArgs {
 /// The most pixels an ortho-image may have (a 40 m × 40 m area at 5 mm).
 const MAX_PIXELS: f64 = 64e6;
 
-/// Writes `bytes` to `path` through a temporary file in the same directory, so that a
-/// reader never sees half a file.
+/// Writes `bytes` to `path` whole ([`runner::survey_loop::write_whole`]).
 pub(crate) fn write_whole(path: &Path, bytes: &[u8]) -> Result<(), Fail> {
-    let tmp = path.with_extension("partial");
-    let io = |e: std::io::Error| {
+    runner::survey_loop::write_whole(path, bytes).map_err(|e| {
         Fail(
             Exit::BadInput,
             format!("cannot write {}: {e}", path.display()),
         )
-    };
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    })
 }
 
 /// A georeference file (the keys of `missions/hmi/mosaic_georef.toml`).
@@ -80,11 +76,8 @@ pub(crate) fn read_georef(path: &Path) -> Result<mcl::hmi::Georef, Fail> {
 
 /// Encodes a PNG.
 pub(crate) fn png(image: &image::GrayImage) -> Result<Vec<u8>, Fail> {
-    let mut out = std::io::Cursor::new(Vec::new());
-    image
-        .write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| Fail(Exit::BadInput, format!("cannot encode the image: {e}")))?;
-    Ok(out.into_inner())
+    runner::survey_loop::png(image)
+        .map_err(|e| Fail(Exit::BadInput, format!("cannot encode the image: {e}")))
 }
 
 /// `rauvi-cli seabed`.
@@ -310,11 +303,6 @@ pub fn mosaic(a: MosaicArgs) -> Result<Exit, Fail> {
     Ok(Exit::Ok)
 }
 
-/// `target`'s [`vision::Options::min_edge_contrast`] on a mosaic (the vehicle's is 1.8).
-const MOSAIC_EDGE_CONTRAST: f64 = 1.5;
-/// `target`'s [`vision::Options::max_spread`] on a mosaic (the vehicle's is 0.1).
-const MOSAIC_SPREAD: f64 = 0.2;
-
 /// The views of a mosaic's report.json.
 fn read_views(path: &Path) -> Result<Vec<mosaic::View>, Fail> {
     let bad = |why: String| Fail(Exit::BadInput, format!("{}: {why}", path.display()));
@@ -380,102 +368,18 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
         })?
         .to_luma8();
     let g = read_georef(&a.mosaic.join("georef.toml"))?;
-    let m = g.metres_per_pixel;
-    // The vehicle's own detector (`SearchObject` runs it on the camera's frames), with a
-    // lower edge contrast and a less even face: on a mosaic the blending's illumination
-    // correction takes some of the contrast, and a seam across the target (its parts from
-    // views exposed differently) or its top from two views at once (10 cm above the seabed,
-    // each view draws it elsewhere) marks the face.
-    let expected = [length.max(width) / m, length.min(width) / m];
-    let options = vision::Options {
-        min_edge_contrast: MOSAIC_EDGE_CONTRAST,
-        max_spread: MOSAIC_SPREAD,
-        ..vision::Options::default()
-    };
-    let found = vision::find(&image, expected, None, &options);
-    let Some(f) = found.first() else {
-        return Err(Fail(
-            Exit::Failed,
-            format!(
-                "no bright region of about {length} × {width} m ({:.0} × {:.0} px) on {}",
-                expected[0],
-                expected[1],
-                path.display()
-            ),
-        ));
-    };
-    if found.len() > 1 {
-        eprintln!(
-            "warning: {} regions of that size on the mosaic; the one nearest the size is taken",
-            found.len()
-        );
-    }
-    let appearance = vision::Appearance::sample(&image, f.centroid, f.axis, f.size);
-    if appearance.is_none() {
-        eprintln!("warning: the target is too near the mosaic's edge to crop its appearance");
-    }
-    // The centroid put back under the target's top (the parallax of its height).
-    let centroid = if a.height > 0.0 {
-        let views = read_views(&a.mosaic.join("report.json"))?;
-        let drawn = g.to_world((f.centroid[0], f.centroid[1]));
-        match mosaic::above_seabed(&views, [drawn.0, drawn.1], a.height) {
-            Some(q) => {
-                let px = g.to_pixel(q[0], q[1]);
-                eprintln!(
-                    "target: its top {} m up: under ({:.3}, {:.3}) m, {:.1} cm from where the mosaic draws it",
-                    a.height,
-                    q[0],
-                    q[1],
-                    100.0 * (q[0] - drawn.0).hypot(q[1] - drawn.1)
-                );
-                [px.0, px.1]
-            }
-            None => {
-                eprintln!(
-                    "warning: no view in report.json sees the target: its centroid is not corrected for its height"
-                );
-                f.centroid
-            }
-        }
+    let views = if a.height > 0.0 {
+        Some(read_views(&a.mosaic.join("report.json"))?)
     } else {
-        f.centroid
+        None
     };
-    let f = vision::Candidate {
-        centroid,
-        ..f.clone()
-    };
-    let f = &f;
-    let orientation_deg = f.axis.to_degrees();
-    // The grasp points: across the long axis through the centroid, the width apart.
-    let across = [f.axis.cos(), f.axis.sin()];
-    let half = f.size[1] / 2.0;
-    let p = |s: f64| {
-        (
-            (f.centroid[0] + s * half * across[0]).max(0.0),
-            (f.centroid[1] + s * half * across[1]).max(0.0),
-        )
-    };
-    let r = |x: f64| (x * 100.0).round() / 100.0;
-    let i = mcl::hmi::Intervention {
-        kind: "Object recovery".into(),
-        target_size_px: (r(f.size[1]), r(f.size[0])),
-        target_centroid_px: (r(f.centroid[0]), r(f.centroid[1])),
-        target_orientation_deg: r(orientation_deg),
-        grasp_length_px: r(f.size[1]),
-        grasp_points_px: [(r(p(1.0).0), r(p(1.0).1)), (r(p(-1.0).0), r(p(-1.0).1))],
-        appearance: appearance.map(|a| a.encode()),
-    };
-    let xml = mcl::hmi::write_intervention(&i);
-    let (n, e) = g.to_world(i.target_centroid_px);
-    eprintln!(
-        "target: {} px region at ({:.1}, {:.1}) px = ({n:.3}, {e:.3}) m, {:.3} × {:.3} m, heading {:.1}°",
-        f.area,
-        f.centroid[0],
-        f.centroid[1],
-        f.size[0] * m,
-        f.size[1] * m,
-        orientation_deg
-    );
+    let picked =
+        runner::survey_loop::pick_target(&image, &g, views.as_deref(), [length, width], a.height)
+            .map_err(|why| Fail(Exit::Failed, format!("{why} on {}", path.display())))?;
+    for n in &picked.notes {
+        eprintln!("{n}");
+    }
+    let xml = mcl::hmi::write_intervention(&picked.intervention);
     match &a.output {
         Some(out) => write_whole(out, xml.as_bytes())?,
         None => say!("{xml}"),

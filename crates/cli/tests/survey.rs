@@ -38,20 +38,9 @@ fn survey_mosaic_target_intervention_closes_the_loop() {
     let d = dir("loop");
     let log = d.join("survey.mcap");
     // A 3 m × 3 m survey around the object (the default area is 8 m × 6 m).
-    let o = cli(&[
-        "run",
-        "missions/survey.mcl",
-        "--log",
-        s(&log),
-        "--param",
-        "NORTH_MIN=10.5",
-        "--param",
-        "EAST_MIN=-5.5",
-        "--param",
-        "NORTH_MAX=13.5",
-        "--param",
-        "EAST_MAX=-2.5",
-    ]);
+    let mut args = vec!["run", "missions/survey.mcl", "--log", s(&log)];
+    args.extend(SMALL_AREA);
+    let o = cli(&args);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -119,6 +108,134 @@ fn survey_mosaic_target_intervention_closes_the_loop() {
         text(&o.stdout).contains("held by the jaws"),
         "{}",
         text(&o.stdout)
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// The survey's parameters for a 3 m × 3 m area around the default object.
+const SMALL_AREA: [&str; 8] = [
+    "--param",
+    "NORTH_MIN=10.5",
+    "--param",
+    "EAST_MIN=-5.5",
+    "--param",
+    "NORTH_MAX=13.5",
+    "--param",
+    "EAST_MAX=-2.5",
+];
+
+/// `campaign missions/survey.mcl --intervention missions/object_recovery.mcl` over one
+/// world of the small area, into `out`, with `extra` options.
+fn loop_campaign(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "campaign",
+        "missions/survey.mcl",
+        "--intervention",
+        "missions/object_recovery.mcl",
+        "--worlds",
+        "1",
+        "--out",
+        s(out),
+    ];
+    args.extend(extra);
+    args.extend(SMALL_AREA);
+    cli(&args)
+}
+
+#[test]
+fn a_survey_loop_campaign_takes_each_world_through_every_stage() {
+    let d = dir("loop-campaign");
+    let out = d.join("camp");
+    let o = loop_campaign(
+        &out,
+        &[
+            "--seed",
+            "3",
+            "--vary",
+            "offset=0:0.5",
+            "--vary",
+            "current=0:0.1",
+            "--min-success",
+            "1",
+        ],
+    );
+    let stdout = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{}", text(&o.stderr));
+    assert!(stdout.contains("success 1/1 (100.0 %)"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("campaign.json")).expect("campaign.json"),
+    )
+    .expect("JSON");
+    let f = &v["summary"]["figures"];
+    let reg = f["registration_px"]["max"].as_f64().expect("registration");
+    let nav = f["navigation_px"]["max"].as_f64().expect("navigation");
+    assert!(reg <= 2.0 && reg < nav, "{f}");
+    assert!(
+        f["target_off_m"]["max"].as_f64().expect("off") < 0.05,
+        "{f}"
+    );
+    assert!(
+        f["target_off_deg"]["max"].as_f64().expect("deg") < 5.0,
+        "{f}"
+    );
+    let w = &v["campaign"]["results"][0];
+    assert!(
+        w["figures"]["survey_s"].as_f64().expect("survey") > 0.0,
+        "{w}"
+    );
+    assert!(
+        w["figures"]["intervention_s"]
+            .as_f64()
+            .expect("intervention")
+            > 0.0,
+        "{w}"
+    );
+    assert!(w["object_held"].as_bool().expect("held"), "{w}");
+    // A world that succeeded leaves no products behind.
+    assert!(!out.join("world-0000").exists());
+
+    // A target the operator would not find on the mosaic: the world fails at that stage,
+    // says so, and keeps its scenario and products.
+    let out = d.join("camp-miss");
+    let o = loop_campaign(
+        &out,
+        &[
+            "--vary",
+            "offset=off",
+            "--vary",
+            "current=off",
+            "--target-size",
+            "1.2,0.8",
+            "--no-logs",
+        ],
+    );
+    let stdout = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{}", text(&o.stderr));
+    assert!(stdout.contains("success 0/1 (0.0 %)"), "{stdout}");
+    assert!(
+        stdout.contains("target: no bright region of about 1.2 × 0.8 m"),
+        "{stdout}"
+    );
+    // The command that runs it again goes through every stage.
+    assert!(stdout.contains("rauvi-cli mosaic"), "{stdout}");
+    assert!(stdout.contains("rauvi-cli instantiate"), "{stdout}");
+    assert!(out.join("world-0000.toml").exists());
+    assert!(out.join("world-0000").join("mosaic.png").exists());
+    assert!(!out.join("world-0000").join("survey.mcap").exists());
+    // Bad sizes are refused before anything runs.
+    let o = cli(&[
+        "campaign",
+        "missions/survey.mcl",
+        "--intervention",
+        "missions/object_recovery.mcl",
+        "--target-size",
+        "0.3",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("--target-size"),
+        "{}",
+        text(&o.stderr)
     );
     let _ = std::fs::remove_dir_all(&d);
 }

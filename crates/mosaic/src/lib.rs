@@ -15,7 +15,8 @@
 //!    report says so.
 //! 6. Blending: each image corrected for the lights' fall-off (the mean of all images is the
 //!    illumination), feathered steeply towards its borders (the most central view of a point
-//!    dominates).
+//!    dominates); where the views disagree (what stands off the seabed, drawn elsewhere by
+//!    each), the heaviest view alone, so the target is not drawn twice.
 //!
 //! [`quality`] measures the result against the truth when the log has it.
 
@@ -826,8 +827,30 @@ fn illumination(survey: &Survey, keys: &[Placement]) -> Vec<f32> {
         .collect()
 }
 
+/// Below this spread of the views' grey levels at a pixel (weighted standard deviation) the
+/// mosaic shows their weighted mean; from it to `GHOST_FULL` above it, more and more the
+/// value of the view that weighs most there.
+const GHOST_SPREAD: f32 = 8.0;
+/// See [`GHOST_SPREAD`].
+const GHOST_FULL: f32 = 12.0;
+
+/// A pixel's grey level from the views' `Σ w·v`, `Σ w·v²`, `Σ w` and the value `top` of the
+/// view that weighs most there. Where the views agree (the seabed, registered to a pixel)
+/// it is their weighted mean; where they disagree by more than texture and exposure do, it
+/// is `top`'s. What stands off the seabed — the target, 10 cm above it — is drawn by each
+/// view somewhere else (its parallax, `h / (H − h)` of the distance between the views'
+/// nadirs: 4.4 cm between neighbouring tracks of the shipped survey), and a mean of two such
+/// views draws two half-bright copies with a narrower bright part where they overlap (a
+/// loop-campaign world's target: not found on the mosaic); one view draws it once.
+fn deghosted(acc: f32, acc2: f32, wsum: f32, top: f32) -> f32 {
+    let mean = acc / wsum;
+    let spread = (acc2 / wsum - mean * mean).max(0.0).sqrt();
+    let t = ((spread - GHOST_SPREAD) / (GHOST_FULL - GHOST_SPREAD)).clamp(0.0, 1.0);
+    mean + t * (top - mean)
+}
+
 /// Each image, corrected for the illumination, into the mosaic, feathered towards its
-/// borders. Returns the image, the covered pixels and the origin.
+/// borders; where the views disagree, the one that weighs most ([`deghosted`]). Returns the image, the covered pixels and the origin.
 fn blend(
     survey: &Survey,
     placements: &[(Placement, Similarity)],
@@ -854,6 +877,9 @@ fn blend(
     let rows = ((n[1] - n[0]) / m).ceil() as usize + 2;
     let mut acc = vec![0f32; rows * cols];
     let mut wsum = vec![0f32; rows * cols];
+    // For the ghosts: Σ w·v², and the value of the view that weighs most at each pixel.
+    let mut acc2 = vec![0f32; rows * cols];
+    let mut best = vec![(0f32, 0f32); rows * cols];
     for (done, (p, s)) in placements.iter().enumerate() {
         let img = &survey.shots[p.shot].image;
         let (mut pn, mut pe) = (
@@ -902,8 +928,14 @@ fn blend(
                 // centre dominates (what stands off the seabed, seen from different
                 // places, would blur otherwise).
                 let w = ((border / 50.0) as f32).powi(BLEND_POWER);
-                acc[r * cols + c] += w * (v as f32 / light);
-                wsum[r * cols + c] += w;
+                let v = v as f32 / light;
+                let k = r * cols + c;
+                acc[k] += w * v;
+                acc2[k] += w * v * v;
+                wsum[k] += w;
+                if w > best[k].0 {
+                    best[k] = (w, v);
+                }
             }
         }
         progress(Stage::Blend, done + 1, placements.len());
@@ -912,7 +944,9 @@ fn blend(
     let mut covered = vec![false; rows * cols];
     for (k, px) in image.pixels_mut().enumerate() {
         if wsum[k] > 0.0 {
-            px[0] = (acc[k] / wsum[k]).round().clamp(1.0, 255.0) as u8;
+            px[0] = deghosted(acc[k], acc2[k], wsum[k], best[k].1)
+                .round()
+                .clamp(1.0, 255.0) as u8;
             covered[k] = true;
         }
     }
@@ -922,6 +956,33 @@ fn blend(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Views that agree are averaged; views that disagree (one sees the standing target,
+    /// the other the seabed beside it) give the heavier view's value, not a half-bright
+    /// ghost; in between, a mix.
+    #[test]
+    fn disagreeing_views_give_the_heavier_ones_value() {
+        let sums = |views: &[(f32, f32)]| {
+            let (mut a, mut a2, mut w, mut top) = (0.0, 0.0, 0.0, (0.0f32, 0.0f32));
+            for &(wi, v) in views {
+                a += wi * v;
+                a2 += wi * v * v;
+                w += wi;
+                if wi > top.0 {
+                    top = (wi, v);
+                }
+            }
+            deghosted(a, a2, w, top.1)
+        };
+        // Texture and exposure: a few grey levels apart, the mean.
+        assert!((sums(&[(1.0, 100.0), (0.8, 104.0)]) - 101.78).abs() < 0.01);
+        // The target (200) in one view, the seabed (60) in the other.
+        assert_eq!(sums(&[(1.0, 200.0), (0.9, 60.0)]), 200.0);
+        assert_eq!(sums(&[(0.9, 200.0), (1.0, 60.0)]), 60.0);
+        // 20 apart with equal weights: spread 10, half-way between the mean and the top.
+        let v = sums(&[(1.0, 110.0), (1.0 - 1e-6, 90.0)]);
+        assert!((v - 105.0).abs() < 0.01, "{v}");
+    }
 
     /// A view from 2 m above the seabed with its nadir at `n` and a 3 × 2 m footprint.
     fn view(n: [f64; 2]) -> View {

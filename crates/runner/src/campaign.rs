@@ -18,6 +18,7 @@
 //! World `k` of campaign seed `s` is drawn from its own stream (`s` and `k`), so a world does
 //! not change when the campaign grows.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -337,12 +338,44 @@ pub struct WorldResult {
     pub object_held: bool,
     /// Wall time of the run (s).
     pub wall: f64,
+    /// Figures of the world's stages, by name (the survey loop's registration and target
+    /// error, ...); the summary gives their spread over the worlds.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub figures: BTreeMap<String, f64>,
 }
 
 /// The depth above which the vehicle counts as surfaced (m).
 pub const SURFACED_DEPTH: f64 = 1.0;
 
 impl WorldResult {
+    /// `world`'s run `report` judged by `rule`, the energy from `base`'s battery.
+    pub fn judged(world: World, report: &Report, base: &Scenario, rule: Success) -> Self {
+        Self::new(
+            world,
+            report,
+            base.battery.capacity_wh,
+            base.battery.initial,
+            rule,
+        )
+    }
+
+    /// A world that did not succeed at a stage between its runs (`report` the last run it
+    /// made, judged for its figures): its outcome is [`RunOutcome::Fail`], the reason
+    /// `reason`.
+    pub fn failed_at(
+        world: World,
+        report: &Report,
+        base: &Scenario,
+        rule: Success,
+        reason: String,
+    ) -> Self {
+        let mut r = Self::judged(world, report, base, rule);
+        r.success = false;
+        r.outcome = RunOutcome::Fail;
+        r.reason = reason;
+        r
+    }
+
     fn new(world: World, report: &Report, capacity_wh: f64, initial: f64, rule: Success) -> Self {
         let f = &report.world.final_state;
         let surfaced = f.vehicle[2] < SURFACED_DEPTH;
@@ -377,6 +410,7 @@ impl WorldResult {
             from_recovery: f.from_recovery,
             object_held: f.object_held,
             wall: report.wall,
+            figures: BTreeMap::new(),
             world,
         }
     }
@@ -516,7 +550,9 @@ pub struct CampaignReport {
     pub results: Vec<WorldResult>,
 }
 
-fn run_one(
+/// Runs `net` in `world` with the campaign's vehicle and time limit, with an MCAP log at
+/// `log` if given.
+pub fn run_world(
     net: &CertifiedNet,
     catalog: &Catalog,
     config: &CampaignConfig,
@@ -589,13 +625,52 @@ pub fn run_campaign(
     config: &CampaignConfig,
     done: &(dyn Fn(&WorldResult) + Sync),
 ) -> Result<CampaignReport, CampaignError> {
+    let rule = config.success.for_net(net.net());
+    let job = |world: World| -> Result<WorldResult, CampaignError> {
+        let k = world.index;
+        let report = run_world(net, catalog, config, &world, None)?;
+        let r = WorldResult::judged(world.clone(), &report, &config.base, rule);
+        if r.success {
+            return Ok(r);
+        }
+        let Some(dir) = &config.out else {
+            return Ok(r);
+        };
+        write_world(dir, &world)?;
+        let (_, log_file) = world_files(dir, k);
+        if !config.logs {
+            return Ok(r);
+        }
+        let again = run_world(net, catalog, config, &world, Some(&log_file))?;
+        let again = WorldResult::judged(world, &again, &config.base, rule);
+        if (again.outcome, &again.reason) != (r.outcome, &r.reason) {
+            return Err(CampaignError::NotDeterministic {
+                world: k,
+                first: format!("{} ({})", r.outcome, r.reason),
+                second: format!("{} ({})", again.outcome, again.reason),
+            });
+        }
+        Ok(r)
+    };
+    run_worlds(config, rule, &job, done)
+}
+
+/// Runs `job` on each of the campaign's drawn worlds, `config.jobs` at a time, and gathers
+/// the results in world order; `done` is told of each world as it ends (from the worker
+/// threads, in any order). The first error stops the campaign. What [`run_campaign`] does
+/// with one mission, and what a caller does with its own stages per world (the survey
+/// loop of `rauvi-cli campaign --intervention`).
+pub fn run_worlds(
+    config: &CampaignConfig,
+    rule: Success,
+    job: &(dyn Fn(World) -> Result<WorldResult, CampaignError> + Sync),
+    done: &(dyn Fn(&WorldResult) + Sync),
+) -> Result<CampaignReport, CampaignError> {
     let wall = Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<WorldResult>> = Mutex::new(Vec::with_capacity(config.worlds));
     let first_error: Mutex<Option<CampaignError>> = Mutex::new(None);
     let jobs = config.jobs.clamp(1, config.worlds.max(1));
-    let battery = &config.base.battery;
-    let rule = config.success.for_net(net.net());
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| {
@@ -605,43 +680,7 @@ pub fn run_campaign(
                         break;
                     }
                     let world = draw(&config.base, &config.ranges, config.seed, k);
-                    let result = run_one(net, catalog, config, &world, None).and_then(|report| {
-                        let r = WorldResult::new(
-                            world.clone(),
-                            &report,
-                            battery.capacity_wh,
-                            battery.initial,
-                            rule,
-                        );
-                        if r.success {
-                            return Ok(r);
-                        }
-                        let Some(dir) = &config.out else {
-                            return Ok(r);
-                        };
-                        write_world(dir, &world)?;
-                        let (_, log_file) = world_files(dir, k);
-                        if !config.logs {
-                            return Ok(r);
-                        }
-                        let again = run_one(net, catalog, config, &world, Some(&log_file))?;
-                        let again = WorldResult::new(
-                            world,
-                            &again,
-                            battery.capacity_wh,
-                            battery.initial,
-                            rule,
-                        );
-                        if (again.outcome, &again.reason) != (r.outcome, &r.reason) {
-                            return Err(CampaignError::NotDeterministic {
-                                world: k,
-                                first: format!("{} ({})", r.outcome, r.reason),
-                                second: format!("{} ({})", again.outcome, again.reason),
-                            });
-                        }
-                        Ok(r)
-                    });
-                    match result {
+                    match job(world) {
                         Ok(r) => {
                             done(&r);
                             lock(&results).push(r);
@@ -747,6 +786,9 @@ pub struct Summary {
     pub worlds_per_minute: f64,
     /// The worst worlds: the failures (deepest ending first), then the slowest successes.
     pub worst: Vec<usize>,
+    /// Each of the worlds' [`WorldResult::figures`], over the worlds that have it.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub figures: BTreeMap<String, Spread>,
 }
 
 impl CampaignReport {
@@ -796,6 +838,18 @@ impl CampaignReport {
                 0.0
             },
             worst: order.iter().take(worst).map(|r| r.world.index).collect(),
+            figures: {
+                let mut by_name: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+                for r in &self.results {
+                    for (k, v) in &r.figures {
+                        by_name.entry(k.clone()).or_default().push(*v);
+                    }
+                }
+                by_name
+                    .into_iter()
+                    .map(|(k, v)| (k, Spread::of(v)))
+                    .collect()
+            },
         }
     }
 }

@@ -25,6 +25,7 @@ pub mod own;
 mod record;
 mod report;
 mod simulated;
+pub mod survey_loop;
 pub mod view;
 
 pub use distributed::{ArchitecturesReport, Part, TruthTask, run_executive, run_part};
