@@ -338,8 +338,10 @@ fn grasp_and_take_object_need_the_object_between_the_jaws() {
     let g = r.enable("Grasp", &[]).expect("starts");
     let (ended, after) = r.until_end(g, 30.0).expect("grasps");
     assert_eq!(ended, ok());
+    // Closing 0.1 m at 0.05 m/s, then firm for 0.5 s: not sooner, and not much later (a
+    // few control cycles).
     assert!(
-        after > 2.0 + 0.5,
+        after > 2.0 + 0.5 && after < 2.0 + 0.5 + 0.3,
         "closing 0.1 m at 0.05 m/s, then firm for 0.5 s: {after} s"
     );
 
