@@ -368,14 +368,21 @@ pub fn target(a: TargetArgs) -> Result<Exit, Fail> {
         })?
         .to_luma8();
     let g = read_georef(&a.mosaic.join("georef.toml"))?;
-    let views = if a.height > 0.0 {
-        Some(read_views(&a.mosaic.join("report.json"))?)
-    } else {
-        None
-    };
-    let picked =
-        runner::survey_loop::pick_target(&image, &g, views.as_deref(), [length, width], a.height)
-            .map_err(|why| Fail(Exit::Failed, format!("{why} on {}", path.display())))?;
+    // The views are needed only once a target is found: a mosaic without them (from before
+    // they were written) still says whether the target is on it.
+    let views = (a.height > 0.0).then(|| read_views(&a.mosaic.join("report.json")));
+    let usable = views.as_ref().and_then(|v| v.as_ref().ok());
+    let picked = runner::survey_loop::pick_target(
+        &image,
+        &g,
+        usable.map(Vec::as_slice),
+        [length, width],
+        a.height,
+    )
+    .map_err(|why| Fail(Exit::Failed, format!("{why} on {}", path.display())))?;
+    if let Some(Err(e)) = views {
+        return Err(e);
+    }
     for n in &picked.notes {
         eprintln!("{n}");
     }
