@@ -875,11 +875,9 @@ fn blend(
     ];
     let cols = ((e[1] - e[0]) / m).ceil() as usize + 2;
     let rows = ((n[1] - n[0]) / m).ceil() as usize + 2;
-    let mut acc = vec![0f32; rows * cols];
-    let mut wsum = vec![0f32; rows * cols];
-    // For the ghosts: Σ w·v², and the value of the view that weighs most at each pixel.
-    let mut acc2 = vec![0f32; rows * cols];
-    let mut best = vec![(0f32, 0f32); rows * cols];
+    // Per pixel, side by side (one stream of memory, not five): Σ w·v, Σ w·v², Σ w, and the
+    // weight and value of the view that weighs most there (for the ghosts).
+    let mut sums = vec![[0f32; 5]; rows * cols];
     for (done, (p, s)) in placements.iter().enumerate() {
         let img = &survey.shots[p.shot].image;
         let (mut pn, mut pe) = (
@@ -929,12 +927,13 @@ fn blend(
                 // places, would blur otherwise).
                 let w = ((border / 50.0) as f32).powi(BLEND_POWER);
                 let v = v as f32 / light;
-                let k = r * cols + c;
-                acc[k] += w * v;
-                acc2[k] += w * v * v;
-                wsum[k] += w;
-                if w > best[k].0 {
-                    best[k] = (w, v);
+                let p = &mut sums[r * cols + c];
+                p[0] += w * v;
+                p[1] += w * v * v;
+                p[2] += w;
+                if w > p[3] {
+                    p[3] = w;
+                    p[4] = v;
                 }
             }
         }
@@ -943,8 +942,9 @@ fn blend(
     let mut image = image::GrayImage::new(cols as u32, rows as u32);
     let mut covered = vec![false; rows * cols];
     for (k, px) in image.pixels_mut().enumerate() {
-        if wsum[k] > 0.0 {
-            px[0] = deghosted(acc[k], acc2[k], wsum[k], best[k].1)
+        let [acc, acc2, wsum, _, top] = sums[k];
+        if wsum > 0.0 {
+            px[0] = deghosted(acc, acc2, wsum, top)
                 .round()
                 .clamp(1.0, 255.0) as u8;
             covered[k] = true;
