@@ -944,9 +944,7 @@ fn blend(
     for (k, px) in image.pixels_mut().enumerate() {
         let [acc, acc2, wsum, _, top] = sums[k];
         if wsum > 0.0 {
-            px[0] = deghosted(acc, acc2, wsum, top)
-                .round()
-                .clamp(1.0, 255.0) as u8;
+            px[0] = deghosted(acc, acc2, wsum, top).round().clamp(1.0, 255.0) as u8;
             covered[k] = true;
         }
     }
