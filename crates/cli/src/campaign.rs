@@ -158,14 +158,10 @@ fn survey_loop<'a>(
         catalog,
         config,
         size,
-        height: TARGET_HEIGHT,
+        height: runner::survey_loop::target_height(),
         dir: dir.to_owned(),
     })
 }
-
-/// The target's top above the seabed for the pick's parallax correction (m): the
-/// vehicle's `target_height`, as `rauvi-cli target`'s default.
-const TARGET_HEIGHT: f64 = 0.1;
 
 /// Runs `rauvi-cli campaign`. Exit codes: 0 done (and the success rate at least
 /// --min-success), 1 below it, 2 bad input.
@@ -291,20 +287,22 @@ pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
         for p in &a.m.params {
             cmd += &format!(" --param {}", shell(p));
         }
+        // What every run of the world takes: the catalogs, the vehicle, the world.
+        let mut world = String::new();
         for c in &a.m.catalogs {
-            cmd += &format!(" --catalog {}", shell(&c.display().to_string()));
+            world += &format!(" --catalog {}", shell(&c.display().to_string()));
         }
         if let Some(v) = &a.vehicle {
-            cmd += &format!(" --vehicle {}", shell(&v.display().to_string()));
+            world += &format!(" --vehicle {}", shell(&v.display().to_string()));
         }
-        cmd += &format!(" --scenario {}", shell(&scenario.display().to_string()));
+        world += &format!(" --scenario {}", shell(&scenario.display().to_string()));
+        cmd += &world;
         let Some(template) = &a.intervention else {
             return cmd;
         };
         // The loop's stages, one command each, into the world's directory.
         let w = runner::survey_loop::world_dir(&dir, k);
         let at = |f: &str| shell(&w.join(f).display().to_string());
-        let world = shell(&scenario.display().to_string());
         cmd += &format!(" --log {}", at("survey.mcap"));
         cmd += &format!(
             " && rauvi-cli mosaic {} -o {}",
@@ -327,7 +325,7 @@ pub fn campaign(mut a: CampaignArgs) -> Result<Exit, Fail> {
             cmd += &format!(" --params {}", shell(&p.display().to_string()));
         }
         cmd += &format!(" -o {}", at("mission.mcl"));
-        cmd += &format!(" && rauvi-cli run {} --scenario {world}", at("mission.mcl"));
+        cmd += &format!(" && rauvi-cli run {}{world}", at("mission.mcl"));
         cmd
     };
     let json = serde_json::json!({

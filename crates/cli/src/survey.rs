@@ -327,7 +327,7 @@ pub struct TargetArgs {
     /// cameras projected it onto the seabed, further out from their nadirs; the centroid is
     /// put back under it through the views in report.json. 0: no correction. The default is
     /// the vehicle's `target_height`.
-    #[arg(long, default_value_t = 0.1, value_name = "M")]
+    #[arg(long, default_value_t = runner::survey_loop::target_height(), value_name = "M")]
     pub height: f64,
     /// The intervention XML (Fig. 4) to write; standard output if absent.
     #[arg(short = 'o', long = "output", value_name = "FILE.xml")]

@@ -42,6 +42,13 @@ pub struct SurveyLoop<'a> {
     pub dir: PathBuf,
 }
 
+/// The height of the target's top above the seabed (m) for the pick's parallax correction:
+/// the vehicle's own `target_height` (`vehicle::PrimitiveParams`, what the runs use), so the
+/// pick on the mosaic and the vehicle's search place the target alike.
+pub fn target_height() -> f64 {
+    vehicle::PrimitiveParams::default().target_height
+}
+
 /// A world's directory of products in the campaign's.
 pub fn world_dir(dir: &Path, index: usize) -> PathBuf {
     dir.join(format!("world-{index:04}"))
