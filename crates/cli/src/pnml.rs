@@ -5,7 +5,9 @@
 
 use std::path::Path;
 
-use petri::explore::{ExploreOptions, StateSpace, explore};
+use petri::explore::{
+    CompactSpace, ExploreError, ExploreOptions, StateSpace, UnsafeFiring, explore, explore_compact,
+};
 use petri::export::pnml::BeyondOne;
 use petri::reduce::{Goals, ReduceOptions, explore_reduced};
 use petri::{Marking, Net, PlaceId, TransitionId, VerifyOptions};
@@ -27,9 +29,80 @@ fn names(net: &Net, ids: &[String], trace: &[TransitionId]) -> Vec<String> {
         .collect()
 }
 
+/// What an exploration found, by whichever search ran.
+enum Explored {
+    /// The bitset explorer or the reduced search (parent pointers kept).
+    Bitset(StateSpace),
+    /// The compact search (keys by one-token components; traces rebuilt backwards).
+    Compact(CompactSpace),
+}
+
+impl Explored {
+    fn len(&self) -> usize {
+        match self {
+            Explored::Bitset(s) => s.len(),
+            Explored::Compact(s) => s.len(),
+        }
+    }
+    fn edges(&self) -> u64 {
+        match self {
+            Explored::Bitset(s) => s.edge_count,
+            Explored::Compact(s) => s.edge_count,
+        }
+    }
+    fn dead(&self) -> &[u32] {
+        match self {
+            Explored::Bitset(s) => &s.dead,
+            Explored::Compact(s) => &s.dead,
+        }
+    }
+    fn unsafe_firing(&self) -> Option<UnsafeFiring> {
+        match self {
+            Explored::Bitset(s) => s.unsafe_firing,
+            Explored::Compact(s) => s.unsafe_firing,
+        }
+    }
+    fn truncated(&self) -> bool {
+        match self {
+            Explored::Bitset(s) => s.truncated,
+            Explored::Compact(s) => s.truncated,
+        }
+    }
+    fn elapsed(&self) -> std::time::Duration {
+        match self {
+            Explored::Bitset(s) => s.elapsed,
+            Explored::Compact(s) => s.elapsed,
+        }
+    }
+    fn trace_to(&self, s: u32) -> Vec<TransitionId> {
+        match self {
+            Explored::Bitset(x) => x.trace_to(s),
+            Explored::Compact(x) => x.trace_to(s),
+        }
+    }
+    fn depth(&self, s: u32) -> usize {
+        match self {
+            Explored::Bitset(x) => x.trace_to(s).len(),
+            Explored::Compact(x) => x.depth(s),
+        }
+    }
+    /// Bits of the compact search's keys, and its bytes per stored state.
+    fn compact(&self) -> Option<(u32, f64)> {
+        match self {
+            Explored::Bitset(_) => None,
+            Explored::Compact(s) => Some((
+                s.key_bits(),
+                s.memory_bytes() as f64 / s.len().max(1) as f64,
+            )),
+        }
+    }
+}
+
 /// Explores the net: the full reachability graph, or with `search.reduction` the reduced
-/// one (stubborn sets: every deadlock and the first second token are reached). Returns the
-/// graph and the transitions never enabled: in full, those enabled in no marking found; reduced, those
+/// one (stubborn sets: every deadlock and the first second token are reached). The full
+/// graph is explored by the compact search (keys by one-token components) when the net's
+/// markings fit its keys, else by the bitset explorer. Returns the graph and the
+/// transitions never enabled: in full, those enabled in no marking found; reduced, those
 /// no reduced search reaches enabled, where each further search holds the transitions not
 /// yet seen in every stubborn set until one of them is enabled (`Goals::enabling`), so
 /// that it reaches one if any can be.
@@ -37,16 +110,28 @@ fn explore_pnml(
     net: &Net,
     initial: &Marking,
     search: &VerifyOptions,
-) -> Result<(StateSpace, Vec<TransitionId>), petri::explore::ExploreError> {
+) -> Result<(Explored, Vec<TransitionId>), petri::explore::ExploreError> {
     let all = || (0..net.transition_count() as u32).map(TransitionId);
     if !search.reduction {
+        let opts = ExploreOptions {
+            max_states: search.max_states,
+            record_internal_edges: false,
+            internal_only: false,
+        };
+        match explore_compact(net, initial, &opts) {
+            Ok(space) => {
+                let dead = all().filter(|&t| !space.was_enabled(t)).collect();
+                return Ok((Explored::Compact(space), dead));
+            }
+            Err(ExploreError::TooWide) => {}
+            Err(e) => return Err(e),
+        }
         let space = explore(
             net,
             initial,
             &ExploreOptions {
-                max_states: search.max_states,
                 record_internal_edges: true,
-                internal_only: false,
+                ..opts
             },
         )?;
         // Never enabled: not fired, and (for those only an unsafe firing could have
@@ -64,7 +149,7 @@ fn explore_pnml(
                 !(0..space.len() as u32).any(|s| net.pre(t).iter().all(|&p| space.has(s, p)))
             })
             .collect();
-        return Ok((space, dead));
+        return Ok((Explored::Bitset(space), dead));
     }
     let run = |enabling: Vec<TransitionId>| {
         let goals = Goals {
@@ -81,12 +166,13 @@ fn explore_pnml(
         )
     };
     let first = run(Vec::new())?;
+    let bitset = |space| Explored::Bitset(space);
     let mut seen = first.seen_enabled.clone();
     let mut space = first.space;
     loop {
         let left: Vec<TransitionId> = all().filter(|t| !seen[t.index()]).collect();
         if left.is_empty() || space.truncated {
-            return Ok((space, left));
+            return Ok((bitset(space), left));
         }
         let more = run(left.clone())?;
         let found = left.iter().filter(|t| more.seen_enabled[t.index()]).count();
@@ -96,7 +182,7 @@ fn explore_pnml(
         space.truncated |= more.space.truncated;
         space.elapsed += more.space.elapsed;
         if found == 0 {
-            return Ok((space, left));
+            return Ok((bitset(space), left));
         }
     }
 }
@@ -202,11 +288,11 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
     // The shortest witness: the exploration is breadth-first, so the first dead state found
     // has the shortest trace (of the graph explored: the reduced one when reduced).
     let deadlock = space
-        .dead
+        .dead()
         .iter()
-        .min_by_key(|&&s| space.trace_to(s).len())
+        .min_by_key(|&&s| space.depth(s))
         .map(|&s| names(net, &pnml.transition_ids, &space.trace_to(s)));
-    let unsafe_firing = space.unsafe_firing.as_ref().map(|u| {
+    let unsafe_firing = space.unsafe_firing().map(|u| {
         let mut trace = names(net, &pnml.transition_ids, &space.trace_to(u.state));
         trace.extend(names(net, &pnml.transition_ids, &[u.transition]));
         (trace, place(u.place))
@@ -215,8 +301,8 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
         .iter()
         .map(|&t| names(net, &pnml.transition_ids, &[t]).remove(0))
         .collect();
-    let complete = !space.truncated && unsafe_firing.is_none();
-    let ok = complete && space.dead.is_empty();
+    let complete = !space.truncated() && unsafe_firing.is_none();
+    let ok = complete && space.dead().is_empty();
     if json_out {
         let v = json!({
             "net": path.display().to_string(),
@@ -224,10 +310,12 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
             "transitions": net.transition_count(),
             "initially_marked": marked,
             "states": space.len(),
-            "edges": space.edge_count,
-            "truncated": space.truncated,
+            "edges": space.edges(),
+            "truncated": space.truncated(),
             "reduced": search.reduction,
-            "deadlocks": space.dead.len(),
+            "key_bits": space.compact().map(|c| c.0),
+            "bytes_per_state": space.compact().map(|c| c.1),
+            "deadlocks": space.dead().len(),
             "deadlock_witness": deadlock,
             "safe": unsafe_firing.is_none(),
             "unsafe_witness": unsafe_firing.as_ref().map(|(trace, place)| json!({
@@ -236,7 +324,7 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
             })),
             "dead_transitions": dead,
             "beyond_one_safe": beyond,
-            "elapsed_ms": space.elapsed.as_secs_f64() * 1e3,
+            "elapsed_ms": space.elapsed().as_secs_f64() * 1e3,
         });
         say!(
             "{}",
@@ -251,16 +339,20 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
             marked
         );
         say!(
-            "  {}: {} states, {} edges in {:.1} ms{}",
+            "  {}: {} states, {} edges in {:.1} ms{}{}",
             if search.reduction {
                 "explored (partial-order reduced)"
             } else {
                 "reachable"
             },
             space.len(),
-            space.edge_count,
-            space.elapsed.as_secs_f64() * 1e3,
-            if space.truncated {
+            space.edges(),
+            space.elapsed().as_secs_f64() * 1e3,
+            match space.compact() {
+                Some((bits, bytes)) => format!(", {bits}-bit keys, {bytes:.1} B/state"),
+                None => String::new(),
+            },
+            if space.truncated() {
                 format!(" (stopped at --max-states {max_states}: incomplete)")
             } else if unsafe_firing.is_some() {
                 " (stopped at the first second token)".into()
@@ -271,7 +363,7 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
         match &deadlock {
             Some(trace) => say!(
                 "  deadlocks: {} (shortest: {})",
-                space.dead.len(),
+                space.dead().len(),
                 if trace.is_empty() {
                     "the initial marking".to_owned()
                 } else {
@@ -302,7 +394,7 @@ pub fn verify(path: &Path, search: &VerifyOptions, json_out: bool) -> Result<Exi
             "{}",
             if ok {
                 "DEADLOCK-FREE AND 1-SAFE"
-            } else if space.truncated {
+            } else if space.truncated() {
                 "INCONCLUSIVE"
             } else {
                 "FAILED"

@@ -153,6 +153,9 @@ fn dining_philosophers_have_the_counts_of_a_plain_search_and_one_deadlock() {
             let (out, v) = verify(&net, "phil", full);
             assert_eq!(out.status.code(), Some(1), "a deadlock fails: {v}");
             assert_eq!(v["reduced"], !full);
+            // In full, the compact search: a philosopher's states are one component.
+            assert_eq!(v["key_bits"].is_u64(), full, "{v}");
+            assert_eq!(v["bytes_per_state"].is_f64(), full, "{v}");
             let explored = v["states"].as_u64().expect("states") as usize;
             match full {
                 true => assert_eq!(explored, states, "n = {n}: {v}"),
@@ -215,6 +218,34 @@ fn a_mutex_is_deadlock_free_and_a_second_token_is_reported() {
         assert_eq!(v["unsafe_witness"]["place"], "b");
         assert_eq!(v["unsafe_witness"]["trace"], serde_json::json!(["t", "u"]));
     }
+}
+
+/// A net whose markings need more than the compact search's 128 bits is explored in full by
+/// the bitset explorer, with the same answers: a chain `p0 → p1 → …` that leaves a token
+/// on `q_i` at each step (each `q_i` can join only the chain's own component, which one of
+/// them takes: 129 single places).
+#[test]
+fn a_net_too_wide_for_the_compact_keys_is_explored_by_the_bitset_search() {
+    let n = 130;
+    let mut places: Vec<(String, bool)> = (0..=n).map(|i| (format!("p{i}"), i == 0)).collect();
+    places.extend((0..n).map(|i| (format!("q{i}"), false)));
+    let transitions = (0..n)
+        .map(|i| (format!("t{i}"), vec![i], vec![i + 1, n + 1 + i]))
+        .collect();
+    let chain = PtNet {
+        places,
+        transitions,
+    };
+    let (out, v) = verify(&chain, "wide", true);
+    assert_eq!(out.status.code(), Some(1), "the end is a deadlock: {v}");
+    assert_eq!(v["key_bits"], serde_json::Value::Null, "{v}");
+    assert_eq!(v["states"], n as u64 + 1);
+    assert_eq!(v["deadlocks"], 1);
+    assert_eq!(
+        v["deadlock_witness"].as_array().map(Vec::len),
+        Some(n),
+        "{v}"
+    );
 }
 
 /// What a 1-safe net cannot hold is reported, not refused: an arc of weight 2 out of a

@@ -18,6 +18,7 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use mcl::{Catalog, compile_source};
 use petri::InputMarking;
+use petri::explore::{ExploreOptions, explore, explore_compact};
 use petri::export::to_promela;
 use petri::{Interface, Net, VerifyOptions, verify};
 
@@ -106,6 +107,34 @@ fn bench(c: &mut Criterion) {
         net.place_count(),
         net.transition_count()
     );
+    // Stored states: the full search without reduction and without edges (reachability,
+    // deadlocks, 1-safety), the explorer's bitset states against the compact search's keys,
+    // in the same run.
+    for input in [InputMarking::Begin, InputMarking::BeginAbort] {
+        let init = input.marking(net, &iface);
+        let opts = ExploreOptions {
+            max_states: 40_000_000,
+            record_internal_edges: false,
+            internal_only: false,
+        };
+        let bitset = explore(net, &init, &opts).expect("explores");
+        let compact = explore_compact(net, &init, &opts).expect("explores compactly");
+        assert_eq!(bitset.len(), compact.len(), "the two searches disagree");
+        let rate = |n: usize, t: Duration| n as f64 / t.as_secs_f64() / 1e6;
+        eprintln!(
+            "{input}: full search, no edges: {} markings; bitset states {:.2} s ({:.1} M states/s), {:.1} B/state; compact ({} bits a key) {:.2} s ({:.1} M states/s), {:.1} B/state; bitset/compact: {:.1}x the bytes, {:.2}x the time",
+            compact.len(),
+            bitset.elapsed.as_secs_f64(),
+            rate(bitset.len(), bitset.elapsed),
+            bitset.memory_bytes() as f64 / bitset.len() as f64,
+            compact.key_bits(),
+            compact.elapsed.as_secs_f64(),
+            rate(compact.len(), compact.elapsed),
+            compact.memory_bytes() as f64 / compact.len() as f64,
+            bitset.memory_bytes() as f64 / compact.memory_bytes() as f64,
+            bitset.elapsed.as_secs_f64() / compact.elapsed.as_secs_f64(),
+        );
+    }
     let full_abort = std::env::var_os("RAUVI_BENCH_FULL_ABORT").is_some();
     let spin_dir = std::env::temp_dir().join(format!("rauvi-bench-verify-{}", std::process::id()));
     for input in [InputMarking::Begin, InputMarking::BeginAbort] {

@@ -1,7 +1,9 @@
 //! The explorer on classic nets (`petri::classic`): states/s and bytes per stored state,
 //! with internal edges recorded (as the verifier explores) and without, next to the
 //! reference depth-first search measured in the same run (`explore::reference_counts`).
-//! Each figure is the median of three runs. Then the partial-order reduced search
+//! Each figure is the median of three runs. Then the compact search (`explore_compact`:
+//! keys by one-token components, no parent pointers) on the same net, and the partial-order
+//! reduced search
 //! (`reduce::explore_reduced`, deadlocks and 1-safety preserved): markings, time, the ratio
 //! of the full search's markings and time to its, and its bytes per marking.
 //!
@@ -10,7 +12,7 @@
 use std::time::{Duration, Instant};
 
 use petri::classic::{ClassicNet, independent_rings, mutex, philosophers, token_ring};
-use petri::explore::{ExploreOptions, explore, reference_counts};
+use petri::explore::{ExploreOptions, explore, explore_compact, reference_counts};
 use petri::reduce::{ReduceOptions, explore_reduced};
 
 /// Runs `search` three times: the last result and the median time.
@@ -57,6 +59,29 @@ fn measure(name: &str, c: &ClassicNet, reference: bool) {
                 rt.as_secs_f64() / t.as_secs_f64()
             );
         }
+    }
+    let opts = ExploreOptions {
+        max_states: 50_000_000,
+        record_internal_edges: false,
+        internal_only: false,
+    };
+    let (cs, t) = median_of_three(|| explore_compact(&c.net, &c.initial, &opts));
+    match cs {
+        Ok(cs) => {
+            assert_eq!(
+                cs.len(),
+                full_no_edges.0,
+                "{name}: the compact search disagrees"
+            );
+            line += &format!(
+                "  compact ({} bits a key): {:>6.1} M states/s {:>5.1} B/state (no edges / compact: {:.2}x the time)",
+                cs.key_bits(),
+                cs.len() as f64 / t.as_secs_f64() / 1e6,
+                cs.memory_bytes() as f64 / cs.len() as f64,
+                full_no_edges.1.as_secs_f64() / t.as_secs_f64()
+            );
+        }
+        Err(e) => line += &format!("  compact: {e}"),
     }
     let opts = ReduceOptions {
         max_states: 50_000_000,

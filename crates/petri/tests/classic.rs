@@ -130,3 +130,48 @@ fn the_reduced_search_keeps_the_deadlocks_and_skips_the_interleavings() {
         assert_eq!(red.len(), n + 1, "every process can enter: they conflict");
     }
 }
+
+/// The compact search on the classic nets: the models' counts, the philosophers' deadlock
+/// with a witness that replays, and keys far narrower than a bit per place where the net is
+/// made of one-token components (a ring's stations, each philosopher's states): under 16
+/// bytes a stored state.
+#[test]
+fn the_compact_search_counts_alike_in_fewer_bytes() {
+    use petri::explore::explore_compact;
+    let opts = ExploreOptions::default();
+    for (n, k) in [(3, 4), (6, 6)] {
+        let c = independent_rings(n, k);
+        let s = explore_compact(&c.net, &c.initial, &opts).expect("explores");
+        assert_eq!((s.len(), s.dead.len()), (k.pow(n as u32), 0));
+        assert_eq!(s.edge_count, (k.pow(n as u32) * n) as u64);
+        // One component per ring: ⌈log₂(k + 1)⌉ bits each.
+        let per_ring = u32::BITS - (k as u32).leading_zeros();
+        assert_eq!(s.key_bits(), n as u32 * per_ring, "{n} rings of {k}");
+    }
+    let big = independent_rings(6, 6);
+    let s = explore_compact(&big.net, &big.initial, &opts).expect("explores");
+    let per_state = s.memory_bytes() as f64 / s.len() as f64;
+    assert!(per_state <= 16.0, "{per_state:.1} B/state");
+    for n in [2, 3, 5, 8] {
+        let c = philosophers(n);
+        let s = explore_compact(&c.net, &c.initial, &opts).expect("explores");
+        let r = reference_counts(&c.net, &c.initial, 10_000_000).expect("reference");
+        assert_eq!(
+            (s.len(), s.edge_count, s.dead.len()),
+            (r.states, r.edges, r.dead)
+        );
+        let trace = s.trace_to(s.dead[0]);
+        assert_eq!(trace.len(), n, "the witness is shortest");
+        let mut m = c.initial.clone();
+        for t in trace {
+            m.fire(&c.net, t).expect("enabled");
+        }
+        assert_eq!(m, s.marking(s.dead[0]));
+        assert!(s.key_bits() < c.net.place_count() as u32, "n = {n}");
+    }
+    for n in [1, 2, 100] {
+        let c = token_ring(n);
+        let s = explore_compact(&c.net, &c.initial, &opts).expect("explores");
+        assert_eq!((s.len(), s.dead.len()), (n, 0));
+    }
+}

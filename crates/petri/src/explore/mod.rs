@@ -25,8 +25,13 @@ use std::time::Duration;
 use crate::marking::Marking;
 use crate::net::{Net, PlaceId, TransitionId};
 
+mod compact;
+mod encoding;
 mod search;
 mod table;
+
+pub use compact::{CompactSpace, explore_compact};
+pub use encoding::{Encoding, Key};
 
 use search::{Compiled, run};
 pub(crate) use table::mix;
@@ -58,6 +63,9 @@ pub enum ExploreError {
     /// The net is too large for the bitset widths compiled in.
     #[error("the net has {0} places; exhaustive exploration supports at most {MAX_PLACES}")]
     TooManyPlaces(usize),
+    /// The net's markings do not fit the compact search's 128-bit keys.
+    #[error("the net's markings need more than 128 bits in the compact encoding")]
+    TooWide,
 }
 
 /// Largest net (in places) the explorer handles.

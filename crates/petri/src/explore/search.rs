@@ -99,16 +99,22 @@ const CHUNK: usize = 4;
 /// empties none of its outputs, and a shared input must be put back by `t` (that `u` puts it
 /// back follows from `t` being enabled in `s`). Transitions that share no place commute, so
 /// only those sharing one are compared.
-fn dependencies<const W: usize>(pre: &[[u64; W]], post: &[[u64; W]]) -> (Vec<u32>, Vec<u32>) {
+pub(super) fn dependencies<M: AsRef<[u64]>>(pre: &[M], post: &[M]) -> (Vec<u32>, Vec<u32>) {
+    let w = pre.first().map_or(0, |m| m.as_ref().len());
+    let (pre, post): (Vec<&[u64]>, Vec<&[u64]>) = (
+        pre.iter().map(AsRef::as_ref).collect(),
+        post.iter().map(AsRef::as_ref).collect(),
+    );
+    let (pre, post) = (&pre[..], &post[..]);
     // The places a transition reads or writes.
-    let touched = |t: usize| ones((0..W).map(move |k| pre[t][k] | post[t][k]));
+    let touched = move |t: usize| ones((0..w).map(move |k| pre[t][k] | post[t][k]));
     // The transitions touching each place, in increasing order.
-    let (off, touching) = by_place(64 * W, || {
+    let (off, touching) = by_place(64 * w, || {
         (0..pre.len()).flat_map(move |t| touched(t).map(move |p| (p, t as u32)))
     });
     let commute = |t: usize, u: usize| {
         let mut clash = 0;
-        for k in 0..W {
+        for k in 0..w {
             let marked_by_u = post[u][k] & !pre[u][k];
             let emptied_by_u = pre[u][k] & !post[u][k];
             let marked_by_t = post[t][k] & !pre[t][k];

@@ -358,14 +358,14 @@ impl<const W: usize, const L: usize, const IDX: bool> Table<W, L, IDX> {
 /// many misses overlap to what the reorder buffer holds.
 #[inline(always)]
 #[allow(unsafe_code)]
-pub(super) fn prefetch_line(at: &u64) {
+pub(super) fn prefetch_line<T>(at: &T) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a prefetch is a hint that never faults and changes nothing the program can
     // observe; the address comes from a live reference. SSE, which it needs, is part of the
     // x86-64 baseline.
     unsafe {
         use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        _mm_prefetch::<_MM_HINT_T0>((at as *const u64).cast());
+        _mm_prefetch::<_MM_HINT_T0>((at as *const T).cast());
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = at;

@@ -161,6 +161,80 @@ pub fn assert_search_modes_agree(net: &Net, init: &petri::Marking) {
         let (full, skipping) = (with(true), with(false));
         assert_eq!(full.0.len(), skipping.0.len(), "state counts");
         assert_eq!(full, skipping, "internal only: {internal_only}");
+        assert_compact_agrees(net, init, internal_only, &full);
+    }
+}
+
+/// The compact search (keys by one-token components, no parent pointers) finds what the
+/// full explorer found (`want`): the same markings at the same depths, edges, dead markings
+/// and 1-safety verdict; its rebuilt traces (to every dead marking, to the unsafe firing, to
+/// a sample of the others) replay with `Marking::fire` and are shortest.
+#[allow(clippy::type_complexity)]
+fn assert_compact_agrees(
+    net: &Net,
+    init: &petri::Marking,
+    internal_only: bool,
+    want: &(
+        std::collections::BTreeMap<Vec<u64>, usize>,
+        std::collections::BTreeSet<Vec<u64>>,
+        u64,
+        bool,
+    ),
+) {
+    use petri::explore::{ExploreError, ExploreOptions, explore_compact};
+    let opts = ExploreOptions {
+        max_states: 200_000,
+        record_internal_edges: false,
+        internal_only,
+    };
+    let cs = match explore_compact(net, init, &opts) {
+        Ok(cs) => cs,
+        Err(ExploreError::TooWide) => return,
+        Err(e) => panic!("compact search: {e}"),
+    };
+    let words = |m: &petri::Marking| {
+        let mut w = m.words().to_vec();
+        w.resize(want.0.keys().next().map_or(1, Vec::len), 0);
+        w
+    };
+    assert_eq!(cs.len(), want.0.len(), "compact: state count");
+    assert_eq!(cs.edge_count, want.2, "compact: edges");
+    assert_eq!(cs.unsafe_firing.is_some(), want.3, "compact: 1-safety");
+    let dead: std::collections::BTreeSet<Vec<u64>> =
+        cs.dead.iter().map(|&s| words(&cs.marking(s))).collect();
+    assert_eq!(dead, want.1, "compact: dead markings");
+    let replays = |s: u32| {
+        let trace = cs.trace_to(s);
+        assert_eq!(
+            trace.len(),
+            cs.depth(s),
+            "compact: trace of {s} is not shortest"
+        );
+        let mut m = init.clone();
+        for t in &trace {
+            m.fire(net, *t).expect("a rebuilt trace fires");
+        }
+        assert_eq!(m, cs.marking(s), "compact: trace of {s}");
+    };
+    let step = (cs.len() / 200).max(1);
+    for s in 0..cs.len() as u32 {
+        let m = words(&cs.marking(s));
+        assert_eq!(want.0.get(&m), Some(&cs.depth(s)), "compact: depth of {s}");
+        if (s as usize).is_multiple_of(step) {
+            replays(s);
+        }
+    }
+    for &s in &cs.dead {
+        replays(s);
+    }
+    if let Some(u) = cs.unsafe_firing {
+        replays(u.state);
+        let mut m = cs.marking(u.state);
+        assert!(m.enables(net, u.transition));
+        assert!(
+            m.fire(net, u.transition).is_err(),
+            "compact: the unsafe firing is safe"
+        );
     }
 }
 
