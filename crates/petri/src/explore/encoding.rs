@@ -179,8 +179,11 @@ impl Encoding {
                 consumers[p.index()].push(t);
             }
         }
-        // Growing proofs costs closures: at most this many tries in all.
+        // Growing proofs costs closures: at most this many tries in all; and the searches
+        // from the seeds at most this many choices in all (a net that makes them
+        // backtrack gets a longer key, not a longer wait).
         let mut tries = 64 * np.max(64);
+        let mut searching = 16384 * np.max(64);
         // Proofs: for each place not yet in one, a group under the rule that holds it,
         // closed from it alone (proofs may overlap).
         let pr = Producers {
@@ -202,9 +205,11 @@ impl Encoding {
             }
             let mut g = vec![PlaceId(seed as u32)];
             inside[seed] = true;
-            let mut budget = 64 * np.max(16);
+            let mut budget = (64 * np.max(16)).min(searching);
+            let given = budget;
             let tokens = usize::from(initial.contains(PlaceId(seed as u32)));
             let ok = tokens <= 1 && close(&pr, &mut g, &mut inside, 0, tokens, &mut budget);
+            searching -= given - budget;
             if !ok {
                 for q in &g {
                     inside[q.index()] = false;
@@ -228,10 +233,12 @@ impl Encoding {
                             + usize::from(initial.contains(q));
                         inside[q.index()] = true;
                         g.push(q);
-                        let mut budget = 8 * np.max(16);
-                        if tokens > 1
-                            || !close(&pr, &mut g, &mut inside, before, tokens, &mut budget)
-                        {
+                        let mut budget = (8 * np.max(16)).min(searching);
+                        let given = budget;
+                        let closed = tokens <= 1
+                            && close(&pr, &mut g, &mut inside, before, tokens, &mut budget);
+                        searching -= given - budget;
+                        if !closed {
                             for r in &g[before..] {
                                 inside[r.index()] = false;
                             }
