@@ -179,11 +179,12 @@ impl Encoding {
                 consumers[p.index()].push(t);
             }
         }
-        // Growing proofs costs closures: at most this many tries in all; and the searches
-        // from the seeds at most this many choices in all (a net that makes them
-        // backtrack gets a longer key, not a longer wait).
+        // Growing proofs costs closures: at most this many tries in all. The searches from
+        // the seeds, and those of the growing, at most this many choices each in all (a
+        // net that makes them backtrack gets a longer key, not a longer wait).
         let mut tries = 64 * np.max(64);
         let mut searching = 16384 * np.max(64);
+        let mut growing = searching;
         // Proofs: for each place not yet in one, a group under the rule that holds it,
         // closed from it alone (proofs may overlap).
         let pr = Producers {
@@ -233,11 +234,11 @@ impl Encoding {
                             + usize::from(initial.contains(q));
                         inside[q.index()] = true;
                         g.push(q);
-                        let mut budget = (8 * np.max(16)).min(searching);
+                        let mut budget = (8 * np.max(16)).min(growing);
                         let given = budget;
                         let closed = tokens <= 1
                             && close(&pr, &mut g, &mut inside, before, tokens, &mut budget);
-                        searching -= given - budget;
+                        growing -= given - budget;
                         if !closed {
                             for r in &g[before..] {
                                 inside[r.index()] = false;
@@ -253,40 +254,61 @@ impl Encoding {
             }
             proofs.push(g);
         }
-        // The partition: the largest proofs first, each taking its places not yet taken
-        // (a subset of a group under the rule holds at most one token too); the places in
-        // no proof stay single.
-        // Each round takes the proof with the most places not yet taken (ties to the
-        // first found).
-        let mut taken = vec![false; np];
-        let mut parts: Vec<Vec<PlaceId>> = Vec::new();
-        loop {
-            let left = |g: &Vec<PlaceId>| g.iter().filter(|p| !taken[p.index()]).count();
-            let Some(best) = proofs
-                .iter()
-                .enumerate()
-                .max_by_key(|(i, g)| (left(g), std::cmp::Reverse(*i)))
-                .filter(|(_, g)| left(g) > 1)
-                .map(|(i, _)| i)
-            else {
-                break;
-            };
-            let mut part: Vec<PlaceId> = proofs[best]
-                .iter()
-                .copied()
-                .filter(|p| !taken[p.index()])
-                .collect();
-            part.sort();
-            for p in &part {
-                taken[p.index()] = true;
+        // The partition (a subset of a proof holds at most one token too; the places in no
+        // proof stay single), the shorter key of two greedy ones: each round takes the
+        // proof with the most places not yet taken (`lazy`), or the proofs are taken
+        // largest first (not lazy), each giving its places not yet taken as a part.
+        let partition = |lazy: bool| {
+            let mut taken = vec![false; np];
+            let mut parts: Vec<Vec<PlaceId>> = Vec::new();
+            let mut order: Vec<usize> = (0..proofs.len()).collect();
+            order.sort_by_key(|&i| std::cmp::Reverse(proofs[i].len()));
+            let mut next = order.into_iter();
+            loop {
+                let left = |g: &Vec<PlaceId>| g.iter().filter(|p| !taken[p.index()]).count();
+                let pick = if lazy {
+                    proofs
+                        .iter()
+                        .enumerate()
+                        .max_by_key(|(i, g)| (left(g), std::cmp::Reverse(*i)))
+                        .filter(|(_, g)| left(g) > 1)
+                        .map(|(i, _)| i)
+                } else {
+                    next.next()
+                };
+                let Some(best) = pick else { break };
+                let mut part: Vec<PlaceId> = proofs[best]
+                    .iter()
+                    .copied()
+                    .filter(|p| !taken[p.index()])
+                    .collect();
+                part.sort();
+                for p in &part {
+                    taken[p.index()] = true;
+                }
+                if !part.is_empty() {
+                    parts.push(part);
+                }
             }
-            parts.push(part);
-        }
-        parts.extend(
-            (0..np)
-                .filter(|&p| !taken[p])
-                .map(|p| vec![PlaceId(p as u32)]),
-        );
+            parts.extend(
+                (0..np)
+                    .filter(|&p| !taken[p])
+                    .map(|p| vec![PlaceId(p as u32)]),
+            );
+            parts
+        };
+        let bits = |parts: &[Vec<PlaceId>]| -> u32 {
+            parts
+                .iter()
+                .map(|g| u64::BITS - (g.len() as u64).leading_zeros())
+                .sum()
+        };
+        let (lazy, largest) = (partition(true), partition(false));
+        let parts = if bits(&lazy) <= bits(&largest) {
+            lazy
+        } else {
+            largest
+        };
         Self::from_parts(net, initial, parts, &proofs)
     }
 
