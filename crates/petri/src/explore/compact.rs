@@ -16,7 +16,8 @@
 //!   depth begins; a trace is rebuilt backwards: a state's predecessor by a transition is
 //!   unique (undo the firing on the key), and one at the depth before is in the index.
 //!
-//! So a stored state costs its key's bytes and at most 7 more, against the full
+//! So a stored state costs its key's bytes and at most 7 more (and two bytes while it waits
+//! in the queue of creating transitions, which the commuting-successor rule needs), against the full
 //! explorer's bitset marking, parent pointer and table entry. What it reports equals the
 //! full explorer's: states, edges (every enabled firing), dead states, the first unsafe
 //! firing met, and which transitions were ever enabled.
@@ -386,7 +387,8 @@ impl CompactSpace {
     pub fn was_enabled(&self, t: TransitionId) -> bool {
         self.enabled_seen[t.index()]
     }
-    /// Peak bytes of the stored states: the keys and the index at its largest.
+    /// Peak bytes of the stored states: the keys, the index at its largest and the queue of
+    /// creating transitions at its largest (counted together, an upper bound).
     pub fn memory_bytes(&self) -> usize {
         self.peak
     }
@@ -428,7 +430,7 @@ impl CompactSpace {
 }
 
 /// The creator of the initial state.
-const NO_CREATOR: u32 = u32::MAX;
+const NO_CREATOR: u16 = u16::MAX;
 
 /// Candidates are gathered this many at a time, so that a list's length costs no branch.
 const CHUNK: usize = 4;
@@ -500,6 +502,8 @@ pub fn explore_compact(
     }
     keys.push(init);
     let mut peak = 0usize;
+    // The creators' queue at its largest (bytes).
+    let mut queued = 0usize;
 
     // Pipelined: a batch's successors are generated while the two before it are on their
     // way through the index (below).
@@ -523,7 +527,8 @@ pub fn explore_compact(
     let post: Vec<Vec<u64>> = net.transitions().map(|(t, _)| dense(net.post(t))).collect();
     let (dep_off, dep) = dependencies(&pre, &post);
     let mut dep_mark = vec![0u64; nt.div_ceil(64)];
-    let mut creators: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
+    // (Two bytes each: a net of 65,535 transitions or more does without the rule.)
+    let mut creators: std::collections::VecDeque<u16> = std::collections::VecDeque::new();
     creators.push_back(NO_CREATOR);
     let mut cur = 0usize;
     loop {
@@ -548,7 +553,7 @@ pub fn explore_compact(
                 (0, &[][..])
             } else {
                 let (a, b) = (dep_off[u as usize], dep_off[u as usize + 1]);
-                (u, &dep[a as usize..b as usize])
+                (u32::from(u), &dep[a as usize..b as usize])
             };
             for &t in deps {
                 dep_mark[t as usize / 64] |= 1 << (t % 64);
@@ -603,12 +608,12 @@ pub fn explore_compact(
                 continue;
             };
             if index.len >= index.limit {
-                peak = peak.max(keys.bytes() + index.bytes());
+                peak = peak.max(keys.bytes() + index.bytes() + queued.max(creators.capacity() * 2));
                 index.grow(&keys);
             }
             let mut found = index.probe(&keys, next, h);
             while let Probe::OffTheEnd = found {
-                peak = peak.max(keys.bytes() + index.bytes());
+                peak = peak.max(keys.bytes() + index.bytes() + queued.max(creators.capacity() * 2));
                 index.grow(&keys);
                 found = index.probe(&keys, next, h);
             }
@@ -623,7 +628,8 @@ pub fn explore_compact(
                     }
                     index.put(slot, id, h);
                     keys.push(next);
-                    creators.push_back(by);
+                    creators.push_back(u16::try_from(by).unwrap_or(NO_CREATOR));
+                    queued = queued.max(creators.capacity() * 2);
                 }
             }
         }
@@ -635,7 +641,7 @@ pub fn explore_compact(
         }
     }
     layers.push(keys.len as u32);
-    let peak = peak.max(keys.bytes() + index.bytes());
+    let peak = peak.max(keys.bytes() + index.bytes() + queued.max(creators.capacity() * 2));
     Ok(CompactSpace {
         enc,
         codes,
