@@ -1,4 +1,6 @@
-//! The exhaustive verifier on the object-recovery mission (issue #18): the partial-order
+//! The exhaustive verifier on the object-recovery mission (issue #18). First the stored
+//! states of the full search without edges: the bitset explorer against the compact search
+//! (`explore_compact`), markings, time, states/s and bytes per state of each. Then the partial-order
 //! reduced search (the default) against the full search (`--no-reduction`), and against
 //! spin's `pan` on our Promela export of the same net, compiled with spin's own
 //! partial-order reduction on (when spin and gcc are installed), in one run. Printed per

@@ -26,13 +26,13 @@ use std::time::{Duration, Instant};
 
 use super::encoding::{Coded, Encoding, Key};
 use super::search::dependencies;
-use super::table::prefetch_line;
+use super::table::{Memory, prefetch_line};
 use super::{ExploreError, ExploreOptions, UnsafeFiring};
 use crate::marking::Marking;
 use crate::net::{Net, PlaceId, TransitionId};
 
-/// Anonymous memory committed as it is touched, asking for transparent huge pages once
-/// large (random probes into hundreds of megabytes otherwise miss the TLB too).
+/// Address space for the keys, committed as it is touched, asking for transparent huge pages
+/// once large (the keys' reads are random too).
 fn mapping(bytes: usize) -> Option<memmap2::MmapMut> {
     let map = memmap2::MmapOptions::new()
         .len(bytes.max(1).next_multiple_of(4096))
@@ -124,16 +124,11 @@ impl Keys {
 /// The index: 32-bit slots, `id + 1` in the low `id_bits`, a tag above; `n` home slots and
 /// a tail of [`TAIL`] that probes run into (they do not wrap around).
 struct Index {
-    mem: IndexMemory,
+    mem: Memory,
     n: usize,
     id_bits: u32,
     len: usize,
     limit: usize,
-}
-
-enum IndexMemory {
-    Mapped(memmap2::MmapMut),
-    Heap(Vec<u32>),
 }
 
 /// A probe's outcome: the state found, or the free slot where it goes, or no free slot
@@ -156,10 +151,8 @@ const LANES: usize = 16;
 impl Index {
     fn with_slots(n: usize, id_bits: u32) -> Self {
         let n = n.max(64).next_multiple_of(LANES);
-        let mem = match mapping((n + TAIL) * 4) {
-            Some(m) => IndexMemory::Mapped(m),
-            None => IndexMemory::Heap(vec![0; n + TAIL]),
-        };
+        // The explorer's table memory: cache-line aligned, huge pages once large.
+        let mem = Memory::zeroed((n + TAIL).div_ceil(LANES));
         Index {
             mem,
             n,
@@ -170,18 +163,12 @@ impl Index {
     }
     #[inline(always)]
     fn slots(&self) -> &[u32] {
-        match &self.mem {
-            IndexMemory::Mapped(m) => &bytemuck::cast_slice(m)[..self.n + TAIL],
-            IndexMemory::Heap(v) => v,
-        }
+        &bytemuck::cast_slice(self.mem.words())[..self.n + TAIL]
     }
     #[inline(always)]
     fn slots_mut(&mut self) -> &mut [u32] {
         let n = self.n + TAIL;
-        match &mut self.mem {
-            IndexMemory::Mapped(m) => &mut bytemuck::cast_slice_mut(m)[..n],
-            IndexMemory::Heap(v) => v,
-        }
+        &mut bytemuck::cast_slice_mut(self.mem.words_mut())[..n]
     }
     #[inline(always)]
     fn home(&self, h: u64) -> usize {
@@ -387,8 +374,8 @@ impl CompactSpace {
     pub fn was_enabled(&self, t: TransitionId) -> bool {
         self.enabled_seen[t.index()]
     }
-    /// Peak bytes of the stored states: the keys, the index at its largest and the queue of
-    /// creating transitions at its largest (counted together, an upper bound).
+    /// Peak bytes of the stored states: the keys, the index and the queue of creating
+    /// transitions, each at its largest (which is at the end).
     pub fn memory_bytes(&self) -> usize {
         self.peak
     }
@@ -501,9 +488,6 @@ pub fn explore_compact(
         index.put(slot, 0, h0);
     }
     keys.push(init);
-    let mut peak = 0usize;
-    // The creators' queue at its largest (bytes).
-    let mut queued = 0usize;
 
     // Pipelined: a batch's successors are generated while the two before it are on their
     // way through the index (below).
@@ -608,12 +592,10 @@ pub fn explore_compact(
                 continue;
             };
             if index.len >= index.limit {
-                peak = peak.max(keys.bytes() + index.bytes() + queued.max(creators.capacity() * 2));
                 index.grow(&keys);
             }
             let mut found = index.probe(&keys, next, h);
             while let Probe::OffTheEnd = found {
-                peak = peak.max(keys.bytes() + index.bytes() + queued.max(creators.capacity() * 2));
                 index.grow(&keys);
                 found = index.probe(&keys, next, h);
             }
@@ -629,7 +611,6 @@ pub fn explore_compact(
                     index.put(slot, id, h);
                     keys.push(next);
                     creators.push_back(u16::try_from(by).unwrap_or(NO_CREATOR));
-                    queued = queued.max(creators.capacity() * 2);
                 }
             }
         }
@@ -641,7 +622,9 @@ pub fn explore_compact(
         }
     }
     layers.push(keys.len as u32);
-    let peak = peak.max(keys.bytes() + index.bytes() + queued.max(creators.capacity() * 2));
+    // The keys, the index (the old one is freed before a larger one is made) and the
+    // creators' queue (a deque does not shrink) only grow: their sum is largest now.
+    let peak = keys.bytes() + index.bytes() + creators.capacity() * 2;
     Ok(CompactSpace {
         enc,
         codes,

@@ -8,10 +8,11 @@
 //! marking has at most one token in `G` and every transition puts no more tokens into `G`
 //! than it takes out of it (`|t• ∩ G| ≤ |•t ∩ G|`). Then no firing raises the number of
 //! tokens in `G`, so it stays at most one in every reachable marking, whatever the net
-//! (1-safe or not). The groups are found by a greedy search (grow a group from a seed place,
-//! adding an input place of every transition that would put a token into it without taking
-//! one); what it finds is checked against that rule, so the search's choices only decide how
-//! small the encoding is, never whether it is right.
+//! (1-safe or not). Such sets (*proofs*, which may overlap) are searched from each place
+//! (adding an input place of every transition that would put a token into one without taking
+//! one, with backtracking), and the groups are a partition into subsets of proofs; each is
+//! checked against the rule before use, so the search's choices only decide how small the
+//! encoding is, never whether it is right.
 //!
 //! Keys are up to 128 bits; the compact search stores each in as few bytes as the
 //! encoding needs.
@@ -67,28 +68,14 @@ fn is_exclusive(net: &Net, initial: &Marking, members: &[PlaceId], inside: &[boo
     if members.iter().filter(|&&p| initial.contains(p)).count() > 1 {
         return false;
     }
-    let mut seen = std::collections::HashSet::new();
-    for &p in members {
-        for t in producers_of(net, p) {
-            if seen.insert(t) && deficit(net, t, inside) > 0 {
-                return false;
-            }
-        }
-    }
-    true
+    // Every transition is looked at: only those putting a token into `G` can break the rule.
+    net.transitions().all(|(t, _)| deficit(net, t, inside) <= 0)
 }
 
 /// Tokens `t` puts into the group beyond those it takes out of it.
 fn deficit(net: &Net, t: TransitionId, inside: &[bool]) -> isize {
     let count = |ps: &[PlaceId]| ps.iter().filter(|p| inside[p.index()]).count() as isize;
     count(net.post(t)) - count(net.pre(t))
-}
-
-fn producers_of(net: &Net, p: PlaceId) -> impl Iterator<Item = TransitionId> + '_ {
-    // Nets are small next to their state spaces: a scan is fine here.
-    net.transitions()
-        .map(|(t, _)| t)
-        .filter(move |&t| net.post(t).contains(&p))
 }
 
 /// The producers of each place, for the search of proofs.
@@ -100,8 +87,8 @@ struct Producers<'n> {
 
 /// Closes `g` under the rule, depth first: the producers of `g[k..]` are checked in order,
 /// and a transition putting more tokens into `g` than it takes out gets one of its input
-/// places added, each tried in turn (not initially marked first, then those with fewer
-/// producers) until the rest closes. Adding a place only makes its own producers short, and
+/// places added, each tried in turn (not initially marked first, then those more of the
+/// place's producers share, then those with fewer producers) until the rest closes. Adding a place only makes its own producers short, and
 /// those are checked when its turn comes, so one pass in order is complete. `false` when no
 /// choice closes within `budget` tries or two initial tokens would be inside.
 fn close(
@@ -185,15 +172,15 @@ impl Encoding {
         let mut tries = 64 * np.max(64);
         let mut searching = 16384 * np.max(64);
         let mut growing = searching;
-        // Proofs: for each place not yet in one, a group under the rule that holds it,
-        // closed from it alone (proofs may overlap).
+        // Proofs: for each place in fewer than nine so far, a group under the rule that
+        // holds it, closed from it alone (proofs may overlap).
         let pr = Producers {
             net,
             initial,
             of: producers,
         };
         let mut inside = vec![false; np];
-        // Proofs holding each place: a place in two is not a seed any more.
+        // Proofs holding each place: a place in nine is not a seed any more.
         let mut covered = vec![0u8; np];
         let mut proofs: Vec<Vec<PlaceId>> = Vec::new();
         // Seeds: the initially marked places first (their groups are the threads of the
@@ -314,8 +301,7 @@ impl Encoding {
 
     /// Lays out `parts` (a partition of the places). A part of several places must lie
     /// inside one of `proofs` that the rule accepts (checked here, whatever found them);
-    /// one that does not is split into single places. `None` beyond [`KEY_BITS`] bits when
-    /// `check`.
+    /// one that does not is split into single places. `None` beyond [`KEY_BITS`] bits.
     fn from_parts(
         net: &Net,
         initial: &Marking,
